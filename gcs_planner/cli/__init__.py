@@ -1,0 +1,51 @@
+"""The `gcs-planner` command. Thin: it parses arguments and wires library calls together.
+
+Each verb lives in its own module `gcs_planner/cli/cmd_*.py`, which exposes
+`register(subparsers, bench_subparsers)`. Modules are discovered, so adding a verb never
+touches this file. `bench` is a verb with sub-verbs (`bench functions`, `bench maps`, ...).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from .. import __version__, progress
+from ..errors import PlannerError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="gcs-planner",
+        description="Plan R*WOA UAV paths over terrain, check them, write and upload MAVLink missions.",
+    )
+    parser.add_argument("--version", action="version", version=f"gcs-planner {__version__}")
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB", required=True)
+    bench = sub.add_parser("bench", help="benchmarks and the paper's experiments")
+    bench_sub = bench.add_subparsers(dest="bench_verb", metavar="WHAT", required=True)
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if info.name.startswith("cmd_"):
+            importlib.import_module(f"{__name__}.{info.name}").register(sub, bench_sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    progress.QUIET = args.quiet
+    try:
+        code = args.func(args)
+    except PlannerError as exc:
+        print(f"gcs-planner: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("gcs-planner: interrupted", file=sys.stderr)
+        return 130
+    return int(code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
