@@ -1,0 +1,1 @@
+"""MAVLink: the ground side (`link`) and the mocked vehicle (`vehicle`)."""

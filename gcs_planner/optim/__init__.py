@@ -1,0 +1,1 @@
+"""Optimisers behind one batched interface (see `base`)."""
