@@ -1,0 +1,421 @@
+"""The mission data model and the three mission file formats we write and read.
+
+A `MissionItem` mirrors MAVLink's `MISSION_ITEM_INT` field for field, so the link can put it on
+the wire unchanged and tests can compare what the vehicle returns with what was sent. A
+`Mission` holds the three lists a vehicle keeps apart (mission, fence, rally), because the
+MAVLink mission protocol transfers each with its own `mission_type`.
+
+Files (see docs/mission-files.md):
+- `.waypoints`: QGC WPL 110, tab separated, lat/lon with 7 decimals (Mission Planner, MAVProxy);
+  mission items only.
+- `.plan`: QGroundControl JSON (version 1); mission, geofence circles/polygons and rally points.
+- `.geojson`: write-only, for GIS: the route, one Point per item, the fence.
+
+This module imports no pymavlink: the MAVLink 2 switch must happen before pymavlink's first
+import (see `gcs_planner.mavlink.wire`), and file handling has no business deciding that.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+from .errors import InputError
+from .fsutil import atomic_write_text
+
+# MAV_FRAME values (common.xml). The *_INT frames are the same frames with integer lat/lon;
+# on the wire inside MISSION_ITEM_INT both spellings occur (MAVProxy sends 3, QGC sends 3/6).
+FRAME_GLOBAL = 0
+FRAME_LOCAL_NED = 1
+FRAME_MISSION = 2
+FRAME_GLOBAL_RELATIVE_ALT = 3
+FRAME_GLOBAL_INT = 5
+FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+FRAME_GLOBAL_TERRAIN_ALT = 10
+FRAME_GLOBAL_TERRAIN_ALT_INT = 11
+_INT_OF_FRAME = {FRAME_GLOBAL: FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT: FRAME_GLOBAL_RELATIVE_ALT_INT,
+                 FRAME_GLOBAL_TERRAIN_ALT: FRAME_GLOBAL_TERRAIN_ALT_INT}
+_PLAIN_OF_FRAME = {v: k for k, v in _INT_OF_FRAME.items()}
+GLOBAL_FRAMES = frozenset(_INT_OF_FRAME) | frozenset(_PLAIN_OF_FRAME)
+
+# MAV_MISSION_TYPE values.
+MISSION_TYPE_MISSION = 0
+MISSION_TYPE_FENCE = 1
+MISSION_TYPE_RALLY = 2
+MISSION_TYPE_ALL = 255
+MISSION_TYPE_NAMES = {MISSION_TYPE_MISSION: "mission", MISSION_TYPE_FENCE: "fence",
+                      MISSION_TYPE_RALLY: "rally", MISSION_TYPE_ALL: "all"}
+
+# MAV_CMD values used by the planner and the fence.
+CMD_NAV_WAYPOINT = 16
+CMD_NAV_RETURN_TO_LAUNCH = 20
+CMD_NAV_LAND = 21
+CMD_NAV_TAKEOFF = 22
+CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
+CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
+CMD_NAV_FENCE_CIRCLE_INCLUSION = 5003
+CMD_NAV_FENCE_CIRCLE_EXCLUSION = 5004
+CMD_NAV_RALLY_POINT = 5100
+_FENCE_CIRCLES = (CMD_NAV_FENCE_CIRCLE_INCLUSION, CMD_NAV_FENCE_CIRCLE_EXCLUSION)
+_FENCE_POLYGONS = (CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+
+# QGroundControl's AltitudeMode per frame (1 relative, 2 AMSL, 4 terrain frame).
+_QGC_ALT_MODE = {FRAME_GLOBAL: 2, FRAME_GLOBAL_RELATIVE_ALT: 1, FRAME_GLOBAL_TERRAIN_ALT: 4}
+_QGC_FIRMWARE_ARDUPILOT = 3
+_QGC_VEHICLE_QUADROTOR = 2
+
+
+def int_frame(frame: int) -> int:
+    """The `*_INT` spelling of a global frame (others unchanged): the form we store and compare."""
+    return _INT_OF_FRAME.get(frame, frame)
+
+
+def plain_frame(frame: int) -> int:
+    """The float spelling of a global frame, as Mission Planner writes it in `.waypoints`."""
+    return _PLAIN_OF_FRAME.get(frame, frame)
+
+
+def coordinate_scale(frame: int) -> float:
+    """Factor between MISSION_ITEM_INT's integer x/y and the float in MISSION_ITEM/files.
+
+    Global frames carry degrees x 1e7; local frames metres x 1e4; the MISSION frame carries
+    param5/6 as plain integers.
+    """
+    if frame in GLOBAL_FRAMES:
+        return 1e7
+    return 1.0 if frame == FRAME_MISSION else 1e4
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One MAVLink mission item, the fields of `MISSION_ITEM_INT` in their wire order.
+
+    `x`/`y` are integers: for global frames latitude/longitude in degrees x 1e7 (use
+    `MissionItem.at` to build from degrees). `z` is the altitude in metres in the frame's
+    reference (AMSL, relative to home, or above terrain). Only `seq`, `frame` and `command`
+    are required; a fence circle is e.g.
+    `MissionItem.at(i, CMD_NAV_FENCE_CIRCLE_EXCLUSION, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
+    params=(radius_m,), mission_type=MISSION_TYPE_FENCE)`.
+    """
+
+    seq: int
+    frame: int
+    command: int
+    current: int = 0
+    autocontinue: int = 1
+    param1: float = 0.0
+    param2: float = 0.0
+    param3: float = 0.0
+    param4: float = 0.0
+    x: int = 0
+    y: int = 0
+    z: float = 0.0
+    mission_type: int = MISSION_TYPE_MISSION
+
+    @classmethod
+    def at(cls, seq: int, command: int, lat_deg: float, lon_deg: float, alt_m: float, *,
+           frame: int = FRAME_GLOBAL_RELATIVE_ALT_INT, params: Sequence[float] = (),
+           mission_type: int = MISSION_TYPE_MISSION, current: int = 0) -> MissionItem:
+        """An item at a position in degrees; `params` fills param1..param4 from the left."""
+        p = [float(v) for v in params] + [0.0] * (4 - len(params))
+        return cls(seq=seq, frame=frame, command=command, current=current, param1=p[0],
+                   param2=p[1], param3=p[2], param4=p[3], x=round(lat_deg * 1e7),
+                   y=round(lon_deg * 1e7), z=float(alt_m), mission_type=mission_type)
+
+    @property
+    def params(self) -> tuple[float, float, float, float]:
+        return (self.param1, self.param2, self.param3, self.param4)
+
+    @property
+    def lat(self) -> float:
+        """x as a float in the frame's units (degrees for global frames)."""
+        return self.x / coordinate_scale(self.frame)
+
+    @property
+    def lon(self) -> float:
+        return self.y / coordinate_scale(self.frame)
+
+
+def home_item(lat_deg: float, lon_deg: float, alt_amsl_m: float) -> MissionItem:
+    """Item 0 as ArduPilot, Mission Planner and QGC's plannedHomePosition expect it."""
+    return MissionItem.at(0, CMD_NAV_WAYPOINT, lat_deg, lon_deg, alt_amsl_m, frame=FRAME_GLOBAL_INT, current=1)
+
+
+@dataclass(frozen=True)
+class Mission:
+    """What goes to a vehicle: the mission (item 0 is home, as ArduPilot and QGC WPL expect),
+    and optionally the geofence and rally points, each numbered from seq 0 in its own list."""
+
+    items: tuple[MissionItem, ...]
+    fence: tuple[MissionItem, ...] = field(default=())
+    rally: tuple[MissionItem, ...] = field(default=())
+
+    def of_type(self, mission_type: int) -> tuple[MissionItem, ...]:
+        """The list transferred with this MAV_MISSION_TYPE."""
+        return {MISSION_TYPE_MISSION: self.items, MISSION_TYPE_FENCE: self.fence,
+                MISSION_TYPE_RALLY: self.rally}[mission_type]
+
+
+def renumber(items: Iterable[MissionItem], mission_type: int) -> tuple[MissionItem, ...]:
+    """Items with seq 0..n-1 and the given mission type: how a list must be before upload."""
+    return tuple(replace(it, seq=i, mission_type=mission_type) for i, it in enumerate(items))
+
+
+# ----------------------------------------------------------------------------- .waypoints
+
+_WPL_HEADER = "QGC WPL 110"
+
+
+def _num(v: float) -> str:
+    """Shortest text that parses back to the same float (params, altitudes)."""
+    return repr(float(v)) if math.isfinite(v) else "nan"
+
+
+def _xy_text(value: int, frame: int) -> str:
+    scale = coordinate_scale(frame)
+    return f"{value / scale:.7f}" if scale == 1e7 else _num(value / scale)
+
+
+def waypoints_text(items: Sequence[MissionItem]) -> str:
+    """QGC WPL 110 text: one tab-separated line per item, global frames in float spelling."""
+    lines = [_WPL_HEADER]
+    for it in items:
+        frame = plain_frame(it.frame)
+        lines.append("\t".join([
+            str(it.seq), str(it.current), str(frame), str(it.command),
+            *(_num(p) for p in it.params), _xy_text(it.x, frame), _xy_text(it.y, frame),
+            _num(it.z), str(it.autocontinue)]))
+    return "\n".join(lines) + "\n"
+
+
+def write_waypoints(path: str | os.PathLike, mission: Mission) -> None:
+    """Write the mission list (fence and rally are not part of QGC WPL) atomically."""
+    atomic_write_text(path, waypoints_text(mission.items))
+
+
+def parse_waypoints(text: str, source: str | os.PathLike = "<text>") -> Mission:
+    """Read QGC WPL 110 (also 100/120 headers, spaces or tabs) into a Mission with INT frames."""
+    lines = text.splitlines()
+    if not lines or not lines[0].strip().startswith("QGC WPL"):
+        raise InputError(source, "line 1", "not a QGC WPL file (expected header 'QGC WPL 110')")
+    items = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        fields = line.split("\t") if "\t" in line else line.split()
+        if len(fields) != 12:
+            raise InputError(source, f"line {number}", f"expected 12 tab-separated fields, got {len(fields)}")
+        try:
+            seq, current, frame, command = (int(f) for f in fields[:4])
+            p1, p2, p3, p4, fx, fy, z = (float(f) for f in fields[4:11])
+            autocontinue = int(float(fields[11]))
+        except ValueError as exc:
+            raise InputError(source, f"line {number}", f"not a number ({exc})") from None
+        scale = coordinate_scale(frame)
+        items.append(MissionItem(seq, int_frame(frame), command, current, autocontinue,
+                                 p1, p2, p3, p4, round(fx * scale), round(fy * scale), z))
+    for expected, it in enumerate(items):
+        if it.seq != expected:
+            raise InputError(source, f"item {expected}", f"sequence number {it.seq}, expected {expected}")
+    return Mission(tuple(items))
+
+
+# ----------------------------------------------------------------------------- .plan
+
+
+def _deg(v: int) -> float:
+    return round(v / 1e7, 7)
+
+
+def _plan_param(v: float) -> float | None:
+    return None if math.isnan(v) else v
+
+
+def _plan_item(it: MissionItem) -> dict[str, Any]:
+    frame = plain_frame(it.frame)
+    scale = coordinate_scale(frame)
+    return {
+        "AMSLAltAboveTerrain": None,
+        "Altitude": it.z,
+        "AltitudeMode": _QGC_ALT_MODE.get(frame, 1),
+        "autoContinue": bool(it.autocontinue),
+        "command": it.command,
+        "doJumpId": it.seq,
+        "frame": frame,
+        "params": [*(_plan_param(p) for p in it.params), round(it.x / scale, 7), round(it.y / scale, 7), it.z],
+        "type": "SimpleItem",
+    }
+
+
+def _plan_fence(fence: Sequence[MissionItem]) -> dict[str, Any]:
+    circles, polygons, vertices = [], [], []
+    for it in fence:
+        if it.command in _FENCE_CIRCLES:
+            circles.append({"circle": {"center": [_deg(it.x), _deg(it.y)], "radius": it.param1},
+                            "inclusion": it.command == CMD_NAV_FENCE_CIRCLE_INCLUSION, "version": 1})
+        elif it.command in _FENCE_POLYGONS:
+            vertices.append([_deg(it.x), _deg(it.y)])
+            if len(vertices) == int(it.param1):
+                polygons.append({"inclusion": it.command == CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                                 "polygon": vertices, "version": 1})
+                vertices = []
+    return {"circles": circles, "polygons": polygons, "version": 2}
+
+
+def plan_dict(mission: Mission) -> dict[str, Any]:
+    """The QGroundControl plan document: item 0 becomes plannedHomePosition, the rest items."""
+    home = mission.items[0] if mission.items else MissionItem(0, FRAME_GLOBAL_INT, CMD_NAV_WAYPOINT)
+    return {
+        "fileType": "Plan",
+        "geoFence": _plan_fence(mission.fence),
+        "groundStation": "gcs-planner",
+        "mission": {
+            "cruiseSpeed": 15,
+            "firmwareType": _QGC_FIRMWARE_ARDUPILOT,
+            "hoverSpeed": 5,
+            "items": [_plan_item(it) for it in mission.items[1:]],
+            "plannedHomePosition": [_deg(home.x), _deg(home.y), home.z],
+            "vehicleType": _QGC_VEHICLE_QUADROTOR,
+            "version": 2,
+        },
+        "rallyPoints": {"points": [[_deg(it.x), _deg(it.y), it.z] for it in mission.rally], "version": 2},
+        "version": 1,
+    }
+
+
+def write_plan(path: str | os.PathLike, mission: Mission) -> None:
+    atomic_write_text(path, json.dumps(plan_dict(mission), indent=4) + "\n")
+
+
+def _fence_from_plan(fence: dict[str, Any], source: str | os.PathLike) -> list[MissionItem]:
+    """geoFence polygons then circles, as MAVLink fence items (QGC uploads them in this order)."""
+    out: list[MissionItem] = []
+    for k, poly in enumerate(fence.get("polygons", [])):
+        vertices = poly.get("polygon", [])
+        command = CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION if poly.get("inclusion", True) else CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+        if len(vertices) < 3:
+            raise InputError(source, f"geoFence.polygons[{k}]", "a polygon needs at least 3 vertices")
+        for lat, lon in vertices:
+            out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
+                                      params=(len(vertices),), mission_type=MISSION_TYPE_FENCE))
+    for k, circle in enumerate(fence.get("circles", [])):
+        try:
+            (lat, lon), radius = circle["circle"]["center"], float(circle["circle"]["radius"])
+        except (KeyError, TypeError, ValueError):
+            raise InputError(source, f"geoFence.circles[{k}]", "expected circle.center [lat, lon] and circle.radius") from None
+        command = CMD_NAV_FENCE_CIRCLE_INCLUSION if circle.get("inclusion", True) else CMD_NAV_FENCE_CIRCLE_EXCLUSION
+        out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
+                                  params=(radius,), mission_type=MISSION_TYPE_FENCE))
+    return out
+
+
+def _item_from_plan(seq: int, raw: dict[str, Any], where: str, source: str | os.PathLike) -> MissionItem:
+    if raw.get("type") != "SimpleItem":
+        raise InputError(source, where, f"item type {raw.get('type')!r} is not supported (only SimpleItem; "
+                         "re-save the plan with complex items converted to waypoints)")
+    try:
+        frame, command = int(raw["frame"]), int(raw["command"])
+        params = [math.nan if p is None else float(p) for p in raw["params"]]
+    except (KeyError, TypeError, ValueError):
+        raise InputError(source, where, "expected integer frame and command and a params array") from None
+    if len(params) != 7:
+        raise InputError(source, f"{where}.params", f"expected 7 params, got {len(params)}")
+    scale = coordinate_scale(frame)
+    return MissionItem(seq, int_frame(frame), command, 0, int(bool(raw.get("autoContinue", True))),
+                       *params[:4], round(params[4] * scale), round(params[5] * scale), params[6])
+
+
+def parse_plan(text: str, source: str | os.PathLike = "<text>") -> Mission:
+    """Read a QGroundControl plan: plannedHomePosition becomes item 0 (frame GLOBAL_INT, AMSL)."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(source, f"line {exc.lineno}", f"invalid JSON ({exc.msg})") from None
+    if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
+        raise InputError(source, "fileType", "not a QGroundControl plan (fileType must be 'Plan')")
+    mission = doc.get("mission")
+    if not isinstance(mission, dict) or not isinstance(mission.get("items"), list):
+        raise InputError(source, "mission.items", "missing or not a list")
+    try:
+        lat, lon, alt = (float(v) for v in mission["plannedHomePosition"])
+    except (KeyError, TypeError, ValueError):
+        raise InputError(source, "mission.plannedHomePosition", "expected [lat, lon, alt]") from None
+    items = [home_item(lat, lon, alt)]
+    for k, raw in enumerate(mission["items"]):
+        items.append(_item_from_plan(len(items), raw if isinstance(raw, dict) else {}, f"mission.items[{k}]", source))
+    rally = [MissionItem.at(i, CMD_NAV_RALLY_POINT, *p, mission_type=MISSION_TYPE_RALLY)
+             for i, p in enumerate(doc.get("rallyPoints", {}).get("points", []))]
+    return Mission(tuple(items), tuple(_fence_from_plan(doc.get("geoFence", {}), source)), tuple(rally))
+
+
+# ----------------------------------------------------------------------------- .geojson
+
+
+def _point(it: MissionItem, kind: str) -> dict[str, Any]:
+    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": [_deg(it.y), _deg(it.x), it.z]},
+            "properties": {"kind": kind, "seq": it.seq, "command": it.command, "frame": it.frame,
+                           "params": list(it.params), "altitude_m": it.z}}
+
+
+def geojson_dict(mission: Mission) -> dict[str, Any]:
+    """A FeatureCollection: the route as a LineString, a Point per positioned item, the fence
+    circles as Points with `radius_m`, the fence polygons as Polygons, and rally Points."""
+    positioned = [it for it in mission.items if it.frame in GLOBAL_FRAMES and (it.x or it.y)]
+    features: list[dict[str, Any]] = [{
+        "type": "Feature",
+        "geometry": {"type": "LineString", "coordinates": [[_deg(it.y), _deg(it.x), it.z] for it in positioned]},
+        "properties": {"kind": "route", "items": len(mission.items)},
+    }]
+    features += [_point(it, "item") for it in positioned]
+    plan_fence = _plan_fence(mission.fence)
+    for c in plan_fence["circles"]:
+        (lat, lon), radius = c["circle"]["center"], c["circle"]["radius"]
+        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon, lat]},
+                         "properties": {"kind": "fence_circle", "radius_m": radius, "inclusion": c["inclusion"]}})
+    for p in plan_fence["polygons"]:
+        ring = [[lon, lat] for lat, lon in p["polygon"]]
+        features.append({"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
+                         "properties": {"kind": "fence_polygon", "inclusion": p["inclusion"]}})
+    features += [_point(it, "rally") for it in mission.rally]
+    return {"type": "FeatureCollection", "features": features}
+
+
+def write_geojson(path: str | os.PathLike, mission: Mission) -> None:
+    atomic_write_text(path, json.dumps(geojson_dict(mission), indent=2) + "\n")
+
+
+# ----------------------------------------------------------------------------- dispatch
+
+_WRITERS = {".waypoints": write_waypoints, ".plan": write_plan, ".geojson": write_geojson}
+_PARSERS = {".waypoints": parse_waypoints, ".plan": parse_plan}
+
+
+def write_mission(path: str | os.PathLike, mission: Mission) -> None:
+    """Write by extension: .waypoints, .plan or .geojson."""
+    writer = _WRITERS.get(Path(path).suffix.lower())
+    if writer is None:
+        raise InputError(path, None, f"unknown mission format (use one of {', '.join(_WRITERS)})")
+    writer(path, mission)
+
+
+def read_mission(path: str | os.PathLike) -> Mission:
+    """Read a `.waypoints` or `.plan` file, or a plan output folder (its `mission.plan`, else
+    its `mission.waypoints`)."""
+    p = Path(path)
+    if p.is_dir():
+        found = next((p / n for n in ("mission.plan", "mission.waypoints") if (p / n).is_file()), None)
+        if found is None:
+            raise InputError(p, None, "folder holds neither mission.plan nor mission.waypoints")
+        p = found
+    parser = _PARSERS.get(p.suffix.lower())
+    if parser is None:
+        raise InputError(p, None, "unknown mission format (expected .waypoints, .plan or a plan folder)")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(p, None, f"cannot read ({exc.__class__.__name__}: {getattr(exc, 'strerror', None) or exc})") from None
+    return parser(text, p)

@@ -1,0 +1,184 @@
+"""Mission files: round trips, pymavlink's own loader, and clear errors (MAVSDK's importers are
+exercised in sitl_tests, where a MAVSDK System exists)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from gcs_planner import mission as m
+from gcs_planner.errors import InputError
+
+
+def sample_mission(n: int = 6) -> m.Mission:
+    """Home, takeoff, n waypoints with awkward 7th decimals, RTL; plus a fence and a rally point."""
+    items = [m.home_item(47.3977419, 8.5455938, 488.25)]
+    items.append(m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, 47.3977419, 8.5455938, 30.0, params=(15.0,)))
+    for k in range(n):
+        items.append(m.MissionItem.at(len(items), m.CMD_NAV_WAYPOINT, 47.3980001 + k * 1.234567e-4,
+                                      8.5460009 - k * 7.654321e-5, 40.0 + 0.37 * k, params=(0.0, 2.5)))
+    items.append(m.MissionItem(len(items), m.FRAME_GLOBAL_RELATIVE_ALT_INT, m.CMD_NAV_RETURN_TO_LAUNCH))
+    fence = (
+        m.MissionItem.at(0, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, 47.3990001, 8.5470001, 0.0,
+                         frame=m.FRAME_GLOBAL_INT, params=(35.5,), mission_type=m.MISSION_TYPE_FENCE),
+        m.MissionItem.at(1, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, 47.3960009, 8.5440009, 0.0,
+                         frame=m.FRAME_GLOBAL_INT, params=(80.0,), mission_type=m.MISSION_TYPE_FENCE),
+    )
+    rally = (m.MissionItem.at(0, m.CMD_NAV_RALLY_POINT, 47.3970001, 8.5450001, 25.0,
+                              mission_type=m.MISSION_TYPE_RALLY),)
+    return m.Mission(tuple(items), fence, rally)
+
+
+def test_constants_match_pymavlink():
+    from gcs_planner.mavlink.wire import mavlink
+
+    assert m.CMD_NAV_FENCE_CIRCLE_EXCLUSION == mavlink.MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION
+    assert m.CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION == mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION
+    assert m.CMD_NAV_RALLY_POINT == mavlink.MAV_CMD_NAV_RALLY_POINT
+    assert m.CMD_NAV_TAKEOFF == mavlink.MAV_CMD_NAV_TAKEOFF
+    assert m.FRAME_GLOBAL_TERRAIN_ALT_INT == mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT
+    assert m.MISSION_TYPE_FENCE == mavlink.MAV_MISSION_TYPE_FENCE
+
+
+def test_waypoints_round_trip_is_exact(tmp_path):
+    mission = sample_mission()
+    path = tmp_path / "out.waypoints"
+    m.write_mission(path, mission)
+    assert m.read_mission(path).items == mission.items
+
+
+def test_waypoints_text_is_mission_planner_shaped(tmp_path):
+    path = tmp_path / "out.waypoints"
+    m.write_waypoints(path, sample_mission())
+    lines = path.read_text().splitlines()
+    assert lines[0] == "QGC WPL 110"
+    home = lines[1].split("\t")
+    assert len(home) == 12 and home[:4] == ["0", "1", "0", "16"]
+    assert home[8] == "47.3977419" and home[9] == "8.5455938"
+    # relative-altitude INT frame 6 is written as 3, as Mission Planner does
+    assert lines[2].split("\t")[2] == "3"
+
+
+def test_pymavlink_loader_reads_our_waypoints_to_1e7(tmp_path):
+    from gcs_planner.mavlink.wire import mavutil  # noqa: F401  (MAVLink 2 first)
+    from pymavlink import mavwp
+
+    mission = sample_mission()
+    path = tmp_path / "out.waypoints"
+    m.write_waypoints(path, mission)
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(path)) == len(mission.items)
+    for ours, theirs in zip(mission.items, (loader.wp(i) for i in range(loader.count()))):
+        assert theirs.command == ours.command and theirs.seq == ours.seq
+        assert m.int_frame(theirs.frame) == ours.frame
+        assert abs(theirs.x - ours.x / 1e7) < 1e-7 and abs(theirs.y - ours.y / 1e7) < 1e-7
+        assert abs(theirs.z - ours.z) < 1e-4
+        assert abs(theirs.param1 - ours.param1) < 1e-6 and abs(theirs.param2 - ours.param2) < 1e-6
+
+
+def test_plan_round_trip_keeps_mission_fence_and_rally(tmp_path):
+    mission = sample_mission()
+    path = tmp_path / "mission.plan"
+    m.write_mission(path, mission)
+    back = m.read_mission(path)
+    assert back.items == mission.items
+    assert back.fence == mission.fence
+    assert back.rally == mission.rally
+
+
+def test_plan_document_fields(tmp_path):
+    path = tmp_path / "mission.plan"
+    m.write_plan(path, sample_mission())
+    doc = json.loads(path.read_text())
+    assert doc["fileType"] == "Plan" and doc["version"] == 1
+    assert doc["mission"]["plannedHomePosition"] == [47.3977419, 8.5455938, 488.25]
+    first = doc["mission"]["items"][0]
+    assert first["type"] == "SimpleItem" and len(first["params"]) == 7
+    assert first["command"] == m.CMD_NAV_TAKEOFF and first["AltitudeMode"] == 1
+    assert {"AMSLAltAboveTerrain", "Altitude", "AltitudeMode", "doJumpId", "frame"} <= set(first)
+    circle = doc["geoFence"]["circles"][0]
+    assert circle["inclusion"] is False and circle["circle"]["radius"] == 35.5
+
+
+def test_plan_polygon_fence_round_trips(tmp_path):
+    ring = [(47.1, 8.1), (47.1, 8.2), (47.2, 8.2), (47.2, 8.1)]
+    fence = tuple(m.MissionItem.at(i, m.CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, lat, lon, 0.0,
+                                   frame=m.FRAME_GLOBAL_INT, params=(4,), mission_type=m.MISSION_TYPE_FENCE)
+                  for i, (lat, lon) in enumerate(ring))
+    mission = m.Mission((m.home_item(47.15, 8.15, 400.0),), fence)
+    path = tmp_path / "p.plan"
+    m.write_plan(path, mission)
+    assert m.read_mission(path).fence == fence
+
+
+def test_geojson_has_route_points_and_fence(tmp_path):
+    mission = sample_mission(3)
+    path = tmp_path / "m.geojson"
+    m.write_mission(path, mission)
+    doc = json.loads(path.read_text())
+    assert doc["type"] == "FeatureCollection"
+    kinds = [f["properties"]["kind"] for f in doc["features"]]
+    route = doc["features"][0]
+    assert route["geometry"]["type"] == "LineString"
+    # home, takeoff, 3 waypoints have positions; RTL has none
+    assert len(route["geometry"]["coordinates"]) == 5 and kinds.count("item") == 5
+    assert route["geometry"]["coordinates"][0][:2] == [8.5455938, 47.3977419]  # lon, lat order
+    circles = [f for f in doc["features"] if f["properties"]["kind"] == "fence_circle"]
+    assert [c["properties"]["radius_m"] for c in circles] == [35.5, 80.0]
+
+
+def test_read_mission_from_plan_folder_prefers_plan(tmp_path):
+    mission = sample_mission(2)
+    m.write_waypoints(tmp_path / "mission.waypoints", m.Mission(mission.items[:2]))
+    assert len(m.read_mission(tmp_path).items) == 2
+    m.write_plan(tmp_path / "mission.plan", mission)
+    assert m.read_mission(tmp_path).items == mission.items
+
+
+def test_writes_are_atomic_and_leave_no_temporaries(tmp_path):
+    m.write_mission(tmp_path / "a.waypoints", sample_mission(1))
+    with pytest.raises(InputError):
+        m.write_mission(tmp_path / "a.kml", sample_mission(1))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.waypoints"]
+
+
+@pytest.mark.parametrize("name, text, where, reason", [
+    ("bad.waypoints", "hello\n", "line 1", "not a QGC WPL file"),
+    ("bad.waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\n", "line 2", "expected 12 tab-separated fields, got 6"),
+    ("bad.waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\tabc\t8\t1\t1\n", "line 2", "not a number"),
+    ("bad.waypoints", "QGC WPL 110\n1\t1\t0\t16\t0\t0\t0\t0\t47\t8\t1\t1\n", "item 0", "sequence number 1"),
+    ("bad.plan", "{not json", "line 1", "invalid JSON"),
+    ("bad.plan", '{"fileType": "Mission"}', "fileType", "not a QGroundControl plan"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [], "plannedHomePosition": [1, 2]}}',
+     "mission.plannedHomePosition", "expected [lat, lon, alt]"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "ComplexItem"}], '
+     '"plannedHomePosition": [1, 2, 3]}}', "mission.items[0]", "'ComplexItem' is not supported"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "frame": 3, '
+     '"command": 16, "params": [0, 0]}], "plannedHomePosition": [1, 2, 3]}}', "mission.items[0].params",
+     "expected 7 params, got 2"),
+    ("bad.txt", "", None, "unknown mission format"),
+])
+def test_bad_files_name_file_field_and_reason(tmp_path, name, text, where, reason):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(InputError) as err:
+        m.read_mission(path)
+    assert err.value.file == str(path) and err.value.field == where
+    assert reason in err.value.reason
+
+
+def test_missing_file_and_empty_folder(tmp_path):
+    with pytest.raises(InputError, match="cannot read"):
+        m.read_mission(tmp_path / "nope.plan")
+    with pytest.raises(InputError, match="neither mission.plan nor mission.waypoints"):
+        m.read_mission(tmp_path)
+
+
+def test_mission_item_at_is_the_int_encoding():
+    it = m.MissionItem.at(3, m.CMD_NAV_WAYPOINT, -33.8688197, 151.2092955, 12.5)
+    assert (it.x, it.y, it.frame) == (-338688197, 1512092955, m.FRAME_GLOBAL_RELATIVE_ALT_INT)
+    assert it.lat == pytest.approx(-33.8688197, abs=1e-9)
+    assert m.Mission((it,)).of_type(m.MISSION_TYPE_MISSION) == (it,)
+    assert m.renumber([it, it], m.MISSION_TYPE_FENCE)[1].seq == 1
