@@ -1,1 +1,87 @@
-"""Optimisers behind one batched interface (see `base`)."""
+"""Optimisers behind one batched interface (see `base` for the contract).
+
+`ALGORITHMS` maps a name to an `Optimizer` with its default parameters; the comparison set
+of the paper is "rwoa", "woa", "hho", "ga", and `ABLATION` lists the R*WOA ablation variants
+(each is also in `ALGORITHMS`). `make_algorithm(name, **overrides)` changes parameters.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+from .base import Callback, Optimizer, Problem, Result, SeedLike, as_generator
+from .rrt_init import box_rrt_population, resample_by_arc_length, rrt_star_paths
+from .rwoa import RWOA
+from .woa import WOA
+
+ABLATION: dict[str, Optimizer] = {
+    "woa": WOA(),
+    "woa+rrt": RWOA(init="rrt", cosine=False, inertia="none"),
+    "woa+cos": RWOA(init="uniform", cosine=True, inertia="none"),
+    "woa+w_rising": RWOA(init="uniform", cosine=False, inertia="rising"),
+    "woa+w_falling": RWOA(init="uniform", cosine=False, inertia="falling"),
+    "rwoa": RWOA(),
+}
+
+ALGORITHMS: dict[str, Optimizer] = {
+    "rwoa": RWOA(),
+    "woa": WOA(),
+    **ABLATION,
+    "rwoa_falling": RWOA(inertia="falling"),
+}
+
+
+def make_algorithm(algorithm: str | Optimizer, **overrides: object) -> Optimizer:
+    """The registered optimiser `algorithm` (or the given one) with parameters replaced."""
+    if isinstance(algorithm, Optimizer):
+        base = algorithm
+    else:
+        try:
+            base = ALGORITHMS[algorithm]
+        except KeyError:
+            raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}") from None
+    return dataclasses.replace(base, **overrides) if overrides else base
+
+
+def optimize_runs(
+    algorithm: str | Optimizer,
+    problem: Problem,
+    pop_size: int,
+    iters: int,
+    seeds: Sequence[SeedLike],
+    callback: Callback | None = None,
+    **params: object,
+) -> list[Result]:
+    """Independent runs, one per seed, advanced together; callback(t, best (R,))."""
+    rngs = [as_generator(s) for s in seeds]
+    return make_algorithm(algorithm, **params).run(problem, pop_size, iters, rngs, callback)
+
+
+def optimize(
+    algorithm: str | Optimizer,
+    problem: Problem,
+    pop_size: int,
+    iters: int,
+    seed: SeedLike,
+    callback: Callback | None = None,
+    **params: object,
+) -> Result:
+    """One run; callback(t, best_cost: float) after every iteration t = 0 … iters."""
+    single = None if callback is None else (lambda t, best: callback(t, float(best[0])))
+    return optimize_runs(algorithm, problem, pop_size, iters, [seed], single, **params)[0]
+
+
+__all__ = [
+    "ABLATION",
+    "ALGORITHMS",
+    "Optimizer",
+    "Problem",
+    "Result",
+    "box_rrt_population",
+    "make_algorithm",
+    "optimize",
+    "optimize_runs",
+    "resample_by_arc_length",
+    "rrt_star_paths",
+]
