@@ -1,0 +1,77 @@
+"""Hard limits on one path: what a vehicle must never be asked to fly.
+
+Unlike the cost model, which scores, this module refuses: every broken limit becomes a
+`Violation` naming the waypoint or leg (0-based; waypoint 0 is the start, leg i joins
+waypoints i and i + 1), the measured value and the limit. The safety gate in `plan` writes no
+mission while this list is non-empty (unless forced).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .geometry import leg_terrain_margin, path_geometry, segment_distances
+from .scenario import Scenario
+
+
+@dataclass(frozen=True)
+class Violation:
+    kind: str  # "turn", "climb", "altitude", "threat", "terrain", "area"
+    where: str  # "waypoint 3" or "leg 4 (waypoints 4-5)"
+    value: float
+    limit: float
+    message: str
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _leg(i: int) -> str:
+    return f"leg {i} (waypoints {i}-{i + 1})"
+
+
+def check_path(scenario: Scenario, W: np.ndarray) -> list[Violation]:
+    """All hard-limit violations of one path W of shape (N, 3), in path order within each kind."""
+    W = np.asarray(W, dtype=float)
+    lim = scenario.limits
+    sampling = scenario.cost.terrain_sampling
+    geo = path_geometry(W, scenario.terrain, sampling)
+    out: list[Violation] = []
+
+    x_min, x_max, y_min, y_max = scenario.area
+    for j in np.flatnonzero((W[:, 0] < x_min) | (W[:, 0] > x_max) | (W[:, 1] < y_min) | (W[:, 1] > y_max)):
+        out.append(Violation("area", f"waypoint {j}", float(W[j, 0]), x_max,
+                             f"waypoint {j} at ({W[j, 0]:.1f}, {W[j, 1]:.1f}) is outside the flight area"))
+
+    for i, angle in enumerate(geo.turn_deg, start=1):
+        if angle > lim.turn_max_deg:
+            out.append(Violation("turn", f"waypoint {i}", float(angle), lim.turn_max_deg,
+                                 f"turn of {angle:.1f} deg at waypoint {i} exceeds {lim.turn_max_deg:g} deg"))
+
+    for i, angle in enumerate(geo.leg_climb_deg):
+        if abs(angle) > lim.climb_max_deg:
+            word = "climb" if angle > 0 else "descent"
+            out.append(Violation("climb", _leg(i), float(angle), lim.climb_max_deg,
+                                 f"{word} of {abs(angle):.1f} deg on {_leg(i)} exceeds {lim.climb_max_deg:g} deg"))
+
+    for j, h in enumerate(W[:, 2]):
+        if not lim.h_min_m <= h <= lim.h_max_m:
+            bound = lim.h_min_m if h < lim.h_min_m else lim.h_max_m
+            out.append(Violation("altitude", f"waypoint {j}", float(h), bound,
+                                 f"height {h:.1f} m above terrain at waypoint {j} is outside [{lim.h_min_m:g}, {lim.h_max_m:g}] m"))
+
+    d = segment_distances(W, scenario.threats.centers)  # (L, K)
+    keep_out = scenario.threats.radii + lim.drone_size_m
+    for i, k in zip(*np.nonzero(d <= keep_out)):
+        out.append(Violation("threat", _leg(int(i)), float(d[i, k]), float(keep_out[k]),
+                             f"{_leg(int(i))} passes {d[i, k]:.1f} m from threat {k}'s centre, "
+                             f"within radius + drone size {keep_out[k]:g} m"))
+
+    margin = leg_terrain_margin(W, geo.z_abs, scenario.terrain, sampling)
+    for i in np.flatnonzero(margin < lim.terrain_clearance_m):
+        out.append(Violation("terrain", _leg(int(i)), float(margin[i]), lim.terrain_clearance_m,
+                             f"{_leg(int(i))} comes within {margin[i]:.1f} m of the terrain "
+                             f"(clearance {lim.terrain_clearance_m:g} m)"))
+    return out

@@ -1,0 +1,66 @@
+"""`gcs-planner evaluate` and `gcs-planner check`: score a path file and test its hard limits."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from ..checks import Violation, check_path
+from ..cost import CostModel
+from ..pathfile import load_path
+from ..scenario import load_scenario
+
+
+def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
+    for verb, func, text in (
+        ("evaluate", run_evaluate, "print the cost breakdown (F1-F4, total) and the hard-limit violations of a path"),
+        ("check", run_check, "exit 1 when a path breaks a hard limit (turn, climb, altitude band, threat, terrain)"),
+    ):
+        p = sub.add_parser(verb, help=text, description=text)
+        p.add_argument("scenario", help="scenario TOML file")
+        p.add_argument("path", help='path JSON file: {"waypoints": [[x, y, h], ...]}, start and goal included')
+        p.add_argument("--dem", help="replace the scenario's terrain file")
+        p.add_argument("--json", action="store_true", help="print one JSON object")
+        p.set_defaults(func=func)
+
+
+def finite_or_none(value: float) -> float | None:
+    """JSON has no infinity: an infinite cost (infeasible path) is written as null."""
+    return float(value) if math.isfinite(value) else None
+
+
+def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
+    scenario = load_scenario(args.scenario, dem=args.dem)
+    W = load_path(args.path)
+    c = CostModel.from_scenario(scenario).evaluate(W)
+    violations = check_path(scenario, W)
+    body = {key: finite_or_none(getattr(c, key)) for key in ("F1", "F2", "F3", "F4", "total")}
+    body["feasible"] = bool(c.feasible)
+    body["violations"] = [v.to_dict() for v in violations]
+    return body, violations
+
+
+def _print_text(body: dict) -> None:
+    for key in ("F1", "F2", "F3", "F4", "total"):
+        value = body[key]
+        print(f"{key:6s} {'inf' if value is None else f'{value:.4f}'}")
+    print(f"feasible {'yes' if body['feasible'] else 'no'}")
+    if body["violations"]:
+        print(f"{len(body['violations'])} hard-limit violation(s):")
+        for v in body["violations"]:
+            print(f"  {v['kind']}: {v['message']}")
+    else:
+        print("hard limits: all pass")
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    body, _ = _report(args)
+    print(json.dumps(body)) if args.json else _print_text(body)
+    return 0
+
+
+def run_check(args: argparse.Namespace) -> int:
+    body, violations = _report(args)
+    print(json.dumps(body)) if args.json else _print_text(body)
+    return 1 if violations else 0

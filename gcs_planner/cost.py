@@ -1,0 +1,114 @@
+"""The R*WOA cost model (paper §2, with SPSO's conventions; docs/cost-model.md), batched.
+
+`CostModel.evaluate(W)` takes paths of shape (..., N, 3) — (x, y, h) per waypoint, start and
+goal included — and returns every term for every path at once:
+
+* F1 path length, F2 threat cost, F3 altitude cost, F4 smoothness, and the weighted total,
+  which is +inf where the paper calls the path infeasible (a leg within D + R of a threat
+  centre, an interior waypoint outside the altitude band);
+* `penalised`: the finite ordering an optimiser needs. Feasible paths keep their total;
+  infeasible ones get the finite continuation of every term plus PENALTY_OFFSET plus
+  PENALTY_PER_UNIT times how far they violate, so the search is led back to feasibility and
+  no inf or NaN ever reaches a mean. With `limits_in_objective`, turns and climbs over their
+  limits and legs below the terrain clearance count as violations here too (never in `total`,
+  which stays the paper's number).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import leg_terrain_margin, path_geometry, segment_distances
+from .scenario import CostSettings, Limits, Scenario, Threats
+from .terrain import Terrain
+
+PENALTY_OFFSET = 1e7  # above any feasible total on any DEM we ship or test (paths of ~2000 km)
+PENALTY_PER_UNIT = 1e3  # per metre of intrusion / per degree over a limit
+
+
+@dataclass(frozen=True)
+class CostBreakdown:
+    F1: np.ndarray  # path length (m)
+    F2: np.ndarray  # threat cost, inf where a leg enters D + R
+    F3: np.ndarray  # altitude cost, inf where an interior waypoint leaves the band
+    F4: np.ndarray  # smoothness (degrees)
+    total: np.ndarray  # b . (F1..F4), inf where infeasible
+    feasible: np.ndarray  # finite total
+    violation: np.ndarray  # metres inside D + R plus metres outside the band (0 when feasible)
+    limit_excess: np.ndarray  # degrees over turn/climb limits plus metres below terrain clearance
+    penalised: np.ndarray  # finite ordering for optimisers
+
+
+@dataclass(frozen=True)
+class CostModel:
+    terrain: Terrain
+    threats: Threats
+    limits: Limits
+    settings: CostSettings
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> "CostModel":
+        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost)
+
+    def evaluate(self, W: np.ndarray) -> CostBreakdown:
+        W = np.asarray(W, dtype=float)
+        s, lim = self.settings, self.limits
+        geo = path_geometry(W, self.terrain, s.terrain_sampling)
+
+        F1 = geo.leg_len3.sum(axis=-1)
+
+        d = segment_distances(W, self.threats.centers)  # (..., L, K)
+        inner = self.threats.radii + lim.drone_size_m
+        outer = inner + lim.danger_distance_m
+        threat_cost = np.where(d > outer, 0.0, outer - d)  # finite continuation inside too
+        intrusion = np.maximum(inner - d, 0.0)
+        threat_hit = (d <= inner).any(axis=(-2, -1))
+        F2_finite = threat_cost.sum(axis=(-2, -1))
+
+        h = W[..., 1:-1, 2]
+        F3_finite = np.abs(h - lim.h_mid_m).sum(axis=-1)
+        band_out = np.maximum(lim.h_min_m - h, 0.0) + np.maximum(h - lim.h_max_m, 0.0)
+        band_hit = (band_out > 0).any(axis=-1)
+
+        turn = geo.turn_deg
+        climb_change = np.abs(geo.climb_out_deg - geo.climb_in_deg)
+        if s.smoothness == "spso":  # SPSO counts an angle only when it exceeds the limit
+            turn = np.where(turn > lim.turn_max_deg, turn, 0.0)
+            climb_change = np.where(climb_change > lim.climb_max_deg, climb_change, 0.0)
+        F4 = s.turn_weight * turn.sum(axis=-1) + s.climb_weight * climb_change.sum(axis=-1)
+
+        b1, b2, b3, b4 = s.weights
+        finite_total = b1 * F1 + b2 * F2_finite + b3 * F3_finite + b4 * F4
+        feasible = ~(threat_hit | band_hit)
+        violation = intrusion.sum(axis=(-2, -1)) + band_out.sum(axis=-1)
+        excess = self.limit_excess(W, geo)
+        blocked = ~feasible | (s.limits_in_objective & (excess > 0))
+        penalised = finite_total + np.where(
+            blocked, PENALTY_OFFSET + PENALTY_PER_UNIT * (violation + (excess if s.limits_in_objective else 0.0)), 0.0
+        )
+        return CostBreakdown(
+            F1=F1,
+            F2=np.where(threat_hit, np.inf, F2_finite),
+            F3=np.where(band_hit, np.inf, F3_finite),
+            F4=F4,
+            total=np.where(feasible, finite_total, np.inf),
+            feasible=feasible,
+            violation=violation,
+            limit_excess=excess,
+            penalised=penalised,
+        )
+
+    def limit_excess(self, W: np.ndarray, geo) -> np.ndarray:
+        """How far each path exceeds the turn/climb limits (deg) and terrain clearance (m)."""
+        lim = self.limits
+        excess = np.maximum(geo.turn_deg - lim.turn_max_deg, 0.0).sum(axis=-1)
+        excess = excess + np.maximum(np.abs(geo.leg_climb_deg) - lim.climb_max_deg, 0.0).sum(axis=-1)
+        if self.settings.leg_terrain_check:
+            margin = leg_terrain_margin(W, geo.z_abs, self.terrain, self.settings.terrain_sampling)
+            excess = excess + np.maximum(lim.terrain_clearance_m - margin, 0.0).sum(axis=-1)
+        return excess
+
+    def penalised(self, W: np.ndarray) -> np.ndarray:
+        return self.evaluate(W).penalised

@@ -1,0 +1,46 @@
+"""Path files: JSON ``{"waypoints": [[x, y, h], ...]}``, start and goal included.
+
+x and y are in the scenario's planning frame, h is height above terrain. `plan` writes this
+format and `evaluate`/`check` read it, so a planned path can be re-scored or edited by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .fsutil import atomic_write_text
+
+
+def load_path(path: str | Path) -> np.ndarray:
+    """Waypoints as an (N, 3) array; any malformed content is an InputError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, None, "no such path file")
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(path, None, f"not valid JSON: {exc}") from None
+    if not isinstance(data, dict) or "waypoints" not in data:
+        raise InputError(path, "waypoints", "missing required key")
+    points = data["waypoints"]
+    if not isinstance(points, list) or len(points) < 2:
+        raise InputError(path, "waypoints", "must be a list of at least 2 [x, y, h] points (start and goal)")
+    for i, p in enumerate(points):
+        if (
+            not isinstance(p, list)
+            or len(p) != 3
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in p)
+        ):
+            raise InputError(path, f"waypoints[{i}]", f"must be [x, y, h] with three finite numbers, got {p!r}")
+    return np.array(points, dtype=float)
+
+
+def save_path(path: str | Path, W: np.ndarray, **extra) -> None:
+    """Write waypoints (and any extra JSON-able metadata) atomically."""
+    body = {"waypoints": [[round(float(v), 6) for v in p] for p in np.asarray(W)], **extra}
+    atomic_write_text(path, json.dumps(body, indent=1) + "\n")

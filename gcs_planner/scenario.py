@@ -1,0 +1,323 @@
+"""Scenario files: TOML -> a frozen, validated `Scenario`.
+
+Every problem in a file is reported as one `InputError` naming the file, the dotted field and
+the reason, before any planning starts. Unknown keys are errors too: a misspelt `radius_m`
+silently falling back to a default would be worse than a refusal. The format is documented
+in docs/scenario.md.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import InputError
+from .geo import GeoReference
+from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
+
+SMOOTHNESS_MODES = ("spso", "paper")
+
+
+@dataclass(frozen=True)
+class Threats:
+    """Vertical threat cylinders, infinitely tall; `z` is kept for display only."""
+
+    centers: np.ndarray  # (K, 2) x, y
+    z: np.ndarray  # (K,)
+    radii: np.ndarray  # (K,)
+
+    def __len__(self) -> int:
+        return int(self.radii.shape[0])
+
+
+@dataclass(frozen=True)
+class Limits:
+    h_min_m: float
+    h_max_m: float
+    turn_max_deg: float
+    climb_max_deg: float
+    terrain_clearance_m: float  # minimum height above terrain along every leg
+    drone_size_m: float  # D
+    danger_distance_m: float  # S
+
+    @property
+    def h_mid_m(self) -> float:
+        return 0.5 * (self.h_min_m + self.h_max_m)
+
+
+@dataclass(frozen=True)
+class CostSettings:
+    weights: tuple[float, float, float, float]  # b1..b4
+    turn_weight: float  # a1
+    climb_weight: float  # a2
+    smoothness: str  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
+    terrain_sampling: str  # "nearest" (SPSO) or "bilinear"
+    leg_terrain_check: bool  # penalise legs that dip below the terrain clearance
+    limits_in_objective: bool  # the optimiser treats over-limit turns/climbs as infeasible
+
+
+@dataclass(frozen=True)
+class OptimizerSettings:
+    algorithm: str
+    population: int
+    iterations: int
+    seed: int
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    source: Path
+    terrain: Terrain
+    georef: GeoReference | None
+    area: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max of the search
+    start: np.ndarray  # (3,) x, y, h (height above terrain)
+    goal: np.ndarray  # (3,)
+    n_waypoints: int  # interior waypoints
+    limits: Limits
+    threats: Threats
+    cost: CostSettings
+    optimizer: OptimizerSettings
+
+
+# ----- typed access with errors that name the field ---------------------------------------
+class _Table:
+    """A TOML table that remembers its dotted name and which keys were read."""
+
+    def __init__(self, file: Path, name: str, data: Any):
+        if not isinstance(data, dict):
+            raise InputError(file, name, f"must be a table, got {type(data).__name__}")
+        self.file, self.name, self.data, self.used = file, name, data, set()
+
+    def _field(self, key: str) -> str:
+        return f"{self.name}.{key}" if self.name else key
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default: Any = ...) -> Any:
+        self.used.add(key)
+        if key not in self.data:
+            if default is ...:
+                raise InputError(self.file, self._field(key), "missing required key")
+            return default
+        return self.data[key]
+
+    def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False) -> float:
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise InputError(self.file, self._field(key), f"must be a finite number, got {value!r}")
+        if positive and value <= 0:
+            raise InputError(self.file, self._field(key), f"must be positive, got {value}")
+        if non_negative and value < 0:
+            raise InputError(self.file, self._field(key), f"must not be negative, got {value}")
+        return float(value)
+
+    def integer(self, key: str, default: Any = ..., *, minimum: int | None = None) -> int:
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(self.file, self._field(key), f"must be an integer, got {value!r}")
+        if minimum is not None and value < minimum:
+            raise InputError(self.file, self._field(key), f"must be at least {minimum}, got {value}")
+        return value
+
+    def string(self, key: str, default: Any = ..., *, choices: tuple[str, ...] | None = None) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise InputError(self.file, self._field(key), f"must be a string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise InputError(self.file, self._field(key), f"unknown value {value!r}; expected one of {', '.join(choices)}")
+        return value
+
+    def boolean(self, key: str, default: Any = ...) -> bool:
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            raise InputError(self.file, self._field(key), f"must be true or false, got {value!r}")
+        return value
+
+    def vector(self, key: str, length: int, default: Any = ...) -> np.ndarray:
+        value = self.raw(key, default)
+        if (
+            not isinstance(value, list)
+            or len(value) != length
+            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value)
+        ):
+            raise InputError(self.file, self._field(key), f"must be a list of {length} finite numbers, got {value!r}")
+        return np.array(value, dtype=float)
+
+    def table(self, key: str, required: bool = True) -> "_Table":
+        value = self.raw(key, ... if required else {})
+        return _Table(self.file, self._field(key), value)
+
+    def done(self) -> None:
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            raise InputError(self.file, self._field(unknown[0]), "unknown key (check its spelling in docs/scenario.md)")
+
+
+# ----- loading ---------------------------------------------------------------------------
+def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenario:
+    """Read and validate a scenario; `dem` replaces the terrain file (the CLI's --dem)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, None, "no such scenario file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(path, None, f"not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(path, None, "not a UTF-8 text file") from None
+    root = _Table(path, "", data)
+    name = root.string("name", path.stem)
+    root.string("description", "")
+
+    terrain_t = root.table("terrain")
+    terrain = _load_terrain(path, terrain_t, dem)
+    sampling = terrain_t.string("sampling", "bilinear", choices=SAMPLINGS)
+    terrain_t.done()
+
+    georef = _load_georef(path, root, terrain)
+    area = _load_area(root, terrain)
+
+    limits_t = root.table("limits")
+    limits = Limits(
+        h_min_m=limits_t.number("h_min_m", non_negative=True),
+        h_max_m=limits_t.number("h_max_m", positive=True),
+        turn_max_deg=limits_t.number("turn_max_deg", 45.0, positive=True),
+        climb_max_deg=limits_t.number("climb_max_deg", 45.0, positive=True),
+        terrain_clearance_m=limits_t.number("terrain_clearance_m", 0.0, non_negative=True),
+        drone_size_m=limits_t.number("drone_size_m", 1.0, non_negative=True),
+        danger_distance_m=limits_t.number("danger_distance_m", 10.0, non_negative=True),
+    )
+    limits_t.done()
+    if limits.h_min_m >= limits.h_max_m:
+        raise InputError(path, "limits.h_max_m", f"must exceed h_min_m ({limits.h_min_m}), got {limits.h_max_m}")
+
+    threats = _load_threats(root)
+
+    route_t = root.table("route")
+    start = route_t.vector("start", 3)
+    goal = route_t.vector("goal", 3)
+    n_waypoints = route_t.integer("interior_waypoints", 10, minimum=1)
+    route_t.done()
+    for key, point in (("start", start), ("goal", goal)):
+        _check_endpoint(path, f"route.{key}", point, area, limits, threats)
+
+    cost_t = root.table("cost", required=False)
+    weights = cost_t.vector("weights", 4, [5.0, 1.0, 10.0, 1.0])
+    if (weights < 0).any():
+        raise InputError(path, "cost.weights", f"must not be negative, got {weights.tolist()}")
+    cost = CostSettings(
+        weights=tuple(float(w) for w in weights),  # type: ignore[arg-type]
+        turn_weight=cost_t.number("turn_weight", 1.0, non_negative=True),
+        climb_weight=cost_t.number("climb_weight", 1.0, non_negative=True),
+        smoothness=cost_t.string("smoothness", "spso", choices=SMOOTHNESS_MODES),
+        terrain_sampling=sampling,
+        leg_terrain_check=cost_t.boolean("leg_terrain_check", True),
+        limits_in_objective=cost_t.boolean("limits_in_objective", True),
+    )
+    cost_t.done()
+
+    opt_t = root.table("optimizer", required=False)
+    optimizer = OptimizerSettings(
+        algorithm=opt_t.string("algorithm", "rwoa"),
+        population=opt_t.integer("population", 500, minimum=2),
+        iterations=opt_t.integer("iterations", 200, minimum=1),
+        seed=opt_t.integer("seed", 1, minimum=0),
+        params=dict(opt_t.raw("params", {})),
+    )
+    opt_t.done()
+    root.done()
+    terrain.check_finite(area[:2], area[2:])
+    return Scenario(
+        name=name,
+        source=path,
+        terrain=terrain,
+        georef=georef,
+        area=area,
+        start=start,
+        goal=goal,
+        n_waypoints=n_waypoints,
+        limits=limits,
+        threats=threats,
+        cost=cost,
+        optimizer=optimizer,
+    )
+
+
+def _load_terrain(path: Path, t: _Table, dem: str | Path | None) -> Terrain:
+    file = path.parent / t.string("file")
+    fmt = t.string("format", "", choices=("", *FORMATS)) or None
+    if dem is not None:  # --dem: another file, recognised by its own suffix
+        file, fmt = Path(dem), None
+    frame = t.string("frame", "metric", choices=FRAMES)
+    cell = t.number("cell_size_m", positive=True) if t.has("cell_size_m") else None
+    nodata = t.number("nodata") if t.has("nodata") else None
+    crs = t.string("crs") if t.has("crs") else None
+    return load_terrain(file, frame=frame, fmt=fmt, cell_size_m=cell, nodata=nodata, crs=crs)
+
+
+def _load_georef(path: Path, root: _Table, terrain: Terrain) -> GeoReference | None:
+    if not root.has("geo"):
+        return GeoReference.from_terrain(terrain)
+    geo_t = root.table("geo")
+    lat = geo_t.number("origin_lat")
+    lon = geo_t.number("origin_lon")
+    geo_t.done()
+    if not -90 <= lat <= 90:
+        raise InputError(path, "geo.origin_lat", f"must be within [-90, 90], got {lat}")
+    if not -180 <= lon <= 180:
+        raise InputError(path, "geo.origin_lon", f"must be within [-180, 180], got {lon}")
+    return GeoReference.from_origin(lat, lon)
+
+
+def _load_area(root: _Table, terrain: Terrain) -> tuple[float, float, float, float]:
+    x_min, x_max, y_min, y_max = terrain.extent()
+    if not root.has("area"):
+        return x_min, x_max, y_min, y_max
+    t = root.table("area")
+    xs = t.vector("x", 2, [x_min, x_max])
+    ys = t.vector("y", 2, [y_min, y_max])
+    t.done()
+    for key, (lo, hi), (e_lo, e_hi) in (("x", xs, (x_min, x_max)), ("y", ys, (y_min, y_max))):
+        if not lo < hi:
+            raise InputError(root.file, f"area.{key}", f"must be [min, max] with min < max, got {[lo, hi]}")
+        if lo < e_lo or hi > e_hi:
+            raise InputError(root.file, f"area.{key}", f"{[lo, hi]} reaches outside the DEM's extent [{e_lo}, {e_hi}]")
+    return float(xs[0]), float(xs[1]), float(ys[0]), float(ys[1])
+
+
+def _load_threats(root: _Table) -> Threats:
+    items = root.raw("threats")
+    if not isinstance(items, list) or not items:
+        raise InputError(root.file, "threats", "at least one [[threats]] cylinder is required")
+    centers, radii = [], []
+    for i, item in enumerate(items):
+        t = _Table(root.file, f"threats[{i}]", item)
+        centers.append(t.vector("center", 3))
+        radii.append(t.number("radius_m", positive=True))
+        t.done()
+    c = np.array(centers)
+    return Threats(centers=c[:, :2].copy(), z=c[:, 2].copy(), radii=np.array(radii))
+
+
+def _check_endpoint(path: Path, name: str, point: np.ndarray, area, limits: Limits, threats: Threats) -> None:
+    x, y, h = point
+    if not (area[0] <= x <= area[1] and area[2] <= y <= area[3]):
+        raise InputError(path, name, f"({x}, {y}) is outside the DEM/flight area x {area[:2]}, y {area[2:]}")
+    if not limits.h_min_m <= h <= limits.h_max_m:
+        raise InputError(path, name, f"height {h} m is outside the altitude band [{limits.h_min_m}, {limits.h_max_m}]")
+    dist = np.hypot(*(threats.centers - point[:2]).T)
+    keep_out = threats.radii + limits.drone_size_m
+    inside = np.flatnonzero(dist <= keep_out)
+    if inside.size:
+        k = int(inside[0])
+        raise InputError(
+            path, name, f"is inside threat {k} (distance {dist[k]:.1f} <= radius + drone size {keep_out[k]:.1f})"
+        )
