@@ -11,6 +11,8 @@ import dataclasses
 from typing import Sequence
 
 from .base import Callback, Optimizer, Problem, Result, SeedLike, as_generator
+from .ga import GA
+from .hho import HHO
 from .rrt_init import box_rrt_population, resample_by_arc_length, rrt_star_paths
 from .rwoa import RWOA
 from .woa import WOA
@@ -27,6 +29,8 @@ ABLATION: dict[str, Optimizer] = {
 ALGORITHMS: dict[str, Optimizer] = {
     "rwoa": RWOA(),
     "woa": WOA(),
+    "hho": HHO(),
+    "ga": GA(),
     **ABLATION,
     "rwoa_falling": RWOA(inertia="falling"),
 }
