@@ -1,0 +1,300 @@
+"""The ground side of the MAVLink mission protocol, on pymavlink, in MAVLink 2.
+
+`MissionLink(url)` opens a connection, waits for the vehicle's HEARTBEAT to learn its system
+and component ids, then `upload`, `download`, `clear` and `set_current` mission, fence or rally
+lists. Every exchange retransmits after `item_timeout` and gives up after `retries`
+retransmissions, and every operation also has an overall deadline, so each failure is a
+`LinkError` with a sentence saying what was missing, never a hang. `compare_items` is the
+verification: what the vehicle returned against what was sent.
+
+Connection strings (pymavlink's, plus two serial spellings):
+  udpin:HOST:PORT     listen for the vehicle (SITL's default output 14550)
+  udpout:HOST:PORT    send to a vehicle listening on UDP
+  tcp:HOST:PORT       connect to a vehicle (ArduPilot SITL serves tcp:127.0.0.1:5760)
+  tcpin:HOST:PORT     wait for the vehicle to connect
+  /dev/ttyUSB0,57600  serial:/dev/ttyACM0:115200  /dev/ttyACM0 (115200 baud)
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import time
+from typing import Any, Callable, Sequence
+
+from ..errors import LinkError
+from ..mission import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
+                       int_frame, renumber)
+from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
+from .signing import enable_signing
+from .wire import mavlink, mavutil
+
+DEFAULT_ITEM_TIMEOUT_S = 1.5  # the mission protocol's suggested per-message timeout
+DEFAULT_RETRIES = 5
+GCS_SYSTEM_ID = 255
+GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
+_SERIAL = re.compile(r"^(?:serial:)?(?P<dev>/dev/[^,:]+|COM\d+)(?:[,:](?P<baud>\d+))?$")
+_NETWORK_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:")
+
+
+def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
+                    source_component: int = GCS_COMPONENT_ID) -> Any:
+    """A pymavlink connection for one of the documented connection strings."""
+    serial = _SERIAL.match(url)
+    if not serial and not url.startswith(_NETWORK_PREFIXES):
+        raise LinkError(f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, tcpin:HOST:PORT "
+                        "or a serial device like /dev/ttyUSB0,57600)")
+    try:
+        if serial:
+            conn = mavutil.mavlink_connection(serial["dev"], baud=int(serial["baud"] or 115200),
+                                              source_system=source_system, source_component=source_component)
+        else:
+            conn = mavutil.mavlink_connection(url, source_system=source_system,
+                                              source_component=source_component, retries=0)
+    except (OSError, ValueError) as exc:
+        raise LinkError(f"cannot open {url}: {exc}") from None
+    if isinstance(conn, mavutil.mavtcp):
+        # pymavlink prints "EOF on TCP socket" and spins on a closed peer: make it an error
+        def closed() -> None:
+            raise LinkError(f"{url}: the vehicle closed the connection")
+        conn.handle_eof = conn.handle_disconnect = closed
+    return conn
+
+
+def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *,
+                  skip_home: bool = True, alt_tol_m: float = 0.01, param_tol: float = 1e-4) -> list[str]:
+    """Differences between a sent list and the list read back, one sentence each.
+
+    Frames are compared modulo INT/non-INT (ArduPilot returns 3 for 6); seq 0 is skipped for
+    missions because the vehicle writes its real home there; lat/lon must match to the integer
+    (1e-7 deg), altitude to 1 cm, params to float32 precision (NaN equals NaN).
+    """
+    diffs = [] if len(sent) == len(got) else [f"vehicle holds {len(got)} items, {len(sent)} were sent"]
+    for a, b in zip(sent, got):
+        if skip_home and a.seq == 0 and a.mission_type == MISSION_TYPE_MISSION:
+            continue
+        where = f"item {a.seq}"
+        if a.command != b.command:
+            diffs.append(f"{where}: command {b.command}, sent {a.command}")
+        if int_frame(a.frame) != int_frame(b.frame):
+            diffs.append(f"{where}: frame {b.frame}, sent {a.frame}")
+        if a.frame in GLOBAL_FRAMES and (a.x, a.y) != (b.x, b.y):
+            diffs.append(f"{where}: position {b.x},{b.y}, sent {a.x},{a.y} (1e-7 deg)")
+        if abs(a.z - b.z) > alt_tol_m:
+            diffs.append(f"{where}: altitude {b.z:.3f} m, sent {a.z:.3f} m")
+        for k, (pa, pb) in enumerate(zip(a.params, b.params), start=1):
+            same = (math.isnan(pa) and math.isnan(pb)) or abs(pa - pb) <= param_tol * max(1.0, abs(pa))
+            if not same:
+                diffs.append(f"{where}: param{k} {pb:g}, sent {pa:g}")
+        if a.autocontinue != b.autocontinue:
+            diffs.append(f"{where}: autocontinue {b.autocontinue}, sent {a.autocontinue}")
+    return diffs
+
+
+class MissionLink:
+    """A connection to one vehicle, for mission-protocol operations. Use as a context manager."""
+
+    def __init__(self, url: str, *, signing_key: bytes | None = None, connect_timeout: float = 10.0,
+                 item_timeout: float = DEFAULT_ITEM_TIMEOUT_S, retries: int = DEFAULT_RETRIES) -> None:
+        self.url = url
+        self.item_timeout = item_timeout
+        self.retries = retries
+        self.bad_signatures = 0
+        self._conn = open_connection(url)
+        try:
+            if signing_key is not None:
+                enable_signing(self._conn.mav, signing_key)
+            self.target_system, self.target_component = self._wait_heartbeat(connect_timeout)
+        except BaseException:
+            self._conn.close()
+            raise
+
+    def __enter__(self) -> MissionLink:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self._conn.close()
+
+    @property
+    def _target(self) -> tuple[int, int]:
+        return (self.target_system, self.target_component)
+
+    # ------------------------------------------------------------------ receiving
+
+    def _recv(self, until: float) -> Any | None:
+        """The next message before `until` (monotonic), counting rejected signatures."""
+        while True:
+            msg = self._conn.recv_msg()
+            if msg is not None:
+                if msg.get_type() == "BAD_DATA":
+                    self.bad_signatures += "signature" in str(getattr(msg, "reason", ""))
+                    continue
+                return msg
+            remaining = until - time.monotonic()
+            if remaining <= 0:
+                return None
+            self._conn.select(min(remaining, 0.05))
+
+    def _from_target(self, msg: Any) -> bool:
+        return msg.get_srcSystem() == self.target_system and msg.get_srcComponent() == self.target_component
+
+    def _hint(self) -> str:
+        if self.bad_signatures:
+            return f"; {self.bad_signatures} packets had an invalid signature (wrong --signing-key?)"
+        return "; if the vehicle requires MAVLink signing, pass --signing-key"
+
+    def _wait_heartbeat(self, timeout: float) -> tuple[int, int]:
+        """Ids of the first vehicle HEARTBEAT (not a GCS, not a component without autopilot)."""
+        deadline = time.monotonic() + timeout
+        next_beat = 0.0
+        while (now := time.monotonic()) < deadline:
+            if now >= next_beat:  # lets udpout:/tcp: vehicles learn where we are
+                self._conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                next_beat = now + 1.0
+            msg = self._recv(min(deadline, next_beat))
+            if (msg is not None and msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS
+                    and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID):
+                return msg.get_srcSystem(), msg.get_srcComponent()
+        hint = self._hint() if self.bad_signatures else ""
+        raise LinkError(f"no HEARTBEAT from a vehicle on {self.url} within {timeout:g} s{hint}")
+
+    def _drain(self) -> None:
+        """Drop what is queued (late duplicates of an earlier exchange) before a new operation."""
+        while self._recv(time.monotonic()) is not None:
+            pass
+
+    def _deadline(self, timeout: float | None, count: int) -> float:
+        """Overall bound: the caller's, else room for every item to need a couple of retries."""
+        budget = timeout if timeout is not None else 10.0 + 3 * self.item_timeout * max(count, 1)
+        return time.monotonic() + budget
+
+    def _exchange(self, send: Callable[[], None], accept: Callable[[Any], Any], what: str, deadline: float) -> Any:
+        """Send, wait for a message `accept` takes; retransmit on timeout, up to `retries` times."""
+        for _ in range(self.retries + 1):
+            send()
+            until = min(time.monotonic() + self.item_timeout, deadline)
+            while (msg := self._recv(until)) is not None:
+                if self._from_target(msg) and (answer := accept(msg)) is not None:
+                    return answer
+            if time.monotonic() >= deadline:
+                raise LinkError(f"operation deadline passed while waiting for {what}{self._hint()}")
+        raise LinkError(f"no {what} after {self.retries} retries ({self.item_timeout:g} s each){self._hint()}")
+
+    # ------------------------------------------------------------------ operations
+
+    def upload(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
+               timeout: float | None = None, on_item: Callable[[int], None] | None = None) -> None:
+        """Write `items` (renumbered 0..n-1) as the vehicle's list of this type.
+
+        Answers MISSION_REQUEST_INT and legacy MISSION_REQUEST (ArduPilot) with
+        MISSION_ITEM_INT; done on MISSION_ACK accepted after the last item was sent.
+        """
+        items = renumber(items, mission_type)
+        name = MISSION_TYPE_NAMES[mission_type]
+        deadline = self._deadline(timeout, len(items))
+        self._drain()
+        state = {"sent": -1, "last_sent": len(items) == 0}
+
+        def send() -> None:
+            if state["sent"] < 0:
+                self._conn.mav.mission_count_send(*self._target, len(items), mission_type)
+            else:
+                send_item(self._conn.mav, self._target, items[state["sent"]])
+
+        def accept(msg: Any) -> Any:
+            kind = msg.get_type()
+            if getattr(msg, "mission_type", None) != mission_type:
+                return None
+            if kind in REQUEST_TYPES and max(state["sent"], 0) <= msg.seq < len(items):
+                return msg  # a lower seq is a stale duplicate: requests only move forward
+            if kind == "MISSION_ACK":
+                if msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                    raise LinkError(f"vehicle refused the {name} upload: {result_name(msg.type)}")
+                if state["last_sent"]:
+                    return msg
+            return None
+
+        while True:
+            waiting = "MISSION_ACK" if state["last_sent"] else f"request for {name} item {state['sent'] + 1}"
+            msg = self._exchange(send, accept, waiting, deadline)
+            if msg.get_type() == "MISSION_ACK":
+                return
+            state["sent"] = msg.seq
+            state["last_sent"] = state["last_sent"] or msg.seq == len(items) - 1
+            if on_item is not None:
+                on_item(msg.seq)
+
+    def download(self, mission_type: int = MISSION_TYPE_MISSION, *, timeout: float | None = None,
+                 on_item: Callable[[int, int], None] | None = None) -> list[MissionItem]:
+        """Read the vehicle's list of this type: REQUEST_LIST, COUNT, REQUEST_INT per item, ACK."""
+        name = MISSION_TYPE_NAMES[mission_type]
+        deadline = self._deadline(timeout, 0)
+        self._drain()
+        mav = self._conn.mav
+        count = self._exchange(
+            lambda: mav.mission_request_list_send(*self._target, mission_type),
+            lambda m: m.count if m.get_type() == "MISSION_COUNT" and m.mission_type == mission_type else None,
+            f"MISSION_COUNT for the {name} list", deadline)
+        deadline = max(deadline, self._deadline(timeout, count))
+        items = []
+        for seq in range(count):
+            msg = self._exchange(
+                lambda: mav.mission_request_int_send(*self._target, seq, mission_type),
+                lambda m: m if (m.get_type() in ITEM_TYPES and m.seq == seq and m.mission_type == mission_type) else None,
+                f"{name} item {seq} of {count}", deadline)
+            items.append(item_from_message(msg))
+            if on_item is not None:
+                on_item(seq, count)
+        mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        return items
+
+    def clear(self, mission_type: int = MISSION_TYPE_MISSION, *, timeout: float | None = None) -> None:
+        """MISSION_CLEAR_ALL for one type (or MAV_MISSION_TYPE_ALL), confirmed by MISSION_ACK."""
+        name = MISSION_TYPE_NAMES[mission_type]
+
+        def accept(msg: Any) -> Any:
+            if msg.get_type() != "MISSION_ACK" or msg.mission_type != mission_type:
+                return None
+            if msg.type != mavlink.MAV_MISSION_ACCEPTED:
+                raise LinkError(f"vehicle refused to clear the {name} list: {result_name(msg.type)}")
+            return msg
+
+        self._drain()
+        self._exchange(lambda: self._conn.mav.mission_clear_all_send(*self._target, mission_type),
+                       accept, f"MISSION_ACK for clearing the {name} list", self._deadline(timeout, 0))
+
+    def set_current(self, seq: int, *, timeout: float | None = None) -> None:
+        """Make `seq` the active mission item: MAV_CMD_DO_SET_MISSION_CURRENT, confirmed by
+        MISSION_CURRENT; vehicles without the command get the older MISSION_SET_CURRENT."""
+        mav = self._conn.mav
+        use_command = [True]
+
+        def send() -> None:
+            if use_command[0]:
+                mav.command_long_send(*self._target, mavlink.MAV_CMD_DO_SET_MISSION_CURRENT, 0,
+                                      seq, 0, 0, 0, 0, 0, 0)
+            else:
+                mav.mission_set_current_send(*self._target, seq)
+
+        def accept(msg: Any) -> Any:
+            kind = msg.get_type()
+            if kind == "MISSION_CURRENT" and msg.seq == seq:
+                return msg
+            if kind == "COMMAND_ACK" and msg.command == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
+                if msg.result == mavlink.MAV_RESULT_UNSUPPORTED:
+                    use_command[0] = False
+                elif msg.result != mavlink.MAV_RESULT_ACCEPTED:
+                    entry = mavlink.enums["MAV_RESULT"].get(msg.result)
+                    raise LinkError(f"vehicle refused item {seq} as current: {entry.name if entry else msg.result}")
+            return None
+
+        self._drain()
+        self._exchange(send, accept, f"MISSION_CURRENT {seq}", self._deadline(timeout, 0))
+
+    def verify(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
+               timeout: float | None = None) -> list[str]:
+        """Read the list back and compare with what was sent; [] means identical."""
+        return compare_items(renumber(items, mission_type), self.download(mission_type, timeout=timeout))

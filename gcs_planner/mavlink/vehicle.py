@@ -1,0 +1,401 @@
+"""The mocked vehicle: a real MAVLink 2 peer on a real socket, for tests, the bench and demos.
+
+It speaks the vehicle side of the mission protocol like a small ArduPilot quadrotor: HEARTBEAT,
+upload (it asks with MISSION_REQUEST_INT, or legacy MISSION_REQUEST like ArduPilot), download,
+clear and set-current, for mission, fence and rally lists. It accepts INT and non-INT frame
+numbers, and an upload replaces the stored list only once it completes, so an interrupted
+upload leaves the previous mission intact. Faults are injected per packet, from a seeded RNG:
+loss and duplication in each direction, delay, reordering, a NACK for one item, silence after
+item k. With a signing key it signs its output and ignores unsigned or wrongly signed input.
+
+    with MockVehicle("udpin:127.0.0.1:0") as vehicle:
+        with MissionLink(vehicle.url) as link: ...
+
+Listen strings: `udpin:HOST:PORT` (ground uses `vehicle.url` = udpout:...), `tcpin:HOST:PORT`
+(ground uses tcp:...), `udpout:HOST:PORT` (the vehicle sends to a GCS listening there, as SITL
+does to QGroundControl on 14550). Port 0 picks a free port.
+"""
+
+from __future__ import annotations
+
+import heapq
+import random
+import selectors
+import socket
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import LinkError
+from ..mission import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
+                       MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem)
+from .protocol import item_from_message, send_float_item, send_item
+from .signing import enable_signing
+from .wire import mavlink
+
+_ACCEPTED_FRAMES = GLOBAL_FRAMES | {FRAME_MISSION}
+_LIST_TYPES = (MISSION_TYPE_MISSION, MISSION_TYPE_FENCE, MISSION_TYPE_RALLY)
+_REREQUEST_GAP_S = 0.02
+
+
+@dataclass
+class Faults:
+    """What goes wrong on the link, per packet. "in" is ground to vehicle, "out" the reverse."""
+
+    loss_in: float = 0.0
+    loss_out: float = 0.0
+    dup_in: float = 0.0
+    dup_out: float = 0.0
+    delay_s: float = 0.0  # added to every outgoing packet
+    reorder: float = 0.0  # probability an outgoing packet is held back behind later ones
+    nack_seq: int | None = None  # refuse this upload item with `nack_result`
+    nack_result: int = mavlink.MAV_MISSION_DENIED
+    silent_after: int | None = None  # after receiving upload item k, send nothing more
+    seed: int = 0
+
+    @classmethod
+    def lossy(cls, loss: float, dup: float = 0.0, seed: int = 0) -> Faults:
+        """The same loss and duplication rate in both directions."""
+        return cls(loss_in=loss, loss_out=loss, dup_in=dup, dup_out=dup, seed=seed)
+
+
+class _Transport:
+    """One socket endpoint: receive datagrams/stream chunks, send to the current peer."""
+
+    def __init__(self, listen: str) -> None:
+        scheme, _, rest = listen.partition(":")
+        host, _, port = rest.rpartition(":")
+        if scheme not in ("udpin", "udpout", "tcpin") or not host or not port.isdigit():
+            raise LinkError(f"cannot listen on {listen!r} (use udpin:HOST:PORT, tcpin:HOST:PORT or udpout:HOST:PORT)")
+        self.scheme, self.peer, self.client = scheme, None, None
+        kind = socket.SOCK_STREAM if scheme == "tcpin" else socket.SOCK_DGRAM
+        self.sock = socket.socket(socket.AF_INET, kind)
+        try:
+            if scheme == "udpout":
+                self.peer = (host, int(port))
+                self.sock.bind((host, 0))
+            else:
+                self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                self.sock.bind((host, int(port)))
+                if scheme == "tcpin":
+                    self.sock.listen(1)
+        except OSError as exc:
+            self.sock.close()
+            raise LinkError(f"cannot listen on {listen}: {exc.strerror}") from None
+        self.sock.setblocking(False)
+        self.host, self.port = self.sock.getsockname()
+
+    @property
+    def url(self) -> str:
+        """The connection string the ground side uses to reach this endpoint."""
+        if self.scheme == "udpout":
+            return f"udpin:{self.peer[0]}:{self.peer[1]}"
+        return f"{'tcp' if self.scheme == 'tcpin' else 'udpout'}:{self.host}:{self.port}"
+
+    def sockets(self) -> list[socket.socket]:
+        return [s for s in (self.sock, self.client) if s is not None]
+
+    def receive(self, ready: socket.socket) -> tuple[bytes, bool]:
+        """Bytes from a ready socket, and whether a new peer appeared."""
+        if self.scheme == "tcpin" and ready is self.sock:
+            if self.client is not None:
+                self.client.close()
+            self.client, _ = self.sock.accept()
+            self.client.setblocking(False)
+            return b"", True
+        try:
+            if ready is self.client:
+                data = self.client.recv(65536)
+                if not data:
+                    self.client.close()
+                    self.client = None
+                return data, False
+            data, addr = self.sock.recvfrom(65536)
+        except (BlockingIOError, ConnectionError):
+            return b"", False
+        new_peer = addr != self.peer
+        self.peer = addr
+        return data, new_peer
+
+    def send(self, data: bytes) -> None:
+        try:
+            if self.scheme == "tcpin":
+                if self.client is not None:
+                    self.client.sendall(data)
+            elif self.peer is not None:
+                self.sock.sendto(data, self.peer)
+        except OSError:
+            pass  # a vanished peer is the ground side's problem to notice
+
+    def close(self) -> None:
+        for s in self.sockets():
+            s.close()
+
+
+class _Outbox:
+    """pymavlink writes packed packets here; faults decide whether, how often and when they leave."""
+
+    def __init__(self, vehicle: MockVehicle) -> None:
+        self.vehicle = vehicle
+        self.queue: list[tuple[float, int, bytes]] = []
+        self.counter = 0
+
+    def write(self, data: bytes) -> None:
+        v = self.vehicle
+        f, rng = v.faults, v.rng
+        if v.silent or rng.random() < f.loss_out:
+            return
+        copies = 2 if rng.random() < f.dup_out else 1
+        for _ in range(copies):
+            hold = 0.05 + f.delay_s if rng.random() < f.reorder else 0.0
+            self.counter += 1
+            heapq.heappush(self.queue, (time.monotonic() + f.delay_s + hold, self.counter, bytes(data)))
+
+    def flush(self, transport: _Transport) -> float | None:
+        """Send what is due; the time until the next packet is due, if any."""
+        while self.queue and self.queue[0][0] <= time.monotonic():
+            transport.send(heapq.heappop(self.queue)[2])
+        return self.queue[0][0] - time.monotonic() if self.queue else None
+
+
+@dataclass
+class _Upload:
+    """An upload in progress: nothing is stored until every item has arrived."""
+
+    mission_type: int
+    count: int
+    peer: tuple[int, int]
+    items: list[MissionItem] = field(default_factory=list)
+    last_activity: float = field(default_factory=time.monotonic)
+    retries: int = 0
+
+
+class MockVehicle:
+    """A MAVLink vehicle in a background thread; a context manager exposing `url`."""
+
+    def __init__(self, listen: str = "udpin:127.0.0.1:0", *, faults: Faults | None = None,
+                 signing_key: bytes | None = None, system_id: int = 1, component_id: int = 1,
+                 capacity: int = 700, request_int: bool = True, item_timeout: float = 1.5,
+                 retries: int = 5, heartbeat_s: float = 1.0, duration: float | None = None) -> None:
+        self.faults = faults or Faults()
+        self.rng = random.Random(self.faults.seed)
+        self.capacity, self.request_int = capacity, request_int
+        self.item_timeout, self.retries, self.heartbeat_s = item_timeout, retries, heartbeat_s
+        self.duration = duration
+        self.silent = False
+        self.rejected_signatures = 0
+        self.current_seq = 0
+        self._lists: dict[int, tuple[MissionItem, ...]] = {t: () for t in _LIST_TYPES}
+        self._last_ack: tuple[int, int] | None = None  # (type, count) of the last completed upload
+        self._upload: _Upload | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._transport = _Transport(listen)
+        self._outbox = _Outbox(self)
+        self.mav = mavlink.MAVLink(self._outbox, srcSystem=system_id, srcComponent=component_id)
+        self.mav.robust_parsing = True
+        if signing_key is not None:
+            enable_signing(self.mav, signing_key)
+        self._thread = threading.Thread(target=self._run, name="mock-vehicle", daemon=True)
+
+    # ------------------------------------------------------------------ life cycle
+
+    @property
+    def url(self) -> str:
+        return self._transport.url
+
+    @property
+    def port(self) -> int:
+        return self._transport.port
+
+    def start(self) -> MockVehicle:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=5)
+        self._transport.close()
+
+    def __enter__(self) -> MockVehicle:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def wait(self) -> None:
+        """Block until `duration` has passed or `stop()` was called (from another thread)."""
+        while self._thread.is_alive():
+            self._thread.join(timeout=0.2)
+
+    def mission(self, mission_type: int = MISSION_TYPE_MISSION) -> tuple[MissionItem, ...]:
+        """The stored list of this type, as the vehicle would fly it."""
+        with self._lock:
+            return self._lists[mission_type]
+
+    def load(self, items: tuple[MissionItem, ...], mission_type: int = MISSION_TYPE_MISSION) -> None:
+        """Preload a stored list (as if uploaded earlier)."""
+        with self._lock:
+            self._lists[mission_type] = tuple(items)
+
+    # ------------------------------------------------------------------ the loop
+
+    def _run(self) -> None:
+        end = None if self.duration is None else time.monotonic() + self.duration
+        next_beat = time.monotonic()
+        with selectors.DefaultSelector() as selector:
+            while not self._stop.is_set() and (end is None or time.monotonic() < end):
+                now = time.monotonic()
+                if now >= next_beat:
+                    self._heartbeat()
+                    next_beat = now + self.heartbeat_s
+                self._check_upload_timeout(now)
+                due = self._outbox.flush(self._transport)
+                wait = min(0.02, max(due, 0.0) if due is not None else 0.02)
+                for key in list(selector.get_map().values()):
+                    selector.unregister(key.fileobj)
+                for s in self._transport.sockets():
+                    selector.register(s, selectors.EVENT_READ)
+                for key, _ in selector.select(wait):
+                    data, new_peer = self._transport.receive(key.fileobj)
+                    if new_peer:
+                        self._heartbeat()
+                    for msg in self.mav.parse_buffer(data) or []:
+                        self._receive(msg)
+
+    def _heartbeat(self) -> None:
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 0, mavlink.MAV_STATE_STANDBY)
+
+    def _receive(self, msg: Any) -> None:
+        if msg.get_type() == "BAD_DATA":
+            self.rejected_signatures += "signature" in str(getattr(msg, "reason", ""))
+            return
+        if self.rng.random() < self.faults.loss_in:
+            return
+        if getattr(msg, "target_system", self.mav.srcSystem) not in (0, self.mav.srcSystem):
+            return
+        for _ in range(2 if self.rng.random() < self.faults.dup_in else 1):
+            handler = getattr(self, f"_on_{msg.get_type().lower()}", None)
+            if handler is not None:
+                handler(msg, (msg.get_srcSystem(), msg.get_srcComponent()))
+
+    # ------------------------------------------------------------------ upload (ground -> vehicle)
+
+    def _request(self, up: _Upload) -> None:
+        seq = len(up.items)
+        send = self.mav.mission_request_int_send if self.request_int else self.mav.mission_request_send
+        send(*up.peer, seq, up.mission_type)
+        up.last_activity = time.monotonic()
+
+    def _ack(self, peer: tuple[int, int], result: int, mission_type: int) -> None:
+        self.mav.mission_ack_send(*peer, result, mission_type)
+
+    def _on_mission_count(self, msg: Any, peer: tuple[int, int]) -> None:
+        if msg.mission_type not in _LIST_TYPES:
+            return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+        if msg.count > self.capacity:
+            return self._ack(peer, mavlink.MAV_MISSION_NO_SPACE, msg.mission_type)
+        up = self._upload
+        if up is not None and (up.mission_type, up.count) == (msg.mission_type, msg.count) and not up.items:
+            return self._request(up)  # a retransmitted COUNT
+        if msg.count == 0:
+            self._commit(_Upload(msg.mission_type, 0, peer))
+            return
+        self._upload = _Upload(msg.mission_type, msg.count, peer)
+        self._request(self._upload)
+
+    def _on_mission_item_int(self, msg: Any, peer: tuple[int, int]) -> None:
+        up = self._upload
+        if up is None or up.mission_type != msg.mission_type:
+            if self._last_ack == (msg.mission_type, msg.seq + 1):
+                self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)  # our ACK was lost
+            return
+        if msg.seq != len(up.items):
+            # the ground resent the previous item: our request was lost, ask again (but not for
+            # a network duplicate arriving right behind the original)
+            if msg.seq == len(up.items) - 1 and time.monotonic() - up.last_activity > _REREQUEST_GAP_S:
+                self._request(up)
+            return
+        if msg.frame not in _ACCEPTED_FRAMES:
+            self._upload = None
+            return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED_FRAME, msg.mission_type)
+        if msg.seq == self.faults.nack_seq:
+            self._upload = None
+            return self._ack(peer, self.faults.nack_result, msg.mission_type)
+        up.items.append(item_from_message(msg))
+        up.retries = 0
+        if self.faults.silent_after is not None and msg.seq >= self.faults.silent_after:
+            self.silent = True
+        if len(up.items) == up.count:
+            self._commit(up)
+        else:
+            self._request(up)
+
+    _on_mission_item = _on_mission_item_int
+
+    def _commit(self, up: _Upload) -> None:
+        with self._lock:
+            self._lists[up.mission_type] = tuple(up.items)
+            if up.mission_type == MISSION_TYPE_MISSION:
+                self.current_seq = 0
+        self._upload = None
+        self._last_ack = (up.mission_type, up.count)
+        self._ack(up.peer, mavlink.MAV_MISSION_ACCEPTED, up.mission_type)
+
+    def _check_upload_timeout(self, now: float) -> None:
+        up = self._upload
+        if up is None or now - up.last_activity < self.item_timeout:
+            return
+        if up.retries >= self.retries:
+            self._upload = None  # give up; the stored list was never touched
+            return self._ack(up.peer, mavlink.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
+        up.retries += 1
+        self._request(up)
+
+    # ------------------------------------------------------------------ download, clear, current
+
+    def _on_mission_request_list(self, msg: Any, peer: tuple[int, int]) -> None:
+        if msg.mission_type in _LIST_TYPES:
+            self.mav.mission_count_send(*peer, len(self.mission(msg.mission_type)), msg.mission_type)
+
+    def _on_mission_request_int(self, msg: Any, peer: tuple[int, int]) -> None:
+        items = self.mission(msg.mission_type) if msg.mission_type in _LIST_TYPES else ()
+        if msg.seq >= len(items):
+            return self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
+        send = send_item if msg.get_type() == "MISSION_REQUEST_INT" else send_float_item
+        send(self.mav, peer, items[msg.seq])
+
+    _on_mission_request = _on_mission_request_int
+
+    def _on_mission_clear_all(self, msg: Any, peer: tuple[int, int]) -> None:
+        types = _LIST_TYPES if msg.mission_type == MISSION_TYPE_ALL else (msg.mission_type,)
+        if not set(types) <= set(_LIST_TYPES):
+            return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+        with self._lock:
+            for t in types:
+                self._lists[t] = ()
+            self.current_seq = 0
+        self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)
+
+    def _set_current(self, seq: int) -> bool:
+        total = len(self.mission())
+        if 0 <= seq < total:
+            self.current_seq = seq
+        self.mav.mission_current_send(self.current_seq, total)
+        return self.current_seq == seq
+
+    def _on_mission_set_current(self, msg: Any, peer: tuple[int, int]) -> None:
+        self._set_current(msg.seq)
+
+    def _on_command_long(self, msg: Any, peer: tuple[int, int]) -> None:
+        if msg.command != mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
+            result = mavlink.MAV_RESULT_UNSUPPORTED
+        else:
+            ok = 0 <= int(msg.param1) < len(self.mission())
+            result = mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+        self.mav.command_ack_send(msg.command, result, 0, 0, *peer)
+        if result == mavlink.MAV_RESULT_ACCEPTED:
+            self._set_current(int(msg.param1))
