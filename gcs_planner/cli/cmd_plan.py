@@ -1,0 +1,93 @@
+"""`gcs-planner plan`: scenario -> checked path -> mission files, report and pictures, atomically."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..errors import CheckFailed, InputError
+from ..fsutil import atomic_directory
+from ..mission import write_geojson, write_plan, write_waypoints
+from ..mission_build import ALT_FRAMES, FINISHES, path_to_mission
+from ..pathfile import save_path
+from ..planning import PLAN_ALGORITHMS, PlanOutcome, plan_path
+from ..plots.scene import plot_3d, plot_top
+from ..progress import progress
+from ..report import plan_report_dict, plan_report_markdown
+from ..scenario import load_scenario
+from .cmd_evaluate import finite_or_none
+
+DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "default.toml"
+
+
+def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
+    text = "plan a path with R*WOA (or a baseline), check it and write mission files, report and pictures"
+    p = sub.add_parser("plan", help=text, description=text)
+    p.add_argument("scenario", nargs="?", help=f"scenario TOML (default: {DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[1])})")
+    p.add_argument("--algo", choices=PLAN_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
+    p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
+    p.add_argument("--pop", type=int, help="population size (default: the scenario's)")
+    p.add_argument("--iters", type=int, help="iterations (default: the scenario's)")
+    p.add_argument("--dem", help="replace the scenario's terrain file")
+    p.add_argument("--out", help="output folder (default: out/<scenario name>)")
+    p.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative",
+                   help="mission altitudes: AMSL, relative to home (default), or above terrain")
+    p.add_argument("--finish", choices=FINISHES, default="land", help="land at the goal (default) or return to launch")
+    p.add_argument("--force", action="store_true", help="write the mission even if the path breaks a hard limit")
+    p.add_argument("--json", action="store_true", help="print report.json to stdout")
+    p.set_defaults(func=run_plan)
+
+
+def run_plan(args: argparse.Namespace) -> int:
+    scenario_path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
+    scenario = load_scenario(scenario_path, dem=args.dem)
+    for name in ("pop", "iters"):
+        value = getattr(args, name)
+        if value is not None and value < (2 if name == "pop" else 1):
+            raise InputError(None, f"--{name}", f"must be at least {2 if name == 'pop' else 1}, got {value}")
+    iters = args.iters or scenario.optimizer.iterations
+    with progress(total=iters, desc=f"plan {scenario.name}") as bar:
+        outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
+                            callback=lambda t, best: bar.update(1) if t else None)
+    if outcome.violations and not args.force:
+        listing = "; ".join(v.message for v in outcome.violations)
+        raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
+                          f"(--force writes them anyway): {listing}")
+    out = Path(args.out) if args.out else Path("out") / scenario_path.stem
+    report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish)
+    if args.json:
+        print(json.dumps(report, indent=1))
+    else:
+        c = outcome.cost
+        state = "passes every hard limit" if not outcome.violations else f"BREAKS {len(outcome.violations)} hard limit(s) (--force)"
+        print(f"{scenario.name}: {outcome.algorithm} seed {outcome.seed}: total {float(c.total):.2f} "
+              f"(F1 {float(c.F1):.1f}, F2 {float(c.F2):.1f}, F3 {float(c.F3):.1f}, F4 {float(c.F4):.1f}); "
+              f"path {state}; {outcome.timings_s['total']:.2f} s", file=sys.stdout)
+        print(f"wrote {out}/ (mission.waypoints, mission.plan, mission.geojson, path.json, report.md, report.json, "
+              f"view3d.png, topview.png, convergence.png)")
+    return 1 if outcome.violations else 0
+
+
+def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: str) -> dict:
+    """Every output file into a staging folder, moved into `out` only once all are written."""
+    scenario = outcome.scenario
+    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
+    report = plan_report_dict(outcome, alt_frame=alt_frame, finish=finish)
+    with atomic_directory(out) as stage:
+        save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
+                  algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
+        write_waypoints(stage / "mission.waypoints", mission)
+        write_plan(stage / "mission.plan", mission)
+        write_geojson(stage / "mission.geojson", mission)
+        (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
+        (stage / "report.md").write_text(plan_report_markdown(report))
+        label = {outcome.algorithm: outcome.waypoints}
+        plot_3d(scenario, label, stage / "view3d.png")
+        plot_top(scenario, label, stage / "topview.png")
+        from ..plots.convergence import plot_single_history
+
+        plot_single_history(outcome.result.history, stage / "convergence.png",
+                            title=f"{scenario.name}: {outcome.algorithm} convergence (penalised cost)")
+    return report

@@ -1,0 +1,61 @@
+"""The planning pipeline: scenario -> optimised path -> checks, with timings for every stage.
+
+Pure computation: it writes nothing. `cli/cmd_plan.py` turns a `PlanOutcome` into files.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .checks import Violation, check_path
+from .cost import CostBreakdown
+from .errors import InputError
+from .optim import ALGORITHMS, Result, make_algorithm, optimize
+from .problem import PathProblem
+from .scenario import Scenario
+
+PLAN_ALGORITHMS = ("rwoa", "woa", "hho", "ga")
+
+
+@dataclass(frozen=True)
+class PlanOutcome:
+    scenario: Scenario
+    algorithm: str
+    settings: dict
+    seed: int
+    waypoints: np.ndarray  # (N, 3) x, y, h
+    cost: CostBreakdown  # of the best path (scalars)
+    violations: list[Violation]
+    result: Result
+    timings_s: dict[str, float]  # "rrt_init", "optimise", "check", "total"
+
+
+def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int | None = None,
+              iters: int | None = None, seed: int | None = None, callback=None) -> PlanOutcome:
+    """Optimise the scenario's path; arguments left as None come from the scenario's [optimizer]."""
+    opt = scenario.optimizer
+    name = algorithm or opt.algorithm
+    if name not in ALGORITHMS:
+        raise InputError(scenario.source, "optimizer.algorithm", f"unknown algorithm {name!r}; expected one of {', '.join(PLAN_ALGORITHMS)}")
+    try:
+        algo = make_algorithm(name, **opt.params) if opt.params and name == opt.algorithm else make_algorithm(name)
+    except TypeError as exc:
+        raise InputError(scenario.source, "optimizer.params", f"not a parameter of {name}: {exc}") from None
+    pop_size = pop_size or opt.population
+    iters = iters or opt.iterations
+    seed = opt.seed if seed is None else seed
+
+    t0 = time.perf_counter()
+    problem = PathProblem(scenario)
+    result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback)
+    t1 = time.perf_counter()
+    W = problem.encoding.decode(result.best_x)
+    cost = problem.breakdown(result.best_x)
+    violations = check_path(scenario, W)
+    t2 = time.perf_counter()
+    init = problem.rrt_time_s
+    timings = {"rrt_init": init, "optimise": t1 - t0 - init, "check": t2 - t1, "total": t2 - t0}
+    return PlanOutcome(scenario, algo.label, result.settings, seed, W, cost, violations, result, timings)

@@ -1,0 +1,95 @@
+"""Terrain, threat cylinders and paths: a 3-D view (paper Fig. 10) and a top view over contours (Fig. 11).
+
+Figures are drawn with matplotlib's Agg backend and saved as PNG; nothing here needs a display.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..fsutil import atomic_write_bytes  # noqa: E402
+from ..scenario import Scenario  # noqa: E402
+
+_MAX_GRID = 120  # terrain samples per axis in the 3-D view: enough shape, fast to render
+
+
+def _terrain_grid(scenario: Scenario, samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    x_min, x_max, y_min, y_max = scenario.area
+    xs = np.linspace(x_min, x_max, samples)
+    ys = np.linspace(y_min, y_max, samples)
+    X, Y = np.meshgrid(xs, ys)
+    return X, Y, scenario.terrain.height(X, Y, scenario.cost.terrain_sampling)
+
+
+def _abs_path(scenario: Scenario, W: np.ndarray) -> np.ndarray:
+    return W[:, 2] + scenario.terrain.height(W[:, 0], W[:, 1], scenario.cost.terrain_sampling)
+
+
+def _save(fig, path: str | Path) -> None:
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _y_axis_note(scenario: Scenario) -> str:
+    return "y (row, pixel frame)" if scenario.terrain.frame == "pixel" else "y north (m)"
+
+
+def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
+    """Terrain surface, threat cylinders from the ground to above the band, and each path in AMSL."""
+    X, Y, Z = _terrain_grid(scenario, _MAX_GRID)
+    fig = plt.figure(figsize=(9, 7))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot_surface(X, Y, Z, cmap="terrain", linewidth=0, antialiased=False, alpha=0.85, rcount=_MAX_GRID, ccount=_MAX_GRID)
+    top = float(np.nanmax(Z)) + scenario.limits.h_max_m
+    theta = np.linspace(0, 2 * np.pi, 48)
+    heights = np.array([float(np.nanmin(Z)), top])
+    for (cx, cy), r in zip(scenario.threats.centers, scenario.threats.radii):
+        T, H = np.meshgrid(theta, heights)
+        ax.plot_surface(cx + r * np.cos(T), cy + r * np.sin(T), H, color="red", alpha=0.25, linewidth=0)
+    for label, W in paths.items():
+        z = _abs_path(scenario, W)
+        ax.plot(W[:, 0], W[:, 1], z, marker="o", markersize=3, linewidth=2, label=label)
+    s, g = scenario.start, scenario.goal
+    ax.scatter(*s[:2], _abs_path(scenario, s[None])[0], color="k", marker="^", s=60, label="start")
+    ax.scatter(*g[:2], _abs_path(scenario, g[None])[0], color="k", marker="*", s=90, label="goal")
+    ax.set_xlabel("x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)")
+    ax.set_ylabel(_y_axis_note(scenario))
+    ax.set_zlabel("altitude AMSL (m)")
+    ax.set_title(title or f"{scenario.name}: 3-D view")
+    ax.legend(loc="upper left", fontsize=8)
+    _save(fig, out)
+
+
+def plot_top(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
+    """Top view: terrain contours, threat radius (solid) and danger band (dashed), each path."""
+    X, Y, Z = _terrain_grid(scenario, 300)
+    fig, ax = plt.subplots(figsize=(8, 7))
+    filled = ax.contourf(X, Y, Z, levels=20, cmap="terrain")
+    ax.contour(X, Y, Z, levels=20, colors="k", linewidths=0.3, alpha=0.5)
+    fig.colorbar(filled, ax=ax, label="terrain (m AMSL)")
+    lim = scenario.limits
+    for k, ((cx, cy), r) in enumerate(zip(scenario.threats.centers, scenario.threats.radii)):
+        ax.add_patch(plt.Circle((cx, cy), r, color="red", alpha=0.35))
+        ax.add_patch(plt.Circle((cx, cy), r + lim.drone_size_m + lim.danger_distance_m, fill=False, color="red", linestyle="--"))
+        ax.annotate(str(k), (cx, cy), ha="center", va="center", fontsize=8)
+    for label, W in paths.items():
+        ax.plot(W[:, 0], W[:, 1], marker="o", markersize=3, linewidth=2, label=label)
+    ax.plot(*scenario.start[:2], "k^", markersize=9, label="start")
+    ax.plot(*scenario.goal[:2], "k*", markersize=12, label="goal")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)")
+    ax.set_ylabel(_y_axis_note(scenario))
+    ax.set_title(title or f"{scenario.name}: top view")
+    ax.legend(loc="best", fontsize=8)
+    _save(fig, out)

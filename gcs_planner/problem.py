@@ -1,0 +1,100 @@
+"""A scenario as an optimisation problem: bounds, a batched objective, an RRT*-seeded population.
+
+This is the seam between the planning world (terrain, threats, limits) and the optimisers,
+which see only `lower`, `upper`, `evaluate` and `rrt_population` (see `optim.base`).
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .cost import CostBreakdown, CostModel
+from .encoding import LineOffsetEncoding
+from .optim import resample_by_arc_length, rrt_star_paths
+from .scenario import Scenario
+
+RRT_PATHS = 8  # distinct RRT* paths that seed a population
+RRT_ITERATIONS = 300  # RRT* iterations per path (extended only until an exact solution exists)
+RRT_JITTER = 0.03  # std of the perturbation around a seed path, as a fraction of each bound's span
+
+
+@dataclass
+class PathProblem:
+    scenario: Scenario
+    model: CostModel = field(init=False)
+    encoding: LineOffsetEncoding = field(init=False)
+    lower: np.ndarray = field(init=False)
+    upper: np.ndarray = field(init=False)
+    evaluations: int = field(init=False, default=0)
+    rrt_time_s: float = field(init=False, default=0.0)  # wall time spent seeding populations
+
+    def __post_init__(self) -> None:
+        self.model = CostModel.from_scenario(self.scenario)
+        self.encoding = LineOffsetEncoding.from_scenario(self.scenario)
+        self.lower = self.encoding.lower
+        self.upper = self.encoding.upper
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        """Penalised cost of decision vectors (..., d): finite, infeasible paths ordered by violation."""
+        X = np.asarray(X)
+        self.evaluations += int(np.prod(X.shape[:-1]))
+        return self.model.evaluate(self.encoding.decode(X)).penalised
+
+    def breakdown(self, X: np.ndarray) -> CostBreakdown:
+        return self.model.evaluate(self.encoding.decode(X))
+
+    # ----- RRT* seeding (paper §3.2.1, in the workspace) --------------------------------
+    def keep_out(self) -> np.ndarray:
+        """Radius RRT* keeps from each threat centre: D + R + S (no threat cost at all) where the
+        start and goal allow it, else D + R (the hard limit)."""
+        lim, threats = self.scenario.limits, self.scenario.threats
+        inner = threats.radii + lim.drone_size_m
+        wide = inner + lim.danger_distance_m
+        ends = np.stack([self.scenario.start[:2], self.scenario.goal[:2]])
+        dist = np.hypot(*(ends[:, None, :] - threats.centers[None]).transpose(2, 0, 1))
+        return wide if (dist > wide).all() else inner
+
+    def is_valid(self, points: np.ndarray) -> np.ndarray:
+        """Workspace validity for RRT*: inside the area and the band, outside every keep-out."""
+        p = np.asarray(points, dtype=float)
+        x_min, x_max, y_min, y_max = self.scenario.area
+        lim = self.scenario.limits
+        inside = (p[:, 0] >= x_min) & (p[:, 0] <= x_max) & (p[:, 1] >= y_min) & (p[:, 1] <= y_max)
+        inside &= (p[:, 2] >= lim.h_min_m) & (p[:, 2] <= lim.h_max_m)
+        d2 = ((p[:, None, :2] - self.scenario.threats.centers[None]) ** 2).sum(axis=-1)
+        return inside & (d2 > self.keep_out() ** 2).all(axis=1)
+
+    def rrt_paths(self, rng: np.random.Generator, n_paths: int = RRT_PATHS) -> list[np.ndarray]:
+        """Distinct RRT* start->goal paths, each resampled to the scenario's waypoint count."""
+        s = self.scenario
+        x_min, x_max, y_min, y_max = s.area
+        lower = np.array([x_min, y_min, s.limits.h_min_m])
+        upper = np.array([x_max, y_max, s.limits.h_max_m])
+        span = float(np.hypot(x_max - x_min, y_max - y_min))
+        raw = rrt_star_paths(
+            self.is_valid, lower, upper, s.start, s.goal, n_paths, rng,
+            time_per_path_s=2.0, resolution=span / 200.0, iterations=RRT_ITERATIONS,
+        )
+        return [resample_by_arc_length(p, s.n_waypoints) for p in raw]
+
+    def rrt_population(self, size: int, rng: np.random.Generator) -> np.ndarray:
+        """`size` decision vectors: the RRT* paths themselves, then jittered copies of them in turn.
+
+        A population of hundreds from a handful of trees keeps the RRT* part to a fraction of a
+        second; the jitter spreads the copies so the whales do not start stacked on each other.
+        Falls back to uniform sampling (with a warning) if RRT* finds no path at all.
+        """
+        started = time.perf_counter()
+        seeds = [self.encoding.encode(p) for p in self.rrt_paths(rng, min(size, RRT_PATHS))]
+        self.rrt_time_s += time.perf_counter() - started
+        if not seeds:
+            warnings.warn("RRT* found no start->goal path; initialising uniformly", stacklevel=2)
+            return self.lower + rng.random((size, self.lower.size)) * (self.upper - self.lower)
+        base = np.stack(seeds)[np.arange(size) % len(seeds)]
+        noise = rng.normal(size=base.shape) * (RRT_JITTER * (self.upper - self.lower))
+        noise[: len(seeds)] = 0.0
+        return np.clip(base + noise, self.lower, self.upper)

@@ -1,0 +1,72 @@
+"""The plan report: one dict (report.json) and its Markdown rendering (report.md)."""
+
+from __future__ import annotations
+
+import math
+import platform
+
+import numpy as np
+
+from . import __version__
+from .planning import PlanOutcome
+
+
+def _num(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> dict:
+    s = outcome.scenario
+    c = outcome.cost
+    return {
+        "scenario": {"name": s.name, "file": str(s.source), "terrain": s.terrain.source, "frame": s.terrain.frame,
+                     "sampling": s.cost.terrain_sampling, "smoothness": s.cost.smoothness,
+                     "georeference": s.georef.description if s.georef else None},
+        "algorithm": outcome.algorithm,
+        "settings": {k: v for k, v in outcome.settings.items() if isinstance(v, (int, float, str, bool, type(None)))},
+        "seed": outcome.seed,
+        "cost": {"F1": _num(c.F1), "F2": _num(c.F2), "F3": _num(c.F3), "F4": _num(c.F4), "total": _num(c.total),
+                 "feasible": bool(c.feasible), "weights": list(s.cost.weights)},
+        "checks": {"passed": not outcome.violations, "violations": [v.to_dict() for v in outcome.violations]},
+        "evaluations": outcome.result.evaluations,
+        "timings_s": {k: round(v, 4) for k, v in outcome.timings_s.items()},
+        "waypoints": np.round(outcome.waypoints, 3).tolist(),
+        "mission": {"alt_frame": alt_frame, "finish": finish},
+        "software": {"gcs_planner": __version__, "python": platform.python_version(), "numpy": np.__version__},
+    }
+
+
+def plan_report_markdown(r: dict) -> str:
+    c = r["cost"]
+    fmt = lambda v: "inf" if v is None else f"{v:.3f}"  # noqa: E731
+    lines = [
+        f"# Plan report: {r['scenario']['name']}",
+        "",
+        f"- scenario: `{r['scenario']['file']}`, terrain `{r['scenario']['terrain']}` ({r['scenario']['frame']} frame, "
+        f"{r['scenario']['sampling']} sampling, {r['scenario']['smoothness']} smoothness)",
+        f"- algorithm: **{r['algorithm']}**, seed {r['seed']}, population {r['settings'].get('pop_size')}, "
+        f"iterations {r['settings'].get('iters')}, {r['evaluations']} evaluations",
+        f"- wall time: {r['timings_s']['total']:.2f} s (RRT* init {r['timings_s']['rrt_init']:.2f} s, "
+        f"optimisation {r['timings_s']['optimise']:.2f} s, checks {r['timings_s']['check']:.3f} s)",
+        f"- mission: altitudes {r['mission']['alt_frame']}, finish {r['mission']['finish']}; "
+        f"georeference: {r['scenario']['georeference']}",
+        "",
+        "## Cost (paper §2)",
+        "",
+        "| F1 length | F2 threat | F3 altitude | F4 smoothness | total | feasible |",
+        "|---|---|---|---|---|---|",
+        f"| {fmt(c['F1'])} | {fmt(c['F2'])} | {fmt(c['F3'])} | {fmt(c['F4'])} | {fmt(c['total'])} | {'yes' if c['feasible'] else 'no'} |",
+        "",
+        f"Weights b1..b4 = {c['weights']}.",
+        "",
+        "## Hard limits",
+        "",
+    ]
+    if r["checks"]["passed"]:
+        lines.append("All pass: turn and climb angles, altitude band, threat and terrain clearance.")
+    else:
+        lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in r["checks"]["violations"]]
+    lines += ["", "## Waypoints (x, y, h above terrain)", "", "| # | x | y | h |", "|---|---|---|---|"]
+    lines += [f"| {i} | {x:.2f} | {y:.2f} | {h:.2f} |" for i, (x, y, h) in enumerate(r["waypoints"])]
+    lines += ["", "![3-D view](view3d.png)", "", "![Top view](topview.png)", "", "![Convergence](convergence.png)", ""]
+    return "\n".join(lines)
