@@ -100,6 +100,7 @@ class MissionLink:
         self.item_timeout = item_timeout
         self.retries = retries
         self.bad_signatures = 0
+        self._answers = 0  # replies accepted in the current operation; 0 suggests signing trouble
         self._conn = open_connection(url)
         try:
             if signing_key is not None:
@@ -144,7 +145,9 @@ class MissionLink:
     def _hint(self) -> str:
         if self.bad_signatures:
             return f"; {self.bad_signatures} packets had an invalid signature (wrong --signing-key?)"
-        return "; if the vehicle requires MAVLink signing, pass --signing-key"
+        if self._answers == 0:
+            return "; the vehicle answered nothing (if it requires MAVLink signing, pass --signing-key)"
+        return ""
 
     def _wait_heartbeat(self, timeout: float) -> tuple[int, int]:
         """Ids of the first vehicle HEARTBEAT (not a GCS, not a component without autopilot)."""
@@ -162,7 +165,8 @@ class MissionLink:
         raise LinkError(f"no HEARTBEAT from a vehicle on {self.url} within {timeout:g} s{hint}")
 
     def _drain(self) -> None:
-        """Drop what is queued (late duplicates of an earlier exchange) before a new operation."""
+        """Start an operation: drop what is queued (late duplicates of an earlier exchange)."""
+        self._answers = 0
         while self._recv(time.monotonic()) is not None:
             pass
 
@@ -178,6 +182,7 @@ class MissionLink:
             until = min(time.monotonic() + self.item_timeout, deadline)
             while (msg := self._recv(until)) is not None:
                 if self._from_target(msg) and (answer := accept(msg)) is not None:
+                    self._answers += 1
                     return answer
             if time.monotonic() >= deadline:
                 raise LinkError(f"operation deadline passed while waiting for {what}{self._hint()}")

@@ -1,0 +1,225 @@
+"""Verbs that talk MAVLink: upload, download, clear, mock-vehicle, and `bench link`.
+
+Thin wiring of `gcs_planner.mavlink`: file errors exit 2, link and vehicle failures exit 3,
+both as one line (see `gcs_planner.cli.main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from typing import Any
+
+from .. import mission as m
+from ..errors import InputError, LinkError
+from ..progress import progress
+
+_TYPES = {"mission": m.MISSION_TYPE_MISSION, "fence": m.MISSION_TYPE_FENCE,
+          "rally": m.MISSION_TYPE_RALLY, "all": m.MISSION_TYPE_ALL}
+
+
+def register(subparsers: Any, bench_subparsers: Any) -> None:
+    p = subparsers.add_parser("upload", help="upload a mission (and fence) to a vehicle over MAVLink")
+    p.add_argument("mission", metavar="MISSION", help=".waypoints, .plan, or a plan output folder")
+    p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
+    p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
+    _link_options(p)
+    p.set_defaults(func=cmd_upload)
+
+    p = subparsers.add_parser("download", help="download the vehicle's mission to a file")
+    p.add_argument("--out", required=True, metavar="FILE", help=".waypoints (mission only), .plan or .geojson (with fence, rally)")
+    _link_options(p)
+    p.set_defaults(func=cmd_download)
+
+    p = subparsers.add_parser("clear", help="clear the vehicle's mission, fence, rally points or all")
+    p.add_argument("--type", choices=list(_TYPES), default="mission")
+    _link_options(p)
+    p.set_defaults(func=cmd_clear)
+
+    p = subparsers.add_parser("mock-vehicle", help="run the mocked MAVLink vehicle (for QGC, MAVProxy, tests)")
+    p.add_argument("--listen", default="udpin:127.0.0.1:14551", metavar="URL",
+                   help="udpin:HOST:PORT, tcpin:HOST:PORT, or udpout:HOST:PORT to reach a listening GCS")
+    _fault_options(p)
+    p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--json", action="store_true", help="print the URL as JSON")
+    p.set_defaults(func=cmd_mock_vehicle)
+
+    p = bench_subparsers.add_parser("link", help="upload reliability against the mocked vehicle under packet loss")
+    p.add_argument("--runs", type=int, default=10, help="uploads per loss rate (default 10)")
+    p.add_argument("--items", type=int, default=100, help="mission size (default 100)")
+    p.add_argument("--loss", type=float, nargs="+", default=[0.0, 0.1, 0.3], help="loss rates, each direction")
+    p.add_argument("--dup", type=float, default=0.05, help="duplication rate, each direction (default 0.05)")
+    p.add_argument("--item-timeout", type=float, default=0.05, help="retransmit after S on loopback (default 0.05)")
+    p.add_argument("--retries", type=int, default=10, help="retransmissions before giving up (default 10)")
+    p.add_argument("--tcp", action="store_true", help="over TCP instead of UDP")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_bench_link)
+
+
+def _link_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--connect", required=True, metavar="URL",
+                   help="udpin:/udpout:/tcp:/tcpin:HOST:PORT, or /dev/ttyUSB0,57600 (see docs/mavlink.md)")
+    p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file (32 raw bytes or 64 hex)")
+    p.add_argument("--timeout", type=float, metavar="S", help="deadline for the first HEARTBEAT and for each operation (default 10 s / scales with size)")
+    p.add_argument("--item-timeout", type=float, default=1.5, metavar="S", help="retransmit after S (default 1.5)")
+    p.add_argument("--retries", type=int, default=5, help="retransmissions before giving up (default 5)")
+    p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
+
+
+def _fault_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--loss", type=float, default=0.0, help="packet loss rate, each direction")
+    p.add_argument("--dup", type=float, default=0.0, help="packet duplication rate, each direction")
+    p.add_argument("--delay", type=float, default=0.0, metavar="S", help="delay of every outgoing packet")
+    p.add_argument("--seed", type=int, default=0, help="seed of the fault RNG")
+
+
+def _open(args: argparse.Namespace) -> Any:
+    from ..mavlink.link import MissionLink
+    from ..mavlink.signing import load_signing_key
+
+    key = load_signing_key(args.signing_key) if args.signing_key else None
+    return MissionLink(args.connect, signing_key=key, item_timeout=args.item_timeout, retries=args.retries,
+                       connect_timeout=args.timeout if args.timeout is not None else 10.0)
+
+
+def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
+    print(json.dumps(data) if args.json else text)
+
+
+def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionItem, ...]:
+    """The scenario's threat cylinders if --fence was given, else the file's own fence."""
+    if not args.fence:
+        return mission.fence
+    try:
+        from ..mission_build import fence_items_from_scenario
+        from ..scenario import load_scenario
+    except ImportError as exc:
+        raise InputError(args.fence, None, f"--fence needs the scenario and mission_build modules ({exc})") from None
+    return tuple(fence_items_from_scenario(load_scenario(args.fence)))
+
+
+def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
+                          timeout: float | None) -> None:
+    with progress(total=len(items), desc=f"upload {m.MISSION_TYPE_NAMES[mission_type]}") as bar:
+        link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
+
+
+def cmd_upload(args: argparse.Namespace) -> int:
+    mission = m.read_mission(args.mission)
+    lists = {m.MISSION_TYPE_MISSION: mission.items, m.MISSION_TYPE_FENCE: _fence_of(args, mission),
+             m.MISSION_TYPE_RALLY: mission.rally}
+    lists = {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
+    with _open(args) as link:
+        for mission_type, items in lists.items():
+            _upload_with_progress(link, items, mission_type, args.timeout)
+        differences = {}
+        if args.verify:
+            for mission_type, items in lists.items():
+                diffs = link.verify(items, mission_type, timeout=args.timeout)
+                if diffs:
+                    differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs
+        target = (link.target_system, link.target_component)
+    counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
+    if differences:
+        first_type, diffs = next(iter(differences.items()))
+        total = sum(len(d) for d in differences.values())
+        raise LinkError(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
+    summary = ", ".join(f"{n} {name} items" for name, n in counts.items())
+    _report(args, f"uploaded {summary} to system {target[0]} component {target[1]}" + (" (verified)" if args.verify else ""),
+            {"uploaded": counts, "target_system": target[0], "target_component": target[1], "verified": args.verify})
+    return 0
+
+
+def cmd_download(args: argparse.Namespace) -> int:
+    suffix = args.out.rsplit(".", 1)[-1].lower()
+    if f".{suffix}" not in (".waypoints", ".plan", ".geojson"):
+        raise InputError(args.out, None, "unknown mission format (use .waypoints, .plan or .geojson)")
+    wanted = [m.MISSION_TYPE_MISSION] if suffix == "waypoints" else [m.MISSION_TYPE_MISSION, m.MISSION_TYPE_FENCE, m.MISSION_TYPE_RALLY]
+    with _open(args) as link:
+        lists = {}
+        for mission_type in wanted:
+            with progress(desc=f"download {m.MISSION_TYPE_NAMES[mission_type]}") as bar:
+                def step(seq: int, count: int, bar: Any = bar) -> None:
+                    bar.total = count
+                    bar.update(1)
+                lists[mission_type] = tuple(link.download(mission_type, timeout=args.timeout, on_item=step))
+    mission = m.Mission(lists[m.MISSION_TYPE_MISSION], lists.get(m.MISSION_TYPE_FENCE, ()), lists.get(m.MISSION_TYPE_RALLY, ()))
+    m.write_mission(args.out, mission)
+    counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
+    _report(args, f"wrote {args.out}: " + ", ".join(f"{n} {name} items" for name, n in counts.items()),
+            {"out": args.out, "downloaded": counts})
+    return 0
+
+
+def cmd_clear(args: argparse.Namespace) -> int:
+    with _open(args) as link:
+        link.clear(_TYPES[args.type], timeout=args.timeout)
+    _report(args, f"cleared {args.type}", {"cleared": args.type})
+    return 0
+
+
+def cmd_mock_vehicle(args: argparse.Namespace) -> int:
+    from ..mavlink.signing import load_signing_key
+    from ..mavlink.vehicle import Faults, MockVehicle
+
+    key = load_signing_key(args.signing_key) if args.signing_key else None
+    faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
+                    delay_s=args.delay, seed=args.seed)
+    with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration) as vehicle:
+        _report(args, f"mock vehicle listening; connect with --connect {vehicle.url}", {"url": vehicle.url})
+        print(end="", flush=True)
+        vehicle.wait()
+    return 0
+
+
+def _bench_mission(n: int) -> tuple[m.MissionItem, ...]:
+    items = [m.home_item(47.3977419, 8.5455938, 488.0)]
+    items += [m.MissionItem.at(i, m.CMD_NAV_WAYPOINT, 47.3977419 + 1.3e-5 * i, 8.5455938 + 7.1e-6 * i, 30.0 + i % 17)
+              for i in range(1, n)]
+    return tuple(items)
+
+
+def cmd_bench_link(args: argparse.Namespace) -> int:
+    from ..mavlink.link import MissionLink, compare_items
+    from ..mavlink.vehicle import Faults, MockVehicle
+
+    items = _bench_mission(args.items)
+    rows = []
+    for loss in args.loss:
+        times, failures, mismatches = [], [], 0
+        for run in progress(range(args.runs), desc=f"loss {loss:.0%}"):
+            faults = Faults.lossy(loss, args.dup, seed=run)
+            with MockVehicle("tcpin:127.0.0.1:0" if args.tcp else "udpin:127.0.0.1:0", faults=faults) as vehicle:
+                start = time.monotonic()
+                try:
+                    with MissionLink(vehicle.url, item_timeout=args.item_timeout, retries=args.retries) as link:
+                        link.upload(items)
+                        elapsed = time.monotonic() - start
+                        diffs = link.verify(items)
+                except LinkError as exc:
+                    failures.append(str(exc))
+                    continue
+                times.append(elapsed)
+                # the read-back over the lossy link, and what the vehicle really stores, home included
+                mismatches += bool(diffs or compare_items(items, vehicle.mission(), skip_home=False))
+        rows.append({"loss": loss, "dup": args.dup, "runs": args.runs, "ok": len(times),
+                     "success_rate": len(times) / args.runs if args.runs else 0.0,
+                     "median_s": statistics.median(times) if times else None,
+                     "worst_s": max(times) if times else None, "mismatches": mismatches,
+                     "first_failure": failures[0] if failures else None})
+    if args.json:
+        print(json.dumps({"items": args.items, "item_timeout_s": args.item_timeout, "results": rows}))
+    else:
+        print(f"{args.items}-item uploads (timed) + read-back, dup {args.dup:.0%}, retransmit after {args.item_timeout:g} s, "
+              f"{args.retries} retries, {'TCP' if args.tcp else 'UDP'} loopback")
+        print(f"{'loss':>6} {'success':>9} {'median s':>9} {'worst s':>8} {'mismatches':>10}")
+        for r in rows:
+            med = f"{r['median_s']:.2f}" if r["median_s"] is not None else "-"
+            worst = f"{r['worst_s']:.2f}" if r["worst_s"] is not None else "-"
+            print(f"{r['loss']:>6.0%} {r['ok']:>4}/{r['runs']:<4} {med:>9} {worst:>8} {r['mismatches']:>10}")
+            if r["first_failure"]:
+                print(f"       first failure: {r['first_failure']}")
+    return 0 if all(r["mismatches"] == 0 for r in rows) else 3

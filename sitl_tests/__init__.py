@@ -1,0 +1,1 @@
+"""Integration tests over real loopback sockets: the mocked vehicle, MAVSDK, real SITL."""

@@ -1,0 +1,93 @@
+"""Uploads under loss, duplication, delay, reordering, NACKs and silence: identical or a clean
+LinkError within the deadline, and never a half-replaced mission on the vehicle."""
+
+from __future__ import annotations
+
+import pytest
+
+from gcs_planner import mission as m
+from gcs_planner.errors import LinkError
+from gcs_planner.mavlink.link import MissionLink, compare_items
+from gcs_planner.mavlink.vehicle import Faults, MockVehicle
+from gcs_planner.mavlink.wire import mavlink
+
+from .helpers import FAST, TRANSPORTS, plan_mission
+
+pytestmark = pytest.mark.timeout(90)
+
+PREVIOUS = plan_mission(3, start=(46.0, 7.0))
+
+
+def upload_or_fail_cleanly(vehicle: MockVehicle, items, deadline_s: float) -> str | None:
+    """Upload and read back; on LinkError the vehicle must still hold PREVIOUS or all of `items`."""
+    try:
+        with MissionLink(vehicle.url, **FAST) as link:
+            link.upload(items, timeout=deadline_s)
+            assert link.verify(items, timeout=deadline_s) == []
+    except LinkError as exc:
+        assert vehicle.mission() in (PREVIOUS, items), "a failed upload left a partial mission"
+        return str(exc)
+    assert compare_items(items, vehicle.mission(), skip_home=False) == []
+    return None
+
+
+@pytest.mark.parametrize("listen", TRANSPORTS)
+@pytest.mark.parametrize("loss, seed", [(0.1, 1), (0.1, 2), (0.3, 3), (0.3, 4)])
+def test_lossy_duplicating_link_ends_identical_or_fails_cleanly(listen, loss, seed):
+    items = plan_mission(20)
+    with MockVehicle(listen, faults=Faults.lossy(loss, dup=0.1, seed=seed)) as vehicle:
+        vehicle.load(PREVIOUS)
+        failure = upload_or_fail_cleanly(vehicle, items, deadline_s=20)
+    if failure is not None:
+        assert failure.startswith(("no ", "operation deadline passed")), failure
+
+
+def test_delay_and_reordering_still_identical():
+    items = plan_mission(15)
+    faults = Faults(delay_s=0.01, reorder=0.3, dup_out=0.2, dup_in=0.2, seed=5)
+    with MockVehicle(faults=faults) as vehicle:
+        assert upload_or_fail_cleanly(vehicle, items, deadline_s=20) is None
+
+
+@pytest.mark.parametrize("listen", TRANSPORTS)
+def test_interrupted_upload_leaves_previous_mission_intact(listen):
+    items = plan_mission(10)
+    with MockVehicle(listen, faults=Faults(silent_after=5)) as vehicle:
+        vehicle.load(PREVIOUS)
+        with MissionLink(vehicle.url, **FAST) as link:
+            with pytest.raises(LinkError, match=r"no request for mission item 6 after 10 retries"):
+                link.upload(items, timeout=10)
+            # the link comes back: the vehicle must still fly the previous mission
+            vehicle.silent = False
+            vehicle.faults = Faults()
+            assert link.download() == list(PREVIOUS)
+
+
+def test_nack_is_named():
+    with MockVehicle(faults=Faults(nack_seq=4, nack_result=mavlink.MAV_MISSION_DENIED)) as vehicle:
+        vehicle.load(PREVIOUS)
+        with MissionLink(vehicle.url, **FAST) as link, pytest.raises(LinkError) as err:
+            link.upload(plan_mission(6))
+        assert str(err.value).startswith("vehicle refused the mission upload: MAV_MISSION_DENIED")
+        assert vehicle.mission() == PREVIOUS
+
+
+def test_no_space_is_named():
+    with MockVehicle(capacity=5) as vehicle, MissionLink(vehicle.url, **FAST) as link:
+        with pytest.raises(LinkError, match="refused the fence upload: MAV_MISSION_NO_SPACE"):
+            link.upload(plan_mission(6), m.MISSION_TYPE_FENCE)
+
+
+def test_unsupported_frame_is_named():
+    bad = (m.MissionItem(0, 21, m.CMD_NAV_WAYPOINT),)  # MAV_FRAME_LOCAL_FRD: not a mission frame here
+    with MockVehicle() as vehicle, MissionLink(vehicle.url, **FAST) as link:
+        with pytest.raises(LinkError, match="MAV_MISSION_UNSUPPORTED_FRAME"):
+            link.upload(bad)
+
+
+def test_operation_deadline_bounds_a_slow_vehicle():
+    """A vehicle that answers, but slower than the deadline allows, ends in a LinkError."""
+    with MockVehicle(faults=Faults(delay_s=0.03)) as vehicle:
+        with MissionLink(vehicle.url, item_timeout=0.2, retries=3) as link:
+            with pytest.raises(LinkError, match="operation deadline passed while waiting for request for mission item"):
+                link.upload(plan_mission(40), timeout=0.3)
