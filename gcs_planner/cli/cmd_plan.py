@@ -13,6 +13,7 @@ from ..mission import write_geojson, write_plan, write_waypoints
 from ..mission_build import ALT_FRAMES, FINISHES, path_to_mission
 from ..pathfile import save_path
 from ..planning import PLAN_ALGORITHMS, PlanOutcome, plan_path
+from ..plots.convergence import plot_convergence
 from ..plots.scene import plot_3d, plot_top
 from ..progress import progress
 from ..report import plan_report_dict, plan_report_markdown
@@ -86,8 +87,6 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         label = {outcome.algorithm: outcome.waypoints}
         plot_3d(scenario, label, stage / "view3d.png")
         plot_top(scenario, label, stage / "topview.png")
-        from ..plots.convergence import plot_single_history
-
-        plot_single_history(outcome.result.history, stage / "convergence.png",
-                            title=f"{scenario.name}: {outcome.algorithm} convergence (penalised cost)")
+        plot_convergence({outcome.algorithm: outcome.result.history}, stage / "convergence.png",
+                         title=f"{scenario.name}: convergence", ylabel="best cost (penalised while infeasible)")
     return report
