@@ -1,0 +1,84 @@
+"""`gcs-planner bench maps`: the paper's Table 5 on its four DEM maps, with our numbers beside its."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from ..errors import InputError
+from ..experiments import DISPLAY, make_jobs, mean_convergence, run_campaign, runs_csv
+from ..fsutil import atomic_directory
+from ..maps_campaign import best_paths, map_specs, rows_csv, rows_markdown, score_runs, table5_rows
+from ..planning import PLAN_ALGORITHMS
+from ..plots.convergence import plot_convergence
+from ..plots.scene import plot_3d, plot_top
+
+
+def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
+    text = "DEM-map campaign (paper Table 5): B/W/M/Std of the paper cost, feasible rates, times, Wilcoxon p, curves"
+    p = bench_sub.add_parser("maps", help=text, description=text)
+    p.add_argument("--runs", type=int, default=30, help="independent runs per map and algorithm (paper: 30)")
+    p.add_argument("--pop", type=int, default=500, help="population size (paper: 500)")
+    p.add_argument("--iters", type=int, default=200, help="iterations per run (paper: 200)")
+    p.add_argument("--algos", default="ga,woa,hho,rwoa", help=f"comma-separated, from: {', '.join(PLAN_ALGORITHMS)}")
+    p.add_argument("--maps", default="1,2,3,4", help="comma-separated map numbers (paper Table 3)")
+    p.add_argument("--dem", help="the paper's DEM (default: the maps' own path, ../shared/dem/ChrismasTerrain.tif)")
+    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local workers")
+    p.add_argument("--seed", type=int, default=0, help="run i uses seed SEED + i")
+    p.add_argument("--stack", type=int, default=10, help="runs advanced together in one job")
+    p.add_argument("--out", default="results/maps", help="output directory")
+    p.set_defaults(func=run)
+
+
+def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
+    for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
+        if getattr(args, flag) < low:
+            raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
+    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
+    bad = [a for a in algos if a not in PLAN_ALGORITHMS]
+    if bad or not algos:
+        raise InputError(None, "--algos", f"unknown {bad or 'empty list'}; choose from {', '.join(PLAN_ALGORITHMS)}")
+    try:
+        maps = [int(m) for m in args.maps.split(",") if m.strip()]
+    except ValueError:
+        raise InputError(None, "--maps", f"expected map numbers like 1,2,3,4, got {args.maps!r}") from None
+    if not maps or any(m not in (1, 2, 3, 4) for m in maps):
+        raise InputError(None, "--maps", f"maps are 1 to 4, got {args.maps!r}")
+    return algos, maps
+
+
+def run(args: argparse.Namespace) -> int:
+    algos, maps = _parse(args)
+    specs = map_specs(maps, args.dem)
+    for spec in specs:  # fail fast, in this process, on a missing DEM or a bad scenario
+        spec.build(())
+    jobs = make_jobs(algos, specs, args.runs, args.pop, args.iters, args.seed, args.stack)
+    start = time.perf_counter()
+    records = run_campaign(jobs, workers=args.workers, scheduler=args.scheduler, desc="bench maps")
+    elapsed = time.perf_counter() - start
+    runs = score_runs(records, specs)
+    rows = table5_rows(runs, algos)
+    curves = mean_convergence(records)
+    paths = best_paths(runs, specs)
+    with atomic_directory(args.out) as stage:
+        (stage / "table5.md").write_text(rows_markdown(rows))
+        (stage / "table5.csv").write_text(rows_csv(rows))
+        (stage / "table5_runs.csv").write_text(runs_csv([m.record for m in runs]))
+        for spec in specs:
+            name = spec.name
+            lines = {DISPLAY.get(a, a): curves[(name, a)] for a in algos if (name, a) in curves}
+            plot_convergence(lines, stage / f"convergence_{name}.png", title=f"{name}: mean best cost over runs",
+                             ylabel="mean best cost (penalised while infeasible)")
+            scenario = spec.build(()).scenario
+            plot_3d(scenario, paths.get(name, {}), stage / f"view3d_{name}.png", title=f"{name}: best path per algorithm")
+            plot_top(scenario, paths.get(name, {}), stage / f"topview_{name}.png", title=f"{name}: best path per algorithm")
+        settings = {k: v for k, v in vars(args).items() if k != "func"}
+        settings |= {"campaign_wall_s": round(elapsed, 2), "numpy": np.__version__, "runs_total": len(records)}
+        (stage / "settings.json").write_text(json.dumps(settings, indent=2) + "\n")
+    print(rows_markdown(rows))
+    print(f"{len(records)} runs in {elapsed:.1f} s; tables, curves and pictures in {args.out}")
+    return 0
