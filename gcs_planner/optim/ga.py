@@ -23,12 +23,14 @@ from .base import Optimizer, Stack
 
 def sbx_beta(u: np.ndarray, eta: float) -> np.ndarray:
     """SBX spread factor β for uniforms u (Deb & Agrawal 1995, eq. 5)."""
-    return np.where(u <= 0.5, (2.0 * u) ** (1.0 / (eta + 1.0)), (0.5 / (1.0 - u)) ** (1.0 / (eta + 1.0)))
+    return np.where(u <= 0.5, 2.0 * u, 0.5 / (1.0 - u)) ** (1.0 / (eta + 1.0))
 
 
 def polynomial_delta(u: np.ndarray, eta: float) -> np.ndarray:
     """Polynomial mutation's normalised step δ ∈ (−1, 1) for uniforms u (Deb & Goyal 1996)."""
-    return np.where(u < 0.5, (2.0 * u) ** (1.0 / (eta + 1.0)) - 1.0, 1.0 - (2.0 * (1.0 - u)) ** (1.0 / (eta + 1.0)))
+    low = u < 0.5
+    root = np.where(low, 2.0 * u, 2.0 * (1.0 - u)) ** (1.0 / (eta + 1.0))
+    return np.where(low, root - 1.0, 1.0 - root)
 
 
 @dataclass(frozen=True)
@@ -61,8 +63,10 @@ class GA(Optimizer):
             c2 = 0.5 * ((1.0 - beta) * p1 + (1.0 + beta) * p2)
             children = np.stack([c1, c2], axis=2).reshape(runs, 2 * pairs, dim)[:, :pop]
             m = stack.uniform(pop, 2 * dim)
-            delta = np.where(m[..., :dim] < p_m, polynomial_delta(m[..., dim:], self.eta_m), 0.0)
-            children = stack.clip(children + delta * (stack.upper - stack.lower))
+            mutate = m[..., :dim] < p_m  # ~1 gene per child: compute the step only there
+            span = np.broadcast_to(stack.upper - stack.lower, children.shape)
+            children[mutate] += polynomial_delta(m[..., dim:][mutate], self.eta_m) * span[mutate]
+            children = stack.clip(children)
             f_children = stack.tracker.evaluate(children)
             if self.elites:
                 best = np.argsort(f, axis=1)[:, : self.elites]

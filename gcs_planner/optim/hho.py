@@ -49,6 +49,19 @@ class HHO(Optimizer):
     levy_scale: float = 0.01
     name: ClassVar[str] = "hho"
 
+    def _levy_steps(self, stack: Stack, counts: np.ndarray, dim: int, sigma: float) -> np.ndarray:
+        """S × LF(d) for each diving hawk, run by run (rows in `Z[dive]` order).
+
+        Drawn only for the hawks that dive, from their own run's generator, so a run's
+        random stream still depends on that run alone.
+        """
+        rows = []
+        for g, k in zip(stack.rngs, counts):
+            s = g.random((k, dim))
+            n = g.standard_normal((2, k, dim))
+            rows.append(s * self.levy_scale * n[0] * sigma / np.abs(n[1]) ** (1.0 / self.beta))
+        return np.concatenate(rows)
+
     def _search(self, stack: Stack, X: np.ndarray, f: np.ndarray) -> None:
         tracker = stack.tracker
         pop, dim = X.shape[1], X.shape[2]
@@ -62,8 +75,6 @@ class HHO(Optimizer):
             iteration += 1
             tau = (tracker.evals / stack.budget)[:, None, None]
             u = stack.uniform(pop, 9)
-            steps = stack.uniform(pop, dim)
-            normals = stack.normal(2, pop, dim)
             E = 2.0 * (2.0 * u[..., 0:1] - 1.0) * (1.0 - tau)
             member = np.minimum((u[..., 2] * pop).astype(np.intp), pop - 1)
             X_rand = np.take_along_axis(X, member[..., None], axis=1)
@@ -81,10 +92,11 @@ class HHO(Optimizer):
             )
             besiege = np.where(soft, (rabbit - X) - E * np.abs(J * rabbit - X), rabbit - E * np.abs(rabbit - X))
             Y = rabbit - E * np.abs(J * rabbit - np.where(soft, X, mean))
-            levy = self.levy_scale * normals[:, 0] * sigma / np.abs(normals[:, 1]) ** (1.0 / self.beta)
-            Z = stack.clip(Y + steps * levy)
-
             dive = dive[..., 0]
+            Z = Y.copy()
+            Z[dive] += self._levy_steps(stack, dive.sum(axis=1), dim, sigma)
+            Z = stack.clip(Z)
+
             first = stack.clip(np.where(dive[..., None], Y, np.where(explore, perch, besiege)))
             first = np.where(active[:, None, None], first, X)
             moving = np.broadcast_to(active[:, None], f.shape)
