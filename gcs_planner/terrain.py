@@ -264,18 +264,8 @@ def _read_ascii(path: Path):
     dy = header.get("dy", header.get("cellsize"))
     if dx is None or dy is None:
         raise InputError(path, "cellsize", "missing from the ESRI ASCII header")
-    if "xllcenter" in header:
-        x0 = header["xllcenter"]
-    elif "xllcorner" in header:
-        x0 = header["xllcorner"] + dx / 2
-    else:
-        raise InputError(path, "xllcorner", "missing from the ESRI ASCII header")
-    if "yllcenter" in header:
-        y_bottom = header["yllcenter"]
-    elif "yllcorner" in header:
-        y_bottom = header["yllcorner"] + dy / 2
-    else:
-        raise InputError(path, "yllcorner", "missing from the ESRI ASCII header")
+    x0 = _lower_left_centre(path, header, "x", dx)
+    y_bottom = _lower_left_centre(path, header, "y", dy)
     crs = None
     prj = path.with_suffix(".prj")
     if prj.is_file():
@@ -285,6 +275,15 @@ def _read_ascii(path: Path):
     # transform maps cell-centre indices: row 0 is the northern edge
     transform = (x0, dx, y_bottom + dy * (rows - 1), -dy)
     return data, header.get("nodata_value"), crs, transform
+
+
+def _lower_left_centre(path: Path, header: dict[str, float], axis: str, cell: float) -> float:
+    """Centre of the lower-left cell along `axis`, from either xllcenter or xllcorner (likewise y)."""
+    if f"{axis}llcenter" in header:
+        return header[f"{axis}llcenter"]
+    if f"{axis}llcorner" in header:
+        return header[f"{axis}llcorner"] + cell / 2
+    raise InputError(path, f"{axis}llcorner", "missing from the ESRI ASCII header")
 
 
 # GeoTIFF ProjectionGeoKey codes for UTM zones: 16001-16060 north, 16101-16160 south.
