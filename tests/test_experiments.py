@@ -115,3 +115,11 @@ def test_cli_bench_functions(tmp_path, capsys):
     assert "woa+w_falling" in (out / "ablation.csv").read_text().splitlines()[0]
     assert main(["bench", "functions", "--algos", "pso", "--out", str(out)]) == 2
     assert "--algos" in capsys.readouterr().err
+
+
+def test_log_scale_only_when_positive_values_span_decades():
+    from gcs_planner.plots.convergence import wants_log_scale
+
+    assert wants_log_scale({"a": np.array([1e3, 1e-5, 0.0])})
+    assert not wants_log_scale({"a": np.array([5.0, 4.0, 3.0])})
+    assert not wants_log_scale({"a": np.array([0.0, 0.0])})
