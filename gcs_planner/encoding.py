@@ -1,11 +1,14 @@
 """Decision vector <-> waypoints.
 
-A decision vector holds, for each of the n interior waypoints, its offset (dx, dy) from the
-evenly spaced point on the straight start->goal line and its offset dh from the middle of the
-altitude band, laid out as (n, 3) row-major. The origin of the decision space is therefore
-the direct path at mid-band height: R*WOA's inertia term w*x* pulls every update toward the
-origin, and this makes that pull mean "straighter, better centred" instead of "toward the
-map's corner" (DESIGN §3).
+A decision vector holds, for each of the n interior waypoints, an offset (dx, dy, dh) from a
+base point, laid out as (n, 3) row-major. Two bases are offered (`[optimizer] encoding`):
+
+* ``line-offset`` (default): the base is the evenly spaced point on the straight start->goal
+  line at mid-band height, so the origin of the decision space is the direct path. R*WOA's
+  inertia term w*x* pulls every update toward the origin (DESIGN §3); this makes that pull
+  mean "straighter, better centred" instead of "toward the map's corner".
+* ``absolute``: the base is (0, 0, 0), so the vector holds the waypoints' own (x, y, h): the
+  paper's literal reading, kept to measure what the choice is worth (docs/results-maps.md).
 """
 
 from __future__ import annotations
@@ -14,28 +17,32 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import Scenario
+from .scenario import ENCODINGS, Scenario
 
 
 @dataclass(frozen=True)
-class LineOffsetEncoding:
+class WaypointEncoding:
+    kind: str
     start: np.ndarray  # (3,) x, y, h
     goal: np.ndarray  # (3,)
-    base: np.ndarray  # (n, 3) the origin's waypoints: points on the line at mid-band height
+    base: np.ndarray  # (n, 3) the waypoints the origin of the decision space stands for
     lower: np.ndarray  # (3n,) bounds that keep waypoints in the area and the band
     upper: np.ndarray  # (3n,)
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> "LineOffsetEncoding":
+    def from_scenario(cls, scenario: Scenario, kind: str = "line-offset") -> "WaypointEncoding":
+        if kind not in ENCODINGS:
+            raise ValueError(f"unknown encoding {kind!r}; expected one of {', '.join(ENCODINGS)}")
         n = scenario.n_waypoints
-        frac = np.arange(1, n + 1)[:, None] / (n + 1)
-        base = np.empty((n, 3))
-        base[:, :2] = scenario.start[:2] + frac * (scenario.goal[:2] - scenario.start[:2])
-        base[:, 2] = scenario.limits.h_mid_m
+        base = np.zeros((n, 3))
+        if kind == "line-offset":
+            frac = np.arange(1, n + 1)[:, None] / (n + 1)
+            base[:, :2] = scenario.start[:2] + frac * (scenario.goal[:2] - scenario.start[:2])
+            base[:, 2] = scenario.limits.h_mid_m
         x_min, x_max, y_min, y_max = scenario.area
         lo = np.array([x_min, y_min, scenario.limits.h_min_m]) - base
         hi = np.array([x_max, y_max, scenario.limits.h_max_m]) - base
-        return cls(scenario.start.copy(), scenario.goal.copy(), base, lo.reshape(-1), hi.reshape(-1))
+        return cls(kind, scenario.start.copy(), scenario.goal.copy(), base, lo.reshape(-1), hi.reshape(-1))
 
     @property
     def dim(self) -> int:

@@ -36,13 +36,25 @@ PAPER_TABLE5: dict[str, dict[str, tuple[float, float, float, float]]] = {
 }
 
 
-def map_problem(scenario: str, dem: str | None = None) -> PathProblem:
-    """Module-level factory, so a `ProblemSpec` can travel to worker processes by name."""
-    return PathProblem(load_scenario(scenario, dem=dem))
+def map_problem(scenario: str, dem: str | None = None, encoding: str | None = None,
+                paper_objective: bool = False) -> PathProblem:
+    """Module-level factory, so a `ProblemSpec` can travel to worker processes by name.
+
+    `encoding` replaces the scenario's decision-vector encoding; `paper_objective` makes the
+    optimisers minimise the paper's cost alone (no hard-limit penalties in the ordering).
+    """
+    s = load_scenario(scenario, dem=dem)
+    if encoding is not None:
+        s = replace(s, optimizer=replace(s.optimizer, encoding=encoding))
+    if paper_objective:
+        s = replace(s, cost=replace(s.cost, limits_in_objective=False))
+    return PathProblem(s)
 
 
-def map_specs(maps: Sequence[int], dem: str | None) -> list[ProblemSpec]:
-    return [ProblemSpec(f"Map{k}", map_problem, {"scenario": str(PAPER_MAPS / f"map{k}.toml"), "dem": dem})
+def map_specs(maps: Sequence[int], dem: str | None, encoding: str | None = None,
+              paper_objective: bool = False) -> list[ProblemSpec]:
+    return [ProblemSpec(f"Map{k}", map_problem, {"scenario": str(PAPER_MAPS / f"map{k}.toml"), "dem": dem,
+                                                 "encoding": encoding, "paper_objective": paper_objective})
             for k in maps]
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cost import CostBreakdown, CostModel
-from .encoding import LineOffsetEncoding
+from .encoding import WaypointEncoding
 from .optim import resample_by_arc_length, rrt_star_paths
 from .scenario import Scenario
 
@@ -26,7 +26,7 @@ RRT_JITTER = 0.03  # std of the perturbation around a seed path, as a fraction o
 class PathProblem:
     scenario: Scenario
     model: CostModel = field(init=False)
-    encoding: LineOffsetEncoding = field(init=False)
+    encoding: WaypointEncoding = field(init=False)
     lower: np.ndarray = field(init=False)
     upper: np.ndarray = field(init=False)
     evaluations: int = field(init=False, default=0)
@@ -34,7 +34,7 @@ class PathProblem:
 
     def __post_init__(self) -> None:
         self.model = CostModel.from_scenario(self.scenario)
-        self.encoding = LineOffsetEncoding.from_scenario(self.scenario)
+        self.encoding = WaypointEncoding.from_scenario(self.scenario, self.scenario.optimizer.encoding)
         self.lower = self.encoding.lower
         self.upper = self.encoding.upper
 

@@ -21,6 +21,7 @@ from .geo import GeoReference
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
 SMOOTHNESS_MODES = ("spso", "paper")
+ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,7 @@ class OptimizerSettings:
     population: int
     iterations: int
     seed: int
+    encoding: str  # "line-offset" or "absolute" (see encoding.py)
     params: dict[str, Any] = field(default_factory=dict)
 
 
@@ -230,6 +232,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
         population=opt_t.integer("population", 500, minimum=2),
         iterations=opt_t.integer("iterations", 200, minimum=1),
         seed=opt_t.integer("seed", 1, minimum=0),
+        encoding=opt_t.string("encoding", "line-offset", choices=ENCODINGS),
         params=dict(opt_t.raw("params", {})),
     )
     opt_t.done()

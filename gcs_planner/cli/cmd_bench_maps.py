@@ -12,7 +12,8 @@ from ..errors import InputError
 from ..experiments import DISPLAY, make_jobs, mean_convergence, run_campaign, runs_csv
 from ..fsutil import atomic_directory
 from ..maps_campaign import best_paths, map_specs, rows_csv, rows_markdown, score_runs, table5_rows
-from ..planning import PLAN_ALGORITHMS
+from ..optim import ABLATION, ALGORITHMS
+from ..scenario import ENCODINGS
 from ..plots.convergence import plot_convergence
 from ..plots.scene import plot_3d, plot_top
 
@@ -23,7 +24,11 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.add_argument("--runs", type=int, default=30, help="independent runs per map and algorithm (paper: 30)")
     p.add_argument("--pop", type=int, default=500, help="population size (paper: 500)")
     p.add_argument("--iters", type=int, default=200, help="iterations per run (paper: 200)")
-    p.add_argument("--algos", default="ga,woa,hho,rwoa", help=f"comma-separated, from: {', '.join(PLAN_ALGORITHMS)}")
+    p.add_argument("--algos", default="ga,woa,hho,rwoa", help=f"comma-separated, from: {', '.join(ALGORITHMS)}")
+    p.add_argument("--ablation", action="store_true", help=f"run the R*WOA ablation instead: {', '.join(ABLATION)}")
+    p.add_argument("--encoding", choices=ENCODINGS, help="replace the maps' decision-vector encoding")
+    p.add_argument("--paper-objective", action="store_true",
+                   help="optimise the paper's cost alone (no hard-limit penalties in the search)")
     p.add_argument("--maps", default="1,2,3,4", help="comma-separated map numbers (paper Table 3)")
     p.add_argument("--dem", help="the paper's DEM (default: the maps' own path, ../shared/dem/ChrismasTerrain.tif)")
     p.add_argument("--workers", type=int, default=1, help="local worker processes")
@@ -38,10 +43,10 @@ def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
     for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
         if getattr(args, flag) < low:
             raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
-    algos = [a.strip() for a in args.algos.split(",") if a.strip()]
-    bad = [a for a in algos if a not in PLAN_ALGORITHMS]
+    algos = list(ABLATION) if args.ablation else [a.strip() for a in args.algos.split(",") if a.strip()]
+    bad = [a for a in algos if a not in ALGORITHMS]
     if bad or not algos:
-        raise InputError(None, "--algos", f"unknown {bad or 'empty list'}; choose from {', '.join(PLAN_ALGORITHMS)}")
+        raise InputError(None, "--algos", f"unknown {bad or 'empty list'}; choose from {', '.join(ALGORITHMS)}")
     try:
         maps = [int(m) for m in args.maps.split(",") if m.strip()]
     except ValueError:
@@ -53,7 +58,7 @@ def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
 
 def run(args: argparse.Namespace) -> int:
     algos, maps = _parse(args)
-    specs = map_specs(maps, args.dem)
+    specs = map_specs(maps, args.dem, args.encoding, args.paper_objective)
     for spec in specs:  # fail fast, in this process, on a missing DEM or a bad scenario
         spec.build(())
     jobs = make_jobs(algos, specs, args.runs, args.pop, args.iters, args.seed, args.stack)
