@@ -129,3 +129,10 @@ def test_bench_link_small_run():
     results = json.loads(proc.stdout)["results"]
     assert [r["loss"] for r in results] == [0.0, 0.1]
     assert all(r["mismatches"] == 0 for r in results) and results[0]["ok"] == 2
+
+
+def test_skip_home_for_px4(plan_folder):
+    with MockVehicle() as vehicle:
+        proc = run("upload", str(plan_folder / "mission.plan"), "--connect", vehicle.url, "--skip-home", "--verify", *FAST)
+        assert proc.returncode == 0, proc.stderr
+        assert vehicle.mission() == m.renumber(plan_mission(6)[1:], m.MISSION_TYPE_MISSION)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
@@ -119,3 +123,15 @@ def test_tcp_vehicle_gone_is_a_clear_error():
 def test_unsupported_connection_string():
     with pytest.raises(LinkError, match="unsupported connection string 'bluetooth:x'"):
         open_connection("bluetooth:x")
+
+
+def test_mavlink2_even_if_pymavlink_was_imported_first():
+    """Another module importing pymavlink in v1 first must not turn our link into MAVLink 1."""
+    code = ("from pymavlink import mavutil; assert mavutil.mavlink.WIRE_PROTOCOL_VERSION == '1.0'; "
+            "from gcs_planner.mavlink.wire import mavlink; assert mavlink.WIRE_PROTOCOL_VERSION == '2.0'; "
+            "from gcs_planner.mavlink.link import open_connection; "
+            "c = open_connection('udpout:127.0.0.1:9'); assert c.WIRE_PROTOCOL_VERSION == '2.0' and '.v20.' in type(c.mav).__module__; c.close()")
+    env = {k: v for k, v in os.environ.items() if k != "MAVLINK20"}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60,
+                          cwd=Path(__file__).resolve().parents[1])
+    assert proc.returncode == 0, proc.stderr

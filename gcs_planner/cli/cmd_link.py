@@ -25,6 +25,8 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p.add_argument("mission", metavar="MISSION", help=".waypoints, .plan, or a plan output folder")
     p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
+    p.add_argument("--skip-home", action="store_true",
+                   help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
     _link_options(p)
     p.set_defaults(func=cmd_upload)
 
@@ -109,7 +111,8 @@ def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_t
 
 def cmd_upload(args: argparse.Namespace) -> int:
     mission = m.read_mission(args.mission)
-    lists = {m.MISSION_TYPE_MISSION: mission.items, m.MISSION_TYPE_FENCE: _fence_of(args, mission),
+    route = mission.items[1:] if args.skip_home else mission.items
+    lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: _fence_of(args, mission),
              m.MISSION_TYPE_RALLY: mission.rally}
     lists = {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
     with _open(args) as link:
@@ -118,7 +121,7 @@ def cmd_upload(args: argparse.Namespace) -> int:
         differences = {}
         if args.verify:
             for mission_type, items in lists.items():
-                diffs = link.verify(items, mission_type, timeout=args.timeout)
+                diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=not args.skip_home)
                 if diffs:
                     differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs
         target = (link.target_system, link.target_component)

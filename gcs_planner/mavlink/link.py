@@ -201,36 +201,37 @@ class MissionLink:
         name = MISSION_TYPE_NAMES[mission_type]
         deadline = self._deadline(timeout, len(items))
         self._drain()
-        state = {"sent": -1, "last_sent": len(items) == 0}
+        requested = -1  # the item the vehicle asked for last; -1 while MISSION_COUNT is unanswered
+        last_sent = not items
 
         def send() -> None:
-            if state["sent"] < 0:
+            if requested < 0:
                 self._conn.mav.mission_count_send(*self._target, len(items), mission_type)
             else:
-                send_item(self._conn.mav, self._target, items[state["sent"]])
+                send_item(self._conn.mav, self._target, items[requested])
 
         def accept(msg: Any) -> Any:
             kind = msg.get_type()
             if getattr(msg, "mission_type", None) != mission_type:
                 return None
-            if kind in REQUEST_TYPES and max(state["sent"], 0) <= msg.seq < len(items):
+            if kind in REQUEST_TYPES and max(requested, 0) <= msg.seq < len(items):
                 return msg  # a lower seq is a stale duplicate: requests only move forward
             if kind == "MISSION_ACK":
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     raise LinkError(f"vehicle refused the {name} upload: {result_name(msg.type)}")
-                if state["last_sent"]:
+                if last_sent:
                     return msg
             return None
 
         while True:
-            waiting = "MISSION_ACK" if state["last_sent"] else f"request for {name} item {state['sent'] + 1}"
+            waiting = "MISSION_ACK" if last_sent else f"request for {name} item {requested + 1}"
             msg = self._exchange(send, accept, waiting, deadline)
             if msg.get_type() == "MISSION_ACK":
                 return
-            state["sent"] = msg.seq
-            state["last_sent"] = state["last_sent"] or msg.seq == len(items) - 1
+            requested = msg.seq
+            last_sent = last_sent or requested == len(items) - 1
             if on_item is not None:
-                on_item(msg.seq)
+                on_item(requested)
 
     def download(self, mission_type: int = MISSION_TYPE_MISSION, *, timeout: float | None = None,
                  on_item: Callable[[int, int], None] | None = None) -> list[MissionItem]:
@@ -243,7 +244,8 @@ class MissionLink:
             lambda: mav.mission_request_list_send(*self._target, mission_type),
             lambda m: m.count if m.get_type() == "MISSION_COUNT" and m.mission_type == mission_type else None,
             f"MISSION_COUNT for the {name} list", deadline)
-        deadline = max(deadline, self._deadline(timeout, count))
+        if timeout is None:  # the default budget grows with the count we now know
+            deadline = self._deadline(None, count)
         items = []
         for seq in range(count):
             msg = self._exchange(
@@ -300,6 +302,8 @@ class MissionLink:
         self._exchange(send, accept, f"MISSION_CURRENT {seq}", self._deadline(timeout, 0))
 
     def verify(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
-               timeout: float | None = None) -> list[str]:
-        """Read the list back and compare with what was sent; [] means identical."""
-        return compare_items(renumber(items, mission_type), self.download(mission_type, timeout=timeout))
+               timeout: float | None = None, skip_home: bool = True) -> list[str]:
+        """Read the list back and compare with what was sent; [] means identical. `skip_home`
+        ignores mission seq 0, which ArduPilot replaces with its real home."""
+        return compare_items(renumber(items, mission_type), self.download(mission_type, timeout=timeout),
+                             skip_home=skip_home)

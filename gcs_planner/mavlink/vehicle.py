@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import heapq
 import random
-import selectors
+import select
 import socket
 import threading
 import time
@@ -245,25 +245,21 @@ class MockVehicle:
     def _run(self) -> None:
         end = None if self.duration is None else time.monotonic() + self.duration
         next_beat = time.monotonic()
-        with selectors.DefaultSelector() as selector:
-            while not self._stop.is_set() and (end is None or time.monotonic() < end):
-                now = time.monotonic()
-                if now >= next_beat:
-                    self._heartbeat()
-                    next_beat = now + self.heartbeat_s
-                self._check_upload_timeout(now)
-                due = self._outbox.flush(self._transport)
-                wait = min(0.02, max(due, 0.0) if due is not None else 0.02)
-                for key in list(selector.get_map().values()):
-                    selector.unregister(key.fileobj)
-                for s in self._transport.sockets():
-                    selector.register(s, selectors.EVENT_READ)
-                for key, _ in selector.select(wait):
-                    data, new_peer = self._transport.receive(key.fileobj)
-                    if new_peer:
-                        self._heartbeat()
-                    for msg in self.mav.parse_buffer(data) or []:
-                        self._receive(msg)
+        while not self._stop.is_set() and (end is None or time.monotonic() < end):
+            now = time.monotonic()
+            if now >= next_beat:
+                self._heartbeat()
+                next_beat = now + self.heartbeat_s
+            self._check_upload_timeout(now)
+            due = self._outbox.flush(self._transport)
+            wait = 0.02 if due is None else min(0.02, max(due, 0.0))
+            ready, _, _ = select.select(self._transport.sockets(), [], [], wait)
+            for sock in ready:
+                data, new_peer = self._transport.receive(sock)
+                if new_peer:
+                    self._heartbeat()  # answer a new ground station at once, not within a second
+                for msg in self.mav.parse_buffer(data) or []:
+                    self._receive(msg)
 
     def _heartbeat(self) -> None:
         self.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
