@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from gcs_planner import mission as m
+from gcs_planner.mavlink.link import compare_items
 from gcs_planner.mavlink.vehicle import MockVehicle
 
 from .helpers import fence_circles, plan_mission
@@ -136,3 +137,21 @@ def test_skip_home_for_px4(plan_folder):
         proc = run("upload", str(plan_folder / "mission.plan"), "--connect", vehicle.url, "--skip-home", "--verify", *FAST)
         assert proc.returncode == 0, proc.stderr
         assert vehicle.mission() == m.renumber(plan_mission(6)[1:], m.MISSION_TYPE_MISSION)
+
+
+def test_fence_from_scenario(tmp_path):
+    """--fence: the scenario's threat cylinders go up as the fence list, beside the mission."""
+    from gcs_planner.mission_build import fence_items_from_scenario
+    from gcs_planner.scenario import load_scenario
+
+    scenario = ROOT / "missions" / "default.toml"
+    path = tmp_path / "m.waypoints"
+    m.write_waypoints(path, m.Mission(plan_mission(3)))
+    with MockVehicle() as vehicle:
+        proc = run("upload", str(path), "--connect", vehicle.url, "--fence", str(scenario), "--verify", *FAST)
+        assert proc.returncode == 0, proc.stderr
+        expected = tuple(fence_items_from_scenario(load_scenario(scenario)))
+        assert len(expected) > 0
+        assert compare_items(expected, vehicle.mission(m.MISSION_TYPE_FENCE)) == []
+        missing = run("upload", str(path), "--connect", vehicle.url, "--fence", str(tmp_path / "none.toml"), *FAST)
+    assert missing.returncode == 2 and "Traceback" not in missing.stderr, missing.stderr
