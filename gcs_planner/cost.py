@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels
 from .geometry import leg_terrain_margin, path_geometry, segment_distances
 from .scenario import CostSettings, Limits, Scenario, Threats
 from .terrain import Terrain
@@ -42,6 +43,32 @@ class CostBreakdown:
 
 
 @dataclass(frozen=True)
+class PathTerms:
+    """Per-path terms before weighting: what a kernel computes and `CostModel.assemble` combines.
+
+    Field order is the column order of `kernels_numba.cost_terms`.
+    """
+
+    F1: np.ndarray  # path length
+    F2_finite: np.ndarray  # threat cost with its finite continuation inside D + R
+    intrusion: np.ndarray  # metres inside D + R, summed over legs and threats
+    threat_hit: np.ndarray  # bool: some leg within D + R of a centre
+    F3_finite: np.ndarray  # altitude cost, finite outside the band too
+    band_out: np.ndarray  # metres outside the band, summed over interior waypoints
+    band_hit: np.ndarray  # bool: some interior waypoint outside the band
+    F4: np.ndarray  # smoothness
+    excess: np.ndarray  # `CostModel.limit_excess`
+
+    @classmethod
+    def from_columns(cls, columns: np.ndarray, lead: tuple[int, ...]) -> "PathTerms":
+        """Terms from a (B, 9) kernel result, reshaped to the batch's leading shape."""
+        values = [columns[:, i].reshape(lead) for i in range(columns.shape[1])]
+        values[3] = values[3] != 0  # threat_hit
+        values[6] = values[6] != 0  # band_hit
+        return cls(*values)
+
+
+@dataclass(frozen=True)
 class CostModel:
     terrain: Terrain
     threats: Threats
@@ -53,6 +80,18 @@ class CostModel:
         return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost)
 
     def evaluate(self, W: np.ndarray) -> CostBreakdown:
+        """Every term of every path in W (..., N, 3), by the kernel `kernels.selected()` names."""
+        W = np.asarray(W, dtype=float)
+        if kernels.selected() == "numba":
+            lead, N = W.shape[:-2], W.shape[-2]
+            columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self.terrain, self.threats, self.limits, self.settings)
+            terms = PathTerms.from_columns(columns, lead)
+        else:
+            terms = self.numpy_terms(W)
+        return self.assemble(terms)
+
+    def numpy_terms(self, W: np.ndarray) -> "PathTerms":
+        """The numpy reference for every per-path term; the compiled kernel is tested against it."""
         W = np.asarray(W, dtype=float)
         s, lim = self.settings, self.limits
         geo = path_geometry(W, self.terrain, s.terrain_sampling)
@@ -64,39 +103,47 @@ class CostModel:
         outer = inner + lim.danger_distance_m
         threat_cost = np.where(d > outer, 0.0, outer - d)  # finite continuation inside too
         intrusion = np.maximum(inner - d, 0.0)
-        threat_hit = (d <= inner).any(axis=(-2, -1))
-        F2_finite = threat_cost.sum(axis=(-2, -1))
 
         h = W[..., 1:-1, 2]
-        F3_finite = np.abs(h - lim.h_mid_m).sum(axis=-1)
         band_out = np.maximum(lim.h_min_m - h, 0.0) + np.maximum(h - lim.h_max_m, 0.0)
-        band_hit = (band_out > 0).any(axis=-1)
 
         turn = geo.turn_deg
         climb_change = np.abs(geo.climb_out_deg - geo.climb_in_deg)
         if s.smoothness == "spso":  # SPSO counts an angle only when it exceeds the limit
             turn = np.where(turn > lim.turn_max_deg, turn, 0.0)
             climb_change = np.where(climb_change > lim.climb_max_deg, climb_change, 0.0)
-        F4 = s.turn_weight * turn.sum(axis=-1) + s.climb_weight * climb_change.sum(axis=-1)
+        return PathTerms(
+            F1=F1,
+            F2_finite=threat_cost.sum(axis=(-2, -1)),
+            intrusion=intrusion.sum(axis=(-2, -1)),
+            threat_hit=(d <= inner).any(axis=(-2, -1)),
+            F3_finite=np.abs(h - lim.h_mid_m).sum(axis=-1),
+            band_out=band_out.sum(axis=-1),
+            band_hit=(band_out > 0).any(axis=-1),
+            F4=s.turn_weight * turn.sum(axis=-1) + s.climb_weight * climb_change.sum(axis=-1),
+            excess=self.limit_excess(W, geo),
+        )
 
+    def assemble(self, t: "PathTerms") -> CostBreakdown:
+        """The breakdown from per-path terms: weighted total, feasibility and the penalised ordering."""
+        s = self.settings
         b1, b2, b3, b4 = s.weights
-        finite_total = b1 * F1 + b2 * F2_finite + b3 * F3_finite + b4 * F4
-        feasible = ~(threat_hit | band_hit)
-        violation = intrusion.sum(axis=(-2, -1)) + band_out.sum(axis=-1)
-        excess = self.limit_excess(W, geo)
-        blocked = ~feasible | (s.limits_in_objective & (excess > 0))
+        finite_total = b1 * t.F1 + b2 * t.F2_finite + b3 * t.F3_finite + b4 * t.F4
+        feasible = ~(t.threat_hit | t.band_hit)
+        violation = t.intrusion + t.band_out
+        blocked = ~feasible | (s.limits_in_objective & (t.excess > 0))
         penalised = finite_total + np.where(
-            blocked, PENALTY_OFFSET + PENALTY_PER_UNIT * (violation + (excess if s.limits_in_objective else 0.0)), 0.0
+            blocked, PENALTY_OFFSET + PENALTY_PER_UNIT * (violation + (t.excess if s.limits_in_objective else 0.0)), 0.0
         )
         return CostBreakdown(
-            F1=F1,
-            F2=np.where(threat_hit, np.inf, F2_finite),
-            F3=np.where(band_hit, np.inf, F3_finite),
-            F4=F4,
+            F1=t.F1,
+            F2=np.where(t.threat_hit, np.inf, t.F2_finite),
+            F3=np.where(t.band_hit, np.inf, t.F3_finite),
+            F4=t.F4,
             total=np.where(feasible, finite_total, np.inf),
             feasible=feasible,
             violation=violation,
-            limit_excess=excess,
+            limit_excess=t.excess,
             penalised=penalised,
         )
 

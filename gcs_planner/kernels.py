@@ -1,0 +1,116 @@
+"""Which implementation evaluates the cost model: the numpy reference or the compiled kernel.
+
+``GCS_PLANNER_KERNEL`` chooses, read at every evaluation so tests and users can switch it:
+
+* ``numpy``: `cost.CostModel.numpy_terms`, the plain reference every fast path is tested against;
+* ``numba``: `kernels_numba.cost_terms`, one fused pass per path, threaded over the batch
+  (numba compiles it on first use and caches the machine code beside the module);
+* ``auto`` (the default, also when unset or empty): numba when it is importable, else numpy.
+
+Asking for ``numba`` where numba cannot be imported falls back to numpy with one warning, so a
+missing optional dependency slows the planner down but never stops it.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import warnings
+
+import numpy as np
+
+from .scenario import CostSettings, Limits, Threats
+from .terrain import Terrain
+
+ENV = "GCS_PLANNER_KERNEL"
+CHOICES = ("auto", "numpy", "numba")
+
+
+@functools.cache
+def numba_available() -> bool:
+    try:
+        import numba  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+@functools.cache
+def _warn_missing_numba() -> None:
+    warnings.warn(f"{ENV}=numba but numba is not importable; using the numpy cost model", RuntimeWarning, stacklevel=3)
+
+
+def selected() -> str:
+    """The kernel the next evaluation will use: "numpy" or "numba"."""
+    choice = os.environ.get(ENV, "").strip().lower() or "auto"
+    if choice not in CHOICES:
+        raise ValueError(f"{ENV}={choice!r}; expected one of {', '.join(CHOICES)}")
+    if choice == "numpy":
+        return "numpy"
+    if numba_available():
+        return "numba"
+    if choice == "numba":
+        _warn_missing_numba()
+    return "numpy"
+
+
+def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings) -> np.ndarray:
+    """Per-path terms of W (B, N, 3) from the numba kernel, shape (B, kernels_numba.TERMS)."""
+    from . import kernels_numba
+
+    heights = np.ascontiguousarray(terrain.heights, dtype=float)
+    pyramid, offsets, widths = max_pyramid(heights)
+    grid = (heights, pyramid, offsets, widths, terrain.frame == "pixel", float(terrain.cell_size_m[0]),
+            float(terrain.cell_size_m[1]), settings.terrain_sampling == "nearest", float(terrain.sample_step()))
+    inner = np.ascontiguousarray(threats.radii + limits.drone_size_m, dtype=float)
+    outer = inner + limits.danger_distance_m
+    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9))
+    return kernels_numba.cost_terms(
+        np.ascontiguousarray(W, dtype=float),
+        grid,
+        threat_data,
+        np.array([limits.h_min_m, limits.h_max_m, limits.h_mid_m]),
+        np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight], dtype=float),
+        settings.smoothness == "spso",
+        bool(settings.leg_terrain_check),
+        float(limits.terrain_clearance_m),
+        threads(),
+    )
+
+
+_PYRAMIDS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
+
+
+def max_pyramid(heights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Block maxima of a DEM for the leg terrain bound: (flat levels, level offsets, level widths).
+
+    Level l holds the maximum (NaN if any cell is NaN) of every 2^l x 2^l block of cells, row
+    major, level 0 being the grid itself; levels halve until one block covers the grid. Built
+    once per grid (~1/3 more memory than the grid) and kept while the grid lives.
+    """
+    key = id(heights)
+    hit = _PYRAMIDS.get(key)
+    if hit is not None and hit[0] is heights:
+        return hit[1]
+    levels = [heights]
+    while levels[-1].shape[0] > 1 or levels[-1].shape[1] > 1:
+        g = levels[-1]
+        r, c = -(-g.shape[0] // 2) * 2, -(-g.shape[1] // 2) * 2
+        padded = np.full((r, c), -np.inf)
+        padded[: g.shape[0], : g.shape[1]] = g
+        levels.append(padded.reshape(r // 2, 2, c // 2, 2).max(axis=(1, 3)))
+    sizes = np.array([g.size for g in levels])
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    widths = np.array([g.shape[1] for g in levels], dtype=np.int64)
+    result = (np.concatenate([g.ravel() for g in levels]), offsets, widths)
+    if len(_PYRAMIDS) >= 4:  # a handful of DEMs per process at most; forget the oldest
+        _PYRAMIDS.pop(next(iter(_PYRAMIDS)))
+    _PYRAMIDS[key] = (heights, result)
+    return result
+
+
+def threads() -> int:
+    """Blocks a batch is split into: numba's thread count (NUMBA_NUM_THREADS, numba.set_num_threads)."""
+    import numba
+
+    return int(numba.get_num_threads())

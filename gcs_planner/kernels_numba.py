@@ -1,0 +1,258 @@
+"""The cost model fused into one numba kernel: every term of every path in a single pass.
+
+Why it exists: the numpy reference (`cost.CostModel.numpy_terms`) runs ~60 array operations per
+call, each writing a (B, L, K) or (B, L) temporary; at the population sizes the optimisers use
+(30-500 paths) the per-operation overhead dominates, and the leg terrain check materialises
+every sample of every leg. Here each path is one loop over its legs with no temporaries, the
+leg samples are generated and reduced on the fly, and batches are split over the CPU's cores.
+
+The arithmetic is written in the same order as the numpy reference (`terrain.Terrain.height`,
+`geometry.path_geometry`, `geometry.segment_distances`, `geometry.leg_terrain_margin`) and
+without fastmath, so the two agree to rounding (sums are accumulated in a different order);
+`tests/test_kernels.py` holds them to that. Importing this module requires numba; use it only
+through `kernels`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+RAD2DEG = 180.0 / math.pi  # numpy's degrees(): x * (180 / pi)
+
+# columns of the (B, TERMS) result; `cost.PathTerms` names them
+F1, F2, INTRUSION, THREAT_HIT, F3, BAND_OUT, BAND_HIT, F4, EXCESS = range(9)
+TERMS = 9
+
+
+@njit(cache=True, inline="always")
+def _index(H, x, y, pixel, dx, dy):
+    """`Terrain.to_index`: fractional (col, row) of a planning-frame point."""
+    if pixel:
+        return x - 1.0, y - 1.0
+    return x / dx - 0.5, (H.shape[0] - 0.5) - y / dy
+
+
+@njit(cache=True, inline="always")
+def _height(H, x, y, pixel, dx, dy, nearest):
+    """`Terrain.height` for one point (planning frame -> clamped index -> nearest/bilinear)."""
+    rows, cols = H.shape
+    col, row = _index(H, x, y, pixel, dx, dy)
+    if nearest:
+        c = min(max(math.floor(col + 0.5), 0.0), cols - 1.0)
+        r = min(max(math.floor(row + 0.5), 0.0), rows - 1.0)
+        return H[int(r), int(c)]
+    col = min(max(col, 0.0), cols - 1.0)
+    row = min(max(row, 0.0), rows - 1.0)
+    c0 = min(int(math.floor(col)), cols - 2)
+    r0 = min(int(math.floor(row)), rows - 2)
+    fc = col - c0
+    fr = row - r0
+    top = H[r0, c0] * (1.0 - fc) + H[r0, c0 + 1] * fc
+    bottom = H[r0 + 1, c0] * (1.0 - fc) + H[r0 + 1, c0 + 1] * fc
+    return top * (1.0 - fr) + bottom * fr
+
+
+DIRECT = 16  # sample runs at most this long are sampled outright: a bound would cost as much
+
+
+@njit(cache=True)
+def _tile_max(H, pyramid, offsets, cols, x0, y0, x1, y1, pixel, dx, dy):
+    """Highest cell any lookup between planning-frame points (x0, y0) and (x1, y1) can touch.
+
+    Read from the max pyramid (`kernels.max_pyramid`): level l holds the maximum of each
+    2^l x 2^l block of cells; the level whose blocks are at least as wide as the cell range
+    answers with at most 2 x 2 reads. The range is padded by a cell on each side for the
+    neighbour a bilinear or rounded lookup reads, and for rounding along the leg.
+    """
+    rows_n, cols_n = H.shape
+    c0, r0 = _index(H, x0, y0, pixel, dx, dy)
+    c1, r1 = _index(H, x1, y1, pixel, dx, dy)
+    c_lo = min(max(int(math.floor(min(c0, c1))) - 1, 0), cols_n - 1)
+    c_hi = min(max(int(math.floor(max(c0, c1))) + 2, 0), cols_n - 1)
+    r_lo = min(max(int(math.floor(min(r0, r1))) - 1, 0), rows_n - 1)
+    r_hi = min(max(int(math.floor(max(r0, r1))) + 2, 0), rows_n - 1)
+    level = 0
+    while (c_hi >> level) - (c_lo >> level) > 1 or (r_hi >> level) - (r_lo >> level) > 1:
+        level += 1
+    base, width = offsets[level], cols[level]
+    top = -np.inf
+    for r in range(r_lo >> level, (r_hi >> level) + 1):
+        for c in range(c_lo >> level, (c_hi >> level) + 1):
+            v = pyramid[base + r * width + c]
+            if not v <= top:  # NaN wins, so NaN terrain is never skipped
+                top = v
+    return top
+
+
+@njit(cache=True)
+def _leg_margin(H, pyramid, offsets, cols, ax, ay, az, bx, by, bz, hor, step, pixel, dx, dy, nearest, floor_, stack):
+    """Lowest height above terrain along one leg, sampled as `geometry.leg_terrain_margin`.
+
+    Exact wherever it is below `floor_` (pass +inf for the exact margin); otherwise some value
+    >= floor_. Runs of samples are bounded from the max pyramid (the leg is linear, so its
+    lowest point on a run is an end of the run) and skipped when they cannot go below both
+    `floor_` and the lowest margin found so far; the others are halved until they are short
+    enough to sample. `stack` (64, 2) is the caller's work space.
+    """
+    count = max(int(math.ceil(hor / step)) + 1, 2)
+    last = count - 1
+    lowest = np.inf
+    stack[0, 0], stack[0, 1] = 0, last
+    depth = 1
+    while depth > 0:
+        depth -= 1
+        k0, k1 = stack[depth, 0], stack[depth, 1]
+        if k1 - k0 >= DIRECT:
+            t0, t1 = k0 / last, k1 / last
+            x0, y0, z0 = ax + t0 * (bx - ax), ay + t0 * (by - ay), az + t0 * (bz - az)
+            x1, y1, z1 = ax + t1 * (bx - ax), ay + t1 * (by - ay), az + t1 * (bz - az)
+            top = _tile_max(H, pyramid, offsets, cols, x0, y0, x1, y1, pixel, dx, dy)
+            low_z = min(z0, z1)
+            bound = low_z - top - 1e-9 * (abs(low_z) + abs(top) + 1.0)  # slack for rounding
+            if bound >= min(lowest, floor_):
+                continue
+            mid = (k0 + k1) // 2
+            stack[depth, 0], stack[depth, 1] = mid + 1, k1
+            stack[depth + 1, 0], stack[depth + 1, 1] = k0, mid
+            depth += 2
+            continue
+        for k in range(k0, k1 + 1):
+            t = k / last
+            x = ax + t * (bx - ax)
+            y = ay + t * (by - ay)
+            z = az + t * (bz - az)
+            m = z - _height(H, x, y, pixel, dx, dy, nearest)
+            if not m >= lowest:  # NaN terrain propagates, as numpy's minimum
+                lowest = m
+    return lowest
+
+
+@njit(cache=True)
+def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, out):
+    """All terms of path W[b] (N, 3) into out[b] (TERMS,); the arguments are `cost_terms`'s.
+
+    scratch (6, N), near (2, N) and stack (64, 2) are the caller's work space, reused across
+    paths because an allocation per path would cost as much as the path itself.
+    """
+    H, pyramid, offsets, cols, pixel, dx, dy, nearest, step = grid
+    centers, inner, outer, far = threats
+    P = W[b]
+    N = P.shape[0]
+    L = N - 1
+    K = centers.shape[0]
+    h_min, h_max, h_mid = band[0], band[1], band[2]
+    turn_max, climb_max, turn_w, climb_w = angles[0], angles[1], angles[2], angles[3]
+
+    z, lx, ly, dz, hor, climb = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
+    for j in range(N):
+        z[j] = P[j, 2] + _height(H, P[j, 0], P[j, 1], pixel, dx, dy, nearest)
+    f1 = 0.0
+    f2 = 0.0
+    intrusion = 0.0
+    hit = 0.0
+    excess = 0.0
+    for i in range(L):
+        ax, ay = P[i, 0], P[i, 1]
+        abx = P[i + 1, 0] - ax
+        aby = P[i + 1, 1] - ay
+        lx[i], ly[i] = abx, aby
+        dz[i] = z[i + 1] - z[i]
+        hor[i] = math.hypot(abx, aby)
+        f1 += math.hypot(hor[i], dz[i])
+        climb[i] = math.atan2(dz[i], hor[i]) * RAD2DEG
+        excess += max(abs(climb[i]) - climb_max, 0.0)
+        denom = abx * abx + aby * aby
+        for k in range(K):
+            acx = centers[k, 0] - ax
+            acy = centers[k, 1] - ay
+            t = (acx * abx + acy * aby) / denom if denom > 0 else 0.0
+            t = min(max(t, 0.0), 1.0)
+            px = acx - t * abx
+            py = acy - t * aby
+            if px * px + py * py > far[k]:  # certainly beyond the danger band: no term, no hypot
+                continue
+            d = math.hypot(px, py)
+            if not d > outer[k]:  # as np.where(d > outer, 0, outer - d)
+                f2 += outer[k] - d
+            intrusion += max(inner[k] - d, 0.0)
+            if d <= inner[k]:
+                hit = 1.0
+        if leg_check:
+            margin = _leg_margin(H, pyramid, offsets, cols, ax, ay, z[i], P[i + 1, 0], P[i + 1, 1], z[i + 1], hor[i],
+                                 step, pixel, dx, dy, nearest, clearance, stack)
+            excess += max(clearance - margin, 0.0)  # exact: the margin is exact wherever it is below clearance
+
+    # nearest non-zero leg at or before / at or after each leg (itself when there is none)
+    before, after = near[0], near[1]
+    last = -1
+    for i in range(L):
+        if lx[i] != 0 or ly[i] != 0:
+            last = i
+        before[i] = last if last >= 0 else i
+    nxt = L
+    for i in range(L - 1, -1, -1):
+        if lx[i] != 0 or ly[i] != 0:
+            nxt = i
+        after[i] = nxt if nxt < L else i
+
+    f3 = 0.0
+    band_out = 0.0
+    turns = 0.0
+    climbs = 0.0
+    for j in range(1, N - 1):
+        h = P[j, 2]
+        f3 += abs(h - h_mid)
+        band_out += max(h_min - h, 0.0) + max(h - h_max, 0.0)
+        s1, s2 = before[j - 1], after[j]
+        cross = lx[s1] * ly[s2] - ly[s1] * lx[s2]
+        dot = lx[s1] * lx[s2] + ly[s1] * ly[s2]
+        turn = math.atan2(abs(cross), dot) * RAD2DEG
+        excess += max(turn - turn_max, 0.0)
+        # a leg's own climb angle unless a zero-length leg borrows its neighbour's horizontal length
+        climb_in = climb[j - 1] if s1 == j - 1 else math.atan2(dz[j - 1], hor[s1]) * RAD2DEG
+        climb_out = climb[j] if s2 == j else math.atan2(dz[j], hor[s2]) * RAD2DEG
+        change = abs(climb_out - climb_in)
+        if spso:
+            turn = turn if turn > turn_max else 0.0
+            change = change if change > climb_max else 0.0
+        turns += turn
+        climbs += change
+
+    out[b, F1] = f1
+    out[b, F2] = f2
+    out[b, INTRUSION] = intrusion
+    out[b, THREAT_HIT] = hit
+    out[b, F3] = f3
+    out[b, BAND_OUT] = band_out
+    out[b, BAND_HIT] = 1.0 if band_out > 0 else 0.0
+    out[b, F4] = turn_w * turns + climb_w * climbs
+    out[b, EXCESS] = excess
+
+
+@njit(cache=True, parallel=True)
+def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, threads):
+    """Terms of every path in W (B, N, 3) as a (B, TERMS) array.
+
+    grid = (heights, max pyramid, level offsets, level widths, pixel frame?, cell dx, cell dy,
+    nearest sampling?, leg sample step), as `kernels.numba_cost_terms` builds it;
+    threats = (centres (K, 2), D + R, D + R + S, (D + R + S)^2 with a relative margin of 1e-9:
+    beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped);
+    band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight).
+
+    The batch is cut into `threads` contiguous blocks (numba runs them on its thread pool);
+    each block allocates its work space once. The count is an argument, not
+    numba.get_num_threads(), so that the compiled function can be cached.
+    """
+    B, N = W.shape[0], W.shape[1]
+    out = np.empty((B, TERMS))
+    blocks = max(min(B, threads), 1)
+    for blk in prange(blocks):
+        scratch = np.empty((6, N))
+        near = np.empty((2, N), dtype=np.int64)
+        stack = np.empty((64, 2), dtype=np.int64)
+        for b in range(blk * B // blocks, (blk + 1) * B // blocks):
+            _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, out)
+    return out

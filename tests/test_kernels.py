@@ -1,0 +1,156 @@
+"""The numba cost kernel against the numpy reference, and the switch that chooses between them.
+
+Random batches over rough synthetic terrain cover feasible and infeasible paths (threat hits,
+waypoints outside the band), zero-length legs, both smoothness modes, both samplings, both
+frames, and leg terrain checks on and off. No timings here: speed lives in benchmarks/.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from gcs_planner import kernels
+from gcs_planner.cost import CostModel
+from gcs_planner.geometry import leg_terrain_margin, path_geometry
+from gcs_planner.scenario import load_scenario
+
+pytestmark = pytest.mark.skipif(not kernels.numba_available(), reason="numba is not importable")
+
+FIELDS = ("F1", "F2", "F3", "F4", "total", "violation", "limit_excess", "penalised")
+
+
+def rough_terrain(rng: np.random.Generator) -> np.ndarray:
+    """Ridges plus noise, so that some legs dip below a 30 m clearance and others do not."""
+    y, x = np.mgrid[0:301, 0:301]
+    return 60.0 * np.sin(x / 23.0) * np.cos(y / 31.0) + rng.uniform(0.0, 25.0, size=(301, 301))
+
+
+def make_model(make_scenario, *, smoothness: str, sampling: str, leg_check: bool, frame: str) -> CostModel:
+    rng = np.random.default_rng(3)
+
+    def edit(d):
+        d["terrain"]["sampling"] = sampling
+        d["terrain"]["frame"] = frame
+        d["route"]["interior_waypoints"] = 8
+        d["limits"]["terrain_clearance_m"] = 30.0
+        d["threats"] = [
+            {"center": [100.0, 60.0, 0.0], "radius_m": 10.0},
+            {"center": [50.0, 150.0, 0.0], "radius_m": 15.0},
+            {"center": [220.0, 220.0, 0.0], "radius_m": 20.0},
+        ]
+        d["cost"].update(smoothness=smoothness, leg_terrain_check=leg_check, limits_in_objective=True)
+
+    return CostModel.from_scenario(load_scenario(make_scenario(terrain=rough_terrain(rng), edit=edit)))
+
+
+def random_paths(rng: np.random.Generator, shape: tuple[int, ...], n_points: int) -> np.ndarray:
+    """Zigzags across the grid and jittered straight lines; heights straddle the band for some
+    paths and stay inside it for others; some legs have zero length."""
+    W = np.empty((*shape, n_points, 3))
+    W[..., :2] = rng.uniform(2.0, 299.0, size=(*shape, n_points, 2))
+    W[..., 2] = rng.uniform(90.0, 210.0, size=(*shape, n_points))
+    flat = W.reshape(-1, n_points, 3)
+    calm = rng.random(flat.shape[0]) < 0.5
+    frac = np.linspace(0.0, 1.0, n_points)[:, None]
+    ends = rng.uniform(2.0, 299.0, size=(int(calm.sum()), 2, 2))
+    line = ends[:, :1] + frac * (ends[:, 1:] - ends[:, :1])
+    flat[calm, :, :2] = np.clip(line + rng.normal(0.0, 3.0, size=line.shape), 1.0, 300.0)
+    flat[calm, :, 2] = rng.uniform(100.0, 200.0, size=(int(calm.sum()), n_points))
+    dup = rng.random(flat.shape[0]) < 0.2  # a vertical leg: same xy as the previous waypoint
+    j = rng.integers(1, n_points, size=flat.shape[0])
+    flat[dup, j[dup], :2] = flat[dup, j[dup] - 1, :2]
+    flat[:3, 2:5, :2] = flat[:3, 1:2, :2]  # several zero legs in a row
+    return W
+
+
+def evaluate_with(monkeypatch, model: CostModel, W: np.ndarray, kernel: str):
+    monkeypatch.setenv(kernels.ENV, kernel)
+    return model.evaluate(W)
+
+
+@pytest.mark.parametrize("leg_check", [False, True])
+@pytest.mark.parametrize("sampling", ["nearest", "bilinear"])
+@pytest.mark.parametrize("smoothness", ["spso", "paper"])
+@pytest.mark.parametrize("frame", ["metric", "pixel"])
+def test_numba_matches_numpy(make_scenario, monkeypatch, smoothness, sampling, leg_check, frame):
+    model = make_model(make_scenario, smoothness=smoothness, sampling=sampling, leg_check=leg_check, frame=frame)
+    W = random_paths(np.random.default_rng(11), (3, 40), 10)
+    ref = evaluate_with(monkeypatch, model, W, "numpy")
+    fast = evaluate_with(monkeypatch, model, W, "numba")
+    assert ref.feasible.any() and (~ref.feasible).any()
+    if leg_check:
+        assert (ref.limit_excess > 0).any()
+    np.testing.assert_array_equal(fast.feasible, ref.feasible)
+    for key in FIELDS:
+        got, want = getattr(fast, key), getattr(ref, key)
+        assert got.shape == want.shape == (3, 40), key
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9, err_msg=key)
+
+
+def test_single_path_gives_scalars_like_numpy(make_scenario, monkeypatch):
+    model = make_model(make_scenario, smoothness="spso", sampling="bilinear", leg_check=True, frame="metric")
+    W = random_paths(np.random.default_rng(5), (), 10)
+    ref = evaluate_with(monkeypatch, model, W, "numpy")
+    fast = evaluate_with(monkeypatch, model, W, "numba")
+    for key in FIELDS + ("feasible",):
+        assert np.shape(getattr(fast, key)) == () and float(getattr(fast, key)) == pytest.approx(float(getattr(ref, key)), rel=1e-12)
+
+
+@pytest.mark.parametrize("sampling", ["nearest", "bilinear"])
+def test_bounded_leg_margin_is_exact(make_scenario, sampling):
+    """With no floor the pyramid bound may skip runs but must return the numpy minimum exactly."""
+    from gcs_planner import kernels_numba as kn
+
+    model = make_model(make_scenario, smoothness="spso", sampling=sampling, leg_check=True, frame="metric")
+    terrain = model.terrain
+    W = random_paths(np.random.default_rng(8), (20,), 6)
+    z = path_geometry(W, terrain, sampling).z_abs
+    want = leg_terrain_margin(W, z, terrain, sampling)
+    pyramid, offsets, widths = kernels.max_pyramid(terrain.heights)
+    stack = np.empty((64, 2), dtype=np.int64)
+    for p in range(W.shape[0]):
+        for i in range(W.shape[1] - 1):
+            a, b = W[p, i], W[p, i + 1]
+            got = kn._leg_margin(terrain.heights, pyramid, offsets, widths, a[0], a[1], z[p, i], b[0], b[1], z[p, i + 1],
+                                 float(np.hypot(*(b[:2] - a[:2]))), terrain.sample_step(), False, *terrain.cell_size_m,
+                                 sampling == "nearest", np.inf, stack)
+            assert got == want[p, i]
+
+
+def test_max_pyramid_levels_are_block_maxima():
+    H = np.random.default_rng(2).normal(size=(37, 21))
+    flat, offsets, widths = kernels.max_pyramid(H)
+    for level, (start, width) in enumerate(zip(offsets, widths)):
+        size = 2**level
+        rows = -(-H.shape[0] // size)
+        grid = flat[start : start + rows * width].reshape(rows, width)
+        assert grid[-1, -1] == H[(rows - 1) * size :, (width - 1) * size :].max()
+        assert grid[0, 0] == H[:size, :size].max()
+    assert widths[-1] == 1 and flat[-1] == H.max()
+
+
+def test_switch_reads_the_environment(monkeypatch):
+    monkeypatch.setenv(kernels.ENV, "numpy")
+    assert kernels.selected() == "numpy"
+    monkeypatch.setenv(kernels.ENV, "numba")
+    assert kernels.selected() == "numba"
+    monkeypatch.delenv(kernels.ENV)
+    assert kernels.selected() == "numba"
+    monkeypatch.setenv(kernels.ENV, "fortran")
+    with pytest.raises(ValueError, match=kernels.ENV):
+        kernels.selected()
+
+
+def test_falls_back_to_numpy_without_numba(monkeypatch):
+    monkeypatch.setattr(kernels, "numba_available", lambda: False)
+    monkeypatch.delenv(kernels.ENV, raising=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # "auto" falls back silently
+        assert kernels.selected() == "numpy"
+    monkeypatch.setenv(kernels.ENV, "numba")
+    kernels._warn_missing_numba.cache_clear()
+    with pytest.warns(RuntimeWarning, match="numba is not importable"):
+        assert kernels.selected() == "numpy"
