@@ -4,7 +4,8 @@
 
 * ``numpy``: `cost.CostModel.numpy_terms`, the plain reference every fast path is tested against;
 * ``numba``: `kernels_numba.cost_terms`, one fused pass per path, threaded over the batch
-  (numba compiles it on first use and caches the machine code beside the module);
+  (numba compiles it on first use and caches the machine code beside the module); batches of
+  THREADED_BATCH paths or more are split over numba's threads (NUMBA_NUM_THREADS);
 * ``auto`` (the default, also when unset or empty): numba when it is importable, else numpy.
 
 Asking for ``numba`` where numba cannot be imported falls back to numpy with one warning, so a
@@ -24,6 +25,10 @@ from .terrain import Terrain
 
 ENV = "GCS_PLANNER_KERNEL"
 CHOICES = ("auto", "numpy", "numba")
+# Batches at least this large are split over numba's threads. Below it one thread is faster on
+# the shared 2-core machine (a plan's 500-path population), and the threaded kernel, whose
+# cache takes ~0.4 s to load, is never loaded by a plain `plan`.
+THREADED_BATCH = 2000
 
 
 @functools.cache
@@ -56,8 +61,7 @@ def selected() -> str:
 
 def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings) -> np.ndarray:
     """Per-path terms of W (B, N, 3) from the numba kernel, shape (B, kernels_numba.TERMS)."""
-    from . import kernels_numba
-
+    kernels_numba = _numba_module()
     heights = np.ascontiguousarray(terrain.heights, dtype=float)
     pyramid, offsets, widths = max_pyramid(heights)
     grid = (heights, pyramid, offsets, widths, terrain.frame == "pixel", float(terrain.cell_size_m[0]),
@@ -65,7 +69,7 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
     inner = np.ascontiguousarray(threats.radii + limits.drone_size_m, dtype=float)
     outer = inner + limits.danger_distance_m
     threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9))
-    return kernels_numba.cost_terms(
+    args = (
         np.ascontiguousarray(W, dtype=float),
         grid,
         threat_data,
@@ -74,8 +78,29 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
         settings.smoothness == "spso",
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
-        threads(),
     )
+    workers = threads()
+    if workers > 1 and W.shape[0] >= THREADED_BATCH:
+        return kernels_numba.cost_terms_threaded(*args, workers)
+    return kernels_numba.cost_terms(*args)
+
+
+@functools.cache
+def _numba_module():
+    """Import the kernel module, choosing numba's work-queue thread pool unless the user chose one.
+
+    Measured on the shared 2-core machine: with numba's default OpenMP layer, idle workers spin
+    between calls, and when other processes hold the cores every call waits for a descheduled
+    spinner (12 ms per 500-path call instead of 0.8 ms). The work-queue layer sleeps instead. It
+    does not support calls from several Python threads at once; the planner calls from one.
+    """
+    import numba
+
+    if "NUMBA_THREADING_LAYER" not in os.environ:
+        numba.config.THREADING_LAYER = "workqueue"
+    from . import kernels_numba
+
+    return kernels_numba
 
 
 _PYRAMIDS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}

@@ -232,27 +232,41 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
     out[b, EXCESS] = excess
 
 
-@njit(cache=True, parallel=True)
-def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, threads):
-    """Terms of every path in W (B, N, 3) as a (B, TERMS) array.
+@njit(cache=True)
+def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, out):
+    """Terms of paths lo .. hi - 1 of W into out; the work space is allocated once per call."""
+    N = W.shape[1]
+    scratch = np.empty((6, N))
+    near = np.empty((2, N), dtype=np.int64)
+    stack = np.empty((64, 2), dtype=np.int64)
+    for b in range(lo, hi):
+        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, out)
+
+
+@njit(cache=True)
+def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance):
+    """Terms of every path in W (B, N, 3) as a (B, TERMS) array, on the calling thread.
 
     grid = (heights, max pyramid, level offsets, level widths, pixel frame?, cell dx, cell dy,
     nearest sampling?, leg sample step), as `kernels.numba_cost_terms` builds it;
     threats = (centres (K, 2), D + R, D + R + S, (D + R + S)^2 with a relative margin of 1e-9:
     beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped);
     band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight).
-
-    The batch is cut into `threads` contiguous blocks (numba runs them on its thread pool);
-    each block allocates its work space once. The count is an argument, not
-    numba.get_num_threads(), so that the compiled function can be cached.
     """
-    B, N = W.shape[0], W.shape[1]
+    out = np.empty((W.shape[0], TERMS))
+    _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, out)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearance, threads):
+    """`cost_terms` with the batch cut into `threads` contiguous blocks run on numba's thread pool.
+
+    The count is an argument, not numba.get_num_threads(), so that the function can be cached.
+    """
+    B = W.shape[0]
     out = np.empty((B, TERMS))
     blocks = max(min(B, threads), 1)
     for blk in prange(blocks):
-        scratch = np.empty((6, N))
-        near = np.empty((2, N), dtype=np.int64)
-        stack = np.empty((64, 2), dtype=np.int64)
-        for b in range(blk * B // blocks, (blk + 1) * B // blocks):
-            _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, out)
+        _paths(W, blk * B // blocks, (blk + 1) * B // blocks, grid, threats, band, angles, spso, leg_check, clearance, out)
     return out

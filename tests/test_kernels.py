@@ -102,7 +102,7 @@ def test_single_path_gives_scalars_like_numpy(make_scenario, monkeypatch):
 @pytest.mark.parametrize("sampling", ["nearest", "bilinear"])
 def test_bounded_leg_margin_is_exact(make_scenario, sampling):
     """With no floor the pyramid bound may skip runs but must return the numpy minimum exactly."""
-    from gcs_planner import kernels_numba as kn
+    kn = kernels._numba_module()
 
     model = make_model(make_scenario, smoothness="spso", sampling=sampling, leg_check=True, frame="metric")
     terrain = model.terrain
@@ -154,3 +154,16 @@ def test_falls_back_to_numpy_without_numba(monkeypatch):
     kernels._warn_missing_numba.cache_clear()
     with pytest.warns(RuntimeWarning, match="numba is not importable"):
         assert kernels.selected() == "numpy"
+
+
+def test_threaded_kernel_matches_numpy(make_scenario, monkeypatch):
+    """Batches of THREADED_BATCH or more go to the threaded kernel: same numbers, block by block."""
+    monkeypatch.setattr(kernels, "THREADED_BATCH", 2)
+    monkeypatch.setattr(kernels, "threads", lambda: 3)  # blocks of uneven size
+    model = make_model(make_scenario, smoothness="spso", sampling="nearest", leg_check=True, frame="pixel")
+    W = random_paths(np.random.default_rng(13), (7, 11), 10)
+    ref = evaluate_with(monkeypatch, model, W, "numpy")
+    fast = evaluate_with(monkeypatch, model, W, "numba")
+    np.testing.assert_array_equal(fast.feasible, ref.feasible)
+    for key in FIELDS:
+        np.testing.assert_allclose(getattr(fast, key), getattr(ref, key), rtol=1e-12, atol=1e-9, err_msg=key)
