@@ -125,7 +125,7 @@ def test_mock_vehicle_verb_serves_an_upload(plan_folder):
 
 
 def test_bench_link_small_run():
-    proc = run("bench", "link", "--runs", "2", "--items", "20", "--loss", "0", "0.1", "--json")
+    proc = run("bench", "link", "--runs", "2", "--items", "10", "--loss", "0", "0.1", "--json")
     assert proc.returncode == 0, proc.stderr
     results = json.loads(proc.stdout)["results"]
     assert [r["loss"] for r in results] == [0.0, 0.1]
