@@ -91,3 +91,38 @@ def test_operation_deadline_bounds_a_slow_vehicle():
         with MissionLink(vehicle.url, item_timeout=0.2, retries=3) as link:
             with pytest.raises(LinkError, match="operation deadline passed while waiting for request for mission item"):
                 link.upload(plan_mission(40), timeout=0.3)
+
+
+def test_vehicle_abandons_an_upload_the_ground_walked_away_from():
+    """A ground that sends COUNT and one item, then nothing: the vehicle re-requests, cancels,
+    and still holds its previous mission."""
+    from gcs_planner.mavlink.link import open_connection
+    from gcs_planner.mavlink.protocol import send_item
+
+    with MockVehicle(item_timeout=0.05, retries=2) as vehicle:
+        vehicle.load(PREVIOUS)
+        conn = open_connection(vehicle.url)
+        try:
+            conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+            conn.mav.mission_count_send(1, 1, 5, m.MISSION_TYPE_MISSION)
+            first = conn.recv_match(type="MISSION_REQUEST_INT", blocking=True, timeout=5)
+            assert first is not None and first.seq == 0
+            send_item(conn.mav, (1, 1), plan_mission(3)[0])
+            requests = []
+            while (msg := conn.recv_match(type=["MISSION_REQUEST_INT", "MISSION_ACK"], blocking=True, timeout=5)):
+                if msg.get_type() == "MISSION_ACK":
+                    break
+                requests.append(msg.seq)
+        finally:
+            conn.close()
+    assert requests == [1, 1, 1]  # the request and two re-requests
+    assert msg is not None and msg.type == mavlink.MAV_MISSION_OPERATION_CANCELLED
+    assert vehicle.mission() == PREVIOUS
+
+
+def test_vehicle_stops_by_itself_after_its_duration():
+    vehicle = MockVehicle(duration=0.1).start()
+    vehicle.wait()
+    vehicle.stop()
+    with pytest.raises(LinkError, match="no HEARTBEAT"):
+        MissionLink(vehicle.url, connect_timeout=0.2)
