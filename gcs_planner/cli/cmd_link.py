@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import sys
 import time
 from typing import Any
 
@@ -173,7 +174,7 @@ def cmd_mock_vehicle(args: argparse.Namespace) -> int:
                     delay_s=args.delay, seed=args.seed)
     with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration) as vehicle:
         _report(args, f"mock vehicle listening; connect with --connect {vehicle.url}", {"url": vehicle.url})
-        print(end="", flush=True)
+        sys.stdout.flush()  # a script reading the URL from a pipe must get it now
         vehicle.wait()
     return 0
 

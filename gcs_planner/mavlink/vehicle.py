@@ -172,7 +172,11 @@ class _Upload:
 
 
 class MockVehicle:
-    """A MAVLink vehicle in a background thread; a context manager exposing `url`."""
+    """A MAVLink vehicle in a background thread; a context manager exposing `url`.
+
+    `faults` and `silent` may be reassigned while it runs (a test restoring the link);
+    `mission(type)` and `load(items, type)` read and preset the stored lists thread-safely.
+    """
 
     def __init__(self, listen: str = "udpin:127.0.0.1:0", *, faults: Faults | None = None,
                  signing_key: bytes | None = None, system_id: int = 1, component_id: int = 1,
