@@ -140,7 +140,9 @@ class MissionLink:
             self._conn.select(min(remaining, 0.05))
 
     def _from_target(self, msg: Any) -> bool:
-        return msg.get_srcSystem() == self.target_system and msg.get_srcComponent() == self.target_component
+        """From our vehicle, and for us (not an answer to another ground station on the link)."""
+        return (msg.get_srcSystem() == self.target_system and msg.get_srcComponent() == self.target_component
+                and getattr(msg, "target_system", 0) in (0, self._conn.mav.srcSystem))
 
     def _hint(self) -> str:
         if self.bad_signatures:
