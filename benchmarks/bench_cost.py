@@ -12,7 +12,6 @@ as libraries such as mealpy do, against the batched objective: wall time ratio a
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import subprocess
@@ -24,11 +23,11 @@ from pathlib import Path
 import numpy as np
 
 from gcs_planner import kernels
-from gcs_planner.optim import optimize
+from gcs_planner.optim import Result, optimize
 from gcs_planner.problem import PathProblem
 from gcs_planner.scenario import Scenario, load_scenario
 
-from .machine import describe, median_seconds
+from .machine import describe, median_seconds, repeats_and_seed_main
 
 REPO = Path(__file__).resolve().parents[1]
 MAP4 = REPO / "missions" / "paper" / "map4.toml"
@@ -76,8 +75,8 @@ class OneAtATime(PathProblem):
         return out.reshape(X.shape[:-1])
 
 
-def per_individual(scenario: Scenario, pop: int, iters: int, seed: int) -> dict[str, tuple[float, float]]:
-    """Optimisation wall time (RRT* excluded) and best cost: batched vs one path at a time."""
+def per_individual(scenario: Scenario, pop: int, iters: int, seed: int) -> dict[str, tuple[float, Result]]:
+    """Optimisation wall time (RRT* excluded) and result: batched vs one path at a time."""
     out = {}
     for label, cls, kernel in (("batched, numba kernel", PathProblem, "numba"),
                                ("batched, numpy kernel", PathProblem, "numpy"),
@@ -86,7 +85,7 @@ def per_individual(scenario: Scenario, pop: int, iters: int, seed: int) -> dict[
         problem = cls(scenario)
         start = time.perf_counter()
         result = optimize("rwoa", problem, pop, iters, seed=seed)
-        out[label] = (time.perf_counter() - start - problem.rrt_time_s, result.best_cost)
+        out[label] = (time.perf_counter() - start - problem.rrt_time_s, result)
     os.environ.pop(kernels.ENV, None)
     return out
 
@@ -116,11 +115,7 @@ def compile_seconds() -> tuple[float, float]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7)
-    parser.add_argument("--seed", type=int, default=1)
-    args = parser.parse_args(argv)
-    report(args.repeats, args.seed)
+    repeats_and_seed_main(__doc__, report, 7, argv)
 
 
 def report(repeats: int, seed: int) -> None:
@@ -136,9 +131,12 @@ def report(repeats: int, seed: int) -> None:
         print(f"{kernel:7s} {name:10s} {batch:6d} {'on' if leg else 'off':>9s} {rate:12,.0f}")
     print("\n(e) R*WOA on map 4, pop 500, 200 iterations, seed {}: optimisation wall time (RRT* excluded)".format(seed))
     timings = per_individual(scenario, 500, 200, seed)
-    loop = timings["one at a time, numpy"][0]
-    for label, (wall, best) in timings.items():
-        print(f"  {label:24s} {wall:8.2f} s  best {best:.6f}  loop / this = {loop / wall:6.1f}x")
+    loop, ref = timings["one at a time, numpy"]
+    for label, (wall, result) in timings.items():
+        dx = float(np.abs(result.best_x - ref.best_x).max())
+        dh = float(np.abs(result.history - ref.history).max())
+        print(f"  {label:24s} {wall:8.2f} s  loop / this = {loop / wall:6.1f}x  best {result.best_cost:.6f}  "
+              f"vs loop: max |dx| {dx:.1e}, max |d history| {dh:.1e}")
 
 
 if __name__ == "__main__":

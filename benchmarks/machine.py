@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import statistics
@@ -37,3 +38,12 @@ def median_seconds(fn: Callable[[], object], repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
+
+
+def repeats_and_seed_main(doc: str, report: Callable[[int, int], None], repeats: int, argv: list[str] | None) -> None:
+    """Command line of a benchmark whose only knobs are the repetitions and the seed."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=repeats, help="repetitions behind each median")
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args(argv)
+    report(args.repeats, args.seed)
