@@ -17,7 +17,6 @@ from .optim import ALGORITHMS, Result, make_algorithm, optimize
 from .problem import PathProblem
 from .scenario import Scenario
 
-PLAN_ALGORITHMS = ("rwoa", "woa", "hho", "ga")
 
 
 @dataclass(frozen=True)
@@ -39,7 +38,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     opt = scenario.optimizer
     name = algorithm or opt.algorithm
     if name not in ALGORITHMS:
-        raise InputError(scenario.source, "optimizer.algorithm", f"unknown algorithm {name!r}; expected one of {', '.join(PLAN_ALGORITHMS)}")
+        raise InputError(scenario.source, "optimizer.algorithm", f"unknown algorithm {name!r}; expected one of {', '.join(ALGORITHMS)}")
     try:
         algo = make_algorithm(name, **opt.params) if opt.params and name == opt.algorithm else make_algorithm(name)
     except TypeError as exc:

@@ -9,13 +9,8 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from ..experiments import DISPLAY, make_jobs, mean_convergence, run_campaign, runs_csv
-from ..fsutil import atomic_directory
-from ..maps_campaign import best_paths, map_specs, rows_csv, rows_markdown, score_runs, table5_rows
 from ..optim import ABLATION, ALGORITHMS
 from ..scenario import ENCODINGS
-from ..plots.convergence import plot_convergence
-from ..plots.scene import plot_3d, plot_top
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -57,6 +52,13 @@ def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    # heavy imports (scipy.stats, matplotlib) only when the campaign runs
+    from ..experiments import DISPLAY, make_jobs, mean_convergence, run_campaign, runs_csv
+    from ..fsutil import atomic_directory
+    from ..maps_campaign import best_paths, map_specs, rows_csv, rows_markdown, score_runs, table5_rows
+    from ..plots.convergence import plot_convergence
+    from ..plots.scene import plot_3d, plot_top
+
     algos, maps = _parse(args)
     specs = map_specs(maps, args.dem, args.encoding, args.paper_objective)
     for spec in specs:  # fail fast, in this process, on a missing DEM or a bad scenario

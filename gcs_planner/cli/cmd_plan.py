@@ -7,18 +7,16 @@ import json
 import sys
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from ..errors import CheckFailed, InputError
-from ..fsutil import atomic_directory
-from ..mission import write_geojson, write_plan, write_waypoints
-from ..mission_build import ALT_FRAMES, FINISHES, path_to_mission
-from ..pathfile import save_path
-from ..planning import PLAN_ALGORITHMS, PlanOutcome, plan_path
-from ..plots.convergence import plot_convergence
-from ..plots.scene import plot_3d, plot_top
+from ..mission_build import ALT_FRAMES, FINISHES
 from ..progress import progress
-from ..report import plan_report_dict, plan_report_markdown
-from ..scenario import load_scenario
-from .cmd_evaluate import finite_or_none
+
+if TYPE_CHECKING:
+    from ..planning import PlanOutcome
+
+PLAN_ALGORITHMS = ("rwoa", "woa", "hho", "ga")  # the paper's comparison set
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "default.toml"
 
@@ -42,6 +40,9 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
 
 
 def run_plan(args: argparse.Namespace) -> int:
+    from ..planning import plan_path  # heavy imports (OMPL, matplotlib) only when planning
+    from ..scenario import load_scenario
+
     scenario_path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
     scenario = load_scenario(scenario_path, dem=args.dem)
     for name in ("pop", "iters"):
@@ -71,8 +72,17 @@ def run_plan(args: argparse.Namespace) -> int:
     return 1 if outcome.violations else 0
 
 
-def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: str) -> dict:
+def write_outputs(outcome: "PlanOutcome", out: Path, *, alt_frame: str, finish: str) -> dict:
     """Every output file into a staging folder, moved into `out` only once all are written."""
+    from ..fsutil import atomic_directory
+    from ..mission import write_geojson, write_plan, write_waypoints
+    from ..mission_build import path_to_mission
+    from ..pathfile import save_path
+    from ..plots.convergence import plot_convergence
+    from ..plots.scene import plot_3d, plot_top
+    from ..report import plan_report_dict, plan_report_markdown
+    from .cmd_evaluate import finite_or_none
+
     scenario = outcome.scenario
     mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
     report = plan_report_dict(outcome, alt_frame=alt_frame, finish=finish)
