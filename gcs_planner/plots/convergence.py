@@ -20,7 +20,7 @@ def wants_log_scale(curves: Mapping[str, np.ndarray]) -> bool:
     values = np.concatenate([np.asarray(c, dtype=float).ravel() for c in curves.values()])
     values = values[np.isfinite(values)]
     positive = values[values > 0]
-    return positive.size > 0 and positive.max() / positive.min() > 100.0
+    return positive.size > 0 and np.log10(positive.max()) - np.log10(positive.min()) > 2.0
 
 
 def plot_convergence(
