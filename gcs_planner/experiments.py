@@ -17,6 +17,7 @@ included (inf ranks last).
 
 from __future__ import annotations
 
+import argparse
 import csv
 import io
 import math
@@ -29,6 +30,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 from scipy.stats import ranksums
 
+from .errors import InputError
 from .fsutil import atomic_write_text
 from .optim import Problem, optimize_runs
 from .plots.convergence import plot_convergence
@@ -36,6 +38,27 @@ from .progress import progress
 
 DISPLAY = {"ga": "GA", "woa": "WOA", "hho": "HHO", "rwoa": "R*WOA"}
 STATS = ("B", "W", "M", "Std", "p", "t/run (s)")
+
+
+def add_campaign_arguments(
+    parser: argparse.ArgumentParser, *, what: str, runs: int, pop: int, iters: int, stack: int, out: str
+) -> None:
+    """The options every campaign verb shares (`bench functions`, `bench maps`), with its defaults."""
+    parser.add_argument("--runs", type=int, default=runs, help=f"independent runs per {what} and algorithm (default %(default)s)")
+    parser.add_argument("--pop", type=int, default=pop, help="population size (default %(default)s)")
+    parser.add_argument("--iters", type=int, default=iters, help="iterations per run (default %(default)s)")
+    parser.add_argument("--workers", type=int, default=1, help="local worker processes")
+    parser.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local workers")
+    parser.add_argument("--seed", type=int, default=0, help="run i uses seed SEED + i")
+    parser.add_argument("--stack", type=int, default=stack, help="runs advanced together in one job (default %(default)s)")
+    parser.add_argument("--out", default=out, help="output directory (default %(default)s)")
+
+
+def check_campaign_arguments(args: argparse.Namespace) -> None:
+    """InputError (exit 2) for a count below its minimum."""
+    for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
+        if getattr(args, flag) < low:
+            raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,14 @@ import numpy as np
 
 from ..benchfuncs import FUNCTIONS, benchmark
 from ..errors import InputError
-from ..experiments import ProblemSpec, make_jobs, run_campaign, write_suite
+from ..experiments import (
+    ProblemSpec,
+    add_campaign_arguments,
+    check_campaign_arguments,
+    make_jobs,
+    run_campaign,
+    write_suite,
+)
 from ..fsutil import atomic_directory
 from ..optim import ABLATION, ALGORITHMS
 
@@ -18,19 +25,12 @@ from ..optim import ABLATION, ALGORITHMS
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
     text = "benchmark-function campaign (paper Table 2): B/W/M/Std, Wilcoxon p, convergence PNGs"
     p = bench_sub.add_parser("functions", help=text, description=text)
-    p.add_argument("--runs", type=int, default=500, help="independent runs per function and algorithm (paper: 500)")
-    p.add_argument("--iters", type=int, default=500, help="iterations per run (paper: 500)")
-    p.add_argument("--pop", type=int, default=30, help="population size (paper: 30)")
+    add_campaign_arguments(p, what="function", runs=500, pop=30, iters=500, stack=50, out="results/functions")
     p.add_argument("--dim", type=int, default=30, help="dimension (paper: 30)")
     p.add_argument("--algos", default="ga,woa,hho,rwoa", help=f"comma-separated, from: {', '.join(ALGORITHMS)}")
     p.add_argument("--functions", default=",".join(FUNCTIONS), help="comma-separated, from F1 … F10")
     p.add_argument("--shifted", action="store_true", help="also run every function with its optimum shifted")
     p.add_argument("--ablation", action="store_true", help=f"also run the R*WOA ablation: {', '.join(ABLATION)}")
-    p.add_argument("--workers", type=int, default=1, help="local worker processes")
-    p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local workers")
-    p.add_argument("--seed", type=int, default=0, help="run i uses seed SEED + i")
-    p.add_argument("--stack", type=int, default=50, help="runs advanced together in one job")
-    p.add_argument("--out", default="results/functions", help="output directory")
     p.set_defaults(func=run)
 
 
@@ -42,16 +42,10 @@ def _names(value: str, known: dict, flag: str) -> list[str]:
     return names
 
 
-def _check_positive(args: argparse.Namespace) -> None:
-    for flag in ("runs", "iters", "pop", "dim", "workers", "stack"):
-        if getattr(args, flag) < 1:
-            raise InputError(None, f"--{flag}", "must be at least 1")
-    if args.pop < 2:
-        raise InputError(None, "--pop", "a population needs at least 2 members")
-
-
 def run(args: argparse.Namespace) -> int:
-    _check_positive(args)
+    check_campaign_arguments(args)
+    if args.dim < 1:
+        raise InputError(None, "--dim", f"must be at least 1, got {args.dim}")
     algos = _names(args.algos, ALGORITHMS, "--algos")
     functions = _names(args.functions, FUNCTIONS, "--functions")
     suites = [("table2", False, algos)]
