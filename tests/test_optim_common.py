@@ -97,3 +97,10 @@ def test_nan_cost_never_becomes_best():
 
     res = optimize("woa", Holey(), 10, 20, seed=0)
     assert np.isfinite(res.best_cost) and res.best_x[0] <= 0
+
+
+def test_history_starts_at_the_shared_initial_population():
+    """Same seed, same uniform initial population: every algorithm's history[0] agrees."""
+    starts = {name: optimize(name, Sphere(), 12, 10, seed=8).history[0] for name in ("woa", "hho", "ga")}
+    assert len(set(starts.values())) == 1
+    assert optimize("woa+rrt", Sphere(), 12, 10, seed=8).history[0] != starts["woa"]

@@ -27,7 +27,7 @@ initial population plus ``iters`` populations. WOA and GA spend exactly ``pop_si
 iteration. HHO's rapid dives spend extra evaluations, so HHO iterates only while its
 worst-case next iteration still fits in the budget (it stops up to 2·P evaluations short,
 never over) and its time variable is the fraction of the budget spent. ``history[k]`` is the
-best cost found within the first ``k * pop_size`` evaluations (k = 0 … iters), i.e. the
+best cost found within the first ``(k + 1) * pop_size`` evaluations (k = 0 … iters), i.e. the
 best-so-far per iteration for WOA and GA and the same evaluation axis for HHO.
 
 *Bounds.* Every candidate is clipped to [lower, upper] before it is evaluated.
@@ -106,7 +106,7 @@ class Tracker:
         self._bests.append(self.best_f.copy())
 
     def history(self, pop_size: int, iters: int) -> np.ndarray:
-        """(R, iters + 1): best cost within the first k·pop_size evaluations, k = 0 … iters."""
+        """(R, iters + 1): best cost within the first (k + 1)·pop_size evaluations."""
         counts = np.stack(self._counts, axis=1)
         bests = np.stack(self._bests, axis=1)
         marks = pop_size * np.arange(1, iters + 2)
