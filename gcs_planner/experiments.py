@@ -28,12 +28,10 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
-from scipy.stats import ranksums
 
 from .errors import InputError
 from .fsutil import atomic_write_text
 from .optim import Problem, optimize_runs
-from .plots.convergence import plot_convergence
 from .progress import progress
 
 DISPLAY = {"ga": "GA", "woa": "WOA", "hho": "HHO", "rwoa": "R*WOA"}
@@ -222,6 +220,8 @@ def summarize(records: Sequence[RunRecord], reference: str = "rwoa") -> list[Sum
         ref = groups.get((problem, reference))
         p = math.nan
         if ref is not None and algorithm != reference:
+            from scipy.stats import ranksums  # 1.5 s to import: only when summarising
+
             p = float(ranksums([r.best_cost for r in ref], costs).pvalue)
         out.append(
             Summary(
@@ -337,6 +337,8 @@ def write_suite(
     for problem in dict.fromkeys(s.problem for s in summaries):
         lines = {DISPLAY.get(a, a): curves[(problem, a)] for a in algorithms if (problem, a) in curves}
         png = out / f"{name}_convergence_{problem}.png"
+        from .plots.convergence import plot_convergence  # matplotlib only when plotting
+
         plot_convergence(lines, png, title=f"{problem}: mean best cost over runs")
         written.append(png)
     return written

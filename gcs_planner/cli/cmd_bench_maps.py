@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
+from ..experiments import add_campaign_arguments, check_campaign_arguments
 from ..optim import ABLATION, ALGORITHMS
 from ..scenario import ENCODINGS
 
@@ -16,9 +17,7 @@ from ..scenario import ENCODINGS
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
     text = "DEM-map campaign (paper Table 5): B/W/M/Std of the paper cost, feasible rates, times, Wilcoxon p, curves"
     p = bench_sub.add_parser("maps", help=text, description=text)
-    p.add_argument("--runs", type=int, default=30, help="independent runs per map and algorithm (paper: 30)")
-    p.add_argument("--pop", type=int, default=500, help="population size (paper: 500)")
-    p.add_argument("--iters", type=int, default=200, help="iterations per run (paper: 200)")
+    add_campaign_arguments(p, what="map", runs=30, pop=500, iters=200, stack=10, out="results/maps")
     p.add_argument("--algos", default="ga,woa,hho,rwoa", help=f"comma-separated, from: {', '.join(ALGORITHMS)}")
     p.add_argument("--ablation", action="store_true", help=f"run the R*WOA ablation instead: {', '.join(ABLATION)}")
     p.add_argument("--encoding", choices=ENCODINGS, help="replace the maps' decision-vector encoding")
@@ -26,18 +25,11 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
                    help="optimise the paper's cost alone (no hard-limit penalties in the search)")
     p.add_argument("--maps", default="1,2,3,4", help="comma-separated map numbers (paper Table 3)")
     p.add_argument("--dem", help="the paper's DEM (default: the maps' own path, ../shared/dem/ChrismasTerrain.tif)")
-    p.add_argument("--workers", type=int, default=1, help="local worker processes")
-    p.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local workers")
-    p.add_argument("--seed", type=int, default=0, help="run i uses seed SEED + i")
-    p.add_argument("--stack", type=int, default=10, help="runs advanced together in one job")
-    p.add_argument("--out", default="results/maps", help="output directory")
     p.set_defaults(func=run)
 
 
 def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
-    for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
-        if getattr(args, flag) < low:
-            raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
+    check_campaign_arguments(args)
     algos = list(ABLATION) if args.ablation else [a.strip() for a in args.algos.split(",") if a.strip()]
     bad = [a for a in algos if a not in ALGORITHMS]
     if bad or not algos:
