@@ -2,9 +2,12 @@
 
 Why it exists: the numpy reference (`cost.CostModel.numpy_terms`) runs ~60 array operations per
 call, each writing a (B, L, K) or (B, L) temporary; at the population sizes the optimisers use
-(30-500 paths) the per-operation overhead dominates, and the leg terrain check materialises
-every sample of every leg. Here each path is one loop over its legs with no temporaries, the
-leg samples are generated and reduced on the fly, and batches are split over the CPU's cores.
+(30-500 paths) the per-operation overhead dominates (cProfile: `segment_distances` alone is
+half the time), and the leg terrain check materialises every sample of every leg (~2,000 per
+map-4 path). Here each path is one loop over its legs with no temporaries; threat/leg pairs
+beyond the danger band skip the square root; leg samples are generated on the fly, and runs of
+them that the DEM's max pyramid proves cannot come below the clearance are not sampled at all.
+Large batches are split over numba's threads.
 
 The arithmetic is written in the same order as the numpy reference (`terrain.Terrain.height`,
 `geometry.path_geometry`, `geometry.segment_distances`, `geometry.leg_terrain_margin`) and
@@ -70,10 +73,11 @@ def _tile_max(H, pyramid, offsets, cols, x0, y0, x1, y1, pixel, dx, dy):
     rows_n, cols_n = H.shape
     c0, r0 = _index(H, x0, y0, pixel, dx, dy)
     c1, r1 = _index(H, x1, y1, pixel, dx, dy)
-    c_lo = min(max(int(math.floor(min(c0, c1))) - 1, 0), cols_n - 1)
-    c_hi = min(max(int(math.floor(max(c0, c1))) + 2, 0), cols_n - 1)
-    r_lo = min(max(int(math.floor(min(r0, r1))) - 1, 0), rows_n - 1)
-    r_hi = min(max(int(math.floor(max(r0, r1))) + 2, 0), rows_n - 1)
+    # clamp in floating point before converting, so far-away points cannot overflow an int
+    c_lo = int(min(max(math.floor(min(c0, c1)) - 1.0, 0.0), cols_n - 1.0))
+    c_hi = int(min(max(math.floor(max(c0, c1)) + 2.0, 0.0), cols_n - 1.0))
+    r_lo = int(min(max(math.floor(min(r0, r1)) - 1.0, 0.0), rows_n - 1.0))
+    r_hi = int(min(max(math.floor(max(r0, r1)) + 2.0, 0.0), rows_n - 1.0))
     level = 0
     while (c_hi >> level) - (c_lo >> level) > 1 or (r_hi >> level) - (r_lo >> level) > 1:
         level += 1
