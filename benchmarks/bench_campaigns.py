@@ -34,11 +34,13 @@ def campaign_seconds(verb: str, runs: int, workers: int) -> float:
         return time.perf_counter() - start
 
 
-def report(maps_runs: int, functions_runs: int, workers: list[int]) -> None:
+def report(maps_runs: int, functions_runs: int, workers: list[int], verbs: tuple[str, ...] = ("maps", "functions")) -> None:
     print(describe())
     print(f"\n(d) campaigns, wall time of the whole command (s); maps: 4 x 4 x {maps_runs} runs, "
           f"functions: 10 x 4 x {functions_runs} runs")
     for verb, runs in (("maps", maps_runs), ("functions", functions_runs)):
+        if verb not in verbs:
+            continue
         for w in workers:
             print(f"  bench {verb:9s} --runs {runs:4d} --workers {w}: {campaign_seconds(verb, runs, w):8.1f}", flush=True)
     print(describe())
@@ -49,8 +51,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--maps-runs", type=int, default=30, help="runs per map and algorithm (paper: 30)")
     parser.add_argument("--functions-runs", type=int, default=500, help="runs per function and algorithm (paper: 500)")
     parser.add_argument("--workers", default="2,1", help="worker counts, comma-separated")
+    parser.add_argument("--verbs", default="maps,functions", help="which campaigns, comma-separated")
     args = parser.parse_args(argv)
-    report(args.maps_runs, args.functions_runs, [int(w) for w in args.workers.split(",")])
+    report(args.maps_runs, args.functions_runs, [int(w) for w in args.workers.split(",")], tuple(args.verbs.split(",")))
 
 
 if __name__ == "__main__":

@@ -51,7 +51,7 @@ def cold_plan(path: Path, seed: int) -> float:
 
 def report(repeats: int, seed: int) -> None:
     print(describe())
-    print(f"\n(b) one rwoa plan, pop 500, 200 iterations, 10 waypoints; median of {repeats} in one process (s)")
+    print(f"\n(b) one rwoa plan, pop 500, 200 iterations (map4: 10 waypoints, default: 12); median of {repeats} in one process (s)")
     print(f"{'scenario':9s} " + " ".join(f"{s:>9s}" for s in STAGES) + f" {'cold CLI':>9s}")
     for name, path in SCENARIOS.items():
         warm_plan(path, seed)  # untimed: loads the DEM cache, numba, matplotlib
