@@ -15,6 +15,7 @@ missing optional dependency slows the planner down but never stops it.
 from __future__ import annotations
 
 import functools
+import math
 import os
 import warnings
 
@@ -74,7 +75,8 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
         grid,
         threat_data,
         np.array([limits.h_min_m, limits.h_max_m, limits.h_mid_m]),
-        np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight], dtype=float),
+        np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight,
+                  _turn_tan(limits.turn_max_deg)], dtype=float),
         settings.smoothness == "spso",
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
@@ -83,6 +85,14 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
     if workers > 1 and W.shape[0] >= THREADED_BATCH:
         return kernels_numba.cost_terms_threaded(*args, workers)
     return kernels_numba.cost_terms(*args)
+
+
+def _turn_tan(turn_max_deg: float) -> float:
+    """tan(turn limit) shrunk by 1e-9, so |cross| < it * dot proves atan2(|cross|, dot) under the
+    limit despite rounding; -1 (never true) where the limit is outside (0, 90) deg."""
+    if not 0.0 < turn_max_deg < 90.0:
+        return -1.0
+    return math.tan(math.radians(turn_max_deg)) * (1.0 - 1e-9)
 
 
 @functools.cache

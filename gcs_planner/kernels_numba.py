@@ -5,7 +5,8 @@ call, each writing a (B, L, K) or (B, L) temporary; at the population sizes the 
 (30-500 paths) the per-operation overhead dominates (cProfile: `segment_distances` alone is
 half the time), and the leg terrain check materialises every sample of every leg (~2,000 per
 map-4 path). Here each path is one loop over its legs with no temporaries; threat/leg pairs
-beyond the danger band skip the square root; leg samples are generated on the fly, and runs of
+that provably lie beyond the danger band skip the projection and the square root, and turns
+that provably stay under the limit skip the atan2 in SPSO's mode; leg samples are generated on the fly, and runs of
 them that the DEM's max pyramid proves cannot come below the clearance are not sampled at all.
 Large batches are split over numba's threads.
 
@@ -148,7 +149,7 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
     L = N - 1
     K = centers.shape[0]
     h_min, h_max, h_mid = band[0], band[1], band[2]
-    turn_max, climb_max, turn_w, climb_w = angles[0], angles[1], angles[2], angles[3]
+    turn_max, climb_max, turn_w, climb_w, turn_tan = angles[0], angles[1], angles[2], angles[3], angles[4]
 
     z, lx, ly, dz, hor, climb = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
     for j in range(N):
@@ -169,7 +170,17 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         climb[i] = math.atan2(dz[i], hor[i]) * RAD2DEG
         excess += max(abs(climb[i]) - climb_max, 0.0)
         denom = abx * abx + aby * aby
+        half = 0.5 * hor[i]
+        mx = ax + 0.5 * abx
+        my = ay + 0.5 * aby
         for k in range(K):
+            # the leg lies within `half` of its midpoint: farther than outer + half from the
+            # midpoint means beyond the danger band (1e-9 margin for rounding), no projection needed
+            ex = centers[k, 0] - mx
+            ey = centers[k, 1] - my
+            reach = outer[k] + half
+            if ex * ex + ey * ey > reach * reach * (1.0 + 1e-9):
+                continue
             acx = centers[k, 0] - ax
             acy = centers[k, 1] - ay
             t = (acx * abx + acy * aby) / denom if denom > 0 else 0.0
@@ -213,8 +224,11 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         s1, s2 = before[j - 1], after[j]
         cross = lx[s1] * ly[s2] - ly[s1] * lx[s2]
         dot = lx[s1] * lx[s2] + ly[s1] * ly[s2]
-        turn = math.atan2(abs(cross), dot) * RAD2DEG
-        excess += max(turn - turn_max, 0.0)
+        if spso and dot > 0 and abs(cross) < turn_tan * dot:
+            turn = 0.0  # certainly under the limit: counts nowhere in SPSO's mode, skip the atan2
+        else:
+            turn = math.atan2(abs(cross), dot) * RAD2DEG
+            excess += max(turn - turn_max, 0.0)
         # a leg's own climb angle unless a zero-length leg borrows its neighbour's horizontal length
         climb_in = climb[j - 1] if s1 == j - 1 else math.atan2(dz[j - 1], hor[s1]) * RAD2DEG
         climb_out = climb[j] if s2 == j else math.atan2(dz[j], hor[s2]) * RAD2DEG
@@ -255,7 +269,9 @@ def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance):
     nearest sampling?, leg sample step), as `kernels.numba_cost_terms` builds it;
     threats = (centres (K, 2), D + R, D + R + S, (D + R + S)^2 with a relative margin of 1e-9:
     beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped);
-    band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight).
+    band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight,
+    turn_tan), turn_tan being tan(turn_max) shrunk by 1e-9 (or -1 where turn_max is not in
+    (0, 90) deg): |cross| < turn_tan * dot proves a turn under the limit without an atan2.
     """
     out = np.empty((W.shape[0], TERMS))
     _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, out)
