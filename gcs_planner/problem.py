@@ -31,12 +31,14 @@ class PathProblem:
     upper: np.ndarray = field(init=False)
     evaluations: int = field(init=False, default=0)
     rrt_time_s: float = field(init=False, default=0.0)  # wall time spent seeding populations
+    _keep_out_sq: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.model = CostModel.from_scenario(self.scenario)
         self.encoding = WaypointEncoding.from_scenario(self.scenario, self.scenario.optimizer.encoding)
         self.lower = self.encoding.lower
         self.upper = self.encoding.upper
+        self._keep_out_sq = self.keep_out() ** 2  # is_valid runs thousands of times per RRT* tree
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Penalised cost of decision vectors (..., d): finite, infeasible paths ordered by violation."""
@@ -66,7 +68,7 @@ class PathProblem:
         inside = (p[:, 0] >= x_min) & (p[:, 0] <= x_max) & (p[:, 1] >= y_min) & (p[:, 1] <= y_max)
         inside &= (p[:, 2] >= lim.h_min_m) & (p[:, 2] <= lim.h_max_m)
         d2 = ((p[:, None, :2] - self.scenario.threats.centers[None]) ** 2).sum(axis=-1)
-        return inside & (d2 > self.keep_out() ** 2).all(axis=1)
+        return inside & (d2 > self._keep_out_sq).all(axis=1)
 
     def rrt_paths(self, rng: np.random.Generator, n_paths: int = RRT_PATHS) -> list[np.ndarray]:
         """Distinct RRT* start->goal paths, each resampled to the scenario's waypoint count."""
