@@ -25,6 +25,7 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p = subparsers.add_parser("upload", help="upload a mission (and fence) to a vehicle over MAVLink")
     p.add_argument("mission", metavar="MISSION", help=".waypoints, .plan, or a plan output folder")
     p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
+    p.add_argument("--dem", help="with --fence: replace the scenario's terrain file (it georeferences the fence)")
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
     p.add_argument("--skip-home", action="store_true",
                    help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
@@ -96,12 +97,10 @@ def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionIt
     """The scenario's threat cylinders if --fence was given, else the file's own fence."""
     if not args.fence:
         return mission.fence
-    try:
-        from ..mission_build import fence_items_from_scenario
-        from ..scenario import load_scenario
-    except ImportError as exc:
-        raise InputError(args.fence, None, f"--fence needs the scenario and mission_build modules ({exc})") from None
-    return tuple(fence_items_from_scenario(load_scenario(args.fence)))
+    from ..mission_build import fence_items_from_scenario
+    from ..scenario import load_scenario
+
+    return tuple(fence_items_from_scenario(load_scenario(args.fence, dem=args.dem)))
 
 
 def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
