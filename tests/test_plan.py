@@ -105,3 +105,16 @@ def test_force_writes_and_reports_violations(make_scenario, tmp_path):
 def test_plan_bad_budget_is_input_error(tmp_path):
     r = run_cli("plan", "--pop", "1", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "--pop" in r.stderr
+
+
+def test_atomic_writes_get_normal_permissions(tmp_path):
+    import os
+
+    from gcs_planner.fsutil import atomic_write_text
+
+    f = tmp_path / "a.txt"
+    atomic_write_text(f, "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert f.stat().st_mode & 0o777 == 0o666 & ~mask and f.read_text() == "x"
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
