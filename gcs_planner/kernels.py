@@ -17,10 +17,12 @@ from __future__ import annotations
 import functools
 import math
 import os
+import threading
 import warnings
 
 import numpy as np
 
+from .errors import InputError
 from .scenario import CostSettings, Limits, Threats
 from .terrain import Terrain
 
@@ -50,7 +52,7 @@ def selected() -> str:
     """The kernel the next evaluation will use: "numpy" or "numba"."""
     choice = os.environ.get(ENV, "").strip().lower() or "auto"
     if choice not in CHOICES:
-        raise ValueError(f"{ENV}={choice!r}; expected one of {', '.join(CHOICES)}")
+        raise InputError(None, ENV, f"unknown value {choice!r}; expected one of {', '.join(CHOICES)}")
     if choice == "numpy":
         return "numpy"
     if numba_available():
@@ -82,7 +84,9 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
         float(limits.terrain_clearance_m),
     )
     workers = threads()
-    if workers > 1 and W.shape[0] >= THREADED_BATCH:
+    # numba's work-queue pool must not be entered from two Python threads at once (a threaded
+    # Dask worker would abort): only the main thread uses it; other threads run serially.
+    if workers > 1 and W.shape[0] >= THREADED_BATCH and threading.current_thread() is threading.main_thread():
         return kernels_numba.cost_terms_threaded(*args, workers)
     return kernels_numba.cost_terms(*args)
 

@@ -59,3 +59,21 @@ def test_cli_rejects_bad_maps(tmp_path):
     r = subprocess.run([sys.executable, "-m", "gcs_planner", "bench", "maps", "--maps", "7"],
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "--maps" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_threaded_dask_workers_agree_with_serial(paper_dem):
+    """Threads share numba's pool and OMPL's global seed: both must stay safe and reproducible."""
+    distributed = pytest.importorskip("dask.distributed")
+    from gcs_planner.kernels import THREADED_BATCH
+
+    pop = THREADED_BATCH // 2  # a stack of 2 runs reaches the threaded kernel's batch size
+
+    def jobs():
+        return make_jobs(["woa", "rwoa"], map_specs([1, 4], str(paper_dem)), runs=4, pop_size=pop, iters=2,
+                         base_seed=11, stack=2)
+
+    serial = run_campaign(jobs())
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster:
+        with distributed.Client(cluster) as client:
+            threaded = run_campaign(jobs(), scheduler=client)
+    assert [a.best_cost for a in serial] == [b.best_cost for b in threaded]

@@ -31,6 +31,7 @@ between `setSeed` and planner setup would interleave seeds; parallelise with pro
 
 from __future__ import annotations
 
+import threading
 import time
 import warnings
 from contextlib import contextmanager
@@ -44,16 +45,25 @@ from ompl import util as ou
 Validity = Callable[[np.ndarray], np.ndarray]
 
 
+_OMPL_LOCK = threading.RLock()
+
+
 @contextmanager
 def _seeded_ompl(rng: np.random.Generator) -> Iterator[None]:
-    """Seed OMPL's global seed generator from `rng`; quiet OMPL's log while inside."""
-    level = ou.getLogLevel()
-    ou.setLogLevel(ou.LOG_NONE)
-    try:
-        ou.RNG.setSeed(int(rng.integers(1, 2**31 - 1)))
-        yield
-    finally:
-        ou.setLogLevel(level)
+    """Seed OMPL's global seed generator from `rng`; quiet OMPL's log while inside.
+
+    The seed and the log level are process-global, so the whole block holds a lock: runs in
+    threads (a threaded Dask worker) then plan one at a time, each from its own seed, and stay
+    reproducible. Nothing is lost, since OMPL's solve() holds the GIL anyway.
+    """
+    with _OMPL_LOCK:
+        level = ou.getLogLevel()
+        ou.setLogLevel(ou.LOG_NONE)
+        try:
+            ou.RNG.setSeed(int(rng.integers(1, 2**31 - 1)))
+            yield
+        finally:
+            ou.setLogLevel(level)
 
 
 def _box_space(lower: np.ndarray, upper: np.ndarray) -> ob.RealVectorStateSpace:
