@@ -140,7 +140,9 @@ def test_switch_reads_the_environment(monkeypatch):
     monkeypatch.delenv(kernels.ENV)
     assert kernels.selected() == "numba"
     monkeypatch.setenv(kernels.ENV, "fortran")
-    with pytest.raises(ValueError, match=kernels.ENV):
+    from gcs_planner.errors import InputError
+
+    with pytest.raises(InputError, match=f"{kernels.ENV}: unknown value 'fortran'"):
         kernels.selected()
 
 
