@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from gcs_planner import mission as m
-from gcs_planner.errors import LinkError
+from gcs_planner.errors import InputError, LinkError
 from gcs_planner.mavlink.link import MissionLink, compare_items, open_connection
 from gcs_planner.mavlink.vehicle import MockVehicle
 
@@ -121,8 +121,15 @@ def test_tcp_vehicle_gone_is_a_clear_error():
 
 
 def test_unsupported_connection_string():
-    with pytest.raises(LinkError, match="unsupported connection string 'bluetooth:x'"):
+    with pytest.raises(InputError, match="--connect: unsupported connection string 'bluetooth:x'"):
         open_connection("bluetooth:x")
+    with pytest.raises(InputError, match="--connect: udpin:127.0.0.1:99999"):
+        open_connection("udpin:127.0.0.1:99999")
+
+
+def test_missing_serial_device_is_a_link_error():
+    with pytest.raises(LinkError, match="cannot open /dev/ttyNOPE,57600"):
+        open_connection("/dev/ttyNOPE,57600")
 
 
 def test_mavlink2_even_if_pymavlink_was_imported_first():

@@ -22,7 +22,7 @@ import re
 import time
 from typing import Any, Callable, Sequence
 
-from ..errors import LinkError
+from ..errors import InputError, LinkError
 from ..mission import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
                        int_frame, renumber)
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
@@ -42,8 +42,8 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
     """A pymavlink connection for one of the documented connection strings."""
     serial = _SERIAL.match(url)
     if not serial and not url.startswith(_NETWORK_PREFIXES):
-        raise LinkError(f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, tcpin:HOST:PORT "
-                        "or a serial device like /dev/ttyUSB0,57600)")
+        raise InputError(None, "--connect", f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, "
+                         "tcpin:HOST:PORT or a serial device like /dev/ttyUSB0,57600)")
     try:
         if serial:
             conn = mavutil.mavlink_connection(serial["dev"], baud=int(serial["baud"] or 115200),
@@ -51,7 +51,9 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
         else:
             conn = mavutil.mavlink_connection(url, source_system=source_system,
                                               source_component=source_component, retries=0)
-    except (OSError, ValueError) as exc:
+    except (ValueError, OverflowError) as exc:  # a malformed host or port: bad input, not a link failure
+        raise InputError(None, "--connect", f"{url}: {exc}") from None
+    except OSError as exc:  # includes pyserial's SerialException (a missing or busy device)
         raise LinkError(f"cannot open {url}: {exc}") from None
     if isinstance(conn, mavutil.mavtcp):
         # pymavlink prints "EOF on TCP socket" and spins on a closed peer: make it an error
