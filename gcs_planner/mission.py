@@ -418,4 +418,9 @@ def read_mission(path: str | os.PathLike) -> Mission:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(p, None, f"cannot read ({exc.__class__.__name__}: {getattr(exc, 'strerror', None) or exc})") from None
-    return parser(text, p)
+    try:
+        return parser(text, p)
+    except (TypeError, ValueError, AttributeError, KeyError, IndexError) as exc:
+        # the parsers name the usual mistakes themselves; this catches the shapes they do not
+        # expect (a null where a list belongs, NaN coordinates), so no file ever gives a traceback
+        raise InputError(p, None, f"malformed {p.suffix} file ({exc.__class__.__name__}: {exc})") from None

@@ -182,3 +182,35 @@ def test_mission_item_at_is_the_int_encoding():
     assert it.lat == pytest.approx(-33.8688197, abs=1e-9)
     assert m.Mission((it,)).of_type(m.MISSION_TYPE_MISSION) == (it,)
     assert m.renumber([it, it], m.MISSION_TYPE_FENCE)[1].seq == 1
+
+
+@pytest.mark.parametrize("mutate", [
+    lambda d: d.__setitem__("geoFence", []),
+    lambda d: d.__setitem__("rallyPoints", None),
+    lambda d: d["rallyPoints"].__setitem__("points", [[1, 2]]),
+    lambda d: d["mission"]["items"][-1]["params"].__setitem__(4, None),
+], ids=["fence-list", "rally-null", "rally-short", "null-latitude"])
+def test_malformed_plan_shapes_are_one_line_input_errors(tmp_path, mutate):
+    import json
+
+    from gcs_planner.errors import InputError
+    from gcs_planner.mission import CMD_NAV_WAYPOINT, Mission, MissionItem, home_item, read_mission, write_plan
+
+    f = tmp_path / "m.plan"
+    write_plan(f, Mission((home_item(47.0, 8.0, 400.0), MissionItem.at(1, CMD_NAV_WAYPOINT, 47.001, 8.001, 50.0))))
+    doc = json.loads(f.read_text())
+    mutate(doc)
+    f.write_text(json.dumps(doc))
+    with pytest.raises(InputError) as err:
+        read_mission(f)
+    assert str(f) in str(err.value) and "\n" not in str(err.value)
+
+
+def test_nan_in_waypoints_is_an_input_error(tmp_path):
+    from gcs_planner.errors import InputError
+    from gcs_planner.mission import read_mission
+
+    f = tmp_path / "m.waypoints"
+    f.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\tnan\t8.0\t400\t1\n")
+    with pytest.raises(InputError, match="m.waypoints"):
+        read_mission(f)
