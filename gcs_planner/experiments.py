@@ -29,7 +29,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, LinkError
 from .fsutil import atomic_write_text
 from .optim import Problem, optimize_runs
 from .progress import progress
@@ -57,6 +57,8 @@ def check_campaign_arguments(args: argparse.Namespace) -> None:
     for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
         if getattr(args, flag) < low:
             raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
+    if args.seed < 0:
+        raise InputError(None, "--seed", f"must not be negative, got {args.seed}")
 
 
 @dataclass(frozen=True)
@@ -147,7 +149,10 @@ def _executor(workers: int, scheduler: str | Any | None) -> tuple[Executor | Non
     if scheduler is not None:
         from dask.distributed import Client  # optional extra: gcs-planner[dask]
 
-        client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+        try:
+            client = scheduler if isinstance(scheduler, Client) else Client(scheduler, timeout=20)
+        except (OSError, TimeoutError) as exc:
+            raise LinkError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
         close = (lambda: None) if client is scheduler else client.close
         return client.get_executor(), close
     if workers > 1:

@@ -9,6 +9,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from .errors import InputError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -41,6 +43,14 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
+def check_output_folder(path: str | os.PathLike) -> Path:
+    """The folder as a Path, refused early if a file already stands where it should go."""
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise InputError(target, None, "output folder is an existing file")
+    return target
+
+
 @contextmanager
 def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a staging directory; on success its files are moved into `path`, on error none are.
@@ -48,7 +58,7 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
     Files already in `path` that the run does not write are left alone; each produced file
     replaces its old version by rename, so a reader sees either the old or the new file.
     """
-    target = Path(path)
+    target = check_output_folder(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:

@@ -41,11 +41,15 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
         raise InputError(scenario.source, "optimizer.algorithm", f"unknown algorithm {name!r}; expected one of {', '.join(ALGORITHMS)}")
     try:
         algo = make_algorithm(name, **opt.params) if opt.params and name == opt.algorithm else make_algorithm(name)
-    except TypeError as exc:
+    except TypeError as exc:  # an unknown keyword
         raise InputError(scenario.source, "optimizer.params", f"not a parameter of {name}: {exc}") from None
+    except ValueError as exc:  # a known parameter with a value the algorithm refuses
+        raise InputError(scenario.source, "optimizer.params", str(exc)) from None
     pop_size = pop_size or opt.population
     iters = iters or opt.iterations
     seed = opt.seed if seed is None else seed
+    if seed < 0:
+        raise InputError(None, "--seed", f"must not be negative, got {seed}")
 
     t0 = time.perf_counter()
     problem = PathProblem(scenario)

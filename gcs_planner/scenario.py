@@ -233,7 +233,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
         iterations=opt_t.integer("iterations", 200, minimum=1),
         seed=opt_t.integer("seed", 1, minimum=0),
         encoding=opt_t.string("encoding", "line-offset", choices=ENCODINGS),
-        params=dict(opt_t.raw("params", {})),
+        params=dict(opt_t.table("params", required=False).data),
     )
     opt_t.done()
     root.done()
@@ -257,8 +257,11 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
 def _load_terrain(path: Path, t: _Table, dem: str | Path | None) -> Terrain:
     file = path.parent / t.string("file")
     fmt = t.string("format", "", choices=("", *FORMATS)) or None
+    field_name = "terrain.file"
     if dem is not None:  # --dem: another file, recognised by its own suffix
-        file, fmt = Path(dem), None
+        file, fmt, field_name = Path(dem), None, "--dem"
+    if not file.is_file():
+        raise InputError(path, field_name, f"no such DEM file {file}")
     frame = t.string("frame", "metric", choices=FRAMES)
     cell = t.number("cell_size_m", positive=True) if t.has("cell_size_m") else None
     nodata = t.number("nodata") if t.has("nodata") else None
@@ -269,6 +272,9 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None) -> Terrain:
 def _load_georef(path: Path, root: _Table, terrain: Terrain) -> GeoReference | None:
     if not root.has("geo"):
         return GeoReference.from_terrain(terrain)
+    if terrain.frame == "pixel":
+        raise InputError(path, "geo", "an origin needs the metric frame (pixel-frame y counts rows southward); "
+                         "the pixel frame is georeferenced through the DEM's CRS")
     geo_t = root.table("geo")
     lat = geo_t.number("origin_lat")
     lon = geo_t.number("origin_lon")

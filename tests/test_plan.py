@@ -118,3 +118,25 @@ def test_atomic_writes_get_normal_permissions(tmp_path):
     os.umask(mask)
     assert f.stat().st_mode & 0o777 == 0o666 & ~mask and f.read_text() == "x"
     assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_plan_bad_arguments_are_one_line_input_errors(make_scenario, tmp_path):
+    not_a_folder = tmp_path / "file"
+    not_a_folder.write_text("x")
+    for args, where in (
+        (["--seed", "-1", "--out", str(tmp_path / "a")], "--seed"),
+        (["--pop", "20", "--iters", "2", "--out", str(not_a_folder)], "output folder is an existing file"),
+    ):
+        r = run_cli("plan", str(_walled(make_scenario)), *args)
+        assert r.returncode == 2 and where in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_bad_optimizer_parameter_value(make_scenario):
+    def edit(d):
+        d["optimizer"] = {"algorithm": "rwoa", "params": {"inertia": "sideways"}, "population": 10, "iterations": 2}
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+
+    from gcs_planner.errors import InputError
+
+    with pytest.raises(InputError, match="optimizer.params.*sideways"):
+        plan_path(load_scenario(make_scenario(edit=edit)))

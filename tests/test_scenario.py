@@ -53,7 +53,10 @@ BAD = [
     ("unknown sampling", _set("cubic", "terrain", "sampling"), "terrain.sampling", "unknown value 'cubic'"),
     ("misspelt key", _set(3.0, "limits", "radius"), "limits.radius", "unknown key"),
     ("band upside down", _set(50.0, "limits", "h_max_m"), "limits.h_max_m", "must exceed h_min_m"),
-    ("missing DEM", _set("nowhere.tif", "terrain", "file"), "nowhere.tif", "no such file"),
+    ("missing DEM", _set("nowhere.tif", "terrain", "file"), "terrain.file", "no such DEM file"),
+    ("params not a table", lambda d: d.setdefault("optimizer", {}).update(params=5), "optimizer.params", "must be a table"),
+    ("geo origin on pixel frame", lambda d: (d["terrain"].update(frame="pixel"), d.update(geo={"origin_lat": 1.0, "origin_lon": 2.0})),
+     "geo", "needs the metric frame"),
 ]
 
 
@@ -65,9 +68,7 @@ def test_bad_scenario_exit_2_one_line(make_scenario, tmp_path, label, edit, fiel
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    assert field in lines[0] and reason in lines[0]
-    if label != "missing DEM":
-        assert str(scenario) in lines[0]
+    assert field in lines[0] and reason in lines[0] and str(scenario) in lines[0]
 
 
 def test_not_toml(tmp_path):

@@ -44,11 +44,15 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("gcs-planner: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:  # output piped into `head` and the like: not an error of ours
+    except BrokenPipeError:  # before OSError, of which it is a kind  # output piped into `head` and the like: not an error of ours
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a folder we cannot create or write: the user's path, so bad input
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"gcs-planner: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     return int(code or 0)
 
 

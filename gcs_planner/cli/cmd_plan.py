@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import CheckFailed, InputError
+from ..fsutil import atomic_directory, check_output_folder
 from ..mission_build import ALT_FRAMES, FINISHES
 from ..progress import progress
 
@@ -49,6 +50,7 @@ def run_plan(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None and value < (2 if name == "pop" else 1):
             raise InputError(None, f"--{name}", f"must be at least {2 if name == 'pop' else 1}, got {value}")
+    out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
     with progress(total=iters, desc=f"plan {scenario.name}") as bar:
         outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
@@ -57,7 +59,6 @@ def run_plan(args: argparse.Namespace) -> int:
         listing = "; ".join(v.message for v in outcome.violations)
         raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
                           f"(--force writes them anyway): {listing}")
-    out = Path(args.out) if args.out else Path("out") / scenario_path.stem
     report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish)
     if args.json:
         print(json.dumps(report, indent=1))
@@ -74,7 +75,6 @@ def run_plan(args: argparse.Namespace) -> int:
 
 def write_outputs(outcome: "PlanOutcome", out: Path, *, alt_frame: str, finish: str) -> dict:
     """Every output file into a staging folder, moved into `out` only once all are written."""
-    from ..fsutil import atomic_directory
     from ..mission import write_geojson, write_plan, write_waypoints
     from ..mission_build import path_to_mission
     from ..pathfile import save_path
