@@ -156,6 +156,3 @@ class CostModel:
             margin = leg_terrain_margin(W, geo.z_abs, self.terrain, self.settings.terrain_sampling)
             excess = excess + np.maximum(lim.terrain_clearance_m - margin, 0.0).sum(axis=-1)
         return excess
-
-    def penalised(self, W: np.ndarray) -> np.ndarray:
-        return self.evaluate(W).penalised

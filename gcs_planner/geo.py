@@ -13,11 +13,20 @@ Two ways to tie the frame to the Earth, in this order of precedence:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from .terrain import Terrain
+
+
+@functools.lru_cache(maxsize=16)
+def _transformer(source: str, target: str):
+    """pyproj transformers are costly to build (CRS database look-ups): build each pair once."""
+    from pyproj import Transformer
+
+    return Transformer.from_crs(source, target, always_xy=True)
 
 
 @dataclass(frozen=True)
@@ -46,11 +55,7 @@ class GeoReference:
         return cls(f"DEM CRS {terrain.crs} ({terrain.frame} frame)", terrain.crs, affine)
 
     def _transformers(self):
-        from pyproj import Transformer
-
-        fwd = Transformer.from_crs(self._crs, "EPSG:4326", always_xy=True)
-        inv = Transformer.from_crs("EPSG:4326", self._crs, always_xy=True)
-        return fwd, inv
+        return _transformer(self._crs, "EPSG:4326"), _transformer("EPSG:4326", self._crs)
 
     def to_wgs84(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lat, lon) in degrees of planning-frame points."""

@@ -29,7 +29,6 @@ class PathProblem:
     encoding: WaypointEncoding = field(init=False)
     lower: np.ndarray = field(init=False)
     upper: np.ndarray = field(init=False)
-    evaluations: int = field(init=False, default=0)
     rrt_time_s: float = field(init=False, default=0.0)  # wall time spent seeding populations
     _keep_out_sq: np.ndarray = field(init=False, repr=False)
 
@@ -42,8 +41,6 @@ class PathProblem:
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Penalised cost of decision vectors (..., d): finite, infeasible paths ordered by violation."""
-        X = np.asarray(X)
-        self.evaluations += int(np.prod(X.shape[:-1]))
         return self.model.evaluate(self.encoding.decode(X)).penalised
 
     def breakdown(self, X: np.ndarray) -> CostBreakdown:

@@ -82,12 +82,6 @@ class Terrain:
         x1, y1 = self.from_index(np.array(cols - 1.0), np.array(0.0))
         return float(min(x0, x1)), float(max(x0, x1)), float(min(y0, y1)), float(max(y0, y1))
 
-    def contains(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        x_min, x_max, y_min, y_max = self.extent()
-        x = np.asarray(x, dtype=float)
-        y = np.asarray(y, dtype=float)
-        return (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
-
     # ----- height lookup ---------------------------------------------------------------
     def height(self, x: np.ndarray, y: np.ndarray, sampling: str = "bilinear") -> np.ndarray:
         """Terrain height (m AMSL) at planning-frame points; points outside are clamped to the edge.

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..mission import MissionItem, coordinate_scale
+from ..mission import MissionItem, coordinate_scale, plain_frame
 from .wire import mavlink
 
 REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
@@ -26,7 +26,7 @@ def send_item(mav: Any, target: tuple[int, int], item: MissionItem) -> None:
 def send_float_item(mav: Any, target: tuple[int, int], item: MissionItem) -> None:
     """Send one item as legacy float MISSION_ITEM (for peers that ask with MISSION_REQUEST)."""
     scale = coordinate_scale(item.frame)
-    mav.mission_item_send(*target, item.seq, item.frame, item.command, item.current,
+    mav.mission_item_send(*target, item.seq, plain_frame(item.frame), item.command, item.current,
                           item.autocontinue, item.param1, item.param2, item.param3,
                           item.param4, item.x / scale, item.y / scale, item.z, item.mission_type)
 
