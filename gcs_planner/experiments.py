@@ -280,11 +280,15 @@ def table_rows(summaries: Sequence[Summary], algorithms: Sequence[str]) -> list[
     return rows
 
 
-def table_markdown(summaries: Sequence[Summary], algorithms: Sequence[str]) -> str:
-    rows = table_rows(summaries, algorithms)
+def rows_markdown(rows: Sequence[Sequence[str]]) -> str:
+    """A Markdown table whose first row is the header."""
     lines = ["| " + " | ".join(r) + " |" for r in rows]
     lines.insert(1, "|" + "---|" * len(rows[0]))
     return "\n".join(lines) + "\n"
+
+
+def table_markdown(summaries: Sequence[Summary], algorithms: Sequence[str]) -> str:
+    return rows_markdown(table_rows(summaries, algorithms))
 
 
 def table_csv(summaries: Sequence[Summary], algorithms: Sequence[str]) -> str:

@@ -65,9 +65,13 @@ class MapRun:
     passes_limits: bool  # and no hard-limit violation
 
 
-def score_runs(records: Sequence[RunRecord], specs: Sequence[ProblemSpec]) -> list[MapRun]:
+def build_problems(specs: Sequence[ProblemSpec]) -> dict[str, PathProblem]:
+    """Each map's problem, built once in this process (a DEM load each) for scoring and pictures."""
+    return {spec.name: spec.build(()) for spec in specs}  # type: ignore[misc]
+
+
+def score_runs(records: Sequence[RunRecord], problems: dict[str, PathProblem]) -> list[MapRun]:
     """Re-score every run's best path with the paper's cost and the hard-limit checks."""
-    problems = {spec.name: spec.build(()) for spec in specs}
     out = []
     for r in records:
         problem = problems[r.problem]
@@ -111,12 +115,6 @@ def table5_rows(runs: Sequence[MapRun], algorithms: Sequence[str]) -> list[list[
     return rows
 
 
-def rows_markdown(rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(r) + " |" for r in rows]
-    lines.insert(1, "|" + "---|" * len(rows[0]))
-    return "\n".join(lines) + "\n"
-
-
 def rows_csv(rows: list[list[str]]) -> str:
     import csv
     import io
@@ -131,9 +129,8 @@ def rows_csv(rows: list[list[str]]) -> str:
     return buf.getvalue()
 
 
-def best_paths(runs: Sequence[MapRun], specs: Sequence[ProblemSpec]) -> dict[str, dict[str, np.ndarray]]:
+def best_paths(runs: Sequence[MapRun], problems: dict[str, PathProblem]) -> dict[str, dict[str, np.ndarray]]:
     """Per map, the best (lowest paper cost) path of each algorithm, decoded to waypoints."""
-    problems = {spec.name: spec.build(()) for spec in specs}
     out: dict[str, dict[str, np.ndarray]] = {}
     for m in sorted(runs, key=lambda m: m.record.best_cost):
         per_map = out.setdefault(m.record.problem, {})

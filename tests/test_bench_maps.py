@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gcs_planner.experiments import make_jobs, run_campaign
-from gcs_planner.maps_campaign import map_specs, score_runs, table5_rows
+from gcs_planner.maps_campaign import build_problems, map_specs, score_runs, table5_rows
 
 
 def _jobs(dem):
@@ -32,7 +32,7 @@ def test_process_pool_and_dask_agree_with_serial(paper_dem):
 
 def test_scores_are_paper_costs_and_table_has_feasible_rates(paper_dem):
     specs = map_specs([1], str(paper_dem))
-    runs = score_runs(run_campaign(_jobs(paper_dem)), specs)
+    runs = score_runs(run_campaign(_jobs(paper_dem)), build_problems(specs))
     problem = specs[0].build(())
     for m in runs:
         assert m.record.best_cost == float(problem.breakdown(m.record.best_x).total)

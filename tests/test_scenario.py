@@ -119,3 +119,11 @@ def test_evaluate_json_and_check_exit_codes(make_scenario, tmp_path):
     low.write_text(json.dumps({"waypoints": [[10, 10, 150], [110, 10, 50], [210, 10, 150]]}))
     body = json.loads(run_cli("evaluate", str(scenario), str(low), "--json").stdout)
     assert body["F3"] is None and body["total"] is None and body["feasible"] is False
+
+
+def test_quiet_before_or_after_the_verb():
+    from gcs_planner.cli import build_parser
+
+    parser = build_parser()
+    assert parser.parse_args(["--quiet", "plan"]).quiet and parser.parse_args(["plan", "--quiet"]).quiet
+    assert not parser.parse_args(["plan"]).quiet and parser.parse_args(["bench", "maps", "--quiet"]).quiet

@@ -29,6 +29,10 @@ def build_parser() -> argparse.ArgumentParser:
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("cmd_"):
             importlib.import_module(f"{__name__}.{info.name}").register(sub, bench_sub)
+    # --quiet also after the verb (`gcs-planner plan --quiet`); SUPPRESS keeps a verb's absent
+    # flag from overwriting one given before the verb
+    for verb_parser in [*sub.choices.values(), *bench_sub.choices.values()]:
+        verb_parser.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bars")
     return parser
 
 

@@ -45,24 +45,23 @@ def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
 
 def run(args: argparse.Namespace) -> int:
     # heavy imports (scipy.stats, matplotlib) only when the campaign runs
-    from ..experiments import DISPLAY, make_jobs, mean_convergence, run_campaign, runs_csv
+    from ..experiments import DISPLAY, make_jobs, mean_convergence, rows_markdown, run_campaign, runs_csv
     from ..fsutil import atomic_directory
-    from ..maps_campaign import best_paths, map_specs, rows_csv, rows_markdown, score_runs, table5_rows
+    from ..maps_campaign import best_paths, build_problems, map_specs, rows_csv, score_runs, table5_rows
     from ..plots.convergence import plot_convergence
     from ..plots.scene import plot_3d, plot_top
 
     algos, maps = _parse(args)
     specs = map_specs(maps, args.dem, args.encoding, args.paper_objective)
-    for spec in specs:  # fail fast, in this process, on a missing DEM or a bad scenario
-        spec.build(())
+    problems = build_problems(specs)  # fails fast, in this process, on a missing DEM or a bad scenario
     jobs = make_jobs(algos, specs, args.runs, args.pop, args.iters, args.seed, args.stack)
     start = time.perf_counter()
     records = run_campaign(jobs, workers=args.workers, scheduler=args.scheduler, desc="bench maps")
     elapsed = time.perf_counter() - start
-    runs = score_runs(records, specs)
+    runs = score_runs(records, problems)
     rows = table5_rows(runs, algos)
     curves = mean_convergence(records)
-    paths = best_paths(runs, specs)
+    paths = best_paths(runs, problems)
     with atomic_directory(args.out) as stage:
         (stage / "table5.md").write_text(rows_markdown(rows))
         (stage / "table5.csv").write_text(rows_csv(rows))
@@ -72,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             lines = {DISPLAY.get(a, a): curves[(name, a)] for a in algos if (name, a) in curves}
             plot_convergence(lines, stage / f"convergence_{name}.png", title=f"{name}: mean best cost over runs",
                              ylabel="mean best cost (penalised while infeasible)")
-            scenario = spec.build(()).scenario
+            scenario = problems[name].scenario
             plot_3d(scenario, paths.get(name, {}), stage / f"view3d_{name}.png", title=f"{name}: best path per algorithm")
             plot_top(scenario, paths.get(name, {}), stage / f"topview_{name}.png", title=f"{name}: best path per algorithm")
         settings = {k: v for k, v in vars(args).items() if k != "func"}
