@@ -3,6 +3,8 @@ LinkError within the deadline, and never a half-replaced mission on the vehicle.
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from gcs_planner import mission as m
@@ -35,10 +37,17 @@ def upload_or_fail_cleanly(vehicle: MockVehicle, items, deadline_s: float) -> st
 @pytest.mark.parametrize("loss, seed", [(0.1, 1), (0.3, 3), (0.3, 4)])
 def test_lossy_duplicating_link_ends_identical_or_fails_cleanly(listen, loss, seed):
     items = plan_mission(15)
+    deadline_s = 20.0
     with MockVehicle(listen, faults=Faults.lossy(loss, dup=0.1, seed=seed)) as vehicle:
         vehicle.load(PREVIOUS)
-        failure = upload_or_fail_cleanly(vehicle, items, deadline_s=20)
-    if failure is not None:
+        started = time.monotonic()
+        failure = upload_or_fail_cleanly(vehicle, items, deadline_s=deadline_s)
+        elapsed = time.monotonic() - started
+    # upload and read-back each have the deadline; a failure must come by then, not hang
+    assert elapsed < 2 * deadline_s + 5.0
+    if loss <= 0.1:
+        assert failure is None, f"a 15-item upload at {loss:.0%} loss must get through: {failure}"
+    elif failure is not None:
         assert failure.startswith(("no ", "operation deadline passed")), failure
 
 
