@@ -46,10 +46,9 @@ def run_plan(args: argparse.Namespace) -> int:
 
     scenario_path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
     scenario = load_scenario(scenario_path, dem=args.dem)
-    for name in ("pop", "iters"):
-        value = getattr(args, name)
-        if value is not None and value < (2 if name == "pop" else 1):
-            raise InputError(None, f"--{name}", f"must be at least {2 if name == 'pop' else 1}, got {value}")
+    for flag, value, low in (("--pop", args.pop, 2), ("--iters", args.iters, 1)):
+        if value is not None and value < low:
+            raise InputError(None, flag, f"must be at least {low}, got {value}")
     out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
     with progress(total=iters, desc=f"plan {scenario.name}") as bar:
