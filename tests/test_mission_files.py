@@ -4,7 +4,6 @@ exercised in sitl_tests, where a MAVSDK System exists)."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
