@@ -22,10 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_planner import kernels
+from gcs_planner.cost import kernels
 from gcs_planner.optim import Result, optimize
-from gcs_planner.problem import PathProblem
-from gcs_planner.scenario import Scenario, load_scenario
+from gcs_planner.planning.problem import PathProblem
+from gcs_planner.world.scenario import Scenario
+from gcs_planner.world.loader import load_scenario
 
 from .machine import describe, median_seconds, repeats_and_seed_main
 
@@ -94,8 +95,8 @@ COMPILE_SNIPPET = """
 import time
 t0 = time.perf_counter()
 import numpy as np
-from gcs_planner.problem import PathProblem
-from gcs_planner.scenario import load_scenario
+from gcs_planner.planning.problem import PathProblem
+from gcs_planner.world.loader import load_scenario
 p = PathProblem(load_scenario({path!r}))
 X = np.zeros((2, p.lower.size))
 t1 = time.perf_counter()

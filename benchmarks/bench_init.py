@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from gcs_planner.maps_campaign import map_problem, PAPER_MAPS
+from gcs_planner.experiments.maps import map_problem, PAPER_MAPS
 
 from .machine import describe
 

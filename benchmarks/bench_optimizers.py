@@ -20,8 +20,8 @@ import time
 
 import numpy as np
 
-from gcs_planner.benchfuncs import FUNCTIONS, benchmark
-from gcs_planner.experiments import ProblemSpec, make_jobs, run_campaign
+from gcs_planner.experiments.functions import FUNCTIONS, benchmark
+from gcs_planner.experiments.campaign import ProblemSpec, make_jobs, run_campaign
 from gcs_planner.optim import optimize, optimize_runs
 
 ALGOS = ["ga", "woa", "hho", "rwoa"]

@@ -17,9 +17,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from gcs_planner.cli.cmd_plan import write_outputs
-from gcs_planner.planning import plan_path
-from gcs_planner.scenario import load_scenario
+from gcs_planner.outputs.plan_files import write_outputs
+from gcs_planner.planning.pipeline import plan_path
+from gcs_planner.world.loader import load_scenario
 
 from .machine import describe, repeats_and_seed_main
 

@@ -11,7 +11,7 @@ from typing import Callable
 
 import numpy as np
 
-from gcs_planner import kernels
+from gcs_planner.cost import kernels
 
 from .bench_optimizers import cpu_name
 

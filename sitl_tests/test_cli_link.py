@@ -141,8 +141,8 @@ def test_skip_home_for_px4(plan_folder):
 
 def test_fence_from_scenario(tmp_path):
     """--fence: the scenario's threat cylinders go up as the fence list, beside the mission."""
-    from gcs_planner.mission_build import fence_items_from_scenario
-    from gcs_planner.scenario import load_scenario
+    from gcs_planner.mission.build import fence_items_from_scenario
+    from gcs_planner.world.loader import load_scenario
 
     scenario = ROOT / "missions" / "default.toml"
     path = tmp_path / "m.waypoints"

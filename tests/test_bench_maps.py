@@ -8,8 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from gcs_planner.experiments import make_jobs, run_campaign
-from gcs_planner.maps_campaign import build_problems, map_specs, score_runs, table5_rows
+from gcs_planner.experiments.campaign import make_jobs, run_campaign
+from gcs_planner.experiments.maps import build_problems, map_specs, score_runs, table5_rows
 
 
 def _jobs(dem):
@@ -64,7 +64,7 @@ def test_cli_rejects_bad_maps(tmp_path):
 def test_threaded_dask_workers_agree_with_serial(paper_dem):
     """Threads share numba's pool and OMPL's global seed: both must stay safe and reproducible."""
     distributed = pytest.importorskip("dask.distributed")
-    from gcs_planner.kernels import THREADED_BATCH
+    from gcs_planner.cost.kernels import THREADED_BATCH
 
     pop = THREADED_BATCH // 2  # a stack of 2 runs reaches the threaded kernel's batch size
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcs_planner.benchfuncs import FUNCTIONS, benchmark, optimum, shift_vector
+from gcs_planner.experiments.functions import FUNCTIONS, benchmark, optimum, shift_vector
 
 # Table 1's "Optimum" column is 0 for all; F10's value at its minimiser is n * 1.27e-5.
 STATED = {name: 0.0 for name in FUNCTIONS} | {"F10": 30 * (418.9829 - 420.968746 * np.sin(np.sqrt(420.968746)))}

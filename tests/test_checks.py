@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.checks import check_path
-from gcs_planner.scenario import load_scenario
+from gcs_planner.checks.path import check_path
+from gcs_planner.world.loader import load_scenario
 
 
 def kinds(violations):

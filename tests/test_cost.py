@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.cost import PENALTY_OFFSET, CostModel
-from gcs_planner.scenario import load_scenario
+from gcs_planner.cost.model import PENALTY_OFFSET, CostModel
+from gcs_planner.world.loader import load_scenario
 
 
 def model(make_scenario, edit=None, terrain=None) -> CostModel:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gcs_planner.encoding import WaypointEncoding
-from gcs_planner.scenario import load_scenario
+from gcs_planner.cost.encoding import WaypointEncoding
+from gcs_planner.world.loader import load_scenario
 
 
 def _scenario(make_scenario, n=3):

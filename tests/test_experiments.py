@@ -7,19 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.benchfuncs import benchmark
+from gcs_planner.experiments.functions import benchmark
 from gcs_planner.cli import main
-from gcs_planner.experiments import (
-    ProblemSpec,
-    RunRecord,
-    make_jobs,
-    mean_convergence,
-    run_campaign,
-    summarize,
-    table_csv,
-    table_markdown,
-    write_suite,
-)
+from gcs_planner.experiments.campaign import (ProblemSpec, RunRecord, make_jobs, mean_convergence,
+                                              run_campaign, summarize, table_csv, table_markdown,
+                                              write_suite)
 
 SPECS = [
     ProblemSpec("F4", benchmark, {"name": "F4", "dim": 4}, seeded=True),

@@ -12,10 +12,10 @@ import warnings
 import numpy as np
 import pytest
 
-from gcs_planner import kernels
-from gcs_planner.cost import CostModel
-from gcs_planner.geometry import leg_terrain_margin, path_geometry
-from gcs_planner.scenario import load_scenario
+from gcs_planner.cost import kernels
+from gcs_planner.cost.model import CostModel
+from gcs_planner.cost.geometry import leg_terrain_margin, path_geometry
+from gcs_planner.world.loader import load_scenario
 
 pytestmark = pytest.mark.skipif(not kernels.numba_available(), reason="numba is not importable")
 

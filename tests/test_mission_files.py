@@ -193,7 +193,8 @@ def test_malformed_plan_shapes_are_one_line_input_errors(tmp_path, mutate):
     import json
 
     from gcs_planner.errors import InputError
-    from gcs_planner.mission import CMD_NAV_WAYPOINT, Mission, MissionItem, home_item, read_mission, write_plan
+    from gcs_planner.mission.items import CMD_NAV_WAYPOINT, Mission, MissionItem, home_item
+    from gcs_planner.mission.files import read_mission, write_plan
 
     f = tmp_path / "m.plan"
     write_plan(f, Mission((home_item(47.0, 8.0, 400.0), MissionItem.at(1, CMD_NAV_WAYPOINT, 47.001, 8.001, 50.0))))
@@ -207,7 +208,7 @@ def test_malformed_plan_shapes_are_one_line_input_errors(tmp_path, mutate):
 
 def test_nan_in_waypoints_is_an_input_error(tmp_path):
     from gcs_planner.errors import InputError
-    from gcs_planner.mission import read_mission
+    from gcs_planner.mission.files import read_mission
 
     f = tmp_path / "m.waypoints"
     f.write_text("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\tnan\t8.0\t400\t1\n")

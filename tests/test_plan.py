@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs_planner.mission import read_mission
-from gcs_planner.planning import plan_path
-from gcs_planner.scenario import load_scenario
+from gcs_planner.mission.files import read_mission
+from gcs_planner.planning.pipeline import plan_path
+from gcs_planner.world.loader import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 

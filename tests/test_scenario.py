@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs_planner.scenario import load_scenario
+from gcs_planner.world.loader import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 

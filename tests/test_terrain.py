@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from gcs_planner.errors import InputError
-from gcs_planner.geo import GeoReference
-from gcs_planner.terrain import load_terrain
+from gcs_planner.world.georef import GeoReference
+from gcs_planner.world.terrain import load_terrain
 
 GRID = np.array([[0.0, 10.0, 20.0], [30.0, 40.0, 50.0], [60.0, 70.0, 80.0]])
 

@@ -8,16 +8,10 @@ import time
 
 import numpy as np
 
-from ..benchfuncs import FUNCTIONS, benchmark
+from ..experiments.functions import FUNCTIONS, benchmark
 from ..errors import InputError
-from ..experiments import (
-    ProblemSpec,
-    add_campaign_arguments,
-    check_campaign_arguments,
-    make_jobs,
-    run_campaign,
-    write_suite,
-)
+from ..experiments.campaign import (ProblemSpec, add_campaign_arguments, check_campaign_arguments,
+                                    make_jobs, run_campaign, write_suite)
 from ..fsutil import atomic_directory
 from ..optim import ABLATION, ALGORITHMS
 

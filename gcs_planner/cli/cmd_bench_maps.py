@@ -9,9 +9,9 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from ..experiments import add_campaign_arguments, check_campaign_arguments
+from ..experiments.campaign import add_campaign_arguments, check_campaign_arguments
 from ..optim import ABLATION, ALGORITHMS
-from ..scenario import ENCODINGS
+from ..world.scenario import ENCODINGS
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -45,9 +45,10 @@ def _parse(args: argparse.Namespace) -> tuple[list[str], list[int]]:
 
 def run(args: argparse.Namespace) -> int:
     # heavy imports (scipy.stats, matplotlib) only when the campaign runs
-    from ..experiments import DISPLAY, make_jobs, mean_convergence, rows_markdown, run_campaign, runs_csv
+    from ..experiments.campaign import (DISPLAY, make_jobs, mean_convergence, rows_markdown, run_campaign,
+                                        runs_csv)
     from ..fsutil import atomic_directory
-    from ..maps_campaign import best_paths, build_problems, map_specs, rows_csv, score_runs, table5_rows
+    from ..experiments.maps import best_paths, build_problems, map_specs, rows_csv, score_runs, table5_rows
     from ..plots.convergence import plot_convergence
     from ..plots.scene import plot_3d, plot_top
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
-from ..checks import Violation, check_path
-from ..cost import CostModel
-from ..pathfile import load_path
-from ..scenario import load_scenario
+from ..checks.path import Violation, check_path
+from ..cost.model import CostModel
+from ..mission.pathfile import load_path
+from ..values import finite_or_none
+from ..world.loader import load_scenario
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -23,11 +23,6 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
         p.add_argument("--dem", help="replace the scenario's terrain file")
         p.add_argument("--json", action="store_true", help="print one JSON object")
         p.set_defaults(func=func)
-
-
-def finite_or_none(value: float) -> float | None:
-    """JSON has no infinity: an infinite cost (infeasible path) is written as null."""
-    return float(value) if math.isfinite(value) else None
 
 
 def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:

@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
-import time
 from typing import Any
 
 from .. import mission as m
@@ -97,8 +95,8 @@ def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionIt
     """The scenario's threat cylinders if --fence was given, else the file's own fence."""
     if not args.fence:
         return mission.fence
-    from ..mission_build import fence_items_from_scenario
-    from ..scenario import load_scenario
+    from ..mission.build import fence_items_from_scenario
+    from ..world.loader import load_scenario
 
     return tuple(fence_items_from_scenario(load_scenario(args.fence, dem=args.dem)))
 
@@ -178,41 +176,13 @@ def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     return 0
 
 
-def _bench_mission(n: int) -> tuple[m.MissionItem, ...]:
-    items = [m.home_item(47.3977419, 8.5455938, 488.0)]
-    items += [m.MissionItem.at(i, m.CMD_NAV_WAYPOINT, 47.3977419 + 1.3e-5 * i, 8.5455938 + 7.1e-6 * i, 30.0 + i % 17)
-              for i in range(1, n)]
-    return tuple(items)
-
-
 def cmd_bench_link(args: argparse.Namespace) -> int:
-    from ..mavlink.link import MissionLink, compare_items
-    from ..mavlink.vehicle import Faults, MockVehicle
+    from ..mavlink.linkbench import bench_upload_reliability
 
-    items = _bench_mission(args.items)
-    rows = []
-    for loss in args.loss:
-        times, failures, mismatches = [], [], 0
-        for run in progress(range(args.runs), desc=f"loss {loss:.0%}"):
-            faults = Faults.lossy(loss, args.dup, seed=run)
-            with MockVehicle("tcpin:127.0.0.1:0" if args.tcp else "udpin:127.0.0.1:0", faults=faults) as vehicle:
-                start = time.monotonic()
-                try:
-                    with MissionLink(vehicle.url, item_timeout=args.item_timeout, retries=args.retries) as link:
-                        link.upload(items)
-                        elapsed = time.monotonic() - start
-                        diffs = link.verify(items)
-                except LinkError as exc:
-                    failures.append(str(exc))
-                    continue
-                times.append(elapsed)
-                # the read-back over the lossy link, and what the vehicle really stores, home included
-                mismatches += bool(diffs or compare_items(items, vehicle.mission(), skip_home=False))
-        rows.append({"loss": loss, "dup": args.dup, "runs": args.runs, "ok": len(times),
-                     "success_rate": len(times) / args.runs if args.runs else 0.0,
-                     "median_s": statistics.median(times) if times else None,
-                     "worst_s": max(times) if times else None, "mismatches": mismatches,
-                     "first_failure": failures[0] if failures else None})
+    rows = [bench_upload_reliability(loss, runs=args.runs, items=args.items, dup=args.dup,
+                                     item_timeout=args.item_timeout, retries=args.retries, tcp=args.tcp,
+                                     runs_iter=lambda r, loss=loss: progress(r, desc=f"loss {loss:.0%}"))
+            for loss in args.loss]
     if args.json:
         print(json.dumps({"items": args.items, "item_timeout_s": args.item_timeout, "results": rows}))
     else:

@@ -7,15 +7,11 @@ import json
 import sys
 from pathlib import Path
 
-from typing import TYPE_CHECKING
-
 from ..errors import CheckFailed, InputError
 from ..fsutil import atomic_directory, check_output_folder
-from ..mission_build import ALT_FRAMES, FINISHES
+from ..mission.build import ALT_FRAMES, FINISHES
 from ..progress import progress
 
-if TYPE_CHECKING:
-    from ..planning import PlanOutcome
 
 PLAN_ALGORITHMS = ("rwoa", "woa", "hho", "ga")  # the paper's comparison set
 
@@ -41,8 +37,8 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
 
 
 def run_plan(args: argparse.Namespace) -> int:
-    from ..planning import plan_path  # heavy imports (OMPL, matplotlib) only when planning
-    from ..scenario import load_scenario
+    from ..planning.pipeline import plan_path  # heavy imports (OMPL, matplotlib) only when planning
+    from ..world.loader import load_scenario
 
     scenario_path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
     scenario = load_scenario(scenario_path, dem=args.dem)
@@ -58,6 +54,8 @@ def run_plan(args: argparse.Namespace) -> int:
         listing = "; ".join(v.message for v in outcome.violations)
         raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
                           f"(--force writes them anyway): {listing}")
+    from ..outputs.plan_files import write_outputs
+
     report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish)
     if args.json:
         print(json.dumps(report, indent=1))
@@ -70,32 +68,3 @@ def run_plan(args: argparse.Namespace) -> int:
         print(f"wrote {out}/ (mission.waypoints, mission.plan, mission.geojson, path.json, report.md, report.json, "
               f"view3d.png, topview.png, convergence.png)")
     return 1 if outcome.violations else 0
-
-
-def write_outputs(outcome: "PlanOutcome", out: Path, *, alt_frame: str, finish: str) -> dict:
-    """Every output file into a staging folder, moved into `out` only once all are written."""
-    from ..mission import write_geojson, write_plan, write_waypoints
-    from ..mission_build import path_to_mission
-    from ..pathfile import save_path
-    from ..plots.convergence import plot_convergence
-    from ..plots.scene import plot_3d, plot_top
-    from ..report import plan_report_dict, plan_report_markdown
-    from .cmd_evaluate import finite_or_none
-
-    scenario = outcome.scenario
-    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
-    report = plan_report_dict(outcome, alt_frame=alt_frame, finish=finish)
-    with atomic_directory(out) as stage:
-        save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
-                  algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
-        write_waypoints(stage / "mission.waypoints", mission)
-        write_plan(stage / "mission.plan", mission)
-        write_geojson(stage / "mission.geojson", mission)
-        (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
-        (stage / "report.md").write_text(plan_report_markdown(report))
-        label = {outcome.algorithm: outcome.waypoints}
-        plot_3d(scenario, label, stage / "view3d.png")
-        plot_top(scenario, label, stage / "topview.png")
-        plot_convergence({outcome.algorithm: outcome.result.history}, stage / "convergence.png",
-                         title=f"{scenario.name}: convergence", ylabel="best cost (penalised while infeasible)")
-    return report

@@ -23,8 +23,8 @@ import time
 from typing import Any, Callable, Sequence
 
 from ..errors import InputError, LinkError
-from ..mission import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
-                       int_frame, renumber)
+from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
+                             int_frame, renumber)
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
 from .signing import enable_signing
 from .wire import mavlink, mavutil

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..mission import MissionItem, coordinate_scale, plain_frame
+from ..mission.items import MissionItem, coordinate_scale, plain_frame
 from .wire import mavlink
 
 REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")

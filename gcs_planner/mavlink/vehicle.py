@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import LinkError
-from ..mission import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
-                       MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem)
+from ..mission.items import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
+                             MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem)
 from .protocol import item_from_message, send_float_item, send_item
 from .signing import enable_signing
 from .wire import mavlink

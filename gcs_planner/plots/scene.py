@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..fsutil import atomic_write_bytes  # noqa: E402
-from ..scenario import Scenario  # noqa: E402
+from ..world.scenario import Scenario  # noqa: E402
 
 _MAX_GRID = 120  # terrain samples per axis in the 3-D view: enough shape, fast to render
 

@@ -10,23 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InputError
-from .geo import GeoReference
-from .mission import (
-    CMD_NAV_FENCE_CIRCLE_EXCLUSION,
-    CMD_NAV_LAND,
-    CMD_NAV_RETURN_TO_LAUNCH,
-    CMD_NAV_TAKEOFF,
-    CMD_NAV_WAYPOINT,
-    FRAME_GLOBAL_INT,
-    FRAME_GLOBAL_RELATIVE_ALT_INT,
-    FRAME_GLOBAL_TERRAIN_ALT_INT,
-    MISSION_TYPE_FENCE,
-    Mission,
-    MissionItem,
-    home_item,
-)
-from .scenario import Scenario
+from ..errors import InputError
+from ..world.georef import GeoReference
+from .items import (CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH,
+                    CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT,
+                    FRAME_GLOBAL_TERRAIN_ALT_INT, MISSION_TYPE_FENCE, Mission, MissionItem, home_item)
+from ..world.scenario import Scenario
 
 ALT_FRAMES = {"amsl": FRAME_GLOBAL_INT, "relative": FRAME_GLOBAL_RELATIVE_ALT_INT, "terrain": FRAME_GLOBAL_TERRAIN_ALT_INT}
 FINISHES = ("land", "rtl")

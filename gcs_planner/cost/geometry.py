@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .terrain import Terrain
+from ..world.terrain import Terrain
 
 
 @dataclass(frozen=True)

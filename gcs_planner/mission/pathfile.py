@@ -7,13 +7,13 @@ format and `evaluate`/`check` read it, so a planned path can be re-scored or edi
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .fsutil import atomic_write_text
+from ..errors import InputError
+from ..fsutil import atomic_write_text
+from ..values import is_finite_number
 
 
 def load_path(path: str | Path) -> np.ndarray:
@@ -34,7 +34,7 @@ def load_path(path: str | Path) -> np.ndarray:
         if (
             not isinstance(p, list)
             or len(p) != 3
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in p)
+            or not all(is_finite_number(v) for v in p)
         ):
             raise InputError(path, f"waypoints[{i}]", f"must be [x, y, h] with three finite numbers, got {p!r}")
     return np.array(points, dtype=float)

@@ -12,8 +12,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .geometry import leg_terrain_margin, path_geometry, segment_distances
-from .scenario import Scenario
+from ..cost.geometry import leg_terrain_margin, path_geometry, segment_distances
+from ..world.scenario import Scenario
 
 
 @dataclass(frozen=True)

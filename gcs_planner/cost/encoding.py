@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .scenario import ENCODINGS, Scenario
+from ..world.scenario import ENCODINGS, Scenario
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,9 @@ import warnings
 
 import numpy as np
 
-from .errors import InputError
-from .scenario import CostSettings, Limits, Threats
-from .terrain import Terrain
+from ..errors import InputError
+from ..world.scenario import CostSettings, Limits, Threats
+from ..world.terrain import Terrain
 
 ENV = "GCS_PLANNER_KERNEL"
 CHOICES = ("auto", "numpy", "numba")
@@ -112,7 +112,7 @@ def _numba_module():
 
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "workqueue"
-    from . import kernels_numba
+    from . import kernel_numba as kernels_numba
 
     return kernels_numba
 

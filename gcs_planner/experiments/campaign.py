@@ -29,10 +29,10 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from .errors import InputError, LinkError
-from .fsutil import atomic_write_text
-from .optim import Problem, optimize_runs
-from .progress import progress
+from ..errors import InputError, LinkError
+from ..fsutil import atomic_write_text
+from ..optim import Problem, optimize_runs
+from ..progress import progress
 
 DISPLAY = {"ga": "GA", "woa": "WOA", "hho": "HHO", "rwoa": "R*WOA"}
 STATS = ("B", "W", "M", "Std", "p", "t/run (s)")
@@ -346,7 +346,7 @@ def write_suite(
     for problem in dict.fromkeys(s.problem for s in summaries):
         lines = {DISPLAY.get(a, a): curves[(problem, a)] for a in algorithms if (problem, a) in curves}
         png = out / f"{name}_convergence_{problem}.png"
-        from .plots.convergence import plot_convergence  # matplotlib only when plotting
+        from ..plots.convergence import plot_convergence  # matplotlib only when plotting
 
         plot_convergence(lines, png, title=f"{problem}: mean best cost over runs")
         written.append(png)

@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import math
 import platform
 
 import numpy as np
 
-from . import __version__
-from .planning import PlanOutcome
-
-
-def _num(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
+from .. import __version__
+from ..planning.pipeline import PlanOutcome
+from ..values import finite_or_none as _num
 
 
 def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> dict:

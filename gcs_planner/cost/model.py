@@ -22,8 +22,8 @@ import numpy as np
 
 from . import kernels
 from .geometry import leg_terrain_margin, path_geometry, segment_distances
-from .scenario import CostSettings, Limits, Scenario, Threats
-from .terrain import Terrain
+from ..world.scenario import CostSettings, Limits, Scenario, Threats
+from ..world.terrain import Terrain
 
 PENALTY_OFFSET = 1e7  # above any feasible total on any DEM we ship or test (paths of ~2000 km)
 PENALTY_PER_UNIT = 1e3  # per metre of intrusion / per degree over a limit

@@ -16,12 +16,12 @@ from typing import Sequence
 
 import numpy as np
 
-from .checks import check_path
-from .experiments import DISPLAY, ProblemSpec, RunRecord, Summary, summarize
-from .problem import PathProblem
-from .scenario import load_scenario
+from ..checks.path import check_path
+from .campaign import DISPLAY, ProblemSpec, RunRecord, Summary, summarize
+from ..planning.problem import PathProblem
+from ..world.loader import load_scenario
 
-PAPER_MAPS = Path(__file__).resolve().parents[1] / "missions" / "paper"
+PAPER_MAPS = Path(__file__).resolve().parents[2] / "missions" / "paper"
 
 # Table 5 of the paper (B, W, M, Std per map and algorithm), for side-by-side reporting.
 PAPER_TABLE5: dict[str, dict[str, tuple[float, float, float, float]]] = {

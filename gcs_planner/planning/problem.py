@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cost import CostBreakdown, CostModel
-from .encoding import WaypointEncoding
-from .optim import resample_by_arc_length, rrt_star_paths
-from .scenario import Scenario
+from ..cost.model import CostBreakdown, CostModel
+from ..cost.encoding import WaypointEncoding
+from ..optim import resample_by_arc_length, rrt_star_paths
+from ..world.scenario import Scenario
 
 RRT_PATHS = 8  # distinct RRT* paths that seed a population
 RRT_ITERATIONS = 300  # RRT* iterations per path (extended only until an exact solution exists)

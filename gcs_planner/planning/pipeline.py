@@ -10,12 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import Violation, check_path
-from .cost import CostBreakdown
-from .errors import InputError
-from .optim import ALGORITHMS, Result, make_algorithm, optimize
+from ..checks.path import Violation, check_path
+from ..cost.model import CostBreakdown
+from ..errors import InputError
+from ..optim import ALGORITHMS, Result, make_algorithm, optimize
 from .problem import PathProblem
-from .scenario import Scenario
+from ..world.scenario import Scenario
 
 
 

@@ -8,84 +8,18 @@ in docs/scenario.md.
 
 from __future__ import annotations
 
-import math
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .geo import GeoReference
+from ..errors import InputError
+from ..values import is_finite_number
+from .georef import GeoReference
+from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
+                       Threats)
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
-
-SMOOTHNESS_MODES = ("spso", "paper")
-ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
-
-
-@dataclass(frozen=True)
-class Threats:
-    """Vertical threat cylinders, infinitely tall; `z` is kept for display only."""
-
-    centers: np.ndarray  # (K, 2) x, y
-    z: np.ndarray  # (K,)
-    radii: np.ndarray  # (K,)
-
-    def __len__(self) -> int:
-        return int(self.radii.shape[0])
-
-
-@dataclass(frozen=True)
-class Limits:
-    h_min_m: float
-    h_max_m: float
-    turn_max_deg: float
-    climb_max_deg: float
-    terrain_clearance_m: float  # minimum height above terrain along every leg
-    drone_size_m: float  # D
-    danger_distance_m: float  # S
-
-    @property
-    def h_mid_m(self) -> float:
-        return 0.5 * (self.h_min_m + self.h_max_m)
-
-
-@dataclass(frozen=True)
-class CostSettings:
-    weights: tuple[float, float, float, float]  # b1..b4
-    turn_weight: float  # a1
-    climb_weight: float  # a2
-    smoothness: str  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
-    terrain_sampling: str  # "nearest" (SPSO) or "bilinear"
-    leg_terrain_check: bool  # penalise legs that dip below the terrain clearance
-    limits_in_objective: bool  # the optimiser treats over-limit turns/climbs as infeasible
-
-
-@dataclass(frozen=True)
-class OptimizerSettings:
-    algorithm: str
-    population: int
-    iterations: int
-    seed: int
-    encoding: str  # "line-offset" or "absolute" (see encoding.py)
-    params: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    source: Path
-    terrain: Terrain
-    georef: GeoReference | None
-    area: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max of the search
-    start: np.ndarray  # (3,) x, y, h (height above terrain)
-    goal: np.ndarray  # (3,)
-    n_waypoints: int  # interior waypoints
-    limits: Limits
-    threats: Threats
-    cost: CostSettings
-    optimizer: OptimizerSettings
 
 
 # ----- typed access with errors that name the field ---------------------------------------
@@ -113,7 +47,7 @@ class _Table:
 
     def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False) -> float:
         value = self.raw(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if not is_finite_number(value):
             raise InputError(self.file, self._field(key), f"must be a finite number, got {value!r}")
         if positive and value <= 0:
             raise InputError(self.file, self._field(key), f"must be positive, got {value}")
@@ -148,7 +82,7 @@ class _Table:
         if (
             not isinstance(value, list)
             or len(value) != length
-            or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value)
+            or not all(is_finite_number(v) for v in value)
         ):
             raise InputError(self.file, self._field(key), f"must be a list of {length} finite numbers, got {value!r}")
         return np.array(value, dtype=float)

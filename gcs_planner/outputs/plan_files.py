@@ -1,0 +1,41 @@
+"""A plan's files: path, mission files, report and pictures, staged and moved into place at once.
+
+A reader of `out/` sees either the previous plan or the whole new one, never a mixture: every
+file is written into a staging folder first (`fsutil.atomic_directory`).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..fsutil import atomic_directory
+from ..mission.build import path_to_mission
+from ..mission.files import write_geojson, write_plan, write_waypoints
+from ..mission.pathfile import save_path
+from ..planning.pipeline import PlanOutcome
+from ..plots.convergence import plot_convergence
+from ..plots.scene import plot_3d, plot_top
+from ..values import finite_or_none
+from .report import plan_report_dict, plan_report_markdown
+
+
+def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: str) -> dict:
+    """Every output file into a staging folder, moved into `out` only once all are written."""
+    scenario = outcome.scenario
+    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
+    report = plan_report_dict(outcome, alt_frame=alt_frame, finish=finish)
+    with atomic_directory(out) as stage:
+        save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
+                  algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
+        write_waypoints(stage / "mission.waypoints", mission)
+        write_plan(stage / "mission.plan", mission)
+        write_geojson(stage / "mission.geojson", mission)
+        (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
+        (stage / "report.md").write_text(plan_report_markdown(report))
+        label = {outcome.algorithm: outcome.waypoints}
+        plot_3d(scenario, label, stage / "view3d.png")
+        plot_top(scenario, label, stage / "topview.png")
+        plot_convergence({outcome.algorithm: outcome.result.history}, stage / "convergence.png",
+                         title=f"{scenario.name}: convergence", ylabel="best cost (penalised while infeasible)")
+    return report

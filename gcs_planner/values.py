@@ -1,0 +1,20 @@
+"""Checks and conversions of plain numbers shared by every layer that reads or writes them.
+
+One definition each, so a scenario field, a path file and a report agree on what a usable
+number is: TOML and JSON both allow booleans where numbers go, and JSON has no infinity.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+def is_finite_number(value: Any) -> bool:
+    """An int or float (not a bool, which Python counts as an int) that is neither inf nor NaN."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
+def finite_or_none(value: float) -> float | None:
+    """JSON has no infinity: an infinite cost (infeasible path) is written as null."""
+    return float(value) if math.isfinite(value) else None

@@ -1,0 +1,84 @@
+"""The scenario as plain data: what the planner, the checks and the mission builder read.
+
+These frozen types are the vocabulary every layer shares; they hold no parsing, so cost,
+checks and plots depend on *what* a scenario is, not on how a TOML file becomes one (that is
+`world.loader`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .georef import GeoReference
+from .terrain import Terrain
+
+SMOOTHNESS_MODES = ("spso", "paper")
+ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
+
+
+@dataclass(frozen=True)
+class Threats:
+    """Vertical threat cylinders, infinitely tall; `z` is kept for display only."""
+
+    centers: np.ndarray  # (K, 2) x, y
+    z: np.ndarray  # (K,)
+    radii: np.ndarray  # (K,)
+
+    def __len__(self) -> int:
+        return int(self.radii.shape[0])
+
+
+@dataclass(frozen=True)
+class Limits:
+    h_min_m: float
+    h_max_m: float
+    turn_max_deg: float
+    climb_max_deg: float
+    terrain_clearance_m: float  # minimum height above terrain along every leg
+    drone_size_m: float  # D
+    danger_distance_m: float  # S
+
+    @property
+    def h_mid_m(self) -> float:
+        return 0.5 * (self.h_min_m + self.h_max_m)
+
+
+@dataclass(frozen=True)
+class CostSettings:
+    weights: tuple[float, float, float, float]  # b1..b4
+    turn_weight: float  # a1
+    climb_weight: float  # a2
+    smoothness: str  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
+    terrain_sampling: str  # "nearest" (SPSO) or "bilinear"
+    leg_terrain_check: bool  # penalise legs that dip below the terrain clearance
+    limits_in_objective: bool  # the optimiser treats over-limit turns/climbs as infeasible
+
+
+@dataclass(frozen=True)
+class OptimizerSettings:
+    algorithm: str
+    population: int
+    iterations: int
+    seed: int
+    encoding: str  # "line-offset" or "absolute" (see encoding.py)
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    source: Path
+    terrain: Terrain
+    georef: GeoReference | None
+    area: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max of the search
+    start: np.ndarray  # (3,) x, y, h (height above terrain)
+    goal: np.ndarray  # (3,)
+    n_waypoints: int  # interior waypoints
+    limits: Limits
+    threats: Threats
+    cost: CostSettings
+    optimizer: OptimizerSettings

@@ -1,0 +1,30 @@
+"""Behaviour pinned across refactors: map 4, seed 1, the paper's budget, for both cost kernels.
+
+The expected cost and waypoints were recorded from main before the package layout changed
+(tests/data/pin_map4_seed1.json). A restructuring that changes one bit of the search fails here.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.planning.pipeline import plan_path
+from gcs_planner.world.loader import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+PIN = json.loads((Path(__file__).parent / "data" / "pin_map4_seed1.json").read_text())
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+def test_map4_seed1_is_bit_identical_to_the_recorded_plan(kernel, monkeypatch, paper_dem):
+    monkeypatch.setenv("GCS_PLANNER_KERNEL", kernel)
+    scenario = load_scenario(REPO / "missions" / "paper" / "map4.toml", dem=paper_dem)
+    outcome = plan_path(scenario, seed=1)
+    assert (outcome.result.settings.get("pop_size", 500), len(outcome.result.history)) == (500, 201)
+    assert float(outcome.cost.total) == PIN["total"]
+    assert [float(outcome.cost.F1), float(outcome.cost.F2), float(outcome.cost.F3), float(outcome.cost.F4)] == PIN["F"]
+    np.testing.assert_array_equal(outcome.waypoints, np.array(PIN["waypoints"]))
