@@ -1,7 +1,11 @@
 """Error types that map one-to-one onto the CLI's exit codes.
 
 The CLI catches these and prints their one-line message; anything else is a bug and keeps its
-traceback. Exit codes: 1 a hard-limit check failed, 2 bad input, 3 link or vehicle failure.
+traceback. Exit codes: 1 a hard-limit check failed, 2 bad input, 3 link or vehicle failure,
+4 a compute service (a Dask scheduler) could not be reached.
+
+Link failures come as subclasses of `LinkError`, so callers and tests match a type (as MAVSDK
+callers match a result enum) rather than a message prefix.
 """
 
 from __future__ import annotations
@@ -14,7 +18,11 @@ class PlannerError(Exception):
 
 
 class InputError(PlannerError):
-    """Bad user input: names the file, the field and the reason, so the user can fix it."""
+    """Bad user input: names the file, the field and the reason, so the user can fix it.
+
+    Core code names the scenario field or the parameter (`seed`, `connection`); the CLI
+    renames parameters to its flags when it prints the message.
+    """
 
     exit_code = 2
 
@@ -24,6 +32,13 @@ class InputError(PlannerError):
         self.reason = reason
         parts = [p for p in (self.file, self.field) if p]
         super().__init__(f"{': '.join(parts)}: {reason}" if parts else reason)
+
+
+class BadConnectionString(InputError):
+    """A connection string pymavlink cannot open as written (a typo, not an absent vehicle)."""
+
+    def __init__(self, reason: str):
+        super().__init__(None, "connection", reason)
 
 
 class CheckFailed(PlannerError):
@@ -36,3 +51,34 @@ class LinkError(PlannerError):
     """The MAVLink link or the vehicle failed: timeout, NACK, lost connection, bad signature."""
 
     exit_code = 3
+
+
+class ConnectionFailed(LinkError):
+    """The link could not be opened, or the peer closed it (a missing device, a refused port)."""
+
+
+class LinkTimeout(LinkError):
+    """The vehicle did not answer in time: no HEARTBEAT, or no reply after every retry."""
+
+
+class SigningFailure(LinkError):
+    """The vehicle's packets failed MAVLink 2 signature checks, or it ignored our signed ones."""
+
+
+class VehicleRejected(LinkError):
+    """The vehicle answered with a refusal; `result` is its MAV_MISSION_RESULT or MAV_RESULT code."""
+
+    def __init__(self, message: str, result: int, result_name: str):
+        super().__init__(message)
+        self.result = result
+        self.result_name = result_name
+
+
+class VerificationFailed(LinkError):
+    """The mission read back from the vehicle differs from the one sent."""
+
+
+class SchedulerUnreachable(PlannerError):
+    """A Dask scheduler given for a campaign could not be reached: not a vehicle's fault."""
+
+    exit_code = 4

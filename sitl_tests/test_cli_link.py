@@ -91,6 +91,12 @@ def test_no_vehicle_exits_3(plan_folder):
     assert_one_line_error(proc, 3, f"no HEARTBEAT from a vehicle on {url} within 0.5 s")
 
 
+def test_bad_connection_string_names_the_flag(plan_folder):
+    """Core says `connection`; the user typed --connect, and the message says so."""
+    proc = run("upload", str(plan_folder), "--connect", "bluetooth:x")
+    assert_one_line_error(proc, 2, "--connect: unsupported connection string 'bluetooth:x'")
+
+
 def test_vehicle_refusal_exits_3(plan_folder):
     with MockVehicle(capacity=3) as vehicle:
         proc = run("upload", str(plan_folder), "--connect", vehicle.url, *FAST)

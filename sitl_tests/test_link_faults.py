@@ -8,7 +8,7 @@ import time
 import pytest
 
 from gcs_planner import mission as m
-from gcs_planner.errors import LinkError
+from gcs_planner.errors import LinkError, LinkTimeout, VehicleRejected
 from gcs_planner.mavlink.link import MissionLink, compare_items
 from gcs_planner.mavlink.vehicle import Faults, MockVehicle
 from gcs_planner.mavlink.wire import mavlink
@@ -64,7 +64,7 @@ def test_interrupted_upload_leaves_previous_mission_intact(listen):
     with MockVehicle(listen, faults=Faults(silent_after=5)) as vehicle:
         vehicle.load(PREVIOUS)
         with MissionLink(vehicle.url, **FAST) as link:
-            with pytest.raises(LinkError, match=r"no request for mission item 6 after 10 retries"):
+            with pytest.raises(LinkTimeout, match=r"no request for mission item 6 after 10 retries"):
                 link.upload(items, timeout=10)
             # the link comes back: the vehicle must still fly the previous mission
             vehicle.silent = False
@@ -75,15 +75,16 @@ def test_interrupted_upload_leaves_previous_mission_intact(listen):
 def test_nack_is_named():
     with MockVehicle(faults=Faults(nack_seq=4, nack_result=mavlink.MAV_MISSION_DENIED)) as vehicle:
         vehicle.load(PREVIOUS)
-        with MissionLink(vehicle.url, **FAST) as link, pytest.raises(LinkError) as err:
+        with MissionLink(vehicle.url, **FAST) as link, pytest.raises(VehicleRejected) as err:
             link.upload(plan_mission(6))
+        assert err.value.result == mavlink.MAV_MISSION_DENIED and err.value.result_name.startswith("MAV_MISSION_DENIED (")
         assert str(err.value).startswith("vehicle refused the mission upload: MAV_MISSION_DENIED")
         assert vehicle.mission() == PREVIOUS
 
 
 def test_no_space_is_named():
     with MockVehicle(capacity=5) as vehicle, MissionLink(vehicle.url, **FAST) as link:
-        with pytest.raises(LinkError, match="refused the fence upload: MAV_MISSION_NO_SPACE"):
+        with pytest.raises(VehicleRejected, match="refused the fence upload: MAV_MISSION_NO_SPACE"):
             link.upload(plan_mission(6), m.MISSION_TYPE_FENCE)
 
 
@@ -98,7 +99,7 @@ def test_operation_deadline_bounds_a_slow_vehicle():
     """A vehicle that answers, but slower than the deadline allows, ends in a LinkError."""
     with MockVehicle(faults=Faults(delay_s=0.03)) as vehicle:
         with MissionLink(vehicle.url, item_timeout=0.2, retries=3) as link:
-            with pytest.raises(LinkError, match="operation deadline passed while waiting for request for mission item"):
+            with pytest.raises(LinkTimeout, match="operation deadline passed while waiting for request for mission item"):
                 link.upload(plan_mission(40), timeout=0.3)
 
 
@@ -133,5 +134,5 @@ def test_vehicle_stops_by_itself_after_its_duration():
     vehicle = MockVehicle(duration=0.1).start()
     vehicle.wait()
     vehicle.stop()
-    with pytest.raises(LinkError, match="no HEARTBEAT"):
+    with pytest.raises(LinkTimeout, match="no HEARTBEAT"):
         MissionLink(vehicle.url, connect_timeout=0.2)

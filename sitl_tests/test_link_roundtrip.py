@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from gcs_planner import mission as m
-from gcs_planner.errors import InputError, LinkError
+from gcs_planner.errors import BadConnectionString, InputError, LinkError
 from gcs_planner.mavlink.link import MissionLink, compare_items, open_connection
 from gcs_planner.mavlink.vehicle import MockVehicle
 
@@ -121,9 +121,10 @@ def test_tcp_vehicle_gone_is_a_clear_error():
 
 
 def test_unsupported_connection_string():
-    with pytest.raises(InputError, match="--connect: unsupported connection string 'bluetooth:x'"):
+    """Core names the parameter (`connection`); the CLI renames it to --connect (test_cli_link)."""
+    with pytest.raises(BadConnectionString, match="^connection: unsupported connection string 'bluetooth:x'"):
         open_connection("bluetooth:x")
-    with pytest.raises(InputError, match="--connect: udpin:127.0.0.1:99999"):
+    with pytest.raises(BadConnectionString, match="^connection: udpin:127.0.0.1:99999"):
         open_connection("udpin:127.0.0.1:99999")
 
 

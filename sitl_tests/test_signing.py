@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from gcs_planner.errors import InputError, LinkError
+from gcs_planner.errors import InputError, LinkError, SigningFailure
 from gcs_planner.mavlink.link import MissionLink
 from gcs_planner.mavlink.signing import load_signing_key
 from gcs_planner.mavlink.vehicle import MockVehicle
@@ -41,7 +41,7 @@ def test_unsigned_ground_is_refused():
 def test_wrong_key_is_refused_both_ways():
     with MockVehicle(signing_key=KEY) as vehicle:
         vehicle.load(PREVIOUS)
-        with pytest.raises(LinkError, match=r"no HEARTBEAT .* packets had an invalid signature \(wrong --signing-key\?\)"):
+        with pytest.raises(SigningFailure, match=r"no HEARTBEAT .* packets had an invalid signature \(wrong --signing-key\?\)"):
             MissionLink(vehicle.url, signing_key=WRONG, connect_timeout=0.5)
         assert vehicle.mission() == PREVIOUS
         assert vehicle.rejected_signatures > 0

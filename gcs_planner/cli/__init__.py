@@ -13,7 +13,19 @@ import pkgutil
 import sys
 
 from .. import __version__, progress
-from ..errors import PlannerError
+from ..errors import InputError, PlannerError
+
+# Core errors name the parameter; the user typed a flag. Fields not listed keep their name
+# (scenario fields are dotted, `limits.h_min_m`, and never collide with these).
+FLAG_OF_PARAMETER = {"seed": "--seed", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
+                     "dem": "--dem"}
+
+
+def user_message(exc: PlannerError) -> str:
+    """The one line the user sees: an InputError's parameter named by the flag they typed."""
+    if isinstance(exc, InputError) and exc.field in FLAG_OF_PARAMETER:
+        return str(InputError(exc.file, FLAG_OF_PARAMETER[exc.field], exc.reason))
+    return str(exc)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -43,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = args.func(args)
     except PlannerError as exc:
-        print(f"gcs-planner: error: {exc}", file=sys.stderr)
+        print(f"gcs-planner: error: {user_message(exc)}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print("gcs-planner: interrupted", file=sys.stderr)

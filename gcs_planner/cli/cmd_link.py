@@ -12,7 +12,7 @@ import sys
 from typing import Any
 
 from .. import mission as m
-from ..errors import InputError, LinkError
+from ..errors import InputError, VerificationFailed
 from ..progress import progress
 
 _TYPES = {"mission": m.MISSION_TYPE_MISSION, "fence": m.MISSION_TYPE_FENCE,
@@ -127,7 +127,7 @@ def cmd_upload(args: argparse.Namespace) -> int:
     if differences:
         first_type, diffs = next(iter(differences.items()))
         total = sum(len(d) for d in differences.values())
-        raise LinkError(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
+        raise VerificationFailed(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
     summary = ", ".join(f"{n} {name} items" for name, n in counts.items())
     _report(args, f"uploaded {summary} to system {target[0]} component {target[1]}" + (" (verified)" if args.verify else ""),
             {"uploaded": counts, "target_system": target[0], "target_component": target[1], "verified": args.verify})

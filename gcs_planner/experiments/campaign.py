@@ -29,7 +29,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError, LinkError
+from ..errors import InputError, SchedulerUnreachable
 from ..fsutil import atomic_write_text
 from ..optim import Problem, optimize_runs
 from ..progress import progress
@@ -152,7 +152,7 @@ def _executor(workers: int, scheduler: str | Any | None) -> tuple[Executor | Non
         try:
             client = scheduler if isinstance(scheduler, Client) else Client(scheduler, timeout=20)
         except (OSError, TimeoutError) as exc:
-            raise LinkError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
+            raise SchedulerUnreachable(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
         close = (lambda: None) if client is scheduler else client.close
         return client.get_executor(), close
     if workers > 1:

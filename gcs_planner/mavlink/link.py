@@ -22,7 +22,8 @@ import re
 import time
 from typing import Any, Callable, Sequence
 
-from ..errors import InputError, LinkError
+from ..errors import (BadConnectionString, ConnectionFailed, LinkError, LinkTimeout, SigningFailure,
+                      VehicleRejected)
 from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
                              int_frame, renumber)
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
@@ -42,8 +43,8 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
     """A pymavlink connection for one of the documented connection strings."""
     serial = _SERIAL.match(url)
     if not serial and not url.startswith(_NETWORK_PREFIXES):
-        raise InputError(None, "--connect", f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, "
-                         "tcpin:HOST:PORT or a serial device like /dev/ttyUSB0,57600)")
+        raise BadConnectionString(f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, "
+                                  "tcpin:HOST:PORT or a serial device like /dev/ttyUSB0,57600)")
     try:
         if serial:
             conn = mavutil.mavlink_connection(serial["dev"], baud=int(serial["baud"] or 115200),
@@ -52,13 +53,13 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
             conn = mavutil.mavlink_connection(url, source_system=source_system,
                                               source_component=source_component, retries=0)
     except (ValueError, OverflowError) as exc:  # a malformed host or port: bad input, not a link failure
-        raise InputError(None, "--connect", f"{url}: {exc}") from None
+        raise BadConnectionString(f"{url}: {exc}") from None
     except OSError as exc:  # includes pyserial's SerialException (a missing or busy device)
-        raise LinkError(f"cannot open {url}: {exc}") from None
+        raise ConnectionFailed(f"cannot open {url}: {exc}") from None
     if isinstance(conn, mavutil.mavtcp):
         # pymavlink prints "EOF on TCP socket" and spins on a closed peer: make it an error
         def closed() -> None:
-            raise LinkError(f"{url}: the vehicle closed the connection")
+            raise ConnectionFailed(f"{url}: the vehicle closed the connection")
         conn.handle_eof = conn.handle_disconnect = closed
     return conn
 
@@ -166,7 +167,7 @@ class MissionLink:
                     and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID):
                 return msg.get_srcSystem(), msg.get_srcComponent()
         hint = self._hint() if self.bad_signatures else ""
-        raise LinkError(f"no HEARTBEAT from a vehicle on {self.url} within {timeout:g} s{hint}")
+        raise self._timeout(f"no HEARTBEAT from a vehicle on {self.url} within {timeout:g} s{hint}")
 
     def _drain(self) -> None:
         """Start an operation: drop what is queued (late duplicates of an earlier exchange)."""
@@ -189,8 +190,12 @@ class MissionLink:
                     self._answers += 1
                     return answer
             if time.monotonic() >= deadline:
-                raise LinkError(f"operation deadline passed while waiting for {what}{self._hint()}")
-        raise LinkError(f"no {what} after {self.retries} retries ({self.item_timeout:g} s each){self._hint()}")
+                raise self._timeout(f"operation deadline passed while waiting for {what}{self._hint()}")
+        raise self._timeout(f"no {what} after {self.retries} retries ({self.item_timeout:g} s each){self._hint()}")
+
+    def _timeout(self, message: str) -> LinkError:
+        """A timeout, typed as a signing failure when rejected signatures explain the silence."""
+        return SigningFailure(message) if self.bad_signatures else LinkTimeout(message)
 
     # ------------------------------------------------------------------ operations
 
@@ -222,7 +227,8 @@ class MissionLink:
                 return msg  # a lower seq is a stale duplicate: requests only move forward
             if kind == "MISSION_ACK":
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                    raise LinkError(f"vehicle refused the {name} upload: {result_name(msg.type)}")
+                    raise VehicleRejected(f"vehicle refused the {name} upload: {result_name(msg.type)}", msg.type,
+                                          result_name(msg.type))
                 if last_sent:
                     return msg
             return None
@@ -270,7 +276,8 @@ class MissionLink:
             if msg.get_type() != "MISSION_ACK" or msg.mission_type != mission_type:
                 return None
             if msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                raise LinkError(f"vehicle refused to clear the {name} list: {result_name(msg.type)}")
+                raise VehicleRejected(f"vehicle refused to clear the {name} list: {result_name(msg.type)}", msg.type,
+                                      result_name(msg.type))
             return msg
 
         self._drain()
@@ -299,7 +306,8 @@ class MissionLink:
                     use_command[0] = False
                 elif msg.result != mavlink.MAV_RESULT_ACCEPTED:
                     entry = mavlink.enums["MAV_RESULT"].get(msg.result)
-                    raise LinkError(f"vehicle refused item {seq} as current: {entry.name if entry else msg.result}")
+                    label = entry.name if entry else str(msg.result)
+                    raise VehicleRejected(f"vehicle refused item {seq} as current: {label}", msg.result, label)
             return None
 
         self._drain()

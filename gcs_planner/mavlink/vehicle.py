@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..errors import LinkError
+from ..errors import ConnectionFailed
 from ..mission.items import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
                              MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem)
 from .protocol import item_from_message, send_float_item, send_item
@@ -67,7 +67,7 @@ class _Transport:
         scheme, _, rest = listen.partition(":")
         host, _, port = rest.rpartition(":")
         if scheme not in ("udpin", "udpout", "tcpin") or not host or not port.isdigit():
-            raise LinkError(f"cannot listen on {listen!r} (use udpin:HOST:PORT, tcpin:HOST:PORT or udpout:HOST:PORT)")
+            raise ConnectionFailed(f"cannot listen on {listen!r} (use udpin:HOST:PORT, tcpin:HOST:PORT or udpout:HOST:PORT)")
         self.scheme, self.peer, self.client = scheme, None, None
         kind = socket.SOCK_STREAM if scheme == "tcpin" else socket.SOCK_DGRAM
         self.sock = socket.socket(socket.AF_INET, kind)
@@ -82,7 +82,7 @@ class _Transport:
                     self.sock.listen(1)
         except OSError as exc:
             self.sock.close()
-            raise LinkError(f"cannot listen on {listen}: {exc.strerror}") from None
+            raise ConnectionFailed(f"cannot listen on {listen}: {exc.strerror}") from None
         self.sock.setblocking(False)
         self.host, self.port = self.sock.getsockname()
 

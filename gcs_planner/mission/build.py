@@ -39,9 +39,9 @@ def path_to_mission(scenario: Scenario, W: np.ndarray, *, alt_frame: str = "rela
     terrain data, which may differ from this DEM).
     """
     if alt_frame not in ALT_FRAMES:
-        raise InputError(None, "--alt-frame", f"unknown value {alt_frame!r}; expected one of {', '.join(ALT_FRAMES)}")
+        raise InputError(None, "alt_frame", f"unknown value {alt_frame!r}; expected one of {', '.join(ALT_FRAMES)}")
     if finish not in FINISHES:
-        raise InputError(None, "--finish", f"unknown value {finish!r}; expected one of {', '.join(FINISHES)}")
+        raise InputError(None, "finish", f"unknown value {finish!r}; expected one of {', '.join(FINISHES)}")
     ref = georeference(scenario)
     W = np.asarray(W, dtype=float)
     ground = scenario.terrain.height(W[:, 0], W[:, 1], scenario.cost.terrain_sampling)

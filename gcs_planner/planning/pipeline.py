@@ -49,7 +49,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     iters = iters or opt.iterations
     seed = opt.seed if seed is None else seed
     if seed < 0:
-        raise InputError(None, "--seed", f"must not be negative, got {seed}")
+        raise InputError(None, "seed", f"must not be negative, got {seed}")
 
     t0 = time.perf_counter()
     problem = PathProblem(scenario)

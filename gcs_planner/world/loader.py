@@ -193,7 +193,7 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None) -> Terrain:
     fmt = t.string("format", "", choices=("", *FORMATS)) or None
     field_name = "terrain.file"
     if dem is not None:  # --dem: another file, recognised by its own suffix
-        file, fmt, field_name = Path(dem), None, "--dem"
+        file, fmt, field_name = Path(dem), None, "dem"
     if not file.is_file():
         raise InputError(path, field_name, f"no such DEM file {file}")
     frame = t.string("frame", "metric", choices=FRAMES)
