@@ -1,4 +1,4 @@
-"""Progress bars for long loops: shown on a terminal, silent when piped or with --quiet."""
+"""Progress bars for long loops: shown on a terminal, silent when piped or when the caller says quiet."""
 
 from __future__ import annotations
 
@@ -9,17 +9,16 @@ from tqdm import tqdm
 
 T = TypeVar("T")
 
-QUIET = False  # set by the CLI's --quiet
 
-
-def progress(iterable: Iterable[T] | None = None, *, total: int | None = None, desc: str = "") -> tqdm:
-    """A tqdm bar on stderr that disables itself unless stderr is a terminal."""
+def progress(iterable: Iterable[T] | None = None, *, total: int | None = None, desc: str = "",
+             quiet: bool = False) -> tqdm:
+    """A tqdm bar on stderr that disables itself when `quiet` or when stderr is not a terminal."""
     return tqdm(
         iterable,
         total=total,
         desc=desc,
         file=sys.stderr,
-        disable=QUIET or not sys.stderr.isatty(),
+        disable=quiet or not sys.stderr.isatty(),
         leave=False,
         dynamic_ncols=True,
     )

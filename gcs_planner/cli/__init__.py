@@ -12,7 +12,7 @@ import importlib
 import pkgutil
 import sys
 
-from .. import __version__, progress
+from .. import __version__
 from ..errors import InputError, PlannerError
 
 # Core errors name the parameter; the user typed a flag. Fields not listed keep their name
@@ -51,7 +51,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    progress.QUIET = args.quiet
     try:
         code = args.func(args)
     except PlannerError as exc:

@@ -102,8 +102,8 @@ def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionIt
 
 
 def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
-                          timeout: float | None) -> None:
-    with progress(total=len(items), desc=f"upload {m.MISSION_TYPE_NAMES[mission_type]}") as bar:
+                          timeout: float | None, quiet: bool) -> None:
+    with progress(total=len(items), desc=f"upload {m.MISSION_TYPE_NAMES[mission_type]}", quiet=quiet) as bar:
         link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
 
 
@@ -115,7 +115,7 @@ def cmd_upload(args: argparse.Namespace) -> int:
     lists = {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
     with _open(args) as link:
         for mission_type, items in lists.items():
-            _upload_with_progress(link, items, mission_type, args.timeout)
+            _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
         differences = {}
         if args.verify:
             for mission_type, items in lists.items():
@@ -142,7 +142,7 @@ def cmd_download(args: argparse.Namespace) -> int:
     with _open(args) as link:
         lists = {}
         for mission_type in wanted:
-            with progress(desc=f"download {m.MISSION_TYPE_NAMES[mission_type]}") as bar:
+            with progress(desc=f"download {m.MISSION_TYPE_NAMES[mission_type]}", quiet=args.quiet) as bar:
                 def step(seq: int, count: int, bar: Any = bar) -> None:
                     bar.total = count
                     bar.update(1)
@@ -181,7 +181,7 @@ def cmd_bench_link(args: argparse.Namespace) -> int:
 
     rows = [bench_upload_reliability(loss, runs=args.runs, items=args.items, dup=args.dup,
                                      item_timeout=args.item_timeout, retries=args.retries, tcp=args.tcp,
-                                     runs_iter=lambda r, loss=loss: progress(r, desc=f"loss {loss:.0%}"))
+                                     runs_iter=lambda r, loss=loss: progress(r, desc=f"loss {loss:.0%}", quiet=args.quiet))
             for loss in args.loss]
     if args.json:
         print(json.dumps({"items": args.items, "item_timeout_s": args.item_timeout, "results": rows}))

@@ -10,10 +10,9 @@ from pathlib import Path
 from ..errors import CheckFailed, InputError
 from ..fsutil import atomic_directory, check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES
+from ..optim import PAPER_ALGORITHMS
 from ..progress import progress
 
-
-PLAN_ALGORITHMS = ("rwoa", "woa", "hho", "ga")  # the paper's comparison set
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "default.toml"
 
@@ -22,7 +21,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     text = "plan a path with R*WOA (or a baseline), check it and write mission files, report and pictures"
     p = sub.add_parser("plan", help=text, description=text)
     p.add_argument("scenario", nargs="?", help=f"scenario TOML (default: {DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[1])})")
-    p.add_argument("--algo", choices=PLAN_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
+    p.add_argument("--algo", choices=PAPER_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     p.add_argument("--pop", type=int, help="population size (default: the scenario's)")
     p.add_argument("--iters", type=int, help="iterations (default: the scenario's)")
@@ -47,7 +46,7 @@ def run_plan(args: argparse.Namespace) -> int:
             raise InputError(None, flag, f"must be at least {low}, got {value}")
     out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
-    with progress(total=iters, desc=f"plan {scenario.name}") as bar:
+    with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
         outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
                             callback=lambda t, best: bar.update(1) if t else None)
     if outcome.violations and not args.force:

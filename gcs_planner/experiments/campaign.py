@@ -17,8 +17,8 @@ included (inf ranks last).
 
 from __future__ import annotations
 
-import argparse
 import csv
+import json
 import io
 import math
 import os
@@ -29,36 +29,13 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import InputError, SchedulerUnreachable
+from ..errors import SchedulerUnreachable
 from ..fsutil import atomic_write_text
 from ..optim import Problem, optimize_runs
 from ..progress import progress
 
 DISPLAY = {"ga": "GA", "woa": "WOA", "hho": "HHO", "rwoa": "R*WOA"}
 STATS = ("B", "W", "M", "Std", "p", "t/run (s)")
-
-
-def add_campaign_arguments(
-    parser: argparse.ArgumentParser, *, what: str, runs: int, pop: int, iters: int, stack: int, out: str
-) -> None:
-    """The options every campaign verb shares (`bench functions`, `bench maps`), with its defaults."""
-    parser.add_argument("--runs", type=int, default=runs, help=f"independent runs per {what} and algorithm (default %(default)s)")
-    parser.add_argument("--pop", type=int, default=pop, help="population size (default %(default)s)")
-    parser.add_argument("--iters", type=int, default=iters, help="iterations per run (default %(default)s)")
-    parser.add_argument("--workers", type=int, default=1, help="local worker processes")
-    parser.add_argument("--scheduler", help="Dask scheduler address (tcp://host:8786) instead of local workers")
-    parser.add_argument("--seed", type=int, default=0, help="run i uses seed SEED + i")
-    parser.add_argument("--stack", type=int, default=stack, help="runs advanced together in one job (default %(default)s)")
-    parser.add_argument("--out", default=out, help="output directory (default %(default)s)")
-
-
-def check_campaign_arguments(args: argparse.Namespace) -> None:
-    """InputError (exit 2) for a count below its minimum."""
-    for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
-        if getattr(args, flag) < low:
-            raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
-    if args.seed < 0:
-        raise InputError(None, "--seed", f"must not be negative, got {args.seed}")
 
 
 @dataclass(frozen=True)
@@ -166,16 +143,17 @@ def run_campaign(
     workers: int = 1,
     scheduler: str | Any | None = None,
     desc: str = "runs",
+    quiet: bool = False,
 ) -> list[RunRecord]:
     """Run `jobs` and return their records in job order (so output never depends on timing).
 
     ``workers`` > 1: a local process pool. ``scheduler``: a Dask scheduler address
     ("tcp://host:8786") or a `dask.distributed.Client`, used through its concurrent.futures
-    executor. A progress bar counts finished runs.
+    executor. A progress bar counts finished runs (none when `quiet`).
     """
     executor, close = _executor(workers, scheduler)
     out: list[list[RunRecord] | None] = [None] * len(jobs)
-    bar = progress(total=sum(len(j.seeds) for j in jobs), desc=desc)
+    bar = progress(total=sum(len(j.seeds) for j in jobs), desc=desc, quiet=quiet)
     try:
         if executor is None:
             for i, job in enumerate(jobs):
@@ -351,3 +329,9 @@ def write_suite(
         plot_convergence(lines, png, title=f"{problem}: mean best cost over runs")
         written.append(png)
     return written
+
+
+def write_settings(out_dir: str | os.PathLike, settings: Mapping[str, Any], wall_s: float, runs_total: int) -> None:
+    """`settings.json` beside a campaign's tables: what was asked for, how long it took, with which numpy."""
+    body = {**settings, "campaign_wall_s": round(wall_s, 2), "numpy": np.__version__, "runs_total": runs_total}
+    atomic_write_text(Path(out_dir) / "settings.json", json.dumps(body, indent=2) + "\n")

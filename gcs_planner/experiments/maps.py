@@ -10,16 +10,19 @@ the share that also passes every hard limit of `checks`, and the median wall tim
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from ..checks.path import check_path
-from .campaign import DISPLAY, ProblemSpec, RunRecord, Summary, summarize
+from ..fsutil import atomic_directory
 from ..planning.problem import PathProblem
 from ..world.loader import load_scenario
+from .campaign import (DISPLAY, ProblemSpec, RunRecord, Summary, make_jobs, mean_convergence, rows_markdown,
+                       run_campaign, runs_csv, summarize, write_settings)
 
 PAPER_MAPS = Path(__file__).resolve().parents[2] / "missions" / "paper"
 
@@ -138,3 +141,46 @@ def best_paths(runs: Sequence[MapRun], problems: dict[str, PathProblem]) -> dict
         if label not in per_map and m.feasible:
             per_map[label] = problems[m.record.problem].encoding.decode(m.record.best_x)
     return out
+
+
+@dataclass(frozen=True)
+class MapsCampaign:
+    """What `run_maps_campaign` measured: Table 5's rows and how long the runs took."""
+
+    rows: list[list[str]]
+    runs_total: int
+    wall_s: float
+
+
+def run_maps_campaign(algorithms: Sequence[str], maps: Sequence[int], out: str | Path, *, dem: str | None,
+                      runs: int, pop_size: int, iters: int, base_seed: int, stack: int, workers: int = 1,
+                      scheduler: str | None = None, encoding: str | None = None, paper_objective: bool = False,
+                      settings: Mapping[str, Any] | None = None, quiet: bool = False) -> MapsCampaign:
+    """Table 5 into `out` (atomically): tables, every run, convergence curves and best-path pictures."""
+    from ..plots.convergence import plot_convergence  # matplotlib only when a campaign runs
+    from ..plots.scene import plot_3d, plot_top
+
+    specs = map_specs(maps, dem, encoding, paper_objective)
+    problems = build_problems(specs)  # fails fast, in this process, on a missing DEM or a bad scenario
+    jobs = make_jobs(list(algorithms), specs, runs, pop_size, iters, base_seed, stack)
+    start = time.perf_counter()
+    records = run_campaign(jobs, workers=workers, scheduler=scheduler, desc="bench maps", quiet=quiet)
+    elapsed = time.perf_counter() - start
+    scored = score_runs(records, problems)
+    rows = table5_rows(scored, algorithms)
+    curves = mean_convergence(records)
+    paths = best_paths(scored, problems)
+    with atomic_directory(out) as stage:
+        (stage / "table5.md").write_text(rows_markdown(rows))
+        (stage / "table5.csv").write_text(rows_csv(rows))
+        (stage / "table5_runs.csv").write_text(runs_csv([m.record for m in scored]))
+        for spec in specs:
+            name = spec.name
+            lines = {DISPLAY.get(a, a): curves[(name, a)] for a in algorithms if (name, a) in curves}
+            plot_convergence(lines, stage / f"convergence_{name}.png", title=f"{name}: mean best cost over runs",
+                             ylabel="mean best cost (penalised while infeasible)")
+            scenario = problems[name].scenario
+            plot_3d(scenario, paths.get(name, {}), stage / f"view3d_{name}.png", title=f"{name}: best path per algorithm")
+            plot_top(scenario, paths.get(name, {}), stage / f"topview_{name}.png", title=f"{name}: best path per algorithm")
+        write_settings(stage, settings or {}, elapsed, len(records))
+    return MapsCampaign(rows, len(records), elapsed)

@@ -26,6 +26,9 @@ ABLATION: dict[str, Optimizer] = {
     "rwoa": RWOA(),
 }
 
+# The paper's comparison set (Tables 2 and 5), in the paper's column order.
+PAPER_ALGORITHMS = ("ga", "woa", "hho", "rwoa")
+
 ALGORITHMS: dict[str, Optimizer] = {
     "rwoa": RWOA(),
     "woa": WOA(),
@@ -79,6 +82,7 @@ def optimize(
 __all__ = [
     "ABLATION",
     "ALGORITHMS",
+    "PAPER_ALGORITHMS",
     "Optimizer",
     "Problem",
     "Result",
