@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_planner.cost import kernels
 from gcs_planner.optim import Result, optimize
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.world.scenario import Scenario
@@ -53,15 +52,13 @@ def throughput(scenario: Scenario, repeats: int) -> list[tuple[str, str, int, bo
     base = PathProblem(scenario)
     pops = populations(base, 5000, rng)
     for leg in (False, True):
-        model = PathProblem(with_leg_check(scenario, leg)).model
         for kernel in ("numpy", "numba"):
-            os.environ[kernels.ENV] = kernel
+            model = PathProblem(with_leg_check(scenario, leg), kernel).model
             for name, X in pops.items():
                 for batch in (500, 5000):
                     W = base.encoding.decode(X[:batch])
                     reps = repeats if kernel == "numba" or not leg else 1
                     rows.append((kernel, name, batch, leg, batch / median_seconds(lambda: model.evaluate(W), reps)))
-    os.environ.pop(kernels.ENV, None)
     return rows
 
 
@@ -82,12 +79,10 @@ def per_individual(scenario: Scenario, pop: int, iters: int, seed: int) -> dict[
     for label, cls, kernel in (("batched, numba kernel", PathProblem, "numba"),
                                ("batched, numpy kernel", PathProblem, "numpy"),
                                ("one at a time, numpy", OneAtATime, "numpy")):
-        os.environ[kernels.ENV] = kernel
-        problem = cls(scenario)
+        problem = cls(scenario, kernel)
         start = time.perf_counter()
         result = optimize("rwoa", problem, pop, iters, seed=seed)
         out[label] = (time.perf_counter() - start - problem.rrt_time_s, result)
-    os.environ.pop(kernels.ENV, None)
     return out
 
 
@@ -97,7 +92,7 @@ t0 = time.perf_counter()
 import numpy as np
 from gcs_planner.planning.problem import PathProblem
 from gcs_planner.world.loader import load_scenario
-p = PathProblem(load_scenario({path!r}))
+p = PathProblem(load_scenario({path!r}), "numba")
 X = np.zeros((2, p.lower.size))
 t1 = time.perf_counter()
 p.evaluate(X)
@@ -108,7 +103,7 @@ print(time.perf_counter() - t1)
 def compile_seconds() -> tuple[float, float]:
     """First evaluation in a fresh process: with an empty numba cache (compile), then warm (load)."""
     with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache, kernels.ENV: "numba"}
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
         code = COMPILE_SNIPPET.format(path=str(MAP4))
         runs = [float(subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                                      check=True, cwd=REPO).stdout.split()[-1]) for _ in range(2)]

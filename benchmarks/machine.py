@@ -25,7 +25,7 @@ def describe() -> str:
 
         numba = f"{nb.__version__}, {nb.get_num_threads()} threads"
     load = ", ".join(f"{v:.2f}" for v in os.getloadavg())
-    return (f"numpy {np.__version__}, numba {numba}, cost kernel {kernels.selected()}; {cpu_name()}, "
+    return (f"numpy {np.__version__}, numba {numba}, cost kernel {kernels.resolve('auto')} for 'auto'; {cpu_name()}, "
             f"{os.cpu_count()} CPUs; Python {platform.python_version()}; load average {load}")
 
 

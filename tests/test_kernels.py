@@ -7,6 +7,7 @@ frames, and leg terrain checks on and off. No timings here: speed lives in bench
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -66,20 +67,19 @@ def random_paths(rng: np.random.Generator, shape: tuple[int, ...], n_points: int
     return W
 
 
-def evaluate_with(monkeypatch, model: CostModel, W: np.ndarray, kernel: str):
-    monkeypatch.setenv(kernels.ENV, kernel)
-    return model.evaluate(W)
+def evaluate_with(model: CostModel, W: np.ndarray, kernel: str):
+    return dataclasses.replace(model, kernel=kernel).evaluate(W)
 
 
 @pytest.mark.parametrize("leg_check", [False, True])
 @pytest.mark.parametrize("sampling", ["nearest", "bilinear"])
 @pytest.mark.parametrize("smoothness", ["spso", "paper"])
 @pytest.mark.parametrize("frame", ["metric", "pixel"])
-def test_numba_matches_numpy(make_scenario, monkeypatch, smoothness, sampling, leg_check, frame):
+def test_numba_matches_numpy(make_scenario, smoothness, sampling, leg_check, frame):
     model = make_model(make_scenario, smoothness=smoothness, sampling=sampling, leg_check=leg_check, frame=frame)
     W = random_paths(np.random.default_rng(11), (3, 40), 10)
-    ref = evaluate_with(monkeypatch, model, W, "numpy")
-    fast = evaluate_with(monkeypatch, model, W, "numba")
+    ref = evaluate_with(model, W, "numpy")
+    fast = evaluate_with(model, W, "numba")
     assert ref.feasible.any() and (~ref.feasible).any()
     if leg_check:
         assert (ref.limit_excess > 0).any()
@@ -90,11 +90,11 @@ def test_numba_matches_numpy(make_scenario, monkeypatch, smoothness, sampling, l
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-9, err_msg=key)
 
 
-def test_single_path_gives_scalars_like_numpy(make_scenario, monkeypatch):
+def test_single_path_gives_scalars_like_numpy(make_scenario):
     model = make_model(make_scenario, smoothness="spso", sampling="bilinear", leg_check=True, frame="metric")
     W = random_paths(np.random.default_rng(5), (), 10)
-    ref = evaluate_with(monkeypatch, model, W, "numpy")
-    fast = evaluate_with(monkeypatch, model, W, "numba")
+    ref = evaluate_with(model, W, "numpy")
+    fast = evaluate_with(model, W, "numba")
     for key in FIELDS + ("feasible",):
         assert np.shape(getattr(fast, key)) == () and float(getattr(fast, key)) == pytest.approx(float(getattr(ref, key)), rel=1e-12)
 
@@ -132,30 +132,32 @@ def test_max_pyramid_levels_are_block_maxima():
     assert widths[-1] == 1 and flat[-1] == H.max()
 
 
-def test_switch_reads_the_environment(monkeypatch):
-    monkeypatch.setenv(kernels.ENV, "numpy")
-    assert kernels.selected() == "numpy"
-    monkeypatch.setenv(kernels.ENV, "numba")
-    assert kernels.selected() == "numba"
-    monkeypatch.delenv(kernels.ENV)
-    assert kernels.selected() == "numba"
-    monkeypatch.setenv(kernels.ENV, "fortran")
+def test_the_choice_is_a_parameter_and_the_cli_reads_the_environment_once(make_scenario, monkeypatch):
+    assert (kernels.resolve("numpy"), kernels.resolve("numba"), kernels.resolve("auto")) == ("numpy", "numba", "numba")
+    model = make_model(make_scenario, smoothness="spso", sampling="nearest", leg_check=False, frame="pixel")
+    with pytest.raises(ValueError, match="unknown cost kernel 'fortran'"):
+        dataclasses.replace(model, kernel="fortran")
+    monkeypatch.setenv("GCS_PLANNER_KERNEL", "numpy")  # the core ignores the environment ...
+    assert kernels.resolve(model.kernel) == "numba"
+    from gcs_planner.cli.environment import KERNEL_ENV, kernel_from_environment
     from gcs_planner.errors import InputError
 
-    with pytest.raises(InputError, match=f"{kernels.ENV}: unknown value 'fortran'"):
-        kernels.selected()
+    assert kernel_from_environment() == "numpy"  # ... the CLI reads it
+    monkeypatch.delenv(KERNEL_ENV)
+    assert kernel_from_environment() == "auto"
+    monkeypatch.setenv(KERNEL_ENV, "fortran")
+    with pytest.raises(InputError, match=f"{KERNEL_ENV}: unknown value 'fortran'"):
+        kernel_from_environment()
 
 
 def test_falls_back_to_numpy_without_numba(monkeypatch):
     monkeypatch.setattr(kernels, "numba_available", lambda: False)
-    monkeypatch.delenv(kernels.ENV, raising=False)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # "auto" falls back silently
-        assert kernels.selected() == "numpy"
-    monkeypatch.setenv(kernels.ENV, "numba")
+        assert kernels.resolve("auto") == "numpy"
     kernels._warn_missing_numba.cache_clear()
     with pytest.warns(RuntimeWarning, match="numba is not importable"):
-        assert kernels.selected() == "numpy"
+        assert kernels.resolve("numba") == "numpy"
 
 
 def test_threaded_kernel_matches_numpy(make_scenario, monkeypatch):
@@ -164,8 +166,8 @@ def test_threaded_kernel_matches_numpy(make_scenario, monkeypatch):
     monkeypatch.setattr(kernels, "threads", lambda: 3)  # blocks of uneven size
     model = make_model(make_scenario, smoothness="spso", sampling="nearest", leg_check=True, frame="pixel")
     W = random_paths(np.random.default_rng(13), (7, 11), 10)
-    ref = evaluate_with(monkeypatch, model, W, "numpy")
-    fast = evaluate_with(monkeypatch, model, W, "numba")
+    ref = evaluate_with(model, W, "numpy")
+    fast = evaluate_with(model, W, "numba")
     np.testing.assert_array_equal(fast.feasible, ref.feasible)
     for key in FIELDS:
         np.testing.assert_allclose(getattr(fast, key), getattr(ref, key), rtol=1e-12, atol=1e-9, err_msg=key)

@@ -20,10 +20,9 @@ PIN = json.loads((Path(__file__).parent / "data" / "pin_map4_seed1.json").read_t
 
 
 @pytest.mark.parametrize("kernel", ["numpy", "numba"])
-def test_map4_seed1_is_bit_identical_to_the_recorded_plan(kernel, monkeypatch, paper_dem):
-    monkeypatch.setenv("GCS_PLANNER_KERNEL", kernel)
+def test_map4_seed1_is_bit_identical_to_the_recorded_plan(kernel, paper_dem):
     scenario = load_scenario(REPO / "missions" / "paper" / "map4.toml", dem=paper_dem)
-    outcome = plan_path(scenario, seed=1)
+    outcome = plan_path(scenario, seed=1, kernel=kernel)
     assert (outcome.result.settings.get("pop_size", 500), len(outcome.result.history)) == (500, 201)
     assert float(outcome.cost.total) == PIN["total"]
     assert [float(outcome.cost.F1), float(outcome.cost.F2), float(outcome.cost.F3), float(outcome.cost.F4)] == PIN["F"]

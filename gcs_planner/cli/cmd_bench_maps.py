@@ -7,6 +7,7 @@ import argparse
 from ..errors import InputError
 from ..optim import ABLATION, ALGORITHMS, PAPER_ALGORITHMS
 from ..world.scenario import ENCODINGS
+from .environment import kernel_from_environment
 from .campaign_options import add_campaign_arguments, campaign_settings, check_campaign_arguments, parse_names
 
 
@@ -43,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     result = run_maps_campaign(algos, _maps(args.maps), args.out, dem=args.dem, runs=args.runs, pop_size=args.pop,
                                iters=args.iters, base_seed=args.seed, stack=args.stack, workers=args.workers,
                                scheduler=args.scheduler, encoding=args.encoding, paper_objective=args.paper_objective,
-                               settings=campaign_settings(args), quiet=args.quiet)
+                               kernel=kernel_from_environment(), settings=campaign_settings(args), quiet=args.quiet)
     print(rows_markdown(result.rows))
     print(f"{result.runs_total} runs in {result.wall_s:.1f} s; tables, curves and pictures in {args.out}")
     return 0

@@ -10,6 +10,7 @@ from ..cost.model import CostModel
 from ..mission.pathfile import load_path
 from ..values import finite_or_none
 from ..world.loader import load_scenario
+from .environment import kernel_from_environment
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -28,7 +29,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
 def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
     scenario = load_scenario(args.scenario, dem=args.dem)
     W = load_path(args.path)
-    c = CostModel.from_scenario(scenario).evaluate(W)
+    c = CostModel.from_scenario(scenario, kernel_from_environment()).evaluate(W)
     violations = check_path(scenario, W)
     body = {key: finite_or_none(getattr(c, key)) for key in ("F1", "F2", "F3", "F4", "total")}
     body["feasible"] = bool(c.feasible)

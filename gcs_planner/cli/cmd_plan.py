@@ -11,6 +11,7 @@ from ..errors import CheckFailed, InputError
 from ..fsutil import atomic_directory, check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES
 from ..optim import PAPER_ALGORITHMS
+from .environment import kernel_from_environment
 from ..progress import progress
 
 
@@ -48,7 +49,7 @@ def run_plan(args: argparse.Namespace) -> int:
     iters = args.iters or scenario.optimizer.iterations
     with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
         outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
-                            callback=lambda t, best: bar.update(1) if t else None)
+                            callback=lambda t, best: bar.update(1) if t else None, kernel=kernel_from_environment())
     if outcome.violations and not args.force:
         listing = "; ".join(v.message for v in outcome.violations)
         raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "

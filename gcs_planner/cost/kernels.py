@@ -1,6 +1,7 @@
 """Which implementation evaluates the cost model: the numpy reference or the compiled kernel.
 
-``GCS_PLANNER_KERNEL`` chooses, read at every evaluation so tests and users can switch it:
+The caller chooses (`CostModel(kernel=...)`, `PathProblem(kernel=...)`; the CLI reads the
+``GCS_PLANNER_KERNEL`` environment variable once and passes it down):
 
 * ``numpy``: `cost.CostModel.numpy_terms`, the plain reference every fast path is tested against;
 * ``numba``: `kernels_numba.cost_terms`, one fused pass per path, threaded over the batch
@@ -22,11 +23,9 @@ import warnings
 
 import numpy as np
 
-from ..errors import InputError
 from ..world.scenario import CostSettings, Limits, Threats
 from ..world.terrain import Terrain
 
-ENV = "GCS_PLANNER_KERNEL"
 CHOICES = ("auto", "numpy", "numba")
 # Batches at least this large are split over numba's threads. Below it one thread is faster on
 # the shared 2-core machine (a plan's 500-path population), and the threaded kernel, whose
@@ -45,14 +44,14 @@ def numba_available() -> bool:
 
 @functools.cache
 def _warn_missing_numba() -> None:
-    warnings.warn(f"{ENV}=numba but numba is not importable; using the numpy cost model", RuntimeWarning, stacklevel=3)
+    warnings.warn("the numba cost kernel was asked for but numba is not importable; using the numpy cost model",
+                  RuntimeWarning, stacklevel=3)
 
 
-def selected() -> str:
-    """The kernel the next evaluation will use: "numpy" or "numba"."""
-    choice = os.environ.get(ENV, "").strip().lower() or "auto"
+def resolve(choice: str) -> str:
+    """The kernel a choice from CHOICES evaluates with: "numpy" or "numba"."""
     if choice not in CHOICES:
-        raise InputError(None, ENV, f"unknown value {choice!r}; expected one of {', '.join(CHOICES)}")
+        raise ValueError(f"unknown cost kernel {choice!r}; expected one of {', '.join(CHOICES)}")
     if choice == "numpy":
         return "numpy"
     if numba_available():

@@ -74,15 +74,19 @@ class CostModel:
     threats: Threats
     limits: Limits
     settings: CostSettings
+    kernel: str = "auto"  # one of kernels.CHOICES: the caller's choice, never read from the environment
+
+    def __post_init__(self) -> None:
+        kernels.resolve(self.kernel)  # an unknown name fails here, not at the first evaluation
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> "CostModel":
-        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost)
+    def from_scenario(cls, scenario: Scenario, kernel: str = "auto") -> "CostModel":
+        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel)
 
     def evaluate(self, W: np.ndarray) -> CostBreakdown:
-        """Every term of every path in W (..., N, 3), by the kernel `kernels.selected()` names."""
+        """Every term of every path in W (..., N, 3), by the kernel `self.kernel` resolves to."""
         W = np.asarray(W, dtype=float)
-        if kernels.selected() == "numba":
+        if kernels.resolve(self.kernel) == "numba":
             lead, N = W.shape[:-2], W.shape[-2]
             columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self.terrain, self.threats, self.limits, self.settings)
             terms = PathTerms.from_columns(columns, lead)

@@ -40,7 +40,7 @@ PAPER_TABLE5: dict[str, dict[str, tuple[float, float, float, float]]] = {
 
 
 def map_problem(scenario: str, dem: str | None = None, encoding: str | None = None,
-                paper_objective: bool = False) -> PathProblem:
+                paper_objective: bool = False, kernel: str = "auto") -> PathProblem:
     """Module-level factory, so a `ProblemSpec` can travel to worker processes by name.
 
     `encoding` replaces the scenario's decision-vector encoding; `paper_objective` makes the
@@ -51,13 +51,14 @@ def map_problem(scenario: str, dem: str | None = None, encoding: str | None = No
         s = replace(s, optimizer=replace(s.optimizer, encoding=encoding))
     if paper_objective:
         s = replace(s, cost=replace(s.cost, limits_in_objective=False))
-    return PathProblem(s)
+    return PathProblem(s, kernel)
 
 
 def map_specs(maps: Sequence[int], dem: str | None, encoding: str | None = None,
-              paper_objective: bool = False) -> list[ProblemSpec]:
+              paper_objective: bool = False, kernel: str = "auto") -> list[ProblemSpec]:
     return [ProblemSpec(f"Map{k}", map_problem, {"scenario": str(PAPER_MAPS / f"map{k}.toml"), "dem": dem,
-                                                 "encoding": encoding, "paper_objective": paper_objective})
+                                                 "encoding": encoding, "paper_objective": paper_objective,
+                                                 "kernel": kernel})
             for k in maps]
 
 
@@ -155,12 +156,13 @@ class MapsCampaign:
 def run_maps_campaign(algorithms: Sequence[str], maps: Sequence[int], out: str | Path, *, dem: str | None,
                       runs: int, pop_size: int, iters: int, base_seed: int, stack: int, workers: int = 1,
                       scheduler: str | None = None, encoding: str | None = None, paper_objective: bool = False,
-                      settings: Mapping[str, Any] | None = None, quiet: bool = False) -> MapsCampaign:
+                      kernel: str = "auto", settings: Mapping[str, Any] | None = None,
+                      quiet: bool = False) -> MapsCampaign:
     """Table 5 into `out` (atomically): tables, every run, convergence curves and best-path pictures."""
     from ..plots.convergence import plot_convergence  # matplotlib only when a campaign runs
     from ..plots.scene import plot_3d, plot_top
 
-    specs = map_specs(maps, dem, encoding, paper_objective)
+    specs = map_specs(maps, dem, encoding, paper_objective, kernel)
     problems = build_problems(specs)  # fails fast, in this process, on a missing DEM or a bad scenario
     jobs = make_jobs(list(algorithms), specs, runs, pop_size, iters, base_seed, stack)
     start = time.perf_counter()

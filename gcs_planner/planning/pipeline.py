@@ -33,7 +33,8 @@ class PlanOutcome:
 
 
 def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int | None = None,
-              iters: int | None = None, seed: int | None = None, callback=None) -> PlanOutcome:
+              iters: int | None = None, seed: int | None = None, callback=None,
+              kernel: str = "auto") -> PlanOutcome:
     """Optimise the scenario's path; arguments left as None come from the scenario's [optimizer]."""
     opt = scenario.optimizer
     name = algorithm or opt.algorithm
@@ -52,7 +53,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
         raise InputError(None, "seed", f"must not be negative, got {seed}")
 
     t0 = time.perf_counter()
-    problem = PathProblem(scenario)
+    problem = PathProblem(scenario, kernel)
     result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback)
     t1 = time.perf_counter()
     W = problem.encoding.decode(result.best_x)

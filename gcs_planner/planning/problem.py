@@ -25,6 +25,7 @@ RRT_JITTER = 0.03  # std of the perturbation around a seed path, as a fraction o
 @dataclass
 class PathProblem:
     scenario: Scenario
+    kernel: str = "auto"  # the cost kernel (cost.kernels.CHOICES)
     model: CostModel = field(init=False)
     encoding: WaypointEncoding = field(init=False)
     lower: np.ndarray = field(init=False)
@@ -33,7 +34,7 @@ class PathProblem:
     _keep_out_sq: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self.model = CostModel.from_scenario(self.scenario)
+        self.model = CostModel.from_scenario(self.scenario, self.kernel)
         self.encoding = WaypointEncoding.from_scenario(self.scenario, self.scenario.optimizer.encoding)
         self.lower = self.encoding.lower
         self.upper = self.encoding.upper
