@@ -49,10 +49,11 @@ _OMPL_LOCK = threading.RLock()
 
 
 @contextmanager
-def _seeded_ompl(rng: np.random.Generator) -> Iterator[None]:
-    """Seed OMPL's global seed generator from `rng`; quiet OMPL's log while inside.
+def _seeded_setup(rng: np.random.Generator, lower: np.ndarray, upper: np.ndarray) -> Iterator[og.SimpleSetup]:
+    """An OMPL SimpleSetup on the box [lower, upper], with OMPL seeded from `rng` and its log quiet.
 
-    The seed and the log level are process-global, so the whole block holds a lock: runs in
+    Every OMPL RNG created inside (the space's random projection, the planner's, its
+    sampler's) takes its seed from ours, in creation order. The seed and the log level are process-global, so the whole block holds a lock: runs in
     threads (a threaded Dask worker) then plan one at a time, each from its own seed, and stay
     reproducible. Nothing is lost, since OMPL's solve() holds the GIL anyway.
     """
@@ -61,7 +62,7 @@ def _seeded_ompl(rng: np.random.Generator) -> Iterator[None]:
         ou.setLogLevel(ou.LOG_NONE)
         try:
             ou.RNG.setSeed(int(rng.integers(1, 2**31 - 1)))
-            yield
+            yield og.SimpleSetup(_box_space(lower, upper))
         finally:
             ou.setLogLevel(level)
 
@@ -84,6 +85,33 @@ def _state(space: ob.RealVectorStateSpace, values: np.ndarray) -> ob.State:
 
 def _values(state: ob.State, dim: int) -> list[float]:
     return [state[i] for i in range(dim)]
+
+
+def _rrt_star(setup: og.SimpleSetup, start: np.ndarray, goal: np.ndarray,
+              configure: Callable[[ob.SpaceInformation], None]) -> og.RRTstar:
+    """The one place OMPL is wired: validity (`configure`), start and goal, an RRT* planner.
+
+    The caller tunes the returned planner, then calls `_set_up` and solves it directly, by
+    iterations (`_solve_iterations`), so results never depend on wall time.
+    """
+    space = setup.getStateSpace()
+    configure(setup.getSpaceInformation())
+    # Set up the space now: states can only be filled once it is (copyFromReals), and its random
+    # projection must take its OMPL seed here, before the planner's, as it always has.
+    setup.getSpaceInformation().setup()
+    setup.setStartAndGoalStates(_state(space, start), _state(space, goal))
+    planner = og.RRTstar(setup.getSpaceInformation())
+    setup.setPlanner(planner)
+    return planner
+
+
+def _set_up(setup: og.SimpleSetup, planner: og.RRTstar) -> None:
+    """What `SimpleSetup.setup()` does for us, minus building its path simplifier: that simplifier's
+    RNG would take a seed from OMPL's global generator after the planner's and before its
+    sampler's, and so change every seeded RRT* path (and the paper's populations). We never
+    simplify, and solve the planner directly, by iterations (`_solve_iterations`)."""
+    planner.setProblemDefinition(setup.getProblemDefinition())
+    planner.setup()
 
 
 def _solve_iterations(planner: og.RRTstar, iterations: int, deadline: float = np.inf) -> None:
@@ -111,18 +139,13 @@ def box_rrt_population(
     upper = np.asarray(upper, dtype=float)
     dim = lower.size
     root, goal = lower + rng.random((2, dim)) * (upper - lower)
-    with _seeded_ompl(rng):
-        space = _box_space(lower, upper)
-        si = ob.SpaceInformation(space)
-        si.setStateValidityChecker(ob.AllValidStateValidityChecker(si))
-        si.setup()
-        pdef = ob.ProblemDefinition(si)
-        pdef.setStartAndGoalStates(_state(space, root), _state(space, goal))
-        planner = og.RRTstar(si)
+    with _seeded_setup(rng, lower, upper) as setup:
+        planner = _rrt_star(setup, root, goal,
+                            lambda si: si.setStateValidityChecker(ob.AllValidStateValidityChecker(si)))
         planner.setRange(step_fraction * float(np.linalg.norm(upper - lower)))
         planner.setGoalBias(0.0)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
+        _set_up(setup, planner)
+        si = setup.getSpaceInformation()
         data = ob.PlannerData(si)
         budget = size
         while True:
@@ -193,18 +216,14 @@ def _plan_once(
     resolution: float,
 ) -> np.ndarray | None:
     """One seeded RRT* plan; the exact solution path (k, 3) or None."""
-    with _seeded_ompl(rng):
-        space = _box_space(lower, upper)
-        si = ob.SpaceInformation(space)
+    def validity(si: ob.SpaceInformation) -> None:
         si.setStateValidityChecker(lambda s: bool(is_valid(np.array([_values(s, 3)]))[0]))
-        validator = _SegmentValidator(si, is_valid, resolution)
-        si.setMotionValidator(validator)
-        si.setup()
-        pdef = ob.ProblemDefinition(si)
-        pdef.setStartAndGoalStates(_state(space, start), _state(space, goal))
-        planner = og.RRTstar(si)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
+        si.setMotionValidator(_SegmentValidator(si, is_valid, resolution))
+
+    with _seeded_setup(rng, lower, upper) as setup:
+        planner = _rrt_star(setup, start, goal, validity)
+        _set_up(setup, planner)
+        pdef = setup.getProblemDefinition()
         deadline = time.perf_counter() + time_cap_s
         budget = iterations
         # An exact solution may need more than one budget: extend by whole budgets so the
