@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs_planner.optim import Result, optimize
-from gcs_planner.planning.problem import PathProblem
+from gcs_planner.planning.problem import PATH_SEEDING, PathProblem
 from gcs_planner.world.scenario import Scenario
 from gcs_planner.world.loader import load_scenario
 
@@ -81,7 +81,7 @@ def per_individual(scenario: Scenario, pop: int, iters: int, seed: int) -> dict[
                                ("one at a time, numpy", OneAtATime, "numpy")):
         problem = cls(scenario, kernel)
         start = time.perf_counter()
-        result = optimize("rwoa", problem, pop, iters, seed=seed)
+        result = optimize("rwoa", problem, pop, iters, seed=seed, seeding=PATH_SEEDING)
         out[label] = (time.perf_counter() - start - problem.rrt_time_s, result)
     return out
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_optim_common import Sphere
 
-from gcs_planner.optim import ABLATION, make_algorithm, optimize
+from gcs_planner.optim import ABLATION, GivenSampling, Seeding, make_algorithm, optimize
 from gcs_planner.optim.rwoa import arctan_weight, cosine_factor
 
 
@@ -27,14 +27,15 @@ def test_ablation_variants_are_distinct_and_labelled():
             assert not np.array_equal(histories[a], histories[b]), (a, b)
 
 
-def test_problem_rrt_population_is_used():
-    class Seeded(Sphere):
-        def rrt_population(self, size, rng):
-            return np.full((size, 5), 7.0)
-
-    res = optimize("woa+rrt", Seeded(), 6, 0, seed=0)
+def test_the_seeding_handed_in_draws_the_rrt_start_and_only_that():
+    given = Seeding(rrt=GivenSampling(np.full((6, 5), 7.0)))
+    res = optimize("woa+rrt", Sphere(), 6, 0, seed=0, seeding=given)
     np.testing.assert_array_equal(res.best_x, np.full(5, 7.0))
     assert res.history.shape == (1,)
+    uniform = optimize("woa", Sphere(), 6, 0, seed=0, seeding=given)  # init="uniform" ignores the rrt sampler
+    assert not np.array_equal(uniform.best_x, np.full(5, 7.0))
+    with pytest.raises(ValueError, match="has 6 members, the run asks for 4"):
+        optimize("woa+rrt", Sphere(), 4, 0, seed=0, seeding=given)
 
 
 def test_callback_sees_every_iteration():

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import SchedulerUnreachable
 from ..fsutil import atomic_write_text
-from ..optim import Problem, optimize_runs
+from ..optim import Problem, Seeding, optimize_runs
 from ..progress import progress
 
 DISPLAY = {"ga": "GA", "woa": "WOA", "hho": "HHO", "rwoa": "R*WOA"}
@@ -44,13 +44,15 @@ class ProblemSpec:
 
     ``seeded`` is for problems with per-run random state (F4's noise): the factory receives
     the job's seeds so that state is drawn per run. ``factory`` must be importable by name
-    (a module-level function or class) to travel to other processes.
+    (a module-level function or class) to travel to other processes. ``seeding`` draws the
+    first populations (None: the optimisers' defaults, uniform or RRT* in the box).
     """
 
     name: str
     factory: Callable[..., Problem]
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     seeded: bool = False
+    seeding: Seeding | None = None
 
     def build(self, seeds: Sequence[int]) -> Problem:
         if self.seeded:
@@ -87,7 +89,8 @@ class RunRecord:
 def run_job(job: Job) -> list[RunRecord]:
     """Execute one job in this process (what a worker runs)."""
     problem = job.problem.build(job.seeds)
-    results = optimize_runs(job.algorithm, problem, job.pop_size, job.iters, job.seeds, **job.params)
+    results = optimize_runs(job.algorithm, problem, job.pop_size, job.iters, job.seeds, seeding=job.problem.seeding,
+                            **job.params)
     return [
         RunRecord(job.algorithm, job.problem.name, s, r.best_cost, r.best_x, r.history, r.evaluations, r.wall_time_s)
         for s, r in zip(job.seeds, results)

@@ -15,6 +15,7 @@ from .ga import GA
 from .hho import HHO
 from .rrt_init import box_rrt_population, resample_by_arc_length, rrt_star_paths
 from .rwoa import RWOA
+from .seeding import BoxRRTSampling, GivenSampling, Sampling, Seeding, UniformSampling
 from .woa import WOA
 
 ABLATION: dict[str, Optimizer] = {
@@ -58,11 +59,15 @@ def optimize_runs(
     iters: int,
     seeds: Sequence[SeedLike],
     callback: Callback | None = None,
+    seeding: Seeding | None = None,
     **params: object,
 ) -> list[Result]:
-    """Independent runs, one per seed, advanced together; callback(t, best (R,))."""
+    """Independent runs, one per seed, advanced together; callback(t, best (R,)).
+
+    `seeding` draws the first populations (default: uniform or RRT* in the box, per the
+    algorithm's ``init``)."""
     rngs = [as_generator(s) for s in seeds]
-    return make_algorithm(algorithm, **params).run(problem, pop_size, iters, rngs, callback)
+    return make_algorithm(algorithm, **params).run(problem, pop_size, iters, rngs, callback, seeding)
 
 
 def optimize(
@@ -72,11 +77,12 @@ def optimize(
     iters: int,
     seed: SeedLike,
     callback: Callback | None = None,
+    seeding: Seeding | None = None,
     **params: object,
 ) -> Result:
     """One run; callback(t, best_cost: float) after every iteration t = 0 … iters."""
     single = None if callback is None else (lambda t, best: callback(t, float(best[0])))
-    return optimize_runs(algorithm, problem, pop_size, iters, [seed], single, **params)[0]
+    return optimize_runs(algorithm, problem, pop_size, iters, [seed], single, seeding, **params)[0]
 
 
 __all__ = [
@@ -86,6 +92,11 @@ __all__ = [
     "Optimizer",
     "Problem",
     "Result",
+    "Sampling",
+    "Seeding",
+    "UniformSampling",
+    "BoxRRTSampling",
+    "GivenSampling",
     "box_rrt_population",
     "make_algorithm",
     "optimize",

@@ -10,9 +10,9 @@ Calling an algorithm::
 
 A *problem* is any object with ``lower`` and ``upper`` (arrays (d,)) and
 ``evaluate(X) -> costs`` taking X of shape (..., d) and returning shape (...): finite,
-lower is better. It may also have ``rrt_population(size, rng) -> (size, d)``; algorithms
-configured with ``init="rrt"`` use it when present, and otherwise grow an OMPL RRT* tree in
-the box (`rrt_init.box_rrt_population`).
+lower is better. The first population comes from a `seeding.Seeding` handed to the run: an
+algorithm configured with ``init="rrt"`` draws from its ``rrt`` sampler (by default an OMPL
+RRT* tree in the box, `rrt_init.box_rrt_population`; a path problem passes its own).
 
 *Stacked runs.* `optimize_runs` advances R independent runs together: positions are arrays
 (R, P, d) and ``problem.evaluate`` receives (R, P, d), so numpy's per-call overhead is paid
@@ -43,7 +43,7 @@ from typing import Any, Callable, ClassVar, Protocol, Sequence, runtime_checkabl
 
 import numpy as np
 
-from .rrt_init import box_rrt_population
+from .seeding import Seeding
 
 Callback = Callable[[int, Any], None]
 SeedLike = int | np.random.Generator
@@ -177,14 +177,9 @@ class Optimizer(ABC):
     def label(self) -> str:
         return self.name
 
-    def initial_population(self, problem: Problem, pop_size: int, rng: np.random.Generator) -> np.ndarray:
-        lower = np.asarray(problem.lower, dtype=float)
-        upper = np.asarray(problem.upper, dtype=float)
-        if self.init == "uniform":
-            return lower + rng.random((pop_size, lower.size)) * (upper - lower)
-        if hasattr(problem, "rrt_population"):
-            return np.asarray(problem.rrt_population(pop_size, rng), dtype=float)
-        return box_rrt_population(lower, upper, pop_size, rng)
+    def initial_population(self, problem: Problem, pop_size: int, rng: np.random.Generator,
+                           seeding: Seeding) -> np.ndarray:
+        return np.asarray(seeding.for_init(self.init).sample(problem, pop_size, rng), dtype=float)
 
     def run(
         self,
@@ -193,10 +188,12 @@ class Optimizer(ABC):
         iters: int,
         rngs: Sequence[np.random.Generator],
         callback: Callback | None = None,
+        seeding: Seeding | None = None,
     ) -> list[Result]:
         """Advance len(rngs) independent runs together; one Result per generator."""
         start = time.perf_counter()
-        X = np.stack([self.initial_population(problem, pop_size, g) for g in rngs])
+        seeding = seeding or Seeding()
+        X = np.stack([self.initial_population(problem, pop_size, g, seeding) for g in rngs])
         stack = Stack(problem, rngs, pop_size, iters, Tracker(problem, len(rngs), X.shape[-1]), callback)
         X = stack.clip(X)
         f = stack.tracker.evaluate(X)

@@ -14,7 +14,7 @@ from ..checks.path import Violation, check_path
 from ..cost.model import CostBreakdown
 from ..errors import InputError
 from ..optim import ALGORITHMS, Result, make_algorithm, optimize
-from .problem import PathProblem
+from .problem import PATH_SEEDING, PathProblem
 from ..world.scenario import Scenario
 
 
@@ -54,7 +54,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
 
     t0 = time.perf_counter()
     problem = PathProblem(scenario, kernel)
-    result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback)
+    result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PATH_SEEDING)
     t1 = time.perf_counter()
     W = problem.encoding.decode(result.best_x)
     cost = problem.breakdown(result.best_x)

@@ -1,7 +1,8 @@
 """A scenario as an optimisation problem: bounds, a batched objective, an RRT*-seeded population.
 
 This is the seam between the planning world (terrain, threats, limits) and the optimisers,
-which see only `lower`, `upper`, `evaluate` and `rrt_population` (see `optim.base`).
+which see only `lower`, `upper` and `evaluate` (see `optim.base`), and are handed
+`PATH_SEEDING` so that R*WOA's RRT* start grows in the workspace, around the threats.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import numpy as np
 
 from ..cost.model import CostBreakdown, CostModel
 from ..cost.encoding import WaypointEncoding
-from ..optim import resample_by_arc_length, rrt_star_paths
+from ..optim import Seeding, resample_by_arc_length, rrt_star_paths
 from ..world.scenario import Scenario
 
 RRT_PATHS = 8  # distinct RRT* paths that seed a population
@@ -98,3 +99,15 @@ class PathProblem:
         noise = rng.normal(size=base.shape) * (RRT_JITTER * (self.upper - self.lower))
         noise[: len(seeds)] = 0.0
         return np.clip(base + noise, self.lower, self.upper)
+
+
+@dataclass(frozen=True)
+class WorkspaceRRTSampling:
+    """R*WOA's RRT* start on a path problem: RRT* paths in the workspace and jittered copies."""
+
+    def sample(self, problem: PathProblem, size: int, rng: np.random.Generator) -> np.ndarray:
+        return problem.rrt_population(size, rng)
+
+
+# How optimisers seed populations on a path problem (plain data, so it travels to workers).
+PATH_SEEDING = Seeding(rrt=WorkspaceRRTSampling())
