@@ -41,12 +41,12 @@ def check_path(scenario: Scenario, W: np.ndarray) -> list[Violation]:
     out: list[Violation] = []
 
     x_min, x_max, y_min, y_max = scenario.area
-    for j, axis, lo, hi in ((j, a, lo, hi) for a, lo, hi in ((0, x_min, x_max), (1, y_min, y_max))
-                            for j in np.flatnonzero((W[:, a] < lo) | (W[:, a] > hi))):
-        value = float(W[j, axis])
-        out.append(Violation("area", f"waypoint {j}", value, lo if value < lo else hi,
-                             f"waypoint {j} at ({W[j, 0]:.1f}, {W[j, 1]:.1f}) is outside the flight area "
-                             f"({'xy'[axis]} {value:.1f} not in [{lo:g}, {hi:g}])"))
+    for axis, (low, high) in enumerate(((x_min, x_max), (y_min, y_max))):
+        for j in np.flatnonzero((W[:, axis] < low) | (W[:, axis] > high)):
+            value = float(W[j, axis])
+            out.append(Violation("area", f"waypoint {j}", value, low if value < low else high,
+                                 f"waypoint {j} at ({W[j, 0]:.1f}, {W[j, 1]:.1f}) is outside the flight area "
+                                 f"({'xy'[axis]} {value:.1f} not in [{low:g}, {high:g}])"))
 
     for i, angle in enumerate(geo.turn_deg, start=1):
         if angle > lim.turn_max_deg:

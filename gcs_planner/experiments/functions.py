@@ -145,10 +145,6 @@ class BenchmarkProblem:
         if spec.noisy and not self.noise_rngs:
             raise ValueError(f"{self.name} is noisy: pass noise_rngs (one Generator per run)")
 
-    @property
-    def label(self) -> str:
-        return f"{self.name}s" if self.shifted else self.name
-
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         X = np.asarray(X, dtype=float)
         value = FUNCTIONS[self.name].fn(X - self.shift)

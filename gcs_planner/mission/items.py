@@ -19,7 +19,6 @@ from typing import Iterable, Sequence
 
 __all__ = [
     "FRAME_GLOBAL",
-    "FRAME_LOCAL_NED",
     "FRAME_MISSION",
     "FRAME_GLOBAL_RELATIVE_ALT",
     "FRAME_GLOBAL_INT",
@@ -55,7 +54,6 @@ __all__ = [
 # MAV_FRAME values (common.xml). The *_INT frames are the same frames with integer lat/lon;
 # on the wire inside MISSION_ITEM_INT both spellings occur (MAVProxy sends 3, QGC sends 3/6).
 FRAME_GLOBAL = 0
-FRAME_LOCAL_NED = 1
 FRAME_MISSION = 2
 FRAME_GLOBAL_RELATIVE_ALT = 3
 FRAME_GLOBAL_INT = 5

@@ -1,0 +1,47 @@
+"""The package's layers are enforced: import-linter's contracts (pyproject.toml) pass, and a
+forbidden import added to a copy of the package makes them fail."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+pytest.importorskip("importlinter")
+
+
+def lint_imports(root: Path, *contracts: str) -> subprocess.CompletedProcess:
+    """`lint-imports` on the package and pyproject.toml in `root` (first on the path), optionally
+    only the contracts with these ids."""
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    args = [arg for c in contracts for arg in ("--contract", c)]
+    return subprocess.run([sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
+                           "sys.exit(lint_imports_command())", *args], cwd=root, env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_the_layer_contracts_hold():
+    proc = lint_imports(REPO)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "4 kept, 0 broken" in proc.stdout
+
+
+@pytest.mark.parametrize("module, line, contract", [
+    ("mission/items.py", "import gcs_planner.optim", "mission-and-link"),
+    ("world/terrain.py", "from gcs_planner.planning import pipeline", "layers"),
+    ("optim/woa.py", "from gcs_planner.world import scenario", "optim"),
+    ("errors.py", "from gcs_planner.cli import main", "foundation"),
+])
+def test_a_forbidden_import_breaks_a_contract(tmp_path, module, line, contract):
+    shutil.copytree(REPO / "gcs_planner", tmp_path / "gcs_planner", ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(REPO / "pyproject.toml", tmp_path / "pyproject.toml")
+    target = tmp_path / "gcs_planner" / module
+    target.write_text(target.read_text() + f"\n{line}  # a violation planted by the test\n")
+    assert lint_imports(tmp_path).returncode != 0
+    only = lint_imports(tmp_path, contract)  # and it is this contract that breaks
+    assert only.returncode != 0 and "0 kept, 1 broken" in only.stdout, only.stdout
