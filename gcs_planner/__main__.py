@@ -1,3 +1,5 @@
+"""`python -m gcs_planner`: the same command as the `gcs-planner` console script."""
+
 import sys
 
 from .cli import main
