@@ -110,7 +110,7 @@ def test_signed_upload_through_cli(plan_folder, tmp_path):
         ok = run("upload", str(plan_folder), "--connect", vehicle.url, "--signing-key", str(key), "--verify", *FAST)
         assert ok.returncode == 0, ok.stderr
         refused = run("upload", str(plan_folder), "--connect", vehicle.url, "--item-timeout", "0.05", "--retries", "2")
-    assert_one_line_error(refused, 3, "pass --signing-key")
+    assert_one_line_error(refused, 3, "give its signing key")
 
 
 def test_mock_vehicle_verb_serves_an_upload(plan_folder):

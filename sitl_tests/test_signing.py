@@ -32,7 +32,7 @@ def test_unsigned_ground_is_refused():
     with MockVehicle(signing_key=KEY) as vehicle:
         vehicle.load(PREVIOUS)
         with MissionLink(vehicle.url, item_timeout=0.05, retries=2, connect_timeout=5) as link:
-            with pytest.raises(LinkError, match="the vehicle answered nothing .*pass --signing-key"):
+            with pytest.raises(LinkError, match="the vehicle answered nothing .*give its signing key"):
                 link.upload(plan_mission(3))
         assert vehicle.mission() == PREVIOUS
         assert vehicle.rejected_signatures > 0
@@ -41,7 +41,7 @@ def test_unsigned_ground_is_refused():
 def test_wrong_key_is_refused_both_ways():
     with MockVehicle(signing_key=KEY) as vehicle:
         vehicle.load(PREVIOUS)
-        with pytest.raises(SigningFailure, match=r"no HEARTBEAT .* packets had an invalid signature \(wrong --signing-key\?\)"):
+        with pytest.raises(SigningFailure, match=r"no HEARTBEAT .* packets had an invalid signature \(wrong signing key\?\)"):
             MissionLink(vehicle.url, signing_key=WRONG, connect_timeout=0.5)
         assert vehicle.mission() == PREVIOUS
         assert vehicle.rejected_signatures > 0

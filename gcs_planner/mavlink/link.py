@@ -149,9 +149,9 @@ class MissionLink:
 
     def _hint(self) -> str:
         if self.bad_signatures:
-            return f"; {self.bad_signatures} packets had an invalid signature (wrong --signing-key?)"
+            return f"; {self.bad_signatures} packets had an invalid signature (wrong signing key?)"
         if self._answers == 0:
-            return "; the vehicle answered nothing (if it requires MAVLink signing, pass --signing-key)"
+            return "; the vehicle answered nothing (if it requires MAVLink signing, give its signing key)"
         return ""
 
     def _wait_heartbeat(self, timeout: float) -> tuple[int, int]:
