@@ -48,11 +48,11 @@ def test_ascii_grid_with_prj(tmp_path):
                    "0 10 20\n30 40 50\n60 70 -9999\n")
     from pyproj import CRS
 
-    (tmp_path / "g.prj").write_text(CRS.from_epsg(32617).to_wkt())
+    (tmp_path / "g.prj").write_text(CRS.from_epsg(32617).to_wkt("WKT1_ESRI"))  # what GIS tools write
     t = load_terrain(asc)
     assert t.cell_size_m == (30.0, 30.0)
     assert np.isnan(t.heights[2, 2])
-    assert t.index_to_crs == (500015.0, 30.0, 4000075.0, -30.0)
+    assert t.index_to_crs == (30.0, 0.0, 500015.0, 0.0, -30.0, 4000075.0)
     ref = GeoReference.from_terrain(t)
     lat, lon = ref.to_wgs84(np.array(15.0), np.array(15.0))  # centre of the SW cell
     x, y = ref.from_wgs84(lat, lon)
@@ -64,14 +64,14 @@ def test_ascii_grid_with_prj(tmp_path):
 
 
 def test_srtm_hgt(tmp_path):
-    side = 5
-    data = np.arange(side * side, dtype=">i2").reshape(side, side)
+    side = 1201  # GDAL knows SRTM tiles by their size: 3 arc-seconds, samples on the tile edges
+    data = (np.arange(side * side) % 1000).astype(">i2").reshape(side, side)
     data[0, 0] = -32768
     f = tmp_path / "N36W084.hgt"
     data.tofile(f)
-    t = load_terrain(f)
-    assert t.crs == "EPSG:4326" and np.isnan(t.heights[0, 0]) and t.heights[4, 4] == 24
-    assert t.index_to_crs == (-84.0, 0.25, 37.0, -0.25)
+    t = load_terrain(f, frame="pixel")  # as stored: the file's own grid and georeference
+    assert t.crs == "EPSG:4326" and np.isnan(t.heights[0, 0]) and t.heights[4, 4] == data[4, 4]
+    assert t.index_to_crs == pytest.approx((1 / 1200, 0.0, -84.0, 0.0, -1 / 1200, 37.0), abs=1e-12)
 
 
 def test_geotiff_roundtrip_with_geokeys(tmp_path):
@@ -84,7 +84,7 @@ def test_geotiff_roundtrip_with_geokeys(tmp_path):
     ])
     t = load_terrain(f)
     assert t.crs == "EPSG:32617"
-    assert t.index_to_crs == (500015.0, 30.0, 4000075.0, -30.0)
+    assert t.index_to_crs == (30.0, 0.0, 500015.0, 0.0, -30.0, 4000075.0)
     assert t.height(np.array(15.0), np.array(15.0), "nearest") == 60.0
 
 
@@ -96,9 +96,9 @@ def test_paper_dem_georeference(paper_dem):
 
 @pytest.mark.parametrize("name, content, message", [
     ("missing.npy", None, "no such file"),
-    ("bad.tif", b"not a tiff", "unreadable as geotiff"),
-    ("bad.xyz", b"", "cannot tell the DEM format"),
-    ("short.asc", b"ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n", "header says 2x3"),
+    ("bad.tif", b"not a tiff", "unreadable as a raster"),
+    ("bad.xyz", b"", "unreadable as a raster"),
+    ("short.asc", b"ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2 3\n", "unreadable as a raster"),
 ])
 def test_load_errors_name_the_file(tmp_path, name, content, message):
     f = tmp_path / name

@@ -46,12 +46,12 @@ class GeoReference:
     def from_terrain(cls, terrain: Terrain) -> "GeoReference | None":
         if terrain.crs is None or terrain.index_to_crs is None:
             return None
-        x0, dx, y0, dy = terrain.index_to_crs
-        # planning (x, y) -> index (col, row) is affine: col = cx + sx*x, row = cy + sy*y
+        a, b, c, d, e, f = terrain.index_to_crs
+        # planning (x, y) -> index (col, row) is affine and axis-aligned: col = c0 + sx*x, row = r0 + sy*y
         c0, r0 = terrain.to_index(np.array(0.0), np.array(0.0))
         c1, r1 = terrain.to_index(np.array(1.0), np.array(1.0))
-        sx, sy = float(c1 - c0), float(r1 - r0)
-        affine = (x0 + dx * float(c0), dx * sx, 0.0, y0 + dy * float(r0), 0.0, dy * sy)
+        c0, r0, sx, sy = float(c0), float(r0), float(c1 - c0), float(r1 - r0)
+        affine = (c + a * c0 + b * r0, a * sx, b * sy, f + d * c0 + e * r0, d * sx, e * sy)
         return cls(f"DEM CRS {terrain.crs} ({terrain.frame} frame)", terrain.crs, affine)
 
     def _transformers(self):

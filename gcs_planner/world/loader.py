@@ -98,8 +98,9 @@ class _Table:
 
 
 # ----- loading ---------------------------------------------------------------------------
-def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenario:
-    """Read and validate a scenario; `dem` replaces the terrain file (the CLI's --dem)."""
+def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tuple[str | Path, ...] = ()) -> Scenario:
+    """Read and validate a scenario; `dem` replaces the terrain file (the CLI's --dem) and
+    `no_fly` adds zone files to the scenario's own `no_fly` list (the CLI's --no-fly)."""
     path = Path(path)
     if not path.is_file():
         raise InputError(path, None, "no such scenario file")
@@ -113,13 +114,15 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
     name = root.string("name", path.stem)
     root.string("description", "")
 
+    area_t = root.table("area", required=False)
+    clip = _wgs84_box(area_t)
     terrain_t = root.table("terrain")
-    terrain = _load_terrain(path, terrain_t, dem)
+    terrain = _load_terrain(path, terrain_t, dem, clip)
     sampling = terrain_t.string("sampling", "bilinear", choices=SAMPLINGS)
     terrain_t.done()
 
-    georef = _load_georef(path, root, terrain)
-    area = _load_area(root, terrain)
+    georef = _load_georef(path, root, terrain, terrain_t)
+    area = _load_area(area_t, terrain, georef)
 
     limits_t = root.table("limits")
     limits = Limits(
@@ -135,15 +138,20 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
     if limits.h_min_m >= limits.h_max_m:
         raise InputError(path, "limits.h_max_m", f"must exceed h_min_m ({limits.h_min_m}), got {limits.h_max_m}")
 
-    threats = _load_threats(root)
+    zone_files = [path.parent / f for f in _string_list(root, "no_fly")] + [Path(f) for f in no_fly]
+    circles, keep_outs, inclusions = _load_zones(path, zone_files, terrain, georef)
+    threats = _load_threats(root, georef, circles)
+    if inclusions:
+        area = _clip_area(path, area, inclusions)
 
     route_t = root.table("route")
-    start = route_t.vector("start", 3)
-    goal = route_t.vector("goal", 3)
+    start = _point(route_t, "start", georef, terrain)
+    goal = _point(route_t, "goal", georef, terrain)
     n_waypoints = route_t.integer("interior_waypoints", 10, minimum=1)
     route_t.done()
     for key, point in (("start", start), ("goal", goal)):
         _check_endpoint(path, f"route.{key}", point, area, limits, threats)
+        _check_endpoint_zones(path, f"route.{key}", point, limits, keep_outs, inclusions)
 
     cost_t = root.table("cost", required=False)
     weights = cost_t.vector("weights", 4, [5.0, 1.0, 10.0, 1.0])
@@ -185,27 +193,47 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
         threats=threats,
         cost=cost,
         optimizer=optimizer,
+        keep_outs=tuple(keep_outs),
+        inclusions=tuple(inclusions),
     )
 
 
-def _load_terrain(path: Path, t: _Table, dem: str | Path | None) -> Terrain:
-    file = path.parent / t.string("file")
+def _string_list(t: _Table, key: str) -> list[str]:
+    value = t.raw(key, [])
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise InputError(t.file, t._field(key), f"must be a file name or a list of file names, got {value!r}")
+    return value
+
+
+def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrain:
+    names = _string_list(t, "file")
+    if not names:
+        raise InputError(path, "terrain.file", "missing required key")
+    files = [path.parent / n for n in names]
     fmt = t.string("format", "", choices=("", *FORMATS)) or None
     field_name = "terrain.file"
     if dem is not None:  # --dem: another file, recognised by its own suffix
-        file, fmt, field_name = Path(dem), None, "dem"
-    if not file.is_file():
-        raise InputError(path, field_name, f"no such DEM file {file}")
+        files, fmt, field_name = [Path(dem)], None, "dem"
+    for f in files:
+        if not f.exists():
+            raise InputError(path, field_name, f"no such DEM file {f}")
     frame = t.string("frame", "metric", choices=FRAMES)
     cell = t.number("cell_size_m", positive=True) if t.has("cell_size_m") else None
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
-    return load_terrain(file, frame=frame, fmt=fmt, cell_size_m=cell, nodata=nodata, crs=crs)
+    return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
+                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == "metric" else None)
 
 
-def _load_georef(path: Path, root: _Table, terrain: Terrain) -> GeoReference | None:
+def _load_georef(path: Path, root: _Table, terrain: Terrain, terrain_t: _Table) -> GeoReference | None:
     if not root.has("geo"):
-        return GeoReference.from_terrain(terrain)
+        ref = GeoReference.from_terrain(terrain)
+        if ref is None and terrain_t.data.get("format") != "npy" and not str(terrain.source).lower().endswith(".npy"):
+            raise InputError(terrain.source, "terrain.file", "the raster has no CRS and the scenario no [geo] origin: "
+                             "give terrain.crs or [geo] origin_lat/origin_lon")
+        return ref
     if terrain.frame == "pixel":
         raise InputError(path, "geo", "an origin needs the metric frame (pixel-frame y counts rows southward); "
                          "the pixel frame is georeferenced through the DEM's CRS")
@@ -220,34 +248,157 @@ def _load_georef(path: Path, root: _Table, terrain: Terrain) -> GeoReference | N
     return GeoReference.from_origin(lat, lon)
 
 
-def _load_area(root: _Table, terrain: Terrain) -> tuple[float, float, float, float]:
+def _needs_georef(t: _Table, key: str, georef: GeoReference | None, terrain: Terrain) -> GeoReference:
+    if terrain.frame == "pixel":
+        raise InputError(t.file, t._field(key), "latitude/longitude needs the metric frame (the pixel frame is the paper's)")
+    if georef is None:
+        raise InputError(t.file, t._field(key), "latitude/longitude needs a DEM with a CRS or a [geo] origin")
+    return georef
+
+
+def _lat_lon(t: _Table) -> tuple[float, float]:
+    lat, lon = t.number("lat"), t.number("lon")
+    if not -90 <= lat <= 90:
+        raise InputError(t.file, t._field("lat"), f"must be within [-90, 90], got {lat}")
+    if not -180 <= lon <= 180:
+        raise InputError(t.file, t._field("lon"), f"must be within [-180, 180], got {lon}")
+    return lat, lon
+
+
+def _point(route_t: _Table, key: str, georef: GeoReference | None, terrain: Terrain) -> np.ndarray:
+    """A route end: [x, y, h] in the planning frame, or { lat, lon, agl } in WGS84."""
+    if not isinstance(route_t.data.get(key), dict):
+        return route_t.vector(key, 3)
+    t = route_t.table(key)
+    ref = _needs_georef(route_t, key, georef, terrain)
+    lat, lon = _lat_lon(t)
+    agl = t.number("agl")
+    t.done()
+    x, y = ref.from_wgs84(np.array(lat), np.array(lon))
+    return np.array([float(x), float(y), agl])
+
+
+def _wgs84_box(t: _Table) -> tuple[float, float, float, float] | None:
+    """(lon_min, lat_min, lon_max, lat_max) of an [area] given as lat/lon ranges, else None."""
+    if not (t.has("lat") or t.has("lon")):
+        return None
+    lats, lons = t.vector("lat", 2), t.vector("lon", 2)
+    for key, (lo, hi), bound in (("lat", lats, 90), ("lon", lons, 180)):
+        if not -bound <= lo < hi <= bound:
+            raise InputError(t.file, f"area.{key}", f"must be [min, max] with min < max within ±{bound}, got {[lo, hi]}")
+    return float(lons[0]), float(lats[0]), float(lons[1]), float(lats[1])
+
+
+def _load_area(t: _Table, terrain: Terrain, georef: GeoReference | None) -> tuple[float, float, float, float]:
     x_min, x_max, y_min, y_max = terrain.extent()
-    if not root.has("area"):
+    box = _wgs84_box(t)
+    if box is not None:
+        if t.has("x") or t.has("y"):
+            raise InputError(t.file, "area", "give either x/y or lat/lon, not both")
+        ref = _needs_georef(t, "lat", georef, terrain)
+        # the box in the planning frame: inside its four edges (they curve slightly off the meridians)
+        s = np.linspace(0.0, 1.0, 17)
+        lo_lon, lo_lat, hi_lon, hi_lat = box
+        west, _ = ref.from_wgs84(lo_lat + s * (hi_lat - lo_lat), np.full(17, lo_lon))
+        east, _ = ref.from_wgs84(lo_lat + s * (hi_lat - lo_lat), np.full(17, hi_lon))
+        _, south = ref.from_wgs84(np.full(17, lo_lat), lo_lon + s * (hi_lon - lo_lon))
+        _, north = ref.from_wgs84(np.full(17, hi_lat), lo_lon + s * (hi_lon - lo_lon))
+        xs, ys = np.array([west.max(), east.min()]), np.array([south.max(), north.min()])
+        t.raw("lat"), t.raw("lon")
+    elif t.data:
+        xs = t.vector("x", 2, [x_min, x_max])
+        ys = t.vector("y", 2, [y_min, y_max])
+    else:
         return x_min, x_max, y_min, y_max
-    t = root.table("area")
-    xs = t.vector("x", 2, [x_min, x_max])
-    ys = t.vector("y", 2, [y_min, y_max])
     t.done()
     for key, (lo, hi), (e_lo, e_hi) in (("x", xs, (x_min, x_max)), ("y", ys, (y_min, y_max))):
         if not lo < hi:
-            raise InputError(root.file, f"area.{key}", f"must be [min, max] with min < max, got {[lo, hi]}")
+            raise InputError(t.file, f"area.{key}", f"must be [min, max] with min < max, got {[lo, hi]}")
         if lo < e_lo or hi > e_hi:
-            raise InputError(root.file, f"area.{key}", f"{[lo, hi]} reaches outside the DEM's extent [{e_lo}, {e_hi}]")
+            raise InputError(t.file, f"area.{key}", f"{[lo, hi]} reaches outside the DEM's extent [{e_lo}, {e_hi}]")
     return float(xs[0]), float(xs[1]), float(ys[0]), float(ys[1])
 
 
-def _load_threats(root: _Table) -> Threats:
-    items = root.raw("threats")
-    if not isinstance(items, list) or not items:
-        raise InputError(root.file, "threats", "at least one [[threats]] cylinder is required")
+def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple[float, float, float]]) -> Threats:
+    """[[threats]] cylinders ([x, y, z] or lat/lon), then the no-fly files' exclusion circles."""
+    items = root.raw("threats", [])
+    if not isinstance(items, list) or (not items and not circles):
+        raise InputError(root.file, "threats", "at least one [[threats]] cylinder or no-fly zone is required")
     centers, radii = [], []
     for i, item in enumerate(items):
         t = _Table(root.file, f"threats[{i}]", item)
-        centers.append(t.vector("center", 3))
+        if t.has("lat") or t.has("lon"):
+            if georef is None:
+                raise InputError(root.file, f"threats[{i}].lat", "latitude/longitude needs a DEM with a CRS or a [geo] origin")
+            lat, lon = _lat_lon(t)
+            x, y = georef.from_wgs84(np.array(lat), np.array(lon))
+            centers.append(np.array([float(x), float(y), t.number("alt_m", 0.0)]))
+        else:
+            centers.append(t.vector("center", 3))
         radii.append(t.number("radius_m", positive=True))
         t.done()
+    for x, y, r in circles:
+        centers.append(np.array([x, y, 0.0]))
+        radii.append(r)
     c = np.array(centers)
     return Threats(centers=c[:, :2].copy(), z=c[:, 2].copy(), radii=np.array(radii))
+
+
+INCLUSION_CIRCLE_VERTICES = 72  # an inclusion circle as a polygon: 5 deg steps, inscribed (never wider)
+
+
+def _load_zones(path: Path, files: list[Path], terrain: Terrain, georef: GeoReference | None):
+    """(exclusion circles (x, y, radius), exclusion polygons, inclusion polygons) in the planning frame."""
+    from shapely.geometry import Polygon
+
+    from .nofly import read_zones
+
+    circles, keep_outs, inclusions = [], [], []
+    for f in files:
+        zones = read_zones(f)
+        if terrain.frame == "pixel":
+            raise InputError(f, "no_fly", "no-fly zones need the metric frame (the pixel frame is the paper's)")
+        if georef is None:
+            raise InputError(f, "no_fly", "no-fly zones need a DEM with a CRS or a [geo] origin")
+        for z in zones:
+            x, y = georef.from_wgs84(z.lat, z.lon)
+            if z.kind == "circle" and not z.inclusion:
+                circles.append((float(x[0]), float(y[0]), z.radius_m))
+                continue
+            if z.kind == "circle":
+                a = np.linspace(0.0, 2 * np.pi, INCLUSION_CIRCLE_VERTICES, endpoint=False)
+                ring = np.column_stack([x[0] + z.radius_m * np.cos(a), y[0] + z.radius_m * np.sin(a)])
+            else:
+                ring = np.column_stack([x, y])
+            if not Polygon(ring).is_valid:
+                raise InputError(f, z.where, "the polygon crosses itself in the planning frame")
+            ring.setflags(write=False)
+            (inclusions if z.inclusion else keep_outs).append(ring)
+    return circles, keep_outs, inclusions
+
+
+def _clip_area(path: Path, area, inclusions: list[np.ndarray]) -> tuple[float, float, float, float]:
+    """Inclusion fences bound the search: the area shrinks to their common bounding box."""
+    x0 = max([area[0]] + [float(r[:, 0].min()) for r in inclusions])
+    x1 = min([area[1]] + [float(r[:, 0].max()) for r in inclusions])
+    y0 = max([area[2]] + [float(r[:, 1].min()) for r in inclusions])
+    y1 = min([area[3]] + [float(r[:, 1].max()) for r in inclusions])
+    if not (x0 < x1 and y0 < y1):
+        raise InputError(path, "no_fly", "the inclusion fences do not overlap the flight area")
+    return x0, x1, y0, y1
+
+
+def _check_endpoint_zones(path: Path, name: str, point: np.ndarray, limits: Limits, keep_outs, inclusions) -> None:
+    from shapely.geometry import Point, Polygon
+
+    p = Point(float(point[0]), float(point[1]))
+    for k, ring in enumerate(keep_outs):
+        d = Polygon(ring).distance(p)
+        if d <= limits.drone_size_m:
+            raise InputError(path, name, f"is inside no-fly polygon {k} (distance {d:.1f} <= drone size {limits.drone_size_m:g})")
+    for k, ring in enumerate(inclusions):
+        if not Polygon(ring).contains(p):
+            raise InputError(path, name, f"is outside inclusion fence {k}")
 
 
 def _check_endpoint(path: Path, name: str, point: np.ndarray, area, limits: Limits, threats: Threats) -> None:

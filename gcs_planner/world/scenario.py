@@ -82,3 +82,7 @@ class Scenario:
     threats: Threats
     cost: CostSettings
     optimizer: OptimizerSettings
+    # polygon zones in the planning frame, (M, 2) vertex rings (not repeated): exclusions are hard
+    # keep-outs (no leg within D of one); a leg must stay inside every inclusion
+    keep_outs: tuple[np.ndarray, ...] = ()
+    inclusions: tuple[np.ndarray, ...] = ()

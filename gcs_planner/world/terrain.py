@@ -1,4 +1,4 @@
-"""DEM grids: loading (GeoTIFF, SRTM .hgt, ESRI ASCII grid, .npy), frames and batched height lookup.
+"""DEM grids: loading (any raster GDAL reads, through `raster`; bare .npy arrays), frames and batched lookup.
 
 A `Terrain` holds the elevation grid exactly as stored (row 0 first) and two affine maps:
 
@@ -18,9 +18,6 @@ Heights are metres above mean sea level. Lookups are vectorised over any leading
 
 from __future__ import annotations
 
-import logging
-import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,11 +27,9 @@ from ..errors import InputError
 
 FRAMES = ("pixel", "metric")
 SAMPLINGS = ("nearest", "bilinear")
-FORMATS = ("geotiff", "hgt", "ascii", "npy")
-
-# WGS84 radii of curvature, for the size of a geographic (degree) cell in metres.
-_WGS84_A = 6378137.0
-_WGS84_E2 = 6.69437999014e-3
+# "raster" is anything GDAL reads (GeoTIFF, SRTM .hgt, ESRI ASCII, VRT, ...); the older names
+# are kept as synonyms so that existing scenario files still load.
+FORMATS = ("raster", "geotiff", "hgt", "ascii", "vrt", "npy")
 
 
 @dataclass(frozen=True)
@@ -45,7 +40,8 @@ class Terrain:
     frame: str  # "pixel" or "metric"
     cell_size_m: tuple[float, float]  # (east, north) size of one cell in metres
     crs: str | None  # the grid's CRS as pyproj understands it ("EPSG:28348"), or None
-    index_to_crs: tuple[float, float, float, float] | None  # (x0, dx, y0, dy): X = x0 + col*dx
+    # cell-centre index -> CRS, rasterio's order: X = a*col + b*row + c, Y = d*col + e*row + f
+    index_to_crs: tuple[float, float, float, float, float, float] | None
     source: str
 
     @property
@@ -137,194 +133,60 @@ class Terrain:
 
 # ----- loading ---------------------------------------------------------------------------
 def detect_format(path: Path) -> str:
-    suffix = path.suffix.lower()
-    if suffix in (".tif", ".tiff"):
-        return "geotiff"
-    if suffix == ".hgt":
-        return "hgt"
-    if suffix in (".asc", ".grd"):
-        return "ascii"
-    if suffix == ".npy":
-        return "npy"
-    raise InputError(path, "terrain.format", f"cannot tell the DEM format from suffix {suffix!r}; set one of {', '.join(FORMATS)}")
+    """"npy" for bare arrays, "raster" for everything else (GDAL recognises files by content)."""
+    return "npy" if path.suffix.lower() == ".npy" else "raster"
 
 
 def load_terrain(
-    path: str | Path,
+    path: str | Path | list[Path],
     *,
     frame: str = "metric",
     fmt: str | None = None,
     cell_size_m: float | None = None,
     nodata: float | None = None,
     crs: str | None = None,
+    clip_wgs84: tuple[float, float, float, float] | None = None,
 ) -> Terrain:
-    """Load a DEM file into a `Terrain`; every failure is an `InputError` naming the file.
+    """Load a DEM (a file, several tiles, or a folder of tiles) into a `Terrain`.
 
-    `cell_size_m` and `crs` are needed only where the file has no georeference (.npy) or to
-    override it; `nodata` adds a nodata value to the one the file declares.
+    Every failure is an `InputError` naming the file. `cell_size_m` is needed only for a grid
+    without georeference (.npy, a raster without CRS); `crs` gives or overrides the file's
+    CRS; `nodata` adds a nodata value to the one the file declares; `clip_wgs84` (lon_min,
+    lat_min, lon_max, lat_max) keeps only the area of interest of large tiles (metric frame).
     """
-    path = Path(path)
+    from . import raster
+
+    files = raster.expand_tiles(path)
+    first = files[0]
+    fmt = fmt or detect_format(first)
+    if fmt not in FORMATS:
+        raise InputError(first, "terrain.format", f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}")
+    if frame not in FRAMES:
+        raise InputError(first, "terrain.frame", f"unknown frame {frame!r}; expected one of {', '.join(FRAMES)}")
+    if cell_size_m is not None and not cell_size_m > 0:
+        raise InputError(first, "terrain.cell_size_m", f"must be positive, got {cell_size_m}")
+    source = str(first) if len(files) == 1 else f"{first} (+{len(files) - 1} tiles)"
+    if fmt == "npy":
+        grid = _read_npy(first)
+        if cell_size_m is None:
+            raise InputError(first, "terrain.cell_size_m", "the file has no georeference: give the cell size in metres")
+        cell, grid_crs, transform = (float(cell_size_m), float(cell_size_m)), crs, None
+    else:
+        grid, grid_crs, transform, cell = raster.read_grid(files, frame=frame, nodata=nodata, crs=crs,
+                                                           cell_size_m=cell_size_m, clip_wgs84=clip_wgs84)
+    heights = np.array(grid, dtype=np.float64)
+    if heights.ndim != 2 or min(heights.shape) < 2:
+        raise InputError(first, "terrain.file", f"expected a 2-D grid of at least 2x2, got shape {heights.shape}")
+    if nodata is not None:
+        heights[np.isclose(heights, nodata, rtol=1e-6, atol=0.0)] = np.nan
+    heights.setflags(write=False)
+    return Terrain(heights=heights, frame=frame, cell_size_m=cell, crs=grid_crs, index_to_crs=transform, source=source)
+
+
+def _read_npy(path: Path) -> np.ndarray:
     if not path.is_file():
         raise InputError(path, "terrain.file", "no such file")
-    fmt = fmt or detect_format(path)
-    loaders = {"geotiff": _read_geotiff, "hgt": _read_hgt, "ascii": _read_ascii, "npy": _read_npy}
-    if fmt not in loaders:
-        raise InputError(path, "terrain.format", f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}")
-    if frame not in FRAMES:
-        raise InputError(path, "terrain.frame", f"unknown frame {frame!r}; expected one of {', '.join(FRAMES)}")
     try:
-        heights, file_nodata, file_crs, transform = loaders[fmt](path)
-    except InputError:
-        raise
+        return np.load(path, allow_pickle=False)
     except Exception as exc:  # a corrupt or foreign file: say so in one line
-        raise InputError(path, "terrain.file", f"unreadable as {fmt}: {exc}") from None
-    heights = np.array(heights, dtype=np.float64)
-    if heights.ndim != 2 or min(heights.shape) < 2:
-        raise InputError(path, "terrain.file", f"expected a 2-D grid of at least 2x2, got shape {heights.shape}")
-    for value in (file_nodata, nodata):
-        if value is not None:
-            heights[np.isclose(heights, value, rtol=1e-6, atol=0.0)] = np.nan
-    crs = crs or file_crs
-    cell = _cell_size_m(path, heights.shape, crs, transform, cell_size_m)
-    heights.setflags(write=False)
-    return Terrain(heights=heights, frame=frame, cell_size_m=cell, crs=crs, index_to_crs=transform, source=str(path))
-
-
-def _cell_size_m(path: Path, shape, crs, transform, cell_size_m) -> tuple[float, float]:
-    if cell_size_m is not None:
-        if not cell_size_m > 0:
-            raise InputError(path, "terrain.cell_size_m", f"must be positive, got {cell_size_m}")
-        return float(cell_size_m), float(cell_size_m)
-    if transform is None:
-        raise InputError(path, "terrain.cell_size_m", "the file has no georeference: give the cell size in metres")
-    _, dx, y0, dy = transform
-    if crs is not None and _is_geographic(crs):
-        lat = math.radians(y0 + dy * shape[0] / 2.0)
-        s = math.sin(lat) ** 2
-        north = _WGS84_A * (1 - _WGS84_E2) / (1 - _WGS84_E2 * s) ** 1.5  # meridian radius
-        east = _WGS84_A / math.sqrt(1 - _WGS84_E2 * s) * math.cos(lat)
-        return abs(dx) * math.radians(1) * east, abs(dy) * math.radians(1) * north
-    return abs(dx), abs(dy)
-
-
-def _is_geographic(crs: str) -> bool:
-    from pyproj import CRS
-
-    return CRS.from_user_input(crs).is_geographic
-
-
-def _read_npy(path: Path):
-    return np.load(path, allow_pickle=False), None, None, None
-
-
-def _read_hgt(path: Path):
-    """SRTM tile: big-endian int16, square, void -32768; the name gives the SW corner (N36W084)."""
-    raw = np.fromfile(path, dtype=">i2")
-    side = int(round(math.sqrt(raw.size)))
-    if side * side != raw.size:
-        raise InputError(path, "terrain.file", f"{raw.size} samples is not a square SRTM tile")
-    m = re.match(r"([NS])(\d{2})([EW])(\d{3})", path.stem.upper())
-    if not m:
-        raise InputError(path, "terrain.file", "SRTM file name must encode its corner, like N36W084.hgt")
-    lat = int(m.group(2)) * (1 if m.group(1) == "N" else -1)
-    lon = int(m.group(4)) * (1 if m.group(3) == "E" else -1)
-    step = 1.0 / (side - 1)  # samples sit on the tile edges (pixel is point)
-    return raw.reshape(side, side), -32768.0, "EPSG:4326", (float(lon), step, float(lat + 1), -step)
-
-
-def _read_ascii(path: Path):
-    """ESRI ASCII grid, with an optional `.prj` sidecar (WKT) for its CRS."""
-    header: dict[str, float] = {}
-    with path.open("r", encoding="ascii", errors="replace") as fh:
-        lines_read = 0
-        while True:
-            pos = fh.tell()
-            line = fh.readline()
-            parts = line.split()
-            if len(parts) == 2 and parts[0][0].isalpha():
-                header[parts[0].lower()] = float(parts[1])
-                lines_read += 1
-                continue
-            fh.seek(pos)
-            break
-        data = np.loadtxt(fh, dtype=np.float64, ndmin=2)
-    for key in ("ncols", "nrows"):
-        if key not in header:
-            raise InputError(path, key, "missing from the ESRI ASCII header")
-    rows, cols = int(header["nrows"]), int(header["ncols"])
-    if data.shape != (rows, cols):
-        raise InputError(path, "nrows/ncols", f"header says {rows}x{cols} but the file holds {data.shape[0]}x{data.shape[1]}")
-    dx = header.get("dx", header.get("cellsize"))
-    dy = header.get("dy", header.get("cellsize"))
-    if dx is None or dy is None:
-        raise InputError(path, "cellsize", "missing from the ESRI ASCII header")
-    x0 = _lower_left_centre(path, header, "x", dx)
-    y_bottom = _lower_left_centre(path, header, "y", dy)
-    crs = None
-    prj = path.with_suffix(".prj")
-    if prj.is_file():
-        from pyproj import CRS
-
-        crs = CRS.from_wkt(prj.read_text()).to_string()
-    # transform maps cell-centre indices: row 0 is the northern edge
-    transform = (x0, dx, y_bottom + dy * (rows - 1), -dy)
-    return data, header.get("nodata_value"), crs, transform
-
-
-def _lower_left_centre(path: Path, header: dict[str, float], axis: str, cell: float) -> float:
-    """Centre of the lower-left cell along `axis`, from either xllcenter or xllcorner (likewise y)."""
-    if f"{axis}llcenter" in header:
-        return header[f"{axis}llcenter"]
-    if f"{axis}llcorner" in header:
-        return header[f"{axis}llcorner"] + cell / 2
-    raise InputError(path, f"{axis}llcorner", "missing from the ESRI ASCII header")
-
-
-# GeoTIFF ProjectionGeoKey codes for UTM zones: 16001-16060 north, 16101-16160 south.
-_DATUM_UTM_EPSG = {6326: (32600, 32700), 6283: (28300, None), 6269: (26900, None), 6258: (25800, None)}
-
-
-def _read_geotiff(path: Path):
-    import tifffile
-
-    log = logging.getLogger("tifffile")
-    level = log.level
-    log.setLevel(logging.ERROR)  # tifffile warns about float32 nodata tags it cannot cast
-    try:
-        with tifffile.TiffFile(path) as tif:
-            page = tif.pages[0]
-            heights = page.asarray()
-            if heights.ndim == 3:
-                heights = heights[..., 0] if heights.shape[-1] <= 4 else heights[0]
-            nodata_tag = page.tags.get("GDAL_NODATA")
-            nodata = float(str(nodata_tag.value).strip().strip("\x00")) if nodata_tag is not None else None
-            geo = tif.geotiff_metadata or {}
-    finally:
-        log.setLevel(level)
-    transform = None
-    if "ModelPixelScale" in geo and "ModelTiepoint" in geo:
-        sx, sy = geo["ModelPixelScale"][:2]
-        i, j, _, tx, ty = geo["ModelTiepoint"][:5]
-        pixel_is_area = int(geo.get("GTRasterTypeGeoKey", 1)) == 1
-        half = 0.5 if pixel_is_area else 0.0  # move the tie point to the centre of cell (0, 0)
-        transform = (tx + (half - i) * sx, sx, ty - (half - j) * sy, -sy)
-    return heights, nodata, _geotiff_crs(path, geo), transform
-
-
-def _geotiff_crs(path: Path, geo: dict) -> str | None:
-    for key in ("ProjectedCSTypeGeoKey", "GeographicTypeGeoKey"):
-        code = geo.get(key)
-        if code is not None and 1024 <= int(code) < 32767:
-            return f"EPSG:{int(code)}"
-    projection = geo.get("ProjectionGeoKey")
-    datum = geo.get("GeogGeodeticDatumGeoKey")
-    if projection is not None and datum is not None:
-        code = int(projection)
-        zone, south = (code - 16000, False) if 16001 <= code <= 16060 else (code - 16100, True)
-        bases = _DATUM_UTM_EPSG.get(int(datum))
-        if 1 <= zone <= 60 and bases is not None:
-            base = bases[1] if south and bases[1] is not None else bases[0]
-            return f"EPSG:{base + zone}"
-    if int(geo.get("GTModelTypeGeoKey", 0) or 0) == 2:
-        return "EPSG:4326"
-    return None
+        raise InputError(path, "terrain.file", f"unreadable as npy: {exc}") from None

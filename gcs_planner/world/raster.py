@@ -1,0 +1,246 @@
+"""Rasters through rasterio/GDAL: read one file or merge tiles, then lay the grid in a local metric frame.
+
+Why rasterio: GDAL already reads every elevation format an operator meets (GeoTIFF in any CRS,
+rotated grids, SRTM .hgt, ESRI ASCII with its .prj, VRT mosaics) with their nodata and
+georeference; hand-parsing four of them, with datum tables and Earth radii, got cell sizes and
+CRSs subtly wrong. The cell size and georeference here come only from the raster's transform
+and CRS.
+
+The metric frame needs a grid that is north-up and true to scale, so that distances, turn and
+climb angles are right on the ground (`local_grid`):
+
+* a raster already in a projected, metre-based, north-up CRS whose scale factor at the area's
+  centre is within `NATIVE_SCALE_TOL` of 1 (UTM, national grids) is used as stored: no
+  resampling, the heights are the file's own;
+* anything else (geographic degrees, rotated grids, Web Mercator's 1/cos(lat) stretch, feet)
+  is reprojected (bilinear) into an azimuthal-equidistant frame centred on the area, at the
+  source's own resolution measured there, clipped to the area (plus a margin) when one is
+  given, else to the largest centred box inside the raster's footprint.
+
+The pixel frame (the paper's) never resamples: heights are returned exactly as stored.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+NATIVE_SCALE_TOL = 1e-3  # UTM's worst case inside its zone; Web Mercator at 36 deg is 0.24
+RASTER_SUFFIXES = (".tif", ".tiff", ".hgt", ".asc", ".grd", ".vrt", ".img", ".dem", ".bil", ".dt0", ".dt1", ".dt2")
+CLIP_MARGIN_CELLS = 4  # around a clipped area: a bilinear lookup at its edge reads inside the grid
+
+Affine6 = tuple[float, float, float, float, float, float]
+
+
+def expand_tiles(path: str | Path | list) -> list[Path]:
+    """The files a terrain entry names: one file, a list of tiles, or every raster in a folder."""
+    paths = [Path(p) for p in path] if isinstance(path, (list, tuple)) else [Path(path)]
+    files: list[Path] = []
+    for p in paths:
+        if p.is_dir():
+            found = sorted(f for f in p.iterdir() if f.suffix.lower() in RASTER_SUFFIXES)
+            if not found:
+                raise InputError(p, "terrain.file", f"the folder holds no raster ({', '.join(RASTER_SUFFIXES)})")
+            files.extend(found)
+        elif not p.is_file():
+            raise InputError(p, "terrain.file", "no such file")
+        else:
+            files.append(p)
+    if not files:
+        raise InputError(None, "terrain.file", "no terrain file given")
+    return files
+
+
+def crs_string(crs) -> str:
+    """An EPSG code where the CRS has one (readable in reports), else its WKT, for pyproj."""
+    epsg = crs.to_epsg()
+    return f"EPSG:{epsg}" if epsg else crs.to_wkt()
+
+
+def _open_all(files: list[Path], crs: str | None):
+    """(heights float64 with NaN nodata, rasterio Affine of cell corners, CRS or None), tiles merged."""
+    import rasterio
+    from rasterio.crs import CRS
+    from rasterio.errors import NotGeoreferencedWarning
+
+    datasets = []
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            for f in files:
+                try:
+                    datasets.append(rasterio.open(f))
+                except Exception as exc:  # GDAL's own reason, on one line
+                    raise InputError(f, "terrain.file", f"unreadable as a raster: {str(exc).splitlines()[0]}") from None
+            try:
+                given = CRS.from_user_input(crs) if crs else None
+            except Exception as exc:
+                raise InputError(files[0], "terrain.crs", f"not a CRS pyproj/GDAL knows: {exc}") from None
+            ref = given or datasets[0].crs
+            for f, ds in zip(files, datasets):
+                if not given and (ds.crs or None) != (ref or None):
+                    raise InputError(f, "terrain.file", f"tile CRS {ds.crs} differs from {files[0].name}'s {ref}")
+            if len(datasets) == 1:
+                ds = datasets[0]
+                try:
+                    heights = ds.read(1, masked=True).astype(np.float64).filled(np.nan)
+                except Exception as exc:  # truncated data: GDAL's reason is in the chained error
+                    reason = str(exc.__cause__ or exc).splitlines()[0]
+                    raise InputError(files[0], "terrain.file", f"unreadable as a raster: {reason}") from None
+                transform = ds.transform
+            else:
+                from rasterio.merge import merge
+
+                if any(ds.transform.b != 0 or ds.transform.d != 0 for ds in datasets):
+                    raise InputError(files[0], "terrain.file", "rotated tiles cannot be merged; mosaic them into a VRT")
+                merged, transform = merge(datasets, dtype="float64", nodata=np.nan, masked=True)
+                heights = np.ma.filled(merged[0], np.nan).astype(np.float64)
+    finally:
+        for ds in datasets:
+            ds.close()
+    return heights, transform, ref or None
+
+
+def _centres(transform) -> Affine6:
+    """The affine of cell-centre indices (col, row integers) from rasterio's cell-corner affine."""
+    t = transform  # written out, not composed, so a 5 m grid's centres stay exact (566712.5, not ...0009)
+    return (t.a, t.b, t.c + 0.5 * t.a + 0.5 * t.b, t.d, t.e, t.f + 0.5 * t.d + 0.5 * t.e)
+
+
+def _aeqd(lat: float, lon: float) -> str:
+    return f"+proj=aeqd +lat_0={lat!r} +lon_0={lon!r} +x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
+
+
+def _transformer(src, dst):
+    from pyproj import Transformer
+
+    return Transformer.from_crs(src, dst, always_xy=True)
+
+
+def _index_points(shape, a6: Affine6, cols: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    a, b, c, d, e, f = a6
+    return a * cols + b * rows + c, d * cols + e * rows + f
+
+
+def _true_to_scale(crs, transform, lon: float, lat: float) -> bool:
+    """Projected in metres, north-up, and scale factor at the area's centre within NATIVE_SCALE_TOL."""
+    from pyproj import CRS, Proj
+
+    pc = CRS.from_user_input(crs.to_wkt())
+    if not pc.is_projected or transform.b != 0 or transform.d != 0 or transform.a <= 0 or transform.e >= 0:
+        return False
+    if any(ax.unit_name not in ("metre", "meter") for ax in pc.axis_info[:2]):
+        return False
+    f = Proj(pc).get_factors(lon, lat)
+    return max(abs(f.meridional_scale - 1.0), abs(f.parallel_scale - 1.0)) <= NATIVE_SCALE_TOL
+
+
+def _footprint_centre(heights, a6: Affine6, crs) -> tuple[float, float]:
+    rows, cols = heights.shape
+    x, y = _index_points(heights.shape, a6, np.array((cols - 1) / 2), np.array((rows - 1) / 2))
+    lon, lat = _transformer(crs, "EPSG:4326").transform(x, y)
+    return float(lon), float(lat)
+
+
+def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str | None, cell_size_m: float | None,
+              clip_wgs84: tuple[float, float, float, float] | None):
+    """(heights, CRS string or None, cell-centre index -> CRS affine or None, (dx, dy) metres)."""
+    heights, transform, src_crs = _open_all(files, crs)
+    if nodata is not None:
+        heights[np.isclose(heights, nodata, rtol=1e-6, atol=0.0)] = np.nan
+    a6 = _centres(transform)
+    if src_crs is None:  # a bare grid: the frame's metres are given, the scenario's [geo] places it
+        if cell_size_m is None:
+            raise InputError(files[0], "terrain.file", "the raster has no CRS: give terrain.crs, or cell_size_m and "
+                             "a [geo] origin")
+        return heights, None, None, (float(cell_size_m), float(cell_size_m))
+    if clip_wgs84 is not None:
+        lon, lat = 0.5 * (clip_wgs84[0] + clip_wgs84[2]), 0.5 * (clip_wgs84[1] + clip_wgs84[3])
+    else:
+        lon, lat = _footprint_centre(heights, a6, src_crs)
+    if frame == "pixel" or _true_to_scale(src_crs, transform, lon, lat):
+        cell = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
+        return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1]))
+    return _reproject_local(files[0], heights, transform, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)
+
+
+def _cell_metres(shape, a6: Affine6, crs, lon: float, lat: float) -> tuple[float, float]:
+    """Ground size of one cell (east step, north step) at the area's centre, measured in an
+    azimuthal-equidistant frame there (exact distances from its centre)."""
+    from pyproj import CRS
+
+    pc = CRS.from_user_input(crs.to_wkt())
+    a, b, _, d, e, _ = a6
+    if pc.is_projected and all(ax.unit_name in ("metre", "meter") for ax in pc.axis_info[:2]) and b == d == 0:
+        return abs(a), abs(e)  # a metre grid: its own cell size
+    rows, cols = shape
+    c0, r0 = (cols - 1) // 2, (rows - 1) // 2
+    x, y = _index_points(shape, a6, np.array([c0, c0 + 1, c0], float), np.array([r0, r0, r0 + 1], float))
+    lon_, lat_ = _transformer(crs, "EPSG:4326").transform(x, y)
+    ex, ny = _transformer("EPSG:4326", _aeqd(float(lat_[0]), float(lon_[0]))).transform(lon_, lat_)
+    return float(np.hypot(ex[1] - ex[0], ny[1] - ny[0])), float(np.hypot(ex[2] - ex[0], ny[2] - ny[0]))
+
+
+def _reproject_local(file: Path, heights, transform, a6: Affine6, src_crs, lon: float, lat: float,
+                     clip_wgs84, cell_size_m):
+    """Bilinear reprojection into an azimuthal-equidistant frame centred at (lat, lon)."""
+    from rasterio.transform import from_origin
+    from rasterio.warp import Resampling, reproject
+    import shapely
+    from shapely.geometry import Polygon
+
+    dst = _aeqd(lat, lon)
+    to_dst = _transformer(src_crs, dst)
+    dx, dy = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
+    rows, cols = heights.shape
+    # the ring of outermost cell centres, densified: inside it bilinear reads only real cells
+    cs, rs = np.arange(cols, dtype=float), np.arange(rows, dtype=float)
+    ring_c = np.concatenate([cs, np.full(rows, cols - 1.0), cs[::-1], np.zeros(rows)])
+    ring_r = np.concatenate([np.zeros(cols), rs, np.full(cols, rows - 1.0), rs[::-1]])
+    ex, ny = to_dst.transform(*_index_points(heights.shape, a6, ring_c, ring_r))
+    footprint = Polygon(np.column_stack([ex, ny]))
+    if clip_wgs84 is not None:
+        lo_lon, lo_lat, hi_lon, hi_lat = clip_wgs84
+        t = np.linspace(0.0, 1.0, 33)
+        blon = np.concatenate([lo_lon + t * (hi_lon - lo_lon), np.full(33, hi_lon), hi_lon - t * (hi_lon - lo_lon), np.full(33, lo_lon)])
+        blat = np.concatenate([np.full(33, lo_lat), lo_lat + t * (hi_lat - lo_lat), np.full(33, hi_lat), hi_lat - t * (hi_lat - lo_lat)])
+        bx, by = _transformer("EPSG:4326", dst).transform(blon, blat)
+        m = CLIP_MARGIN_CELLS
+        x0, x1, y0, y1 = bx.min() - m * dx, bx.max() + m * dx, by.min() - m * dy, by.max() + m * dy
+    else:
+        x0, y0, x1, y1 = _inner_box(footprint)
+    ncols, nrows = int(np.floor((x1 - x0) / dx)), int(np.floor((y1 - y0) / dy))
+    if ncols < 2 or nrows < 2:
+        raise InputError(file, "terrain.file", f"the raster covers less than 2x2 cells of the area ({nrows}x{ncols})")
+    dst_transform = from_origin(x0, y0 + nrows * dy, dx, dy)
+    out = np.full((nrows, ncols), np.nan)
+    reproject(source=heights, destination=out, src_transform=transform, src_crs=src_crs, src_nodata=np.nan,
+              dst_transform=dst_transform, dst_crs=dst, dst_nodata=np.nan, resampling=Resampling.bilinear)
+    # cells whose centre lies outside the source's footprint are holes, whatever GDAL extrapolated
+    cx, cy = _index_points(out.shape, _centres(dst_transform), *np.meshgrid(np.arange(ncols), np.arange(nrows)))
+    outside = ~shapely.contains_xy(footprint.buffer(1e-6 * max(dx, dy)), cx, cy)
+    out[outside] = np.nan
+    return out, dst, _centres(dst_transform), (float(dx), float(dy))
+
+
+def _inner_box(footprint) -> tuple[float, float, float, float]:
+    """The largest box around the footprint's centre, a scaled copy of its bounding box, that the
+    footprint contains (bisection on the scale): the default grid of a reprojected raster."""
+    from shapely.geometry import box
+
+    bx0, by0, bx1, by1 = footprint.bounds
+    cx, cy = footprint.centroid.x, footprint.centroid.y
+    hw, hh = max(cx - bx0, bx1 - cx), max(cy - by0, by1 - cy)
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        s = 0.5 * (lo + hi)
+        if footprint.contains(box(cx - s * hw, cy - s * hh, cx + s * hw, cy + s * hh)):
+            lo = s
+        else:
+            hi = s
+    s = lo
+    return cx - s * hw, cy - s * hh, cx + s * hw, cy + s * hh
