@@ -18,7 +18,7 @@ from ..world.scenario import Scenario
 
 @dataclass(frozen=True)
 class Violation:
-    kind: str  # "turn", "climb", "altitude", "threat", "terrain", "area"
+    kind: str  # "turn", "climb", "altitude", "threat", "no-fly", "fence", "terrain", "area"
     where: str  # "waypoint 3" or "leg 4 (waypoints 4-5)"
     value: float
     limit: float
@@ -72,9 +72,41 @@ def check_path(scenario: Scenario, W: np.ndarray) -> list[Violation]:
                              f"{_leg(int(i))} passes {d[i, k]:.1f} m from threat {k}'s centre, "
                              f"within radius + drone size {keep_out[k]:g} m"))
 
+    out.extend(zone_violations(scenario, W))
+
     margin = leg_terrain_margin(W, geo.z_abs, scenario.terrain, sampling)
     for i in np.flatnonzero(margin < lim.terrain_clearance_m):
         out.append(Violation("terrain", _leg(int(i)), float(margin[i]), lim.terrain_clearance_m,
                              f"{_leg(int(i))} comes within {margin[i]:.1f} m of the terrain "
                              f"(clearance {lim.terrain_clearance_m:g} m)"))
+    return out
+
+
+def zone_violations(scenario: Scenario, W: np.ndarray) -> list[Violation]:
+    """Legs within D of a no-fly polygon (or inside it), and legs leaving an inclusion fence.
+
+    Measured with shapely, independently of the cost model's own polygon arithmetic.
+    """
+    if not (scenario.keep_outs or scenario.inclusions):
+        return []
+    from shapely.geometry import LineString, Polygon
+
+    drone = scenario.limits.drone_size_m
+    out: list[Violation] = []
+    legs = [LineString(W[i: i + 2, :2]) if np.any(W[i, :2] != W[i + 1, :2]) else LineString([W[i, :2], W[i, :2] + 1e-9])
+            for i in range(len(W) - 1)]
+    for k, ring in enumerate(scenario.keep_outs):
+        zone = Polygon(ring)
+        for i, leg in enumerate(legs):
+            d = float(zone.distance(leg))
+            if d <= drone:
+                how = "enters" if leg.intersects(zone) else f"passes {d:.1f} m from"
+                out.append(Violation("no-fly", _leg(i), d, drone,
+                                     f"{_leg(i)} {how} no-fly polygon {k} (must stay more than drone size {drone:g} m away)"))
+    for k, ring in enumerate(scenario.inclusions):
+        fence = Polygon(ring)
+        for i, leg in enumerate(legs):
+            if not fence.contains(leg):
+                out.append(Violation("fence", _leg(i), float(leg.difference(fence).length), 0.0,
+                                     f"{_leg(i)} leaves inclusion fence {k}"))
     return out

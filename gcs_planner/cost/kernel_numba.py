@@ -135,15 +135,79 @@ def _leg_margin(H, pyramid, offsets, cols, ax, ay, az, bx, by, bz, hor, step, pi
     return lowest
 
 
+@njit(cache=True, inline="always")
+def _point_segment(px, py, x0, y0, x1, y1):
+    """`keepout._point_segment` for one point and one segment."""
+    sx, sy = x1 - x0, y1 - y0
+    den = sx * sx + sy * sy
+    t = ((px - x0) * sx + (py - y0) * sy) / den if den > 0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(px - x0 - t * sx, py - y0 - t * sy)
+
+
 @njit(cache=True)
-def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, out):
+def _polygon_terms(ax, ay, bx, by, edges, lo, hi, drone, ts):
+    """`keepout.polygon_intrusion` for one leg and one polygon (edges lo .. hi - 1): (intrusion, hit).
+
+    ts (>= hi - lo,) is the caller's work space for the crossings along the leg.
+    """
+    rx, ry = bx - ax, by - ay
+    d = np.inf
+    n = 0
+    count = 0
+    for k in range(lo, hi):
+        cx, cy, dx, dy = edges[k, 0], edges[k, 1], edges[k, 2], edges[k, 3]
+        sx, sy = dx - cx, dy - cy
+        qx, qy = cx - ax, cy - ay
+        den = rx * sy - ry * sx
+        crosses = False
+        if den != 0:
+            t = (qx * sy - qy * sx) / den
+            u = (qx * ry - qy * rx) / den
+            if t >= 0 and t <= 1 and u >= 0 and u <= 1:
+                crosses = True
+                ts[n] = t
+                n += 1
+        if crosses:
+            dist = 0.0
+        else:
+            dist = min(min(_point_segment(ax, ay, cx, cy, dx, dy), _point_segment(bx, by, cx, cy, dx, dy)),
+                       min(_point_segment(cx, cy, ax, ay, bx, by), _point_segment(dx, dy, ax, ay, bx, by)))
+        if dist < d:
+            d = dist
+        if (cy > ay) != (dy > ay):
+            if ax < cx + (ay - cy) * sx / sy:
+                count += 1
+    for i in range(1, n):  # insertion sort: a leg crosses a polygon's boundary a handful of times
+        v = ts[i]
+        j = i - 1
+        while j >= 0 and ts[j] > v:
+            ts[j + 1] = ts[j]
+            j -= 1
+        ts[j + 1] = v
+    inside = count % 2 == 1
+    frac = 0.0
+    prev = 0.0
+    for i in range(n + 1):
+        nxt = min(ts[i], 1.0) if i < n else 1.0
+        if (i % 2 == 1) != inside:
+            frac += nxt - prev
+        prev = nxt
+    inside_len = frac * math.hypot(rx, ry)
+    if inside_len > 0:
+        return drone + inside_len, True
+    return max(drone - d, 0.0), d <= drone
+
+
+@njit(cache=True)
+def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, ts, out):
     """All terms of path W[b] (N, 3) into out[b] (TERMS,); the arguments are `cost_terms`'s.
 
     scratch (6, N), near (2, N) and stack (64, 2) are the caller's work space, reused across
     paths because an allocation per path would cost as much as the path itself.
     """
     H, pyramid, offsets, cols, pixel, dx, dy, nearest, step = grid
-    centers, inner, outer, far = threats
+    centers, inner, outer, far, poly_edges, poly_starts, drone = threats
     P = W[b]
     N = P.shape[0]
     L = N - 1
@@ -194,6 +258,12 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
                 f2 += outer[k] - d
             intrusion += max(inner[k] - d, 0.0)
             if d <= inner[k]:
+                hit = 1.0
+        for p in range(poly_starts.shape[0] - 1):  # no-fly polygons: hard zones (keepout.py)
+            pin, phit = _polygon_terms(ax, ay, P[i + 1, 0], P[i + 1, 1], poly_edges, poly_starts[p],
+                                       poly_starts[p + 1], drone, ts)
+            intrusion += pin
+            if phit:
                 hit = 1.0
         if leg_check:
             margin = _leg_margin(H, pyramid, offsets, cols, ax, ay, z[i], P[i + 1, 0], P[i + 1, 1], z[i + 1], hor[i],
@@ -257,8 +327,9 @@ def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, o
     scratch = np.empty((6, N))
     near = np.empty((2, N), dtype=np.int64)
     stack = np.empty((64, 2), dtype=np.int64)
+    ts = np.empty(max(threats[4].shape[0], 1))
     for b in range(lo, hi):
-        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, out)
+        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, ts, out)
 
 
 @njit(cache=True)
@@ -268,7 +339,8 @@ def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance):
     grid = (heights, max pyramid, level offsets, level widths, pixel frame?, cell dx, cell dy,
     nearest sampling?, leg sample step), as `kernels.numba_cost_terms` builds it;
     threats = (centres (K, 2), D + R, D + R + S, (D + R + S)^2 with a relative margin of 1e-9:
-    beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped);
+    beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped; no-fly
+    polygon edges (E, 4), their first-edge offsets (P + 1,), D);
     band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight,
     turn_tan), turn_tan being tan(turn_max) shrunk by 1e-9 (or -1 where turn_max is not in
     (0, 90) deg): |cross| < turn_tan * dot proves a turn under the limit without an atan2.

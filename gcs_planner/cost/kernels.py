@@ -61,8 +61,10 @@ def resolve(choice: str) -> str:
     return "numpy"
 
 
-def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings) -> np.ndarray:
-    """Per-path terms of W (B, N, 3) from the numba kernel, shape (B, kernels_numba.TERMS)."""
+def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
+                     keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64))) -> np.ndarray:
+    """Per-path terms of W (B, N, 3) from the numba kernel, shape (B, kernels_numba.TERMS);
+    `keep_outs` = polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`)."""
     kernels_numba = _numba_module()
     heights = np.ascontiguousarray(terrain.heights, dtype=float)
     pyramid, offsets, widths = max_pyramid(heights)
@@ -70,7 +72,9 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
             float(terrain.cell_size_m[1]), settings.terrain_sampling == "nearest", float(terrain.sample_step()))
     inner = np.ascontiguousarray(threats.radii + limits.drone_size_m, dtype=float)
     outer = inner + limits.danger_distance_m
-    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9))
+    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9),
+                   np.ascontiguousarray(keep_outs[0], dtype=float).reshape(-1, 4),
+                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m))
     args = (
         np.ascontiguousarray(W, dtype=float),
         grid,

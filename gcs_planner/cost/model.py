@@ -22,6 +22,7 @@ import numpy as np
 
 from . import kernels
 from .geometry import leg_terrain_margin, path_geometry, segment_distances
+from .keepout import polygon_edges, polygon_intrusion
 from ..world.scenario import CostSettings, Limits, Scenario, Threats
 from ..world.terrain import Terrain
 
@@ -75,20 +76,26 @@ class CostModel:
     limits: Limits
     settings: CostSettings
     kernel: str = "auto"  # one of kernels.CHOICES: the caller's choice, never read from the environment
+    keep_outs: tuple[np.ndarray, ...] = ()  # no-fly polygons (M, 2): hard zones like a threat's D + R
 
     def __post_init__(self) -> None:
         kernels.resolve(self.kernel)  # an unknown name fails here, not at the first evaluation
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, kernel: str = "auto") -> "CostModel":
-        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel)
+        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel, scenario.keep_outs)
+
+    def keep_out_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The polygons' edges (E, 4) and first-edge offsets (P + 1,), for both kernels."""
+        return polygon_edges(self.keep_outs)
 
     def evaluate(self, W: np.ndarray) -> CostBreakdown:
         """Every term of every path in W (..., N, 3), by the kernel `self.kernel` resolves to."""
         W = np.asarray(W, dtype=float)
         if kernels.resolve(self.kernel) == "numba":
             lead, N = W.shape[:-2], W.shape[-2]
-            columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self.terrain, self.threats, self.limits, self.settings)
+            columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self.terrain, self.threats, self.limits, self.settings,
+                                               self.keep_out_edges())
             terms = PathTerms.from_columns(columns, lead)
         else:
             terms = self.numpy_terms(W)
@@ -106,7 +113,11 @@ class CostModel:
         inner = self.threats.radii + lim.drone_size_m
         outer = inner + lim.danger_distance_m
         threat_cost = np.where(d > outer, 0.0, outer - d)  # finite continuation inside too
-        intrusion = np.maximum(inner - d, 0.0)
+        intrusion = np.maximum(inner - d, 0.0).sum(axis=(-2, -1))
+        threat_hit = (d <= inner).any(axis=(-2, -1))
+        if self.keep_outs:  # polygons count as hard zones: into the same intrusion and hit terms
+            extra, entered = polygon_intrusion(W, *self.keep_out_edges(), lim.drone_size_m)
+            intrusion, threat_hit = intrusion + extra, threat_hit | entered
 
         h = W[..., 1:-1, 2]
         band_out = np.maximum(lim.h_min_m - h, 0.0) + np.maximum(h - lim.h_max_m, 0.0)
@@ -119,8 +130,8 @@ class CostModel:
         return PathTerms(
             F1=F1,
             F2_finite=threat_cost.sum(axis=(-2, -1)),
-            intrusion=intrusion.sum(axis=(-2, -1)),
-            threat_hit=(d <= inner).any(axis=(-2, -1)),
+            intrusion=intrusion,
+            threat_hit=threat_hit,
             F3_finite=np.abs(h - lim.h_mid_m).sum(axis=-1),
             band_out=band_out.sum(axis=-1),
             band_hit=(band_out > 0).any(axis=-1),

@@ -3,7 +3,8 @@
 Sequence, as ArduPilot and QGroundControl expect it: seq 0 home (on the ground under the
 start; ArduPilot overwrites it with the real home), NAV_TAKEOFF to the start's altitude, one
 NAV_WAYPOINT per path point (start and goal included), then NAV_LAND at the goal or
-NAV_RETURN_TO_LAUNCH. Threat cylinders become NAV_FENCE_CIRCLE_EXCLUSION fence items.
+NAV_RETURN_TO_LAUNCH. Threat cylinders become NAV_FENCE_CIRCLE_EXCLUSION fence items, no-fly
+polygons NAV_FENCE_POLYGON_VERTEX_EXCLUSION vertices (inclusion fences ..._INCLUSION), polygons first.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..world.georef import GeoReference
-from .items import (CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH,
+from .items import (CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
+                    CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH,
                     CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT,
                     FRAME_GLOBAL_TERRAIN_ALT_INT, MISSION_TYPE_FENCE, Mission, MissionItem, home_item)
 from ..world.scenario import Scenario
@@ -73,8 +75,27 @@ def fence_items_from_scenario(scenario: Scenario) -> list[MissionItem]:
     lat, lon = ref.to_wgs84(t.centers[:, 0], t.centers[:, 1])
     scale = float(np.mean(scenario.terrain.cell_size_m)) if scenario.terrain.frame == "pixel" else 1.0
     radius = (t.radii + scenario.limits.drone_size_m) * scale
-    return [
-        MissionItem.at(i, CMD_NAV_FENCE_CIRCLE_EXCLUSION, float(la), float(lo), 0.0, frame=FRAME_GLOBAL_INT,
-                       params=(float(r),), mission_type=MISSION_TYPE_FENCE)
+    polygons = polygon_fence_items(scenario, ref)  # first, in QGroundControl's upload order
+    return polygons + [
+        MissionItem.at(len(polygons) + i, CMD_NAV_FENCE_CIRCLE_EXCLUSION, float(la), float(lo), 0.0,
+                       frame=FRAME_GLOBAL_INT, params=(float(r),), mission_type=MISSION_TYPE_FENCE)
         for i, (la, lo, r) in enumerate(zip(lat, lon, radius))
     ]
+
+
+def polygon_fence_items(scenario: Scenario, ref: GeoReference) -> list[MissionItem]:
+    """Inclusion fences, then no-fly polygons, as vertex items (param1 = the polygon's vertex count).
+
+    The polygons are the scenario's own, not widened by D: the planner keeps D from them, and
+    the vehicle's fence margin is its own setting (FENCE_MARGIN / GF_...).
+    """
+    items: list[MissionItem] = []
+    for command, rings in ((CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, scenario.inclusions),
+                           (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, scenario.keep_outs)):
+        for ring in rings:
+            lat, lon = ref.to_wgs84(ring[:, 0], ring[:, 1])
+            for la, lo in zip(lat, lon):
+                items.append(MissionItem.at(len(items), command, float(la), float(lo), 0.0,
+                                            frame=FRAME_GLOBAL_INT, params=(float(len(ring)),),
+                                            mission_type=MISSION_TYPE_FENCE))
+    return items

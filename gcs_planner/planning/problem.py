@@ -33,6 +33,7 @@ class PathProblem:
     upper: np.ndarray = field(init=False)
     rrt_time_s: float = field(init=False, default=0.0)  # wall time spent seeding populations
     _keep_out_sq: np.ndarray = field(init=False, repr=False)
+    _zones: tuple | None = field(init=False, repr=False, default=None)  # prepared shapely polygons
 
     def __post_init__(self) -> None:
         self.model = CostModel.from_scenario(self.scenario, self.kernel)
@@ -40,6 +41,13 @@ class PathProblem:
         self.lower = self.encoding.lower
         self.upper = self.encoding.upper
         self._keep_out_sq = self.keep_out() ** 2  # is_valid runs thousands of times per RRT* tree
+        if self.scenario.keep_outs or self.scenario.inclusions:
+            import shapely
+
+            polys = [[shapely.Polygon(r) for r in rings] for rings in (self.scenario.keep_outs, self.scenario.inclusions)]
+            for p in polys[0] + polys[1]:
+                shapely.prepare(p)
+            self._zones = (polys[0], polys[1])
 
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Penalised cost of decision vectors (..., d): finite, infeasible paths ordered by violation."""
@@ -67,7 +75,21 @@ class PathProblem:
         inside = (p[:, 0] >= x_min) & (p[:, 0] <= x_max) & (p[:, 1] >= y_min) & (p[:, 1] <= y_max)
         inside &= (p[:, 2] >= lim.h_min_m) & (p[:, 2] <= lim.h_max_m)
         d2 = ((p[:, None, :2] - self.scenario.threats.centers[None]) ** 2).sum(axis=-1)
-        return inside & (d2 > self._keep_out_sq).all(axis=1)
+        return inside & (d2 > self._keep_out_sq).all(axis=1) & self.outside_zones(p)
+
+    def outside_zones(self, p: np.ndarray) -> np.ndarray:
+        """Points farther than D from every no-fly polygon and inside every inclusion fence."""
+        ok = np.ones(len(p), dtype=bool)
+        if self._zones is None:
+            return ok
+        import shapely
+
+        keep_outs, inclusions = self._zones
+        for zone in keep_outs:
+            ok &= shapely.distance(zone, shapely.points(p[:, :2])) > self.scenario.limits.drone_size_m
+        for fence in inclusions:
+            ok &= shapely.contains_xy(fence, p[:, 0], p[:, 1])
+        return ok
 
     def rrt_paths(self, rng: np.random.Generator, n_paths: int = RRT_PATHS) -> list[np.ndarray]:
         """Distinct RRT* start->goal paths, each resampled to the scenario's waypoint count."""
