@@ -24,7 +24,7 @@ from gcs_planner.world.loader import load_scenario
 from .machine import describe, repeats_and_seed_main
 
 REPO = Path(__file__).resolve().parents[1]
-SCENARIOS = {"map4": REPO / "missions" / "paper" / "map4.toml", "default": REPO / "missions" / "default.toml"}
+SCENARIOS = {"map4": REPO / "missions" / "paper" / "map4.toml", "default": REPO / "gcs_planner" / "data" / "scenarios" / "default.toml"}
 STAGES = ("rrt_init", "optimise", "check", "output", "total")
 
 

@@ -1,6 +1,6 @@
-"""Regenerate dem/jacksboro_fault.asc (+ .prj) from matplotlib's USGS sample DEM.
+"""Regenerate gcs_planner/data/dem/jacksboro_fault.asc (+ .prj) from matplotlib's USGS sample DEM.
 
-Run with `python dem/convert_jacksboro.py`; the output is byte-for-byte what the repo ships.
+Run with `python dem/convert_jacksboro.py`; the output is byte-for-byte what the package ships.
 """
 
 from pathlib import Path
@@ -20,7 +20,7 @@ def main() -> None:
     rows, cols = z.shape
     cell = float(dem["dx"])
     south = min(float(dem["ymin"]), float(dem["ymax"]))  # the npz's "ymin" is the top edge
-    out = Path(__file__).with_name("jacksboro_fault.asc")
+    out = Path(__file__).resolve().parents[1] / "gcs_planner" / "data" / "dem" / "jacksboro_fault.asc"
     header = (
         f"ncols {cols}\nnrows {rows}\nxllcorner {float(dem['xmin']):.10f}\n"
         f"yllcorner {south:.10f}\ncellsize {cell:.12f}\nNODATA_value -32768\n"

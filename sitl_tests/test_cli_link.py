@@ -150,7 +150,7 @@ def test_fence_from_scenario(tmp_path):
     from gcs_planner.mission.build import fence_items_from_scenario
     from gcs_planner.world.loader import load_scenario
 
-    scenario = ROOT / "missions" / "default.toml"
+    scenario = ROOT / "gcs_planner" / "data" / "scenarios" / "default.toml"
     path = tmp_path / "m.waypoints"
     m.write_waypoints(path, m.Mission(plan_mission(3)))
     with MockVehicle() as vehicle:

@@ -50,7 +50,7 @@ def test_plan_default_writes_everything_consistently(tmp_path):
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".out.")]  # no staging left behind
 
     # the path file re-scores to the reported total
-    ev = json.loads(run_cli("evaluate", str(REPO / "missions/default.toml"), str(out / "path.json"), "--json").stdout)
+    ev = json.loads(run_cli("evaluate", str(REPO / "gcs_planner/data/scenarios/default.toml"), str(out / "path.json"), "--json").stdout)
     assert ev["total"] == pytest.approx(report["cost"]["total"], rel=1e-9)
 
     # mission: home, takeoff, one waypoint per path point, land; lat/lon agree with pymavlink's loader
@@ -64,7 +64,7 @@ def test_plan_default_writes_everything_consistently(tmp_path):
     loader.load(str(out / "mission.waypoints"))
     for ours, theirs in zip(mission.items, (loader.wp(i) for i in range(loader.count()))):
         assert abs(ours.x / 1e7 - theirs.x) < 1e-7 and abs(ours.y / 1e7 - theirs.y) < 1e-7
-    s = load_scenario(REPO / "missions/default.toml")
+    s = load_scenario(REPO / "gcs_planner/data/scenarios/default.toml")
     lat, lon = s.georef.to_wgs84(W[:, 0], W[:, 1])
     got = np.array([[it.x / 1e7, it.y / 1e7] for it in mission.items[2:-1]])
     np.testing.assert_allclose(got, np.column_stack([lat, lon]), atol=1e-7)

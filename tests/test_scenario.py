@@ -48,7 +48,7 @@ BAD = [
     ("negative radius", _set([{"center": [150.0, 250.0, 0.0], "radius_m": -5.0}], "threats"), "threats[0].radius_m", "must be positive"),
     ("start inside threat", _set([{"center": [12.0, 12.0, 0.0], "radius_m": 20.0}], "threats"), "route.start", "is inside threat 0"),
     ("start outside DEM", _set([900.0, 10.0, 150.0], "route", "start"), "route.start", "outside the DEM"),
-    ("empty threat list", _set([], "threats"), "threats", "at least one"),
+    ("threats not tables", _set("none", "threats"), "threats", "must be [[threats]] tables"),
     ("unknown mode", _set("smooth", "cost", "smoothness"), "cost.smoothness", "unknown value 'smooth'"),
     ("unknown sampling", _set("cubic", "terrain", "sampling"), "terrain.sampling", "unknown value 'cubic'"),
     ("misspelt key", _set(3.0, "limits", "radius"), "limits.radius", "unknown key"),

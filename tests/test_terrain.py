@@ -75,13 +75,13 @@ def test_srtm_hgt(tmp_path):
 
 
 def test_geotiff_roundtrip_with_geokeys(tmp_path):
-    tifffile = pytest.importorskip("tifffile")
+    import rasterio
+    from rasterio.transform import from_origin
+
     f = tmp_path / "g.tif"
-    tifffile.imwrite(f, GRID.astype(np.float32), extratags=[
-        (33550, "d", 3, (30.0, 30.0, 0.0)),
-        (33922, "d", 6, (0.0, 0.0, 0.0, 500000.0, 4000090.0, 0.0)),
-        (34735, "H", 16, (1, 1, 0, 3, 1024, 0, 1, 1, 1025, 0, 1, 1, 3072, 0, 1, 32617)),
-    ])
+    with rasterio.open(f, "w", driver="GTiff", width=3, height=3, count=1, dtype="float32", crs="EPSG:32617",
+                       transform=from_origin(500000.0, 4000090.0, 30.0, 30.0)) as ds:
+        ds.write(GRID.astype(np.float32), 1)
     t = load_terrain(f)
     assert t.crs == "EPSG:32617"
     assert t.index_to_crs == (30.0, 0.0, 500015.0, 0.0, -30.0, 4000075.0)

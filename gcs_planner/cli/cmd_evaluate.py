@@ -7,10 +7,12 @@ import json
 
 from ..checks.path import Violation, check_path
 from ..cost.model import CostModel
+from ..data import scenario_path
 from ..mission.pathfile import load_path
 from ..values import finite_or_none
 from ..world.loader import load_scenario
 from .environment import kernel_from_environment
+from .cmd_plan import NO_FLY_HELP
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -22,12 +24,13 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
         p.add_argument("scenario", help="scenario TOML file")
         p.add_argument("path", help='path JSON file: {"waypoints": [[x, y, h], ...]}, start and goal included')
         p.add_argument("--dem", help="replace the scenario's terrain file")
+        p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
         p.add_argument("--json", action="store_true", help="print one JSON object")
         p.set_defaults(func=func)
 
 
 def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
-    scenario = load_scenario(args.scenario, dem=args.dem)
+    scenario = load_scenario(scenario_path(args.scenario), dem=args.dem, no_fly=tuple(args.no_fly))
     W = load_path(args.path)
     c = CostModel.from_scenario(scenario, kernel_from_environment()).evaluate(W)
     violations = check_path(scenario, W)

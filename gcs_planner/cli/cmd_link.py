@@ -24,6 +24,8 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p.add_argument("mission", metavar="MISSION", help=".waypoints, .plan, or a plan output folder")
     p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
     p.add_argument("--dem", help="with --fence: replace the scenario's terrain file (it georeferences the fence)")
+    p.add_argument("--no-fly", action="append", default=[], metavar="FILE",
+                   help="with --fence: add no-fly zones (.plan geofence, GeoJSON, KML; repeatable)")
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
     p.add_argument("--skip-home", action="store_true",
                    help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
@@ -98,7 +100,10 @@ def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionIt
     from ..mission.build import fence_items_from_scenario
     from ..world.loader import load_scenario
 
-    return tuple(fence_items_from_scenario(load_scenario(args.fence, dem=args.dem)))
+    from ..data import scenario_path
+
+    return tuple(fence_items_from_scenario(load_scenario(scenario_path(args.fence), dem=args.dem,
+                                                         no_fly=tuple(args.no_fly))))
 
 
 def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,

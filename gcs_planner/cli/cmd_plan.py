@@ -15,18 +15,20 @@ from .environment import kernel_from_environment
 from ..progress import progress
 
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "default.toml"
+NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (repeatable)"
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
     text = "plan a path with R*WOA (or a baseline), check it and write mission files, report and pictures"
     p = sub.add_parser("plan", help=text, description=text)
-    p.add_argument("scenario", nargs="?", help=f"scenario TOML (default: {DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[1])})")
+    p.add_argument("scenario", nargs="?",
+                   help="scenario TOML, or the name of a shipped one (`gcs-planner scenarios`; default: the shipped default)")
     p.add_argument("--algo", choices=PAPER_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
     p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
     p.add_argument("--pop", type=int, help="population size (default: the scenario's)")
     p.add_argument("--iters", type=int, help="iterations (default: the scenario's)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
+    p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
     p.add_argument("--out", help="output folder (default: out/<scenario name>)")
     p.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative",
                    help="mission altitudes: AMSL, relative to home (default), or above terrain")
@@ -40,8 +42,10 @@ def run_plan(args: argparse.Namespace) -> int:
     from ..planning.pipeline import plan_path  # heavy imports (OMPL, matplotlib) only when planning
     from ..world.loader import load_scenario
 
-    scenario_path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
-    scenario = load_scenario(scenario_path, dem=args.dem)
+    from ..data import scenario_path as resolve
+
+    scenario_path = resolve(args.scenario)
+    scenario = load_scenario(scenario_path, dem=args.dem, no_fly=tuple(args.no_fly))
     for flag, value, low in (("--pop", args.pop, 2), ("--iters", args.iters, 1)):
         if value is not None and value < low:
             raise InputError(None, flag, f"must be at least {low}, got {value}")

@@ -322,8 +322,8 @@ def _load_area(t: _Table, terrain: Terrain, georef: GeoReference | None) -> tupl
 def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple[float, float, float]]) -> Threats:
     """[[threats]] cylinders ([x, y, z] or lat/lon), then the no-fly files' exclusion circles."""
     items = root.raw("threats", [])
-    if not isinstance(items, list) or (not items and not circles):
-        raise InputError(root.file, "threats", "at least one [[threats]] cylinder or no-fly zone is required")
+    if not isinstance(items, list):
+        raise InputError(root.file, "threats", "must be [[threats]] tables")
     centers, radii = [], []
     for i, item in enumerate(items):
         t = _Table(root.file, f"threats[{i}]", item)
@@ -340,7 +340,7 @@ def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple
     for x, y, r in circles:
         centers.append(np.array([x, y, 0.0]))
         radii.append(r)
-    c = np.array(centers)
+    c = np.array(centers).reshape(-1, 3)
     return Threats(centers=c[:, :2].copy(), z=c[:, 2].copy(), radii=np.array(radii))
 
 
