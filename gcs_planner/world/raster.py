@@ -13,7 +13,7 @@ climb angles are right on the ground (`local_grid`):
   centre is within `NATIVE_SCALE_TOL` of 1 (UTM, national grids) is used as stored: no
   resampling, the heights are the file's own;
 * anything else (geographic degrees, rotated grids, Web Mercator's 1/cos(lat) stretch, feet)
-  is reprojected (bilinear) into an azimuthal-equidistant frame centred on the area, at the
+  is resampled (bilinear, each cell centre transformed exactly, `_resample`) into an azimuthal-equidistant frame centred on the area, at the
   source's own resolution measured there, clipped to the area (plus a margin) when one is
   given, else to the largest centred box inside the raster's footprint.
 
@@ -187,10 +187,8 @@ def _cell_metres(shape, a6: Affine6, crs, lon: float, lat: float) -> tuple[float
 
 def _reproject_local(file: Path, heights, transform, a6: Affine6, src_crs, lon: float, lat: float,
                      clip_wgs84, cell_size_m):
-    """Bilinear reprojection into an azimuthal-equidistant frame centred at (lat, lon)."""
+    """Bilinear reprojection into an azimuthal-equidistant frame centred at (lat, lon), north-up."""
     from rasterio.transform import from_origin
-    from rasterio.warp import Resampling, reproject
-    import shapely
     from shapely.geometry import Polygon
 
     dst = _aeqd(lat, lon)
@@ -217,14 +215,39 @@ def _reproject_local(file: Path, heights, transform, a6: Affine6, src_crs, lon: 
     if ncols < 2 or nrows < 2:
         raise InputError(file, "terrain.file", f"the raster covers less than 2x2 cells of the area ({nrows}x{ncols})")
     dst_transform = from_origin(x0, y0 + nrows * dy, dx, dy)
-    out = np.full((nrows, ncols), np.nan)
-    reproject(source=heights, destination=out, src_transform=transform, src_crs=src_crs, src_nodata=np.nan,
-              dst_transform=dst_transform, dst_crs=dst, dst_nodata=np.nan, resampling=Resampling.bilinear)
-    # cells whose centre lies outside the source's footprint are holes, whatever GDAL extrapolated
-    cx, cy = _index_points(out.shape, _centres(dst_transform), *np.meshgrid(np.arange(ncols), np.arange(nrows)))
-    outside = ~shapely.contains_xy(footprint.buffer(1e-6 * max(dx, dy)), cx, cy)
-    out[outside] = np.nan
+    out = _resample(heights, a6, src_crs, dst, _centres(dst_transform), (nrows, ncols))
     return out, dst, _centres(dst_transform), (float(dx), float(dy))
+
+
+RESAMPLE_ROWS = 256  # target rows per block: bounds the temporaries for large tiles
+
+
+def _resample(heights: np.ndarray, src: Affine6, src_crs, dst_crs: str, dst: Affine6, shape) -> np.ndarray:
+    """Bilinear heights at every target cell centre, each centre transformed exactly by pyproj.
+
+    Not `rasterio.warp.reproject`: GDAL's warper approximates the transform to 1/8 of a cell,
+    which moved heights by up to 0.27 m on a smooth 150 m-amplitude test surface where this
+    exact version stays at the interpolation's own 0.08 m. NaN (nodata, or outside the source)
+    propagates: a target cell is a hole when any of its four source neighbours is.
+    """
+    inv = _transformer(dst_crs, src_crs)
+    a, b, c, d, e, f = src
+    det = a * e - b * d
+    rows_s, cols_s = heights.shape
+    out = np.empty(shape)
+    for r0 in range(0, shape[0], RESAMPLE_ROWS):
+        rr, cc = np.mgrid[r0: min(r0 + RESAMPLE_ROWS, shape[0]), 0: shape[1]].astype(float)
+        X, Y = inv.transform(*_index_points(shape, dst, cc, rr))
+        X, Y = np.asarray(X) - c, np.asarray(Y) - f
+        col, row = (e * X - b * Y) / det, (a * Y - d * X) / det
+        inside = (col >= 0) & (col <= cols_s - 1) & (row >= 0) & (row <= rows_s - 1)
+        c0 = np.clip(np.floor(col), 0, cols_s - 2).astype(np.intp)
+        r0_ = np.clip(np.floor(row), 0, rows_s - 2).astype(np.intp)
+        fc, fr = col - c0, row - r0_
+        top = heights[r0_, c0] * (1 - fc) + heights[r0_, c0 + 1] * fc
+        bottom = heights[r0_ + 1, c0] * (1 - fc) + heights[r0_ + 1, c0 + 1] * fc
+        out[r0: r0 + rr.shape[0]] = np.where(inside, top * (1 - fr) + bottom * fr, np.nan)
+    return out
 
 
 def _inner_box(footprint) -> tuple[float, float, float, float]:
