@@ -83,6 +83,10 @@ def plot_top(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Pat
         ax.add_patch(plt.Circle((cx, cy), r, color="red", alpha=0.35))
         ax.add_patch(plt.Circle((cx, cy), r + lim.drone_size_m + lim.danger_distance_m, fill=False, color="red", linestyle="--"))
         ax.annotate(str(k), (cx, cy), ha="center", va="center", fontsize=8)
+    for ring in scenario.keep_outs:  # no-fly polygons: hard keep-outs
+        ax.add_patch(plt.Polygon(ring, closed=True, color="darkred", alpha=0.45, hatch="//"))
+    for ring in scenario.inclusions:
+        ax.add_patch(plt.Polygon(ring, closed=True, fill=False, color="black", linestyle=":"))
     for label, W in paths.items():
         ax.plot(W[:, 0], W[:, 1], marker="o", markersize=3, linewidth=2, label=label)
     ax.plot(*scenario.start[:2], "k^", markersize=9, label="start")
