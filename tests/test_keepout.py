@@ -38,18 +38,18 @@ def test_concave_polygon_counts_only_the_parts_inside():
 
 
 @pytest.mark.skipif(not kernels.numba_available(), reason="numba is not importable")
-def test_numba_kernel_equals_numpy_with_polygons(make_scenario, monkeypatch):
+def test_numba_kernel_equals_numpy_with_polygons(make_scenario):
     def edit(d):
         d["threats"] = [{"center": [150.0, 250.0, 150.0], "radius_m": 10.0}]
 
     scenario = load_scenario(make_scenario(terrain=np.zeros((301, 301)), edit=edit))
     tri = np.array([[60.0, 0.0], [160.0, 40.0], [90.0, 120.0]])
-    model = CostModel(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, (SQUARE + [0, 100], tri))
+    zones = (SQUARE + [0, 100], tri)
+    model = CostModel(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, "numpy", zones)
     rng = np.random.default_rng(3)
     W = np.concatenate([rng.uniform(0, 300, (400, 6, 2)), rng.uniform(90, 210, (400, 6, 1))], axis=-1)
     ref = model.numpy_terms(W)
-    monkeypatch.setenv(kernels.ENV, "numba")
-    fast = model.evaluate(W)
+    fast = CostModel(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, "numba", zones).evaluate(W)
     assert ref.threat_hit.any() and not ref.threat_hit.all()
     np.testing.assert_allclose(fast.violation, ref.intrusion + ref.band_out, rtol=1e-9, atol=1e-9)
     np.testing.assert_array_equal(fast.feasible, ~(ref.threat_hit | ref.band_hit))

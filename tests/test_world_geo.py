@@ -162,7 +162,11 @@ def test_same_terrain_in_four_forms_gives_the_same_heights(rasters):
     _, hgt = _heights(rasters["hgt"], lat, lon)
     t_tiles, tiles = _heights(rasters["tiles"], lat, lon)
     assert "+1 tiles" in t_tiles.source
-    for name, h in (("utm", utm), ("hgt", hgt), ("tiles", tiles)):
+    t_utm_local = load_terrain(rasters["utm"], clip_wgs84=AREA, local_frame="aeqd")  # resampled on request
+    assert t_utm_local.crs.startswith("+proj=aeqd")
+    x, y = GeoReference.from_terrain(t_utm_local).from_wgs84(lat, lon)
+    utm_local = t_utm_local.height(x, y, "bilinear")
+    for name, h in (("utm", utm), ("utm in aeqd", utm_local), ("hgt", hgt), ("tiles", tiles)):
         assert np.abs(h - ref).max() < 0.5, name
 
 
@@ -296,3 +300,44 @@ def test_tiles_with_a_hole_under_the_area_exit_2(tmp_path):
     area = "[area]\nlat = [36.52, 36.68]\nlon = [-84.35, -84.15]\n"
     proc = run_cli("plan", str(_scenario_on(tmp_path, '["west.tif", "east.tif"]', area)), "--out", str(tmp_path / "o"))
     assert_one_line_error(proc, "west.tif", "nodata/NaN cells under the flight area")
+
+
+# ----- scenarios and init ----------------------------------------------------------------
+def test_scenarios_lists_what_ships():
+    rows = json.loads(run_cli("scenarios", "--json").stdout)
+    assert [r["name"] for r in rows][:1] == ["default"] and {"default", "ridge_nofly"} <= {r["name"] for r in rows}
+    assert all(Path(r["path"]).is_file() for r in rows)
+
+
+def test_init_writes_a_wgs84_scenario_that_loads(tmp_path):
+    dem = DEFAULT.parent.parent / "dem" / "jacksboro_fault.asc"
+    target = tmp_path / "mine.toml"
+    proc = run_cli("init", str(target), "--start", "36.50,-84.36", "--goal", "36.63,-84.21", "--dem", str(dem),
+                   "--no-fly", str(RIDGE.with_suffix(".geojson")))
+    assert proc.returncode == 0, proc.stderr
+    s = load_scenario(target)
+    lat, lon = s.georef.to_wgs84(np.array([s.start[0], s.goal[0]]), np.array([s.start[1], s.goal[1]]))
+    np.testing.assert_allclose(np.column_stack([lat, lon]), [[36.50, -84.36], [36.63, -84.21]], atol=1e-9)
+    assert len(s.keep_outs) == 1 and "# " in target.read_text()  # commented for the operator
+    again = run_cli("init", str(target), "--start", "36.50,-84.36", "--goal", "36.63,-84.21", "--dem", str(dem))
+    assert_one_line_error(again, "mine.toml", "exists already")
+    off_map = run_cli("init", str(tmp_path / "far.toml"), "--start", "40,-84.36", "--goal", "36.63,-84.21", "--dem", str(dem))
+    assert_one_line_error(off_map, "far.toml", "route.start")
+    assert not (tmp_path / "far.toml").exists() and not list(tmp_path.glob(".*check*"))
+
+
+def test_inclusion_fence_bounds_the_search_and_the_check(tmp_path):
+    from shapely.geometry import Point, Polygon
+
+    ring = [[36.49, -84.37], [36.49, -84.20], [36.64, -84.20], [36.64, -84.37]]
+    plan = {"fileType": "Plan", "geoFence": {"version": 2, "circles": [],
+                                             "polygons": [{"inclusion": True, "version": 1, "polygon": ring}]}}
+    (tmp_path / "area.plan").write_text(json.dumps(plan))
+    s = load_scenario(RIDGE, no_fly=(tmp_path / "area.plan",))
+    fence = Polygon(s.inclusions[0])
+    x0, y0, x1, y1 = fence.bounds
+    assert s.area == pytest.approx((x0, x1, y0, y1))
+    # a dog-leg out of the fence's east side and back
+    out_east = np.array([s.start, [x1 + 500.0, (y0 + y1) / 2, 150.0], s.goal])
+    assert any(v.kind == "fence" for v in check_path(s, out_east))
+    assert not Point(x1 + 500.0, (y0 + y1) / 2).within(fence)

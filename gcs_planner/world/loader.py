@@ -19,6 +19,7 @@ from ..values import is_finite_number
 from .georef import GeoReference
 from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats)
+from .raster import LOCAL_FRAMES
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
 
@@ -223,8 +224,9 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     cell = t.number("cell_size_m", positive=True) if t.has("cell_size_m") else None
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
+    local = t.string("local_frame", "auto", choices=LOCAL_FRAMES)
     return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
-                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == "metric" else None)
+                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == "metric" else None, local_frame=local)
 
 
 def _load_georef(path: Path, root: _Table, terrain: Terrain, terrain_t: _Table) -> GeoReference | None:

@@ -146,8 +146,11 @@ def _footprint_centre(heights, a6: Affine6, crs) -> tuple[float, float]:
     return float(lon), float(lat)
 
 
+LOCAL_FRAMES = ("auto", "aeqd")  # auto: a true-to-scale projected raster as stored; aeqd: always resample
+
+
 def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str | None, cell_size_m: float | None,
-              clip_wgs84: tuple[float, float, float, float] | None):
+              clip_wgs84: tuple[float, float, float, float] | None, local_frame: str = "auto"):
     """(heights, CRS string or None, cell-centre index -> CRS affine or None, (dx, dy) metres)."""
     heights, transform, src_crs = _open_all(files, crs)
     if nodata is not None:
@@ -162,7 +165,7 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
         lon, lat = 0.5 * (clip_wgs84[0] + clip_wgs84[2]), 0.5 * (clip_wgs84[1] + clip_wgs84[3])
     else:
         lon, lat = _footprint_centre(heights, a6, src_crs)
-    if frame == "pixel" or _true_to_scale(src_crs, transform, lon, lat):
+    if frame == "pixel" or (local_frame == "auto" and _true_to_scale(src_crs, transform, lon, lat)):
         cell = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
         return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1]))
     return _reproject_local(files[0], heights, transform, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)

@@ -146,13 +146,15 @@ def load_terrain(
     nodata: float | None = None,
     crs: str | None = None,
     clip_wgs84: tuple[float, float, float, float] | None = None,
+    local_frame: str = "auto",
 ) -> Terrain:
     """Load a DEM (a file, several tiles, or a folder of tiles) into a `Terrain`.
 
     Every failure is an `InputError` naming the file. `cell_size_m` is needed only for a grid
     without georeference (.npy, a raster without CRS); `crs` gives or overrides the file's
     CRS; `nodata` adds a nodata value to the one the file declares; `clip_wgs84` (lon_min,
-    lat_min, lon_max, lat_max) keeps only the area of interest of large tiles (metric frame).
+    lat_min, lon_max, lat_max) keeps only the area of interest of large tiles (metric frame);
+    `local_frame` "aeqd" resamples even a true-to-scale projected raster (`raster.read_grid`).
     """
     from . import raster
 
@@ -173,7 +175,8 @@ def load_terrain(
         cell, grid_crs, transform = (float(cell_size_m), float(cell_size_m)), crs, None
     else:
         grid, grid_crs, transform, cell = raster.read_grid(files, frame=frame, nodata=nodata, crs=crs,
-                                                           cell_size_m=cell_size_m, clip_wgs84=clip_wgs84)
+                                                           cell_size_m=cell_size_m, clip_wgs84=clip_wgs84,
+                                                           local_frame=local_frame)
     heights = np.array(grid, dtype=np.float64)
     if heights.ndim != 2 or min(heights.shape) < 2:
         raise InputError(first, "terrain.file", f"expected a 2-D grid of at least 2x2, got shape {heights.shape}")
