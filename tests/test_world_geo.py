@@ -341,3 +341,31 @@ def test_inclusion_fence_bounds_the_search_and_the_check(tmp_path):
     out_east = np.array([s.start, [x1 + 500.0, (y0 + y1) / 2, 150.0], s.goal])
     assert any(v.kind == "fence" for v in check_path(s, out_east))
     assert not Point(x1 + 500.0, (y0 + y1) / 2).within(fence)
+
+
+def test_rrt_validity_keeps_d_from_the_polygon():
+    from shapely.geometry import Polygon
+
+    from gcs_planner.planning.problem import PathProblem
+
+    s = load_scenario(RIDGE)
+    zone = Polygon(s.keep_outs[0])
+    inside = np.array([zone.representative_point().x, zone.representative_point().y, 150.0])
+    edge_x, edge_y = (float(v) for v in s.keep_outs[0][np.argmax(s.keep_outs[0][:, 0])])  # the easternmost vertex
+    near = np.array([edge_x + 0.5 * s.limits.drone_size_m, edge_y, 150.0])  # within D of it
+    clear = np.array([edge_x + 3 * s.limits.drone_size_m, edge_y, 150.0])
+    assert PathProblem(s).is_valid(np.stack([inside, near, clear])).tolist() == [False, False, True]
+
+
+def test_start_inside_a_polygon_is_refused(tmp_path):
+    s = load_scenario(RIDGE)
+    from shapely.geometry import Polygon
+
+    lat, lon = s.georef.to_wgs84(*(np.array([v]) for v in Polygon(s.keep_outs[0]).representative_point().coords[0]))
+    text = RIDGE.read_text().replace("start = { lat = 36.5000, lon = -84.3600,",
+                                     f"start = {{ lat = {float(lat[0])!r}, lon = {float(lon[0])!r},")
+    text = text.replace('file = "../dem/', f'file = "{RIDGE.parent.parent}/dem/').replace(
+        'no_fly = ["ridge_nofly.geojson"]', f'no_fly = ["{RIDGE.with_suffix(".geojson")}"]')
+    (tmp_path / "in.toml").write_text(text)
+    with pytest.raises(Exception, match="route.start: is inside no-fly polygon 0"):
+        load_scenario(tmp_path / "in.toml")
