@@ -136,6 +136,17 @@ def rasters(tmp_path_factory):
     lon, lat = Transformer.from_crs("EPSG:32616", "EPSG:4326", always_xy=True).transform(E, N)
     assert lon.min() < AREA[0] and lon.max() > AREA[2] and lat.min() < AREA[1] and lat.max() > AREA[3]
     out["utm"] = _write(d / "utm.tif", _surface(lon, lat), from_origin(e0, n0, cell, cell), "EPSG:32616")
+    # the same UTM grid turned 20 degrees about the area's centre: a rotated raster
+    from affine import Affine
+
+    mid_e, mid_n = (min(ce) + max(ce)) / 2, (min(cn) + max(cn)) / 2
+    side = 34_000.0 / cell
+    turned = (Affine.translation(mid_e, mid_n) * Affine.rotation(20.0) * Affine.translation(-side * cell / 2, side * cell / 2)
+              * Affine.scale(cell, -cell))
+    cc, rr = np.meshgrid(np.arange(int(side)) + 0.5, np.arange(int(side)) + 0.5)
+    E, N = turned.a * cc + turned.b * rr + turned.c, turned.d * cc + turned.e * rr + turned.f
+    lon, lat = Transformer.from_crs("EPSG:32616", "EPSG:4326", always_xy=True).transform(E, N)
+    out["rotated"] = _write(d / "rotated.tif", _surface(lon, lat), turned, "EPSG:32616")
     # the whole SRTM3 tile, int16 metres as SRTM stores them
     i, j = np.mgrid[0:1201, 0:1201]
     hgt = np.round(_surface(-85 + j * STEP, 37 - i * STEP)).astype(">i2")
@@ -162,11 +173,13 @@ def test_same_terrain_in_four_forms_gives_the_same_heights(rasters):
     _, hgt = _heights(rasters["hgt"], lat, lon)
     t_tiles, tiles = _heights(rasters["tiles"], lat, lon)
     assert "+1 tiles" in t_tiles.source
+    t_rot, rotated = _heights(rasters["rotated"], lat, lon)
+    assert t_rot.crs.startswith("+proj=aeqd") and t_rot.cell_size_m == pytest.approx((60.0, 60.0), rel=1e-3)
     t_utm_local = load_terrain(rasters["utm"], clip_wgs84=AREA, local_frame="aeqd")  # resampled on request
     assert t_utm_local.crs.startswith("+proj=aeqd")
     x, y = GeoReference.from_terrain(t_utm_local).from_wgs84(lat, lon)
     utm_local = t_utm_local.height(x, y, "bilinear")
-    for name, h in (("utm", utm), ("utm in aeqd", utm_local), ("hgt", hgt), ("tiles", tiles)):
+    for name, h in (("utm", utm), ("utm in aeqd", utm_local), ("rotated", rotated), ("hgt", hgt), ("tiles", tiles)):
         assert np.abs(h - ref).max() < 0.5, name
 
 

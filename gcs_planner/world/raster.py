@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .georef import _transformer as _cached_transformer
 
 NATIVE_SCALE_TOL = 1e-3  # UTM's worst case inside its zone; Web Mercator at 36 deg is 0.24
 RASTER_SUFFIXES = (".tif", ".tiff", ".hgt", ".asc", ".grd", ".vrt", ".img", ".dem", ".bil", ".dt0", ".dt1", ".dt2")
@@ -111,17 +112,16 @@ def _centres(transform) -> Affine6:
     return (t.a, t.b, t.c + 0.5 * t.a + 0.5 * t.b, t.d, t.e, t.f + 0.5 * t.d + 0.5 * t.e)
 
 
+def _transformer(src, dst):
+    """pyproj's transformer between two CRSs (rasterio CRS objects as WKT), built once per pair."""
+    return _cached_transformer(*(c if isinstance(c, str) else c.to_wkt() for c in (src, dst)))
+
+
 def _aeqd(lat: float, lon: float) -> str:
     return f"+proj=aeqd +lat_0={lat!r} +lon_0={lon!r} +x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
 
 
-def _transformer(src, dst):
-    from pyproj import Transformer
-
-    return Transformer.from_crs(src, dst, always_xy=True)
-
-
-def _index_points(shape, a6: Affine6, cols: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _index_points(a6: Affine6, cols: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     a, b, c, d, e, f = a6
     return a * cols + b * rows + c, d * cols + e * rows + f
 
@@ -141,7 +141,7 @@ def _true_to_scale(crs, transform, lon: float, lat: float) -> bool:
 
 def _footprint_centre(heights, a6: Affine6, crs) -> tuple[float, float]:
     rows, cols = heights.shape
-    x, y = _index_points(heights.shape, a6, np.array((cols - 1) / 2), np.array((rows - 1) / 2))
+    x, y = _index_points(a6, np.array((cols - 1) / 2), np.array((rows - 1) / 2))
     lon, lat = _transformer(crs, "EPSG:4326").transform(x, y)
     return float(lon), float(lat)
 
@@ -172,17 +172,19 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
 
 
 def _cell_metres(shape, a6: Affine6, crs, lon: float, lat: float) -> tuple[float, float]:
-    """Ground size of one cell (east step, north step) at the area's centre, measured in an
-    azimuthal-equidistant frame there (exact distances from its centre)."""
+    """Ground size of one cell (column step, row step) at the area's centre (lon, lat), measured
+    in an azimuthal-equidistant frame there (exact distances from its centre)."""
     from pyproj import CRS
 
     pc = CRS.from_user_input(crs.to_wkt())
-    a, b, _, d, e, _ = a6
+    a, b, c, d, e, f = a6
     if pc.is_projected and all(ax.unit_name in ("metre", "meter") for ax in pc.axis_info[:2]) and b == d == 0:
         return abs(a), abs(e)  # a metre grid: its own cell size
-    rows, cols = shape
-    c0, r0 = (cols - 1) // 2, (rows - 1) // 2
-    x, y = _index_points(shape, a6, np.array([c0, c0 + 1, c0], float), np.array([r0, r0, r0 + 1], float))
+    X, Y = _transformer("EPSG:4326", crs).transform(lon, lat)  # the source cell under the centre
+    det = a * e - b * d
+    c0 = float(np.clip(np.round((e * (X - c) - b * (Y - f)) / det), 0, shape[1] - 2))
+    r0 = float(np.clip(np.round((a * (Y - f) - d * (X - c)) / det), 0, shape[0] - 2))
+    x, y = _index_points(a6, np.array([c0, c0 + 1, c0]), np.array([r0, r0, r0 + 1]))
     lon_, lat_ = _transformer(crs, "EPSG:4326").transform(x, y)
     ex, ny = _transformer("EPSG:4326", _aeqd(float(lat_[0]), float(lon_[0]))).transform(lon_, lat_)
     return float(np.hypot(ex[1] - ex[0], ny[1] - ny[0])), float(np.hypot(ex[2] - ex[0], ny[2] - ny[0]))
@@ -202,7 +204,7 @@ def _reproject_local(file: Path, heights, transform, a6: Affine6, src_crs, lon: 
     cs, rs = np.arange(cols, dtype=float), np.arange(rows, dtype=float)
     ring_c = np.concatenate([cs, np.full(rows, cols - 1.0), cs[::-1], np.zeros(rows)])
     ring_r = np.concatenate([np.zeros(cols), rs, np.full(cols, rows - 1.0), rs[::-1]])
-    ex, ny = to_dst.transform(*_index_points(heights.shape, a6, ring_c, ring_r))
+    ex, ny = to_dst.transform(*_index_points(a6, ring_c, ring_r))
     footprint = Polygon(np.column_stack([ex, ny]))
     if clip_wgs84 is not None:
         lo_lon, lo_lat, hi_lon, hi_lat = clip_wgs84
@@ -240,7 +242,7 @@ def _resample(heights: np.ndarray, src: Affine6, src_crs, dst_crs: str, dst: Aff
     out = np.empty(shape)
     for r0 in range(0, shape[0], RESAMPLE_ROWS):
         rr, cc = np.mgrid[r0: min(r0 + RESAMPLE_ROWS, shape[0]), 0: shape[1]].astype(float)
-        X, Y = inv.transform(*_index_points(shape, dst, cc, rr))
+        X, Y = inv.transform(*_index_points(dst, cc, rr))
         X, Y = np.asarray(X) - c, np.asarray(Y) - f
         col, row = (e * X - b * Y) / det, (a * Y - d * X) / det
         inside = (col >= 0) & (col <= cols_s - 1) & (row >= 0) & (row <= rows_s - 1)
