@@ -11,8 +11,17 @@ from typing import Any
 
 
 def is_finite_number(value: Any) -> bool:
-    """An int or float (not a bool, which Python counts as an int) that is neither inf nor NaN."""
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+    """An int or float (not a bool, which Python counts as an int) that is neither inf nor NaN.
+
+    TOML and JSON integers have no size limit: one too large for a float (10**400) is not a
+    usable number either (math.isfinite would raise OverflowError on it).
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def finite_or_none(value: float) -> float | None:

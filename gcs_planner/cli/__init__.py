@@ -14,11 +14,12 @@ import sys
 
 from .. import __version__
 from ..errors import InputError, PlannerError
+from .options import OneLineParser
 
 # Core errors name the parameter; the user typed a flag. Fields not listed keep their name
 # (scenario fields are dotted, `limits.h_min_m`, and never collide with these).
 FLAG_OF_PARAMETER = {"seed": "--seed", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
-                     "dem": "--dem"}
+                     "dem": "--dem", "listen": "--listen"}
 
 
 def user_message(exc: PlannerError) -> str:
@@ -29,7 +30,7 @@ def user_message(exc: PlannerError) -> str:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(  # its sub-parsers inherit the one-line error format
         prog="gcs-planner",
         description="Plan R*WOA UAV paths over terrain, check them, write and upload MAVLink missions.",
     )

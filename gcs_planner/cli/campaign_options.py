@@ -23,12 +23,13 @@ def add_campaign_arguments(
 
 
 def check_campaign_arguments(args: argparse.Namespace) -> None:
-    """InputError (exit 2) for a count below its minimum."""
-    for flag, low in (("runs", 1), ("pop", 2), ("iters", 1), ("workers", 1), ("stack", 1)):
-        if getattr(args, flag) < low:
-            raise InputError(None, f"--{flag}", f"must be at least {low}, got {getattr(args, flag)}")
-    if args.seed < 0:
-        raise InputError(None, "--seed", f"must not be negative, got {args.seed}")
+    """InputError (exit 2) for a count outside its documented range (README, "Commands")."""
+    for flag, low, high in (("runs", 1, 100_000), ("pop", 2, 1_000_000), ("iters", 1, 1_000_000),
+                            ("workers", 1, 1024), ("stack", 1, 100_000)):
+        if not low <= getattr(args, flag) <= high:
+            raise InputError(None, f"--{flag}", f"must be an integer in [{low}, {high}], got {getattr(args, flag)}")
+    if not 0 <= args.seed <= 2**32 - 1:
+        raise InputError(None, "--seed", f"must be an integer in [0, {2**32 - 1}], got {args.seed}")
 
 
 def parse_names(value: str, known: Mapping[str, object], flag: str) -> list[str]:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import InputError
 from ..experiments.functions import FUNCTIONS
 from ..optim import ABLATION, ALGORITHMS, PAPER_ALGORITHMS
+from . import options
 from .campaign_options import add_campaign_arguments, campaign_settings, check_campaign_arguments, parse_names
 
 
@@ -14,7 +14,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     text = "benchmark-function campaign (paper Table 2): B/W/M/Std, Wilcoxon p, convergence PNGs"
     p = bench_sub.add_parser("functions", help=text, description=text)
     add_campaign_arguments(p, what="function", runs=500, pop=30, iters=500, stack=50, out="results/functions")
-    p.add_argument("--dim", type=int, default=30, help="dimension (paper: 30)")
+    p.add_argument("--dim", type=options.bounded_int(1, 10_000), default=30, help="dimension, 1-10000 (paper: 30)")
     p.add_argument("--algos", default=",".join(PAPER_ALGORITHMS), help=f"comma-separated, from: {', '.join(ALGORITHMS)}")
     p.add_argument("--functions", default=",".join(FUNCTIONS), help="comma-separated, from F1 … F10")
     p.add_argument("--shifted", action="store_true", help="also run every function with its optimum shifted")
@@ -26,8 +26,6 @@ def run(args: argparse.Namespace) -> int:
     from ..experiments.functions_campaign import run_functions_campaign
 
     check_campaign_arguments(args)
-    if args.dim < 1:
-        raise InputError(None, "--dim", f"must be at least 1, got {args.dim}")
     runs_total, wall_s = run_functions_campaign(
         parse_names(args.algos, ALGORITHMS, "--algos"), parse_names(args.functions, FUNCTIONS, "--functions"),
         args.out, dim=args.dim, runs=args.runs, pop_size=args.pop, iters=args.iters, base_seed=args.seed,

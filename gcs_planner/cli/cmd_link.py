@@ -14,6 +14,10 @@ from typing import Any
 from .. import mission as m
 from ..errors import InputError, VerificationFailed
 from ..progress import progress
+from . import options
+
+DEFAULT_RTL_ALT_M = 15.0  # ArduPilot Copter's RTL_ALT default (1500 cm)
+MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
 _TYPES = {"mission": m.MISSION_TYPE_MISSION, "fence": m.MISSION_TYPE_FENCE,
           "rally": m.MISSION_TYPE_RALLY, "all": m.MISSION_TYPE_ALL}
@@ -27,6 +31,12 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
     p.add_argument("--skip-home", action="store_true",
                    help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
+    p.add_argument("--scenario", metavar="SCENARIO",
+                   help="check the mission against this scenario's threats and terrain (--fence does too)")
+    p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
+                   help=f"the vehicle's RTL altitude above home, for checking the return leg (default {DEFAULT_RTL_ALT_M:g}, "
+                        "ArduPilot's RTL_ALT)")
+    p.add_argument("--force", action="store_true", help="upload even if the mission breaks a hard limit (never a malformed one)")
     _link_options(p)
     p.set_defaults(func=cmd_upload)
 
@@ -45,17 +55,18 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
                    help="udpin:HOST:PORT, tcpin:HOST:PORT, or udpout:HOST:PORT to reach a listening GCS")
     _fault_options(p)
     p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--duration", type=options.duration_s, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--json", action="store_true", help="print the URL as JSON")
     p.set_defaults(func=cmd_mock_vehicle)
 
     p = bench_subparsers.add_parser("link", help="upload reliability against the mocked vehicle under packet loss")
-    p.add_argument("--runs", type=int, default=10, help="uploads per loss rate (default 10)")
-    p.add_argument("--items", type=int, default=100, help="mission size (default 100)")
-    p.add_argument("--loss", type=float, nargs="+", default=[0.0, 0.1, 0.3], help="loss rates, each direction")
-    p.add_argument("--dup", type=float, default=0.05, help="duplication rate, each direction (default 0.05)")
-    p.add_argument("--item-timeout", type=float, default=0.05, help="retransmit after S on loopback (default 0.05)")
-    p.add_argument("--retries", type=int, default=10, help="retransmissions before giving up (default 10)")
+    p.add_argument("--runs", type=options.bounded_int(1, 10_000), default=10, help="uploads per loss rate, 1-10000 (default 10)")
+    p.add_argument("--items", type=options.bounded_int(1, MOCK_CAPACITY), default=100,
+                   help=f"mission size, 1-{MOCK_CAPACITY} (the mock's capacity; default 100)")
+    p.add_argument("--loss", type=options.rate, nargs="+", default=[0.0, 0.1, 0.3], help="loss rates in [0, 1], each direction")
+    p.add_argument("--dup", type=options.rate, default=0.05, help="duplication rate in [0, 1], each direction (default 0.05)")
+    p.add_argument("--item-timeout", type=options.item_timeout_s, default=0.05, help="retransmit after S on loopback (default 0.05)")
+    p.add_argument("--retries", type=options.retries, default=10, help="retransmissions before giving up, 0-100 (default 10)")
     p.add_argument("--tcp", action="store_true", help="over TCP instead of UDP")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_link)
@@ -65,17 +76,18 @@ def _link_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--connect", required=True, metavar="URL",
                    help="udpin:/udpout:/tcp:/tcpin:HOST:PORT, or /dev/ttyUSB0,57600 (see docs/mavlink.md)")
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file (32 raw bytes or 64 hex)")
-    p.add_argument("--timeout", type=float, metavar="S", help="deadline for the first HEARTBEAT and for each operation (default 10 s / scales with size)")
-    p.add_argument("--item-timeout", type=float, default=1.5, metavar="S", help="retransmit after S (default 1.5)")
-    p.add_argument("--retries", type=int, default=5, help="retransmissions before giving up (default 5)")
+    p.add_argument("--timeout", type=options.timeout_s, metavar="S",
+                   help="deadline for the first HEARTBEAT and for each operation, (0, 86400] (default 10 s / scales with size)")
+    p.add_argument("--item-timeout", type=options.item_timeout_s, default=1.5, metavar="S", help="retransmit after S, (0, 60] (default 1.5)")
+    p.add_argument("--retries", type=options.retries, default=5, help="retransmissions before giving up, 0-100 (default 5)")
     p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
 
 
 def _fault_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--loss", type=float, default=0.0, help="packet loss rate, each direction")
-    p.add_argument("--dup", type=float, default=0.0, help="packet duplication rate, each direction")
-    p.add_argument("--delay", type=float, default=0.0, metavar="S", help="delay of every outgoing packet")
-    p.add_argument("--seed", type=int, default=0, help="seed of the fault RNG")
+    p.add_argument("--loss", type=options.rate, default=0.0, help="packet loss rate in [0, 1], each direction")
+    p.add_argument("--dup", type=options.rate, default=0.0, help="packet duplication rate in [0, 1], each direction")
+    p.add_argument("--delay", type=options.delay_s, default=0.0, metavar="S", help="delay of every outgoing packet, [0, 60]")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the fault RNG")
 
 
 def _open(args: argparse.Namespace) -> Any:

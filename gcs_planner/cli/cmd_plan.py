@@ -13,6 +13,8 @@ from ..mission.build import ALT_FRAMES, FINISHES
 from ..optim import PAPER_ALGORITHMS
 from .environment import kernel_from_environment
 from ..progress import progress
+from ..world.loader import MAX_ITERATIONS, MAX_POPULATION
+from . import options
 
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "default.toml"
@@ -23,9 +25,10 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p = sub.add_parser("plan", help=text, description=text)
     p.add_argument("scenario", nargs="?", help=f"scenario TOML (default: {DEFAULT_SCENARIO.relative_to(DEFAULT_SCENARIO.parents[1])})")
     p.add_argument("--algo", choices=PAPER_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
-    p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
-    p.add_argument("--pop", type=int, help="population size (default: the scenario's)")
-    p.add_argument("--iters", type=int, help="iterations (default: the scenario's)")
+    p.add_argument("--seed", type=options.seed, help="random seed (default: the scenario's)")
+    p.add_argument("--pop", type=options.bounded_int(2, MAX_POPULATION),
+                   help="population size (default: the scenario's; refused if it would not fit in memory)")
+    p.add_argument("--iters", type=options.bounded_int(1, MAX_ITERATIONS), help="iterations (default: the scenario's)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
     p.add_argument("--out", help="output folder (default: out/<scenario name>)")
     p.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative",

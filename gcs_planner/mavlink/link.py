@@ -26,6 +26,7 @@ from ..errors import (BadConnectionString, ConnectionFailed, LinkError, LinkTime
                       VehicleRejected)
 from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
                              int_frame, renumber)
+from .endpoints import parse_endpoint, resolve
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
 from .signing import enable_signing
 from .wire import mavlink, mavutil
@@ -45,6 +46,8 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
     if not serial and not url.startswith(_NETWORK_PREFIXES):
         raise BadConnectionString(f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, "
                                   "tcpin:HOST:PORT or a serial device like /dev/ttyUSB0,57600)")
+    if not serial:  # a typo is bad input (exit 2); an unresolvable host a link failure naming it
+        resolve(parse_endpoint(url), url)
     try:
         if serial:
             conn = mavutil.mavlink_connection(serial["dev"], baud=int(serial["baud"] or 115200),
@@ -94,17 +97,26 @@ def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *,
     return diffs
 
 
+def _denied_hint(result: int) -> str:
+    """What MAV_MISSION_DENIED means in practice: ArduPilot (and the mock) refuse a second
+    source while one upload is in progress, and refuse reads until it ends."""
+    if result != mavlink.MAV_MISSION_DENIED:
+        return ""
+    return ": another ground station is uploading to the vehicle (or its list is read-only); try again when it has finished"
+
+
 class MissionLink:
     """A connection to one vehicle, for mission-protocol operations. Use as a context manager."""
 
     def __init__(self, url: str, *, signing_key: bytes | None = None, connect_timeout: float = 10.0,
-                 item_timeout: float = DEFAULT_ITEM_TIMEOUT_S, retries: int = DEFAULT_RETRIES) -> None:
+                 item_timeout: float = DEFAULT_ITEM_TIMEOUT_S, retries: int = DEFAULT_RETRIES,
+                 source_system: int = GCS_SYSTEM_ID, source_component: int = GCS_COMPONENT_ID) -> None:
         self.url = url
         self.item_timeout = item_timeout
         self.retries = retries
         self.bad_signatures = 0
         self._answers = 0  # replies accepted in the current operation; 0 suggests signing trouble
-        self._conn = open_connection(url)
+        self._conn = open_connection(url, source_system, source_component)
         try:
             if signing_key is not None:
                 enable_signing(self._conn.mav, signing_key)
@@ -145,7 +157,8 @@ class MissionLink:
     def _from_target(self, msg: Any) -> bool:
         """From our vehicle, and for us (not an answer to another ground station on the link)."""
         return (msg.get_srcSystem() == self.target_system and msg.get_srcComponent() == self.target_component
-                and getattr(msg, "target_system", 0) in (0, self._conn.mav.srcSystem))
+                and getattr(msg, "target_system", 0) in (0, self._conn.mav.srcSystem)
+                and getattr(msg, "target_component", 0) in (0, self._conn.mav.srcComponent))
 
     def _hint(self) -> str:
         if self.bad_signatures:
@@ -227,15 +240,21 @@ class MissionLink:
                 return msg  # a lower seq is a stale duplicate: requests only move forward
             if kind == "MISSION_ACK":
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
-                    raise VehicleRejected(f"vehicle refused the {name} upload: {result_name(msg.type)}", msg.type,
-                                          result_name(msg.type))
+                    raise VehicleRejected(f"vehicle refused the {name} upload: {result_name(msg.type)}"
+                                          f"{_denied_hint(msg.type)}", msg.type, result_name(msg.type))
                 if last_sent:
                     return msg
             return None
 
         while True:
             waiting = "MISSION_ACK" if last_sent else f"request for {name} item {requested + 1}"
-            msg = self._exchange(send, accept, waiting, deadline)
+            try:
+                msg = self._exchange(send, accept, waiting, deadline)
+            except LinkTimeout:
+                # tell the vehicle we gave up (the protocol's cancel), so it stops refusing other
+                # transfers now rather than after its own upload timeout (ArduPilot: 8 s)
+                self._conn.mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type)
+                raise
             if msg.get_type() == "MISSION_ACK":
                 return
             requested = msg.seq
@@ -250,9 +269,15 @@ class MissionLink:
         deadline = self._deadline(timeout, 0)
         self._drain()
         mav = self._conn.mav
+        def refused(m: Any) -> None:
+            """ArduPilot answers a read during another station's upload with a refusing ACK."""
+            if m.get_type() == "MISSION_ACK" and m.mission_type == mission_type and m.type != mavlink.MAV_MISSION_ACCEPTED:
+                raise VehicleRejected(f"vehicle refused to send its {name} list: {result_name(m.type)}"
+                                      f"{_denied_hint(m.type)}", m.type, result_name(m.type))
+
         count = self._exchange(
             lambda: mav.mission_request_list_send(*self._target, mission_type),
-            lambda m: m.count if m.get_type() == "MISSION_COUNT" and m.mission_type == mission_type else None,
+            lambda m: refused(m) or (m.count if m.get_type() == "MISSION_COUNT" and m.mission_type == mission_type else None),
             f"MISSION_COUNT for the {name} list", deadline)
         if timeout is None:  # the default budget grows with the count we now know
             deadline = self._deadline(None, count)
@@ -260,7 +285,7 @@ class MissionLink:
         for seq in range(count):
             msg = self._exchange(
                 lambda: mav.mission_request_int_send(*self._target, seq, mission_type),
-                lambda m: m if (m.get_type() in ITEM_TYPES and m.seq == seq and m.mission_type == mission_type) else None,
+                lambda m: refused(m) or (m if (m.get_type() in ITEM_TYPES and m.seq == seq and m.mission_type == mission_type) else None),
                 f"{name} item {seq} of {count}", deadline)
             items.append(item_from_message(msg))
             if on_item is not None:

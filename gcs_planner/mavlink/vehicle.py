@@ -30,6 +30,7 @@ from typing import Any
 from ..errors import ConnectionFailed
 from ..mission.items import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
                              MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem)
+from .endpoints import parse_endpoint
 from .protocol import item_from_message, send_float_item, send_item
 from .signing import enable_signing
 from .wire import mavlink
@@ -37,6 +38,7 @@ from .wire import mavlink
 _ACCEPTED_FRAMES = GLOBAL_FRAMES | {FRAME_MISSION}
 _LIST_TYPES = (MISSION_TYPE_MISSION, MISSION_TYPE_FENCE, MISSION_TYPE_RALLY)
 _REREQUEST_GAP_S = 0.02
+_MAX_UDP_PEERS = 8
 
 
 @dataclass
@@ -61,14 +63,19 @@ class Faults:
 
 
 class _Transport:
-    """One socket endpoint: receive datagrams/stream chunks, send to the current peer."""
+    """One socket endpoint: receive datagrams/stream chunks, send to every ground station heard.
+
+    Over UDP every packet goes to every ground station address heard from (up to
+    `_MAX_UDP_PEERS`), as a radio or MAVProxy's outputs deliver it to every GCS on the link:
+    each ground side picks out what is addressed to its own system and component id.
+    Answering only whoever sent last would hand one uploader's requests to the other.
+    """
 
     def __init__(self, listen: str) -> None:
-        scheme, _, rest = listen.partition(":")
-        host, _, port = rest.rpartition(":")
-        if scheme not in ("udpin", "udpout", "tcpin") or not host or not port.isdigit():
-            raise ConnectionFailed(f"cannot listen on {listen!r} (use udpin:HOST:PORT, tcpin:HOST:PORT or udpout:HOST:PORT)")
+        end = parse_endpoint(listen, ("udpin", "tcpin", "udpout"), field="listen")  # a typo is bad input
+        scheme, host, port = end.scheme, end.host, end.port
         self.scheme, self.peer, self.client = scheme, None, None
+        self.peers: dict[tuple[str, int], None] = {}  # UDP ground stations heard, oldest first
         kind = socket.SOCK_STREAM if scheme == "tcpin" else socket.SOCK_DGRAM
         self.sock = socket.socket(socket.AF_INET, kind)
         try:
@@ -114,8 +121,13 @@ class _Transport:
             data, addr = self.sock.recvfrom(65536)
         except (BlockingIOError, ConnectionError):
             return b"", False
-        new_peer = addr != self.peer
-        self.peer = addr
+        if self.scheme == "udpout":  # we send to the one address we were given
+            return data, False
+        new_peer = addr not in self.peers
+        self.peers.pop(addr, None)
+        self.peers[addr] = None  # most recent last
+        while len(self.peers) > _MAX_UDP_PEERS:
+            self.peers.pop(next(iter(self.peers)))
         return data, new_peer
 
     def send(self, data: bytes) -> None:
@@ -123,8 +135,9 @@ class _Transport:
             if self.scheme == "tcpin":
                 if self.client is not None:
                     self.client.sendall(data)
-            elif self.peer is not None:
-                self.sock.sendto(data, self.peer)
+            else:
+                for peer in ([self.peer] if self.scheme == "udpout" else list(self.peers)):
+                    self.sock.sendto(data, peer)
         except OSError:
             pass  # a vanished peer is the ground side's problem to notice
 
@@ -191,7 +204,8 @@ class MockVehicle:
         self.rejected_signatures = 0
         self.current_seq = 0
         self._lists: dict[int, tuple[MissionItem, ...]] = {t: () for t in _LIST_TYPES}
-        self._last_ack: tuple[int, int] | None = None  # (type, count) of the last completed upload
+        self._last_ack: tuple[tuple[int, int], int, int] | None = None  # (peer, type, count) of the last completed upload
+        self.commits: list[tuple[tuple[int, int], int, tuple[MissionItem, ...]]] = []  # (source, type, items) per upload stored
         self._upload: _Upload | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -293,9 +307,18 @@ class MockVehicle:
     def _ack(self, peer: tuple[int, int], result: int, mission_type: int) -> None:
         self.mav.mission_ack_send(*peer, result, mission_type)
 
+    def _busy(self, peer: tuple[int, int]) -> bool:
+        """Another source's upload is in progress (ArduPilot's MissionItemProtocol `receiving`).
+
+        ArduPilot keeps one transfer per list type; the mock keeps one transfer of any type, so
+        it refuses a second source whatever the type (documented in docs/mavlink.md)."""
+        return self._upload is not None and self._upload.peer != peer
+
     def _on_mission_count(self, msg: Any, peer: tuple[int, int]) -> None:
         if msg.mission_type not in _LIST_TYPES:
             return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+        if self._busy(peer):  # as ArduPilot: one uploader at a time; the same source may restart
+            return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
         if msg.count > self.capacity:
             return self._ack(peer, mavlink.MAV_MISSION_NO_SPACE, msg.mission_type)
         up = self._upload
@@ -309,8 +332,10 @@ class MockVehicle:
 
     def _on_mission_item_int(self, msg: Any, peer: tuple[int, int]) -> None:
         up = self._upload
+        if self._busy(peer):  # an item from a source that is not uploading
+            return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
         if up is None or up.mission_type != msg.mission_type:
-            if self._last_ack == (msg.mission_type, msg.seq + 1):
+            if self._last_ack == (peer, msg.mission_type, msg.seq + 1):
                 self._ack(peer, mavlink.MAV_MISSION_ACCEPTED, msg.mission_type)  # our ACK was lost
             return
         if msg.seq != len(up.items):
@@ -336,13 +361,21 @@ class MockVehicle:
 
     _on_mission_item = _on_mission_item_int
 
+    def _on_mission_ack(self, msg: Any, peer: tuple[int, int]) -> None:
+        """The uploader cancelling its own transfer (MAV_MISSION_OPERATION_CANCELLED), as PX4 honours."""
+        up = self._upload
+        if (up is not None and up.peer == peer and up.mission_type == msg.mission_type
+                and msg.type == mavlink.MAV_MISSION_OPERATION_CANCELLED):
+            self._upload = None  # the stored list was never touched
+
     def _commit(self, up: _Upload) -> None:
         with self._lock:
             self._lists[up.mission_type] = tuple(up.items)
+            self.commits.append((up.peer, up.mission_type, tuple(up.items)))
             if up.mission_type == MISSION_TYPE_MISSION:
                 self.current_seq = 0
         self._upload = None
-        self._last_ack = (up.mission_type, up.count)
+        self._last_ack = (up.peer, up.mission_type, up.count)
         self._ack(up.peer, mavlink.MAV_MISSION_ACCEPTED, up.mission_type)
 
     def _check_upload_timeout(self, now: float) -> None:
@@ -357,11 +390,18 @@ class MockVehicle:
 
     # ------------------------------------------------------------------ download, clear, current
 
+    def _receiving(self, mission_type: int) -> bool:
+        return self._upload is not None and self._upload.mission_type == mission_type
+
     def _on_mission_request_list(self, msg: Any, peer: tuple[int, int]) -> None:
+        if self._receiving(msg.mission_type):  # ArduPilot refuses reads until the upload ends
+            return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
         if msg.mission_type in _LIST_TYPES:
             self.mav.mission_count_send(*peer, len(self.mission(msg.mission_type)), msg.mission_type)
 
     def _on_mission_request_int(self, msg: Any, peer: tuple[int, int]) -> None:
+        if self._receiving(msg.mission_type):
+            return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
         items = self.mission(msg.mission_type) if msg.mission_type in _LIST_TYPES else ()
         if msg.seq >= len(items):
             return self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
@@ -374,6 +414,8 @@ class MockVehicle:
         types = _LIST_TYPES if msg.mission_type == MISSION_TYPE_ALL else (msg.mission_type,)
         if not set(types) <= set(_LIST_TYPES):
             return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+        if any(self._receiving(t) for t in types):  # ArduPilot: MAV_MISSION_ERROR while receiving
+            return self._ack(peer, mavlink.MAV_MISSION_ERROR, msg.mission_type)
         with self._lock:
             for t in types:
                 self._lists[t] = ()

@@ -22,6 +22,18 @@ from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, Optimi
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
 
+# ----- documented ranges (docs/scenario.md, "Ranges") ------------------------------------
+# Far beyond any mission, near enough that no product of them overflows a float or memory.
+MAX_COORDINATE_M = 1e7  # |x|, |y|, |h| of a point: 10,000 km
+MAX_DISTANCE_M = 1e6  # a radius, a cell, a drone size, a danger distance
+MAX_HEIGHT_M = 1e4  # altitude band and terrain clearance
+MAX_WEIGHT = 1e6
+MAX_INTERIOR_WAYPOINTS = 1000  # a mission of 1004 items already exceeds most autopilots' storage
+MAX_POPULATION = 1_000_000  # the memory estimate (checks.budget) usually refuses far less
+MAX_ITERATIONS = 1_000_000
+MAX_SEED = 2**32 - 1  # OMPL's and numpy's seeds are 32-bit here
+
+
 # ----- typed access with errors that name the field ---------------------------------------
 class _Table:
     """A TOML table that remembers its dotted name and which keys were read."""
@@ -45,7 +57,8 @@ class _Table:
             return default
         return self.data[key]
 
-    def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False) -> float:
+    def number(self, key: str, default: Any = ..., *, positive: bool = False, non_negative: bool = False,
+               maximum: float | None = None) -> float:
         value = self.raw(key, default)
         if not is_finite_number(value):
             raise InputError(self.file, self._field(key), f"must be a finite number, got {value!r}")
@@ -53,14 +66,19 @@ class _Table:
             raise InputError(self.file, self._field(key), f"must be positive, got {value}")
         if non_negative and value < 0:
             raise InputError(self.file, self._field(key), f"must not be negative, got {value}")
+        if maximum is not None and value > maximum:  # documented ranges: docs/scenario.md
+            raise InputError(self.file, self._field(key), f"must be at most {maximum:g}, got {value}")
         return float(value)
 
-    def integer(self, key: str, default: Any = ..., *, minimum: int | None = None) -> int:
+    def integer(self, key: str, default: Any = ..., *, minimum: int | None = None, maximum: int | None = None) -> int:
         value = self.raw(key, default)
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(self.file, self._field(key), f"must be an integer, got {value!r}")
         if minimum is not None and value < minimum:
             raise InputError(self.file, self._field(key), f"must be at least {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            shown = value if abs(value) < 10**20 else f"an integer of {len(str(abs(value)))} digits"
+            raise InputError(self.file, self._field(key), f"must be at most {maximum}, got {shown}")
         return value
 
     def string(self, key: str, default: Any = ..., *, choices: tuple[str, ...] | None = None) -> str:
@@ -82,9 +100,10 @@ class _Table:
         if (
             not isinstance(value, list)
             or len(value) != length
-            or not all(is_finite_number(v) for v in value)
+            or not all(is_finite_number(v) and abs(v) <= MAX_COORDINATE_M for v in value)
         ):
-            raise InputError(self.file, self._field(key), f"must be a list of {length} finite numbers, got {value!r}")
+            raise InputError(self.file, self._field(key),
+                             f"must be a list of {length} finite numbers within ±{MAX_COORDINATE_M:g}, got {value!r}")
         return np.array(value, dtype=float)
 
     def table(self, key: str, required: bool = True) -> "_Table":
@@ -123,13 +142,13 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
 
     limits_t = root.table("limits")
     limits = Limits(
-        h_min_m=limits_t.number("h_min_m", non_negative=True),
-        h_max_m=limits_t.number("h_max_m", positive=True),
-        turn_max_deg=limits_t.number("turn_max_deg", 45.0, positive=True),
-        climb_max_deg=limits_t.number("climb_max_deg", 45.0, positive=True),
-        terrain_clearance_m=limits_t.number("terrain_clearance_m", 0.0, non_negative=True),
-        drone_size_m=limits_t.number("drone_size_m", 1.0, non_negative=True),
-        danger_distance_m=limits_t.number("danger_distance_m", 10.0, non_negative=True),
+        h_min_m=limits_t.number("h_min_m", non_negative=True, maximum=MAX_HEIGHT_M),
+        h_max_m=limits_t.number("h_max_m", positive=True, maximum=MAX_HEIGHT_M),
+        turn_max_deg=limits_t.number("turn_max_deg", 45.0, positive=True, maximum=90.0),
+        climb_max_deg=limits_t.number("climb_max_deg", 45.0, positive=True, maximum=90.0),
+        terrain_clearance_m=limits_t.number("terrain_clearance_m", 0.0, non_negative=True, maximum=MAX_HEIGHT_M),
+        drone_size_m=limits_t.number("drone_size_m", 1.0, non_negative=True, maximum=MAX_DISTANCE_M),
+        danger_distance_m=limits_t.number("danger_distance_m", 10.0, non_negative=True, maximum=MAX_DISTANCE_M),
     )
     limits_t.done()
     if limits.h_min_m >= limits.h_max_m:
@@ -140,19 +159,22 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
     route_t = root.table("route")
     start = route_t.vector("start", 3)
     goal = route_t.vector("goal", 3)
-    n_waypoints = route_t.integer("interior_waypoints", 10, minimum=1)
+    n_waypoints = route_t.integer("interior_waypoints", 10, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
     route_t.done()
+    if np.array_equal(start[:2], goal[:2]):
+        raise InputError(path, "route.goal", f"is directly above or at route.start {start[:2].tolist()}: "
+                         "a path needs two distinct end points")
     for key, point in (("start", start), ("goal", goal)):
         _check_endpoint(path, f"route.{key}", point, area, limits, threats)
 
     cost_t = root.table("cost", required=False)
     weights = cost_t.vector("weights", 4, [5.0, 1.0, 10.0, 1.0])
-    if (weights < 0).any():
-        raise InputError(path, "cost.weights", f"must not be negative, got {weights.tolist()}")
+    if (weights < 0).any() or (weights > MAX_WEIGHT).any():
+        raise InputError(path, "cost.weights", f"must be within [0, {MAX_WEIGHT:g}], got {weights.tolist()}")
     cost = CostSettings(
         weights=tuple(float(w) for w in weights),  # type: ignore[arg-type]
-        turn_weight=cost_t.number("turn_weight", 1.0, non_negative=True),
-        climb_weight=cost_t.number("climb_weight", 1.0, non_negative=True),
+        turn_weight=cost_t.number("turn_weight", 1.0, non_negative=True, maximum=MAX_WEIGHT),
+        climb_weight=cost_t.number("climb_weight", 1.0, non_negative=True, maximum=MAX_WEIGHT),
         smoothness=cost_t.string("smoothness", "spso", choices=SMOOTHNESS_MODES),
         terrain_sampling=sampling,
         leg_terrain_check=cost_t.boolean("leg_terrain_check", True),
@@ -163,9 +185,9 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None) -> Scenari
     opt_t = root.table("optimizer", required=False)
     optimizer = OptimizerSettings(
         algorithm=opt_t.string("algorithm", "rwoa"),
-        population=opt_t.integer("population", 500, minimum=2),
-        iterations=opt_t.integer("iterations", 200, minimum=1),
-        seed=opt_t.integer("seed", 1, minimum=0),
+        population=opt_t.integer("population", 500, minimum=2, maximum=MAX_POPULATION),
+        iterations=opt_t.integer("iterations", 200, minimum=1, maximum=MAX_ITERATIONS),
+        seed=opt_t.integer("seed", 1, minimum=0, maximum=MAX_SEED),
         encoding=opt_t.string("encoding", "line-offset", choices=ENCODINGS),
         params=dict(opt_t.table("params", required=False).data),
     )
@@ -197,10 +219,24 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None) -> Terrain:
     if not file.is_file():
         raise InputError(path, field_name, f"no such DEM file {file}")
     frame = t.string("frame", "metric", choices=FRAMES)
-    cell = t.number("cell_size_m", positive=True) if t.has("cell_size_m") else None
+    cell = t.number("cell_size_m", positive=True, maximum=MAX_DISTANCE_M) if t.has("cell_size_m") else None
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
+    if crs is not None:
+        _check_crs(path, crs)
     return load_terrain(file, frame=frame, fmt=fmt, cell_size_m=cell, nodata=nodata, crs=crs)
+
+
+def _check_crs(path: Path, crs: str) -> None:
+    """A CRS string pyproj understands, refused here rather than as a CRSError deep in a lookup."""
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    try:
+        CRS.from_user_input(crs)
+    except CRSError:
+        raise InputError(path, "terrain.crs", f"{crs!r} is not a coordinate reference system pyproj knows "
+                         "(use e.g. \"EPSG:32617\")") from None
 
 
 def _load_georef(path: Path, root: _Table, terrain: Terrain) -> GeoReference | None:
@@ -244,7 +280,7 @@ def _load_threats(root: _Table) -> Threats:
     for i, item in enumerate(items):
         t = _Table(root.file, f"threats[{i}]", item)
         centers.append(t.vector("center", 3))
-        radii.append(t.number("radius_m", positive=True))
+        radii.append(t.number("radius_m", positive=True, maximum=MAX_DISTANCE_M))
         t.done()
     c = np.array(centers)
     return Threats(centers=c[:, :2].copy(), z=c[:, 2].copy(), radii=np.array(radii))
