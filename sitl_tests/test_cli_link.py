@@ -154,7 +154,9 @@ def test_fence_from_scenario(tmp_path):
     path = tmp_path / "m.waypoints"
     m.write_waypoints(path, m.Mission(plan_mission(3)))
     with MockVehicle() as vehicle:
-        proc = run("upload", str(path), "--connect", vehicle.url, "--fence", str(scenario), "--verify", *FAST)
+        # a Zurich mission beside Tennessee threats breaks the scenario's area: --force sends it anyway
+        proc = run("upload", str(path), "--connect", vehicle.url, "--fence", str(scenario), "--verify", "--force", *FAST)
+        assert "warning: uploading a mission that breaks" in proc.stderr
         assert proc.returncode == 0, proc.stderr
         expected = tuple(fence_items_from_scenario(load_scenario(scenario)))
         assert len(expected) > 0

@@ -9,10 +9,11 @@ mission while this list is non-empty (unless forced).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Sequence
 
 import numpy as np
 
-from ..cost.geometry import leg_terrain_margin, path_geometry, segment_distances
+from ..cost.geometry import PathGeometry, leg_terrain_margin, path_geometry, segment_distances
 from ..world.scenario import Scenario
 
 
@@ -28,13 +29,28 @@ class Violation:
         return asdict(self)
 
 
-def _leg(i: int) -> str:
-    return f"leg {i} (waypoints {i}-{i + 1})"
+class _Names:
+    """How violations name points and legs: path indices, or labels such as `item 5` (the mission gate)."""
+
+    def __init__(self, labels: Sequence[str] | None):
+        self.labels = labels
+
+    def point(self, j: int) -> str:
+        return f"waypoint {j}" if self.labels is None else self.labels[j]
+
+    def leg(self, i: int) -> str:
+        if self.labels is None:
+            return f"leg {i} (waypoints {i}-{i + 1})"
+        return f"leg {self.labels[i]} -> {self.labels[i + 1]}"
 
 
-def check_path(scenario: Scenario, W: np.ndarray) -> list[Violation]:
-    """All hard-limit violations of one path W of shape (N, 3), in path order within each kind."""
+def check_path(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None = None) -> list[Violation]:
+    """All hard-limit violations of one path W of shape (N, 3), in path order within each kind.
+
+    `labels` name the points in messages (default `waypoint j`, legs `leg i (waypoints i-i+1)`).
+    """
     W = np.asarray(W, dtype=float)
+    names = _Names(labels)
     lim = scenario.limits
     sampling = scenario.cost.terrain_sampling
     geo = path_geometry(W, scenario.terrain, sampling)
@@ -44,37 +60,57 @@ def check_path(scenario: Scenario, W: np.ndarray) -> list[Violation]:
     for axis, (low, high) in enumerate(((x_min, x_max), (y_min, y_max))):
         for j in np.flatnonzero((W[:, axis] < low) | (W[:, axis] > high)):
             value = float(W[j, axis])
-            out.append(Violation("area", f"waypoint {j}", value, low if value < low else high,
-                                 f"waypoint {j} at ({W[j, 0]:.1f}, {W[j, 1]:.1f}) is outside the flight area "
+            out.append(Violation("area", names.point(j), value, low if value < low else high,
+                                 f"{names.point(j)} at ({W[j, 0]:.1f}, {W[j, 1]:.1f}) is outside the flight area "
                                  f"({'xy'[axis]} {value:.1f} not in [{low:g}, {high:g}])"))
 
-    for i, angle in enumerate(geo.turn_deg, start=1):
-        if angle > lim.turn_max_deg:
-            out.append(Violation("turn", f"waypoint {i}", float(angle), lim.turn_max_deg,
-                                 f"turn of {angle:.1f} deg at waypoint {i} exceeds {lim.turn_max_deg:g} deg"))
-
-    for i, angle in enumerate(geo.leg_climb_deg):
-        if abs(angle) > lim.climb_max_deg:
-            word = "climb" if angle > 0 else "descent"
-            out.append(Violation("climb", _leg(i), float(angle), lim.climb_max_deg,
-                                 f"{word} of {abs(angle):.1f} deg on {_leg(i)} exceeds {lim.climb_max_deg:g} deg"))
+    out += angle_violations(geo, lim.turn_max_deg, lim.climb_max_deg, labels)
 
     for j, h in enumerate(W[:, 2]):
         if not lim.h_min_m <= h <= lim.h_max_m:
             bound = lim.h_min_m if h < lim.h_min_m else lim.h_max_m
-            out.append(Violation("altitude", f"waypoint {j}", float(h), bound,
-                                 f"height {h:.1f} m above terrain at waypoint {j} is outside [{lim.h_min_m:g}, {lim.h_max_m:g}] m"))
+            out.append(Violation("altitude", names.point(j), float(h), bound,
+                                 f"height {h:.1f} m above terrain at {names.point(j)} is outside [{lim.h_min_m:g}, {lim.h_max_m:g}] m"))
+    return out + clearance_violations(scenario, W, labels)
 
+
+def angle_violations(geo: PathGeometry, turn_max_deg: float, climb_max_deg: float,
+                     labels: Sequence[str] | None = None) -> list[Violation]:
+    """Turns over `turn_max_deg` at interior points and climbs or descents over `climb_max_deg`
+    on legs, of one path's geometry (the planner's path or a mission's flown route)."""
+    names = _Names(labels)
+    out: list[Violation] = []
+    for i, angle in enumerate(geo.turn_deg, start=1):
+        if angle > turn_max_deg:
+            out.append(Violation("turn", names.point(i), float(angle), turn_max_deg,
+                                 f"turn of {angle:.1f} deg at {names.point(i)} exceeds {turn_max_deg:g} deg"))
+    for i, angle in enumerate(geo.leg_climb_deg):
+        if abs(angle) > climb_max_deg:
+            word = "climb" if angle > 0 else "descent"
+            out.append(Violation("climb", names.leg(i), float(angle), climb_max_deg,
+                                 f"{word} of {abs(angle):.1f} deg on {names.leg(i)} exceeds {climb_max_deg:g} deg"))
+    return out
+
+
+def clearance_violations(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None = None) -> list[Violation]:
+    """Threat and terrain clearance of every leg of W (N, 3): the part of the limits that holds
+    on any leg the vehicle flies, turns and climbs aside (the mission gate's RTL return leg)."""
+    W = np.asarray(W, dtype=float)
+    names = _Names(labels)
+    lim = scenario.limits
+    sampling = scenario.cost.terrain_sampling
+    out: list[Violation] = []
     d = segment_distances(W, scenario.threats.centers)  # (L, K)
     keep_out = scenario.threats.radii + lim.drone_size_m
     for i, k in zip(*np.nonzero(d <= keep_out)):
-        out.append(Violation("threat", _leg(int(i)), float(d[i, k]), float(keep_out[k]),
-                             f"{_leg(int(i))} passes {d[i, k]:.1f} m from threat {k}'s centre, "
+        out.append(Violation("threat", names.leg(int(i)), float(d[i, k]), float(keep_out[k]),
+                             f"{names.leg(int(i))} passes {d[i, k]:.1f} m from threat {k}'s centre, "
                              f"within radius + drone size {keep_out[k]:g} m"))
 
-    margin = leg_terrain_margin(W, geo.z_abs, scenario.terrain, sampling)
+    z_abs = W[:, 2] + scenario.terrain.height(W[:, 0], W[:, 1], sampling)
+    margin = leg_terrain_margin(W, z_abs, scenario.terrain, sampling)
     for i in np.flatnonzero(margin < lim.terrain_clearance_m):
-        out.append(Violation("terrain", _leg(int(i)), float(margin[i]), lim.terrain_clearance_m,
-                             f"{_leg(int(i))} comes within {margin[i]:.1f} m of the terrain "
+        out.append(Violation("terrain", names.leg(int(i)), float(margin[i]), lim.terrain_clearance_m,
+                             f"{names.leg(int(i))} comes within {margin[i]:.1f} m of the terrain "
                              f"(clearance {lim.terrain_clearance_m:g} m)"))
     return out

@@ -12,11 +12,11 @@ import sys
 from typing import Any
 
 from .. import mission as m
-from ..errors import InputError, VerificationFailed
+from ..errors import InputError, LinkError, VerificationFailed
+from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..progress import progress
 from . import options
 
-DEFAULT_RTL_ALT_M = 15.0  # ArduPilot Copter's RTL_ALT default (1500 cm)
 MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
 _TYPES = {"mission": m.MISSION_TYPE_MISSION, "fence": m.MISSION_TYPE_FENCE,
@@ -27,7 +27,7 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p = subparsers.add_parser("upload", help="upload a mission (and fence) to a vehicle over MAVLink")
     p.add_argument("mission", metavar="MISSION", help=".waypoints, .plan, or a plan output folder")
     p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
-    p.add_argument("--dem", help="with --fence: replace the scenario's terrain file (it georeferences the fence)")
+    p.add_argument("--dem", help="with --fence or --scenario: replace the scenario's terrain file")
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
     p.add_argument("--skip-home", action="store_true",
                    help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
@@ -103,14 +103,30 @@ def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
     print(json.dumps(data) if args.json else text)
 
 
-def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionItem, ...]:
-    """The scenario's threat cylinders if --fence was given, else the file's own fence."""
-    if not args.fence:
-        return mission.fence
-    from ..mission.build import fence_items_from_scenario
+def _scenario_of(args: argparse.Namespace) -> Any:
+    """The scenario the mission is checked against (and the fence built from): --scenario, else --fence."""
+    path = args.scenario or args.fence
+    if not path:
+        return None
     from ..world.loader import load_scenario
 
-    return tuple(fence_items_from_scenario(load_scenario(args.fence, dem=args.dem)))
+    return load_scenario(path, dem=args.dem)
+
+
+def _gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> None:
+    """The mission gate before a byte goes on the wire: malformed is exit 2 always, a broken
+    hard limit exit 1 unless --force (then a warning on stderr)."""
+    from ..checks.mission import check_mission
+    from ..errors import CheckFailed
+
+    result = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt, source=args.mission)
+    if result.violations:
+        listing = "; ".join(v.message for v in result.violations)
+        if not args.force:
+            raise CheckFailed(f"{args.mission}: mission breaks {len(result.violations)} hard limit(s), nothing sent "
+                              f"(--force sends it anyway): {listing}")
+        print(f"gcs-planner: warning: uploading a mission that breaks {len(result.violations)} hard limit(s) (--force): "
+              f"{listing}", file=sys.stderr)
 
 
 def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
@@ -119,18 +135,51 @@ def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_t
         link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
 
 
+def _restore(link: Any, previous: dict[int, tuple[m.MissionItem, ...]], done: list[int], failed: int,
+             timeout: float | None) -> str:
+    """After list `failed` could not be sent: put back the lists already replaced, so the vehicle
+    holds its previous mission and fence as a pair again; a sentence saying what it now holds."""
+    name = m.MISSION_TYPE_NAMES
+    replaced = ", ".join(name[t] for t in done)
+    try:
+        for mission_type in done:
+            link.upload(previous[mission_type], mission_type, timeout=timeout)
+    except LinkError as exc:
+        return (f"the vehicle holds the new {replaced} with its previous {name[failed]}: restoring the previous "
+                f"{replaced} failed too ({exc})")
+    return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
+
+
 def cmd_upload(args: argparse.Namespace) -> int:
     mission = m.read_mission(args.mission)
+    scenario = _scenario_of(args)
+    fence = mission.fence
+    if args.fence:
+        from ..mission.build import fence_items_from_scenario
+
+        fence = tuple(fence_items_from_scenario(scenario))
+    _gate(args, m.Mission(mission.items, fence, mission.rally), scenario)
     route = mission.items[1:] if args.skip_home else mission.items
-    lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: _fence_of(args, mission),
-             m.MISSION_TYPE_RALLY: mission.rally}
+    lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: fence, m.MISSION_TYPE_RALLY: mission.rally}
     lists = {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
+    differences = {}
     with _open(args) as link:
+        # several lists are a pair the vehicle flies together, but each upload is atomic on its
+        # own: read what it holds first (a link that cannot do that fails here, before anything
+        # is sent), so an interruption half-way can put the old pair back
+        previous = {t: tuple(link.download(t, timeout=args.timeout)) for t in lists} if len(lists) > 1 else {}
+        done: list[int] = []
         for mission_type, items in lists.items():
-            _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
-        differences = {}
-        if args.verify:
-            for mission_type, items in lists.items():
+            try:
+                _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
+            except LinkError:
+                if done:
+                    print(f"gcs-planner: warning: the {m.MISSION_TYPE_NAMES[mission_type]} upload failed after the "
+                          f"{', '.join(m.MISSION_TYPE_NAMES[t] for t in done)}; "
+                          f"{_restore(link, previous, done, mission_type, args.timeout)}", file=sys.stderr)
+                raise
+            done.append(mission_type)
+            if args.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
                 diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=not args.skip_home)
                 if diffs:
                     differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs

@@ -36,8 +36,15 @@ def path_geometry(W: np.ndarray, terrain: Terrain, sampling: str) -> PathGeometr
     (atan2(0, 0) = 0 turn).
     """
     W = np.asarray(W, dtype=float)
-    z_abs = W[..., 2] + terrain.height(W[..., 0], W[..., 1], sampling)
-    leg_xy = np.diff(W[..., :2], axis=-2)
+    return absolute_path_geometry(W[..., :2], W[..., 2] + terrain.height(W[..., 0], W[..., 1], sampling))
+
+
+def absolute_path_geometry(xy: np.ndarray, z_abs: np.ndarray) -> PathGeometry:
+    """`path_geometry` of points given by horizontal position (..., N, 2) and altitude AMSL
+    (..., N): the form a mission's items take once their frames are resolved (checks.mission)."""
+    xy = np.asarray(xy, dtype=float)
+    z_abs = np.asarray(z_abs, dtype=float)
+    leg_xy = np.diff(xy, axis=-2)
     leg_dz = np.diff(z_abs, axis=-1)
     hor = np.hypot(leg_xy[..., 0], leg_xy[..., 1])
     leg_len3 = np.hypot(hor, leg_dz)

@@ -16,6 +16,7 @@ from typing import Any, Sequence
 
 from ..errors import InputError
 from ..fsutil import atomic_write_text
+from .validate import check_item_fields
 from .items import (CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_CIRCLE_INCLUSION,
                     CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
                     CMD_NAV_RALLY_POINT, CMD_NAV_WAYPOINT, FENCE_CIRCLES, FENCE_POLYGONS, FRAME_GLOBAL,
@@ -88,8 +89,10 @@ def parse_waypoints(text: str, source: str | os.PathLike = "<text>") -> Mission:
             seq, current, frame, command = (int(f) for f in fields[:4])
             p1, p2, p3, p4, fx, fy, z = (float(f) for f in fields[4:11])
             autocontinue = int(float(fields[11]))
-        except ValueError as exc:
+        except (ValueError, OverflowError) as exc:
             raise InputError(source, f"line {number}", f"not a number ({exc})") from None
+        check_item_fields(source, f"line {number}", frame=frame, command=command, params=(p1, p2, p3, p4), x=fx, y=fy,
+                          z=z, seq=seq, current=current, autocontinue=autocontinue)
         scale = coordinate_scale(frame)
         items.append(MissionItem(seq, int_frame(frame), command, current, autocontinue,
                                  p1, p2, p3, p4, round(fx * scale), round(fy * scale), z))
@@ -175,6 +178,7 @@ def _fence_from_plan(fence: dict[str, Any], source: str | os.PathLike) -> list[M
         if len(vertices) < 3:
             raise InputError(source, f"geoFence.polygons[{k}]", "a polygon needs at least 3 vertices")
         for lat, lon in vertices:
+            check_item_fields(source, f"geoFence.polygons[{k}]", frame=FRAME_GLOBAL_INT, command=command, params=(), x=lat, y=lon, z=0.0)
             out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
                                       params=(len(vertices),), mission_type=MISSION_TYPE_FENCE))
     for k, circle in enumerate(fence.get("circles", [])):
@@ -183,6 +187,7 @@ def _fence_from_plan(fence: dict[str, Any], source: str | os.PathLike) -> list[M
         except (KeyError, TypeError, ValueError):
             raise InputError(source, f"geoFence.circles[{k}]", "expected circle.center [lat, lon] and circle.radius") from None
         command = CMD_NAV_FENCE_CIRCLE_INCLUSION if circle.get("inclusion", True) else CMD_NAV_FENCE_CIRCLE_EXCLUSION
+        check_item_fields(source, f"geoFence.circles[{k}]", frame=FRAME_GLOBAL_INT, command=command, params=(radius,), x=lat, y=lon, z=0.0)
         out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
                                   params=(radius,), mission_type=MISSION_TYPE_FENCE))
     return out
@@ -199,6 +204,7 @@ def _item_from_plan(seq: int, raw: dict[str, Any], where: str, source: str | os.
         raise InputError(source, where, "expected integer frame and command and a params array") from None
     if len(params) != 7:
         raise InputError(source, f"{where}.params", f"expected 7 params, got {len(params)}")
+    check_item_fields(source, where, frame=frame, command=command, params=params[:4], x=params[4], y=params[5], z=params[6])
     scale = coordinate_scale(frame)
     return MissionItem(seq, int_frame(frame), command, 0, int(bool(raw.get("autoContinue", True))),
                        *params[:4], round(params[4] * scale), round(params[5] * scale), params[6])
@@ -219,11 +225,14 @@ def parse_plan(text: str, source: str | os.PathLike = "<text>") -> Mission:
         lat, lon, alt = (float(v) for v in mission["plannedHomePosition"])
     except (KeyError, TypeError, ValueError):
         raise InputError(source, "mission.plannedHomePosition", "expected [lat, lon, alt]") from None
+    check_item_fields(source, "mission.plannedHomePosition", frame=FRAME_GLOBAL_INT, command=CMD_NAV_WAYPOINT, params=(), x=lat, y=lon, z=alt)
     items = [home_item(lat, lon, alt)]
     for k, raw in enumerate(mission["items"]):
         items.append(_item_from_plan(len(items), raw if isinstance(raw, dict) else {}, f"mission.items[{k}]", source))
-    rally = [MissionItem.at(i, CMD_NAV_RALLY_POINT, *p, mission_type=MISSION_TYPE_RALLY)
-             for i, p in enumerate(doc.get("rallyPoints", {}).get("points", []))]
+    points = doc.get("rallyPoints", {}).get("points", [])
+    for i, p in enumerate(points):
+        check_item_fields(source, f"rallyPoints.points[{i}]", frame=FRAME_GLOBAL_RELATIVE_ALT, command=CMD_NAV_RALLY_POINT, params=(), x=p[0], y=p[1], z=p[2])
+    rally = [MissionItem.at(i, CMD_NAV_RALLY_POINT, *p, mission_type=MISSION_TYPE_RALLY) for i, p in enumerate(points)]
     return Mission(tuple(items), tuple(_fence_from_plan(doc.get("geoFence", {}), source)), tuple(rally))
 
 
