@@ -44,10 +44,15 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
 
 
 def check_output_folder(path: str | os.PathLike) -> Path:
-    """The folder as a Path, refused early if a file already stands where it should go."""
+    """The folder as a Path, refused early (before planning) if a file stands where it should go
+    or it could not be written: the folder itself if it exists, else its nearest existing parent."""
     target = Path(path)
     if target.exists() and not target.is_dir():
         raise InputError(target, None, "output folder is an existing file")
+    existing = next((p for p in (target, *target.absolute().parents) if p.exists()), None)
+    if existing is not None and not os.access(existing, os.W_OK | os.X_OK):
+        where = "" if existing == target else f" ({existing} is not writable)"
+        raise InputError(target, None, f"cannot write the output folder here{where}: permission denied or a read-only file system")
     return target
 
 
@@ -59,8 +64,13 @@ def atomic_directory(path: str | os.PathLike) -> Iterator[Path]:
     replaces its old version by rename, so a reader sees either the old or the new file.
     """
     target = check_output_folder(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    # stage beside the files' final place: inside an existing folder (its parent may be
+    # read-only), else beside the folder to be created; either way one file system, so renames
+    if target.is_dir():
+        staging = Path(tempfile.mkdtemp(prefix=".staging.", dir=target))
+    else:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
         yield staging
         target.mkdir(parents=True, exist_ok=True)

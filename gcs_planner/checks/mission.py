@@ -218,7 +218,7 @@ def _build_route(items: Sequence[MissionItem], ref: GeoReference, scenario: Scen
         elif it.command == CMD_NAV_RETURN_TO_LAUNCH:
             z = max(route.z[-1], route.home_amsl + rtl_alt_m)
             here = route.xy[-1]
-            route.rtl = (here, z, f"{route.labels[-1]} (RTL, item {it.seq})")
+            route.rtl = (here, z, f"RTL (item {it.seq}) from {route.labels[-1]}")
             route.legs.append(Leg("rtl", f"{route.labels[-1]} -> home (item {it.seq})", float(np.hypot(*(home_xy - here))),
                                   z - route.z[-1], None))
             route.legs.append(Leg("landing", f"home (item {it.seq})", 0.0, route.home_amsl - z, None))

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
+from ..checks.mission import DEFAULT_RTL_ALT_M, check_mission
 from ..checks.path import Violation, check_path
 from ..cost.model import CostModel
 from ..mission.pathfile import load_path
 from ..values import finite_or_none
 from ..world.loader import load_scenario
+from . import options
 from .environment import kernel_from_environment
 
 
@@ -20,7 +23,11 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     ):
         p = sub.add_parser(verb, help=text, description=text)
         p.add_argument("scenario", help="scenario TOML file")
-        p.add_argument("path", help='path JSON file: {"waypoints": [[x, y, h], ...]}, start and goal included')
+        p.add_argument("path", help='path JSON file: {"waypoints": [[x, y, h], ...]}, start and goal included'
+                       + ("; or a mission (.waypoints, .plan, plan folder) for the mission gate" if verb == "check" else ""))
+        if verb == "check":
+            p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
+                           help=f"the vehicle's RTL altitude above home, for a mission's return leg (default {DEFAULT_RTL_ALT_M:g})")
         p.add_argument("--dem", help="replace the scenario's terrain file")
         p.add_argument("--json", action="store_true", help="print one JSON object")
         p.set_defaults(func=func)
@@ -56,7 +63,33 @@ def run_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _is_mission(path: str) -> bool:
+    return Path(path).is_dir() or Path(path).suffix.lower() in (".waypoints", ".plan")
+
+
+def _check_mission_file(args: argparse.Namespace) -> int:
+    """The mission gate on a mission file, as `upload` runs it before sending (exit 1 or 2)."""
+    from ..mission.files import read_mission
+
+    result = check_mission(read_mission(args.path), scenario=load_scenario(args.scenario, dem=args.dem),
+                           rtl_alt_m=args.rtl_alt, source=args.path)
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    else:
+        for leg in result.legs:
+            angle = "vertical" if leg.angle_deg is None else f"{leg.angle_deg:+.1f} deg"
+            print(f"{leg.kind:8s} {leg.where}: {leg.horizontal_m:.1f} m, {leg.climb_m:+.1f} m ({angle})")
+        for note in result.assumptions:
+            print(f"assumption: {note}")
+        print(f"{len(result.violations)} hard-limit violation(s):" if result.violations else "hard limits: all pass")
+        for v in result.violations:
+            print(f"  {v.kind}: {v.message}")
+    return 1 if result.violations else 0
+
+
 def run_check(args: argparse.Namespace) -> int:
+    if _is_mission(args.path):
+        return _check_mission_file(args)
     body, violations = _report(args)
     print(json.dumps(body)) if args.json else _print_text(body)
     return 1 if violations else 0

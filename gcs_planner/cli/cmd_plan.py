@@ -7,12 +7,13 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import CheckFailed, InputError
+from ..errors import CheckFailed
 from ..fsutil import atomic_directory, check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES
 from ..optim import PAPER_ALGORITHMS
 from .environment import kernel_from_environment
 from ..progress import progress
+from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..world.loader import MAX_ITERATIONS, MAX_POPULATION
 from . import options
 
@@ -34,6 +35,9 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative",
                    help="mission altitudes: AMSL, relative to home (default), or above terrain")
     p.add_argument("--finish", choices=FINISHES, default="land", help="land at the goal (default) or return to launch")
+    p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
+                   help=f"with --finish rtl: the vehicle's RTL altitude above home for checking the return leg "
+                        f"(default {DEFAULT_RTL_ALT_M:g}, ArduPilot's RTL_ALT)")
     p.add_argument("--force", action="store_true", help="write the mission even if the path breaks a hard limit")
     p.add_argument("--json", action="store_true", help="print report.json to stdout")
     p.set_defaults(func=run_plan)
@@ -45,9 +49,12 @@ def run_plan(args: argparse.Namespace) -> int:
 
     scenario_path = Path(args.scenario) if args.scenario else DEFAULT_SCENARIO
     scenario = load_scenario(scenario_path, dem=args.dem)
-    for flag, value, low in (("--pop", args.pop, 2), ("--iters", args.iters, 1)):
-        if value is not None and value < low:
-            raise InputError(None, flag, f"must be at least {low}, got {value}")
+    from ..checks.budget import check_population_fits  # before any allocation: refused with the figure
+
+    if args.pop is not None:
+        check_population_fits(scenario, args.pop, field="--pop")
+    else:
+        check_population_fits(scenario, scenario.optimizer.population, file=scenario_path)
     out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
     with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
@@ -57,17 +64,28 @@ def run_plan(args: argparse.Namespace) -> int:
         listing = "; ".join(v.message for v in outcome.violations)
         raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
                           f"(--force writes them anyway): {listing}")
+    from ..checks.mission import check_mission
+    from ..mission.build import path_to_mission
     from ..outputs.plan_files import write_outputs
 
-    report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish)
+    # the mission gate: every leg the vehicle will fly, the RTL return and takeoff/landing included
+    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=args.alt_frame, finish=args.finish)
+    gate = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt)
+    if gate.violations and not args.force:
+        listing = "; ".join(v.message for v in gate.violations)
+        raise CheckFailed(f"the mission breaks {len(gate.violations)} hard limit(s), no files written "
+                          f"(--force writes them anyway): {listing}")
+    report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish, mission=mission,
+                           mission_check=gate.to_dict())
     if args.json:
         print(json.dumps(report, indent=1))
     else:
         c = outcome.cost
-        state = "passes every hard limit" if not outcome.violations else f"BREAKS {len(outcome.violations)} hard limit(s) (--force)"
+        broken = len(outcome.violations) + len(gate.violations)
+        state = "passes every hard limit" if not broken else f"BREAKS {broken} hard limit(s) (--force)"
         print(f"{scenario.name}: {outcome.algorithm} seed {outcome.seed}: total {float(c.total):.2f} "
               f"(F1 {float(c.F1):.1f}, F2 {float(c.F2):.1f}, F3 {float(c.F3):.1f}, F4 {float(c.F4):.1f}); "
               f"path {state}; {outcome.timings_s['total']:.2f} s", file=sys.stdout)
         print(f"wrote {out}/ (mission.waypoints, mission.plan, mission.geojson, path.json, report.md, report.json, "
               f"view3d.png, topview.png, convergence.png)")
-    return 1 if outcome.violations else 0
+    return 1 if outcome.violations or gate.violations else 0

@@ -30,8 +30,9 @@ def load_signing_key(path: str | os.PathLike) -> bytes:
     text = b"".join(data.split()).decode("ascii", errors="replace")
     if len(text) == 2 * KEY_BYTES and all(c in string.hexdigits for c in text):
         return bytes.fromhex(text)
-    raise InputError(path, None, f"signing key must be {KEY_BYTES} raw bytes or {2 * KEY_BYTES} hex characters, "
-                     f"got {len(data)} bytes")
+    # a hex file one digit short is 63 hex characters (and a newline), not "64 bytes"
+    got = f"{len(text)} hex characters" if text and all(c in string.hexdigits for c in text) else f"{len(data)} bytes"
+    raise InputError(path, None, f"signing key must be {KEY_BYTES} raw bytes or {2 * KEY_BYTES} hex characters, got {got}")
 
 
 def enable_signing(mav: Any, key: bytes, link_id: int = 0) -> None:

@@ -12,6 +12,7 @@ from pathlib import Path
 from ..fsutil import atomic_directory
 from ..mission.build import path_to_mission
 from ..mission.files import write_geojson, write_plan, write_waypoints
+from ..mission.items import Mission
 from ..mission.pathfile import save_path
 from ..planning.pipeline import PlanOutcome
 from ..plots.convergence import plot_convergence
@@ -20,11 +21,18 @@ from ..values import finite_or_none
 from .report import plan_report_dict, plan_report_markdown
 
 
-def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: str) -> dict:
-    """Every output file into a staging folder, moved into `out` only once all are written."""
+def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: str, mission: Mission | None = None,
+                  mission_check: dict | None = None) -> dict:
+    """Every output file into a staging folder, moved into `out` only once all are written.
+
+    `mission` is the one the gate checked (built here if not given); `mission_check` its
+    result (`checks.mission.MissionCheck.to_dict`), reported beside the path's checks."""
     scenario = outcome.scenario
-    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
+    if mission is None:
+        mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
     report = plan_report_dict(outcome, alt_frame=alt_frame, finish=finish)
+    if mission_check is not None:
+        report["mission"]["gate"] = mission_check
     with atomic_directory(out) as stage:
         save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
                   algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))

@@ -62,6 +62,13 @@ def plan_report_markdown(r: dict) -> str:
         lines.append("All pass: turn and climb angles, altitude band, threat and terrain clearance.")
     else:
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in r["checks"]["violations"]]
+    gate = r["mission"].get("gate")
+    if gate is not None:  # the mission gate: every leg the vehicle flies (checks.mission)
+        lines += ["", "## Mission legs", "", "| leg | where | horizontal m | climb m | angle deg |", "|---|---|---|---|---|"]
+        lines += [f"| {g['kind']} | {g['where']} | {g['horizontal_m']:.1f} | {g['climb_m']:.1f} | "
+                  f"{'vertical' if g['angle_deg'] is None else format(g['angle_deg'], '.1f')} |" for g in gate["legs"]]
+        lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in gate["violations"]]
+        lines += [f"- assumption: {a}" for a in gate["assumptions"]]
     lines += ["", "## Waypoints (x, y, h above terrain)", "", "| # | x | y | h |", "|---|---|---|---|"]
     lines += [f"| {i} | {x:.2f} | {y:.2f} | {h:.2f} |" for i, (x, y, h) in enumerate(r["waypoints"])]
     lines += ["", "![3-D view](view3d.png)", "", "![Top view](topview.png)", "", "![Convergence](convergence.png)", ""]
