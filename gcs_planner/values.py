@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+MAX_COORDINATE_M = 1e7  # |x|, |y|, |h| of any planning-frame point (10,000 km): 1e308 would overflow the cost model
+
 
 def is_finite_number(value: Any) -> bool:
     """An int or float (not a bool, which Python counts as an int) that is neither inf nor NaN.

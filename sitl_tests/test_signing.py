@@ -53,7 +53,7 @@ def test_key_files_raw_hex_and_bad(tmp_path):
     (tmp_path / "short").write_text("abcd")
     assert load_signing_key(tmp_path / "raw") == KEY
     assert load_signing_key(tmp_path / "hex") == KEY
-    with pytest.raises(InputError, match="must be 32 raw bytes or 64 hex characters, got 4 bytes"):
+    with pytest.raises(InputError, match="must be 32 raw bytes or 64 hex characters, got 4 hex characters"):
         load_signing_key(tmp_path / "short")
     with pytest.raises(InputError, match="cannot read signing key"):
         load_signing_key(tmp_path / "missing")

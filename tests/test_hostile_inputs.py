@@ -73,6 +73,8 @@ def test_scenario_fields_out_of_range(make_scenario, tmp_path, capsys):
     # a 400-digit integer in a path file
     path.write_text('{"waypoints": [[10, 10, 150], [1' + "0" * 400 + ', 10, 150]]}')
     assert_refused(capsys, ["evaluate", str(make_scenario()), str(path)], 2, "waypoints[1]", "three finite numbers")
+    path.write_text('{"waypoints": [[10, 10, 150], [1e308, 10, 150]]}')  # used to print numpy overflow warnings
+    assert_refused(capsys, ["evaluate", str(make_scenario()), str(path)], 2, "waypoints[1]", "within ±1e+07")
 
 
 def test_population_beyond_memory_is_refused_with_the_figure(capsys, monkeypatch):

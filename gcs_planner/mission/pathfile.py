@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fsutil import atomic_write_text
-from ..values import is_finite_number
+from ..values import MAX_COORDINATE_M, is_finite_number
 
 
 def load_path(path: str | Path) -> np.ndarray:
@@ -34,9 +34,10 @@ def load_path(path: str | Path) -> np.ndarray:
         if (
             not isinstance(p, list)
             or len(p) != 3
-            or not all(is_finite_number(v) for v in p)
+            or not all(is_finite_number(v) and abs(v) <= MAX_COORDINATE_M for v in p)
         ):
-            raise InputError(path, f"waypoints[{i}]", f"must be [x, y, h] with three finite numbers, got {p!r}")
+            raise InputError(path, f"waypoints[{i}]",
+                             f"must be [x, y, h] with three finite numbers within ±{MAX_COORDINATE_M:g}, got {p!r}")
     return np.array(points, dtype=float)
 
 

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..values import is_finite_number
+from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
 from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats)
@@ -24,7 +24,6 @@ from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
 # ----- documented ranges (docs/scenario.md, "Ranges") ------------------------------------
 # Far beyond any mission, near enough that no product of them overflows a float or memory.
-MAX_COORDINATE_M = 1e7  # |x|, |y|, |h| of a point: 10,000 km
 MAX_DISTANCE_M = 1e6  # a radius, a cell, a drone size, a danger distance
 MAX_HEIGHT_M = 1e4  # altitude band and terrain clearance
 MAX_WEIGHT = 1e6
