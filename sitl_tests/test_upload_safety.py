@@ -111,6 +111,25 @@ def test_twenty_overlapping_uploads_from_two_processes():
     assert not [r for r in outcomes if r.startswith("failed")], outcomes
 
 
+def test_ctrl_c_between_mission_and_fence_restores_the_pair(tmp_path, capsys, monkeypatch):
+    """Ctrl-C after the mission went up, before the fence: said on stderr, the old mission put back."""
+    path = tmp_path / "pair.plan"
+    m.write_plan(path, m.Mission(plan_mission(6), fence_circles()))
+    real_upload = MissionLink.upload
+
+    def interrupted(self, items, mission_type=m.MISSION_TYPE_MISSION, **kw):
+        if mission_type == m.MISSION_TYPE_FENCE:
+            raise KeyboardInterrupt
+        return real_upload(self, items, mission_type, **kw)
+
+    monkeypatch.setattr(MissionLink, "upload", interrupted)
+    with MockVehicle() as vehicle:
+        vehicle.load(PREVIOUS)
+        got, err = run(capsys, "upload", str(path), "--connect", vehicle.url, *CLI_FAST)
+        assert got == 130 and "restored the vehicle's previous mission" in err[0] and err[1] == "gcs-planner: interrupted", err
+        assert compare_items(PREVIOUS, vehicle.mission(), skip_home=False) == []
+
+
 def test_interrupted_pair_is_restored(tmp_path, capsys):
     """The mission goes up, the fence is refused: upload says so and puts the previous mission
     back, so the vehicle holds its previous mission and fence as a pair."""

@@ -174,6 +174,9 @@ def test_bad_connection_strings_are_input_errors(tmp_path, capsys):
                         ("udpout:127.0.0.1:99999", "port 99999 is outside 1-65535"),
                         ("tcp:127.0.0.1:http", "is not a number")):
         assert_refused(capsys, ["upload", mission, "--connect", url], 2, "--connect:", reason)
+    # a host that does not resolve is a link failure (it may be transient), naming the host
+    assert_refused(capsys, ["upload", mission, "--connect", "udpout:no-such-host.invalid:14550"], 3,
+                   "cannot resolve host 'no-such-host.invalid'")
     for url, reason in (("garbage", "unsupported connection string 'garbage'"),
                         ("udpin:127.0.0.1:99999", "port 99999 is outside 1-65535"),
                         ("udpout:127.0.0.1:0", "port 0 is outside")):

@@ -144,9 +144,10 @@ def _restore(link: Any, previous: dict[int, tuple[m.MissionItem, ...]], done: li
     try:
         for mission_type in done:
             link.upload(previous[mission_type], mission_type, timeout=timeout)
-    except LinkError as exc:
+    except (LinkError, KeyboardInterrupt) as exc:
+        why = str(exc) or "interrupted"
         return (f"the vehicle holds the new {replaced} with its previous {name[failed]}: restoring the previous "
-                f"{replaced} failed too ({exc})")
+                f"{replaced} failed too ({why})")
     return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
 
 
@@ -172,7 +173,7 @@ def cmd_upload(args: argparse.Namespace) -> int:
         for mission_type, items in lists.items():
             try:
                 _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
-            except LinkError:
+            except (LinkError, KeyboardInterrupt):  # Ctrl-C between the lists leaves a mixed pair too
                 if done:
                     print(f"gcs-planner: warning: the {m.MISSION_TYPE_NAMES[mission_type]} upload failed after the "
                           f"{', '.join(m.MISSION_TYPE_NAMES[t] for t in done)}; "

@@ -250,7 +250,7 @@ class MissionLink:
             waiting = "MISSION_ACK" if last_sent else f"request for {name} item {requested + 1}"
             try:
                 msg = self._exchange(send, accept, waiting, deadline)
-            except LinkTimeout:
+            except (LinkTimeout, KeyboardInterrupt):
                 # tell the vehicle we gave up (the protocol's cancel), so it stops refusing other
                 # transfers now rather than after its own upload timeout (ArduPilot: 8 s)
                 self._conn.mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type)
