@@ -238,9 +238,9 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
     ref = georeference(scenario) if scenario is not None else GeoReference.from_origin(items[0].lat, items[0].lon)
     route = _build_route(items, ref, scenario, rtl_alt_m)
     if route.rtl is not None:
-        assumptions.append(f"RTL returns at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
+        assumptions.append(f"the RTL return flies at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
     if scenario is None and any(it.frame in _TERRAIN_FRAMES for it in items):
-        assumptions.append("terrain-frame altitudes taken as heights above home (no DEM: pass a scenario)")
+        assumptions.append("terrain-frame altitudes are heights above home (no DEM given: pass a scenario to check them over terrain)")
 
     xy = np.array(route.xy)
     z = np.array(route.z)

@@ -127,6 +127,8 @@ def _gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> None:
                               f"(--force sends it anyway): {listing}")
         print(f"gcs-planner: warning: uploading a mission that breaks {len(result.violations)} hard limit(s) (--force): "
               f"{listing}", file=sys.stderr)
+    for note in result.assumptions:  # what the gate could not know, said once it let the mission through
+        print(f"gcs-planner: note: the mission check assumed {note}", file=sys.stderr)
 
 
 def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
