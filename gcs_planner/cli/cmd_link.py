@@ -12,8 +12,12 @@ import sys
 from typing import Any
 
 from .. import mission as m
-from ..errors import InputError, VerificationFailed
+from ..errors import InputError, LinkError, VerificationFailed
+from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..progress import progress
+from . import options
+
+MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
 _TYPES = {"mission": m.MISSION_TYPE_MISSION, "fence": m.MISSION_TYPE_FENCE,
           "rally": m.MISSION_TYPE_RALLY, "all": m.MISSION_TYPE_ALL}
@@ -23,12 +27,18 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p = subparsers.add_parser("upload", help="upload a mission (and fence) to a vehicle over MAVLink")
     p.add_argument("mission", metavar="MISSION", help=".waypoints, .plan, or a plan output folder")
     p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
-    p.add_argument("--dem", help="with --fence: replace the scenario's terrain file (it georeferences the fence)")
+    p.add_argument("--dem", help="with --fence or --scenario: replace the scenario's terrain file")
     p.add_argument("--no-fly", action="append", default=[], metavar="FILE",
-                   help="with --fence: add no-fly zones (.plan geofence, GeoJSON, KML; repeatable)")
+                   help="with --fence or --scenario: add no-fly zones (.plan geofence, GeoJSON, KML; repeatable)")
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
     p.add_argument("--skip-home", action="store_true",
                    help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
+    p.add_argument("--scenario", metavar="SCENARIO",
+                   help="check the mission against this scenario's threats and terrain (--fence does too)")
+    p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
+                   help=f"the vehicle's RTL altitude above home, for checking the return leg (default {DEFAULT_RTL_ALT_M:g}, "
+                        "ArduPilot's RTL_ALT)")
+    p.add_argument("--force", action="store_true", help="upload even if the mission breaks a hard limit (never a malformed one)")
     _link_options(p)
     p.set_defaults(func=cmd_upload)
 
@@ -47,17 +57,18 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
                    help="udpin:HOST:PORT, tcpin:HOST:PORT, or udpout:HOST:PORT to reach a listening GCS")
     _fault_options(p)
     p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
+    p.add_argument("--duration", type=options.duration_s, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--json", action="store_true", help="print the URL as JSON")
     p.set_defaults(func=cmd_mock_vehicle)
 
     p = bench_subparsers.add_parser("link", help="upload reliability against the mocked vehicle under packet loss")
-    p.add_argument("--runs", type=int, default=10, help="uploads per loss rate (default 10)")
-    p.add_argument("--items", type=int, default=100, help="mission size (default 100)")
-    p.add_argument("--loss", type=float, nargs="+", default=[0.0, 0.1, 0.3], help="loss rates, each direction")
-    p.add_argument("--dup", type=float, default=0.05, help="duplication rate, each direction (default 0.05)")
-    p.add_argument("--item-timeout", type=float, default=0.05, help="retransmit after S on loopback (default 0.05)")
-    p.add_argument("--retries", type=int, default=10, help="retransmissions before giving up (default 10)")
+    p.add_argument("--runs", type=options.bounded_int(1, 10_000), default=10, help="uploads per loss rate, 1-10000 (default 10)")
+    p.add_argument("--items", type=options.bounded_int(1, MOCK_CAPACITY), default=100,
+                   help=f"mission size, 1-{MOCK_CAPACITY} (the mock's capacity; default 100)")
+    p.add_argument("--loss", type=options.rate, nargs="+", default=[0.0, 0.1, 0.3], help="loss rates in [0, 1], each direction")
+    p.add_argument("--dup", type=options.rate, default=0.05, help="duplication rate in [0, 1], each direction (default 0.05)")
+    p.add_argument("--item-timeout", type=options.item_timeout_s, default=0.05, help="retransmit after S on loopback (default 0.05)")
+    p.add_argument("--retries", type=options.retries, default=10, help="retransmissions before giving up, 0-100 (default 10)")
     p.add_argument("--tcp", action="store_true", help="over TCP instead of UDP")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_bench_link)
@@ -67,17 +78,18 @@ def _link_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--connect", required=True, metavar="URL",
                    help="udpin:/udpout:/tcp:/tcpin:HOST:PORT, or /dev/ttyUSB0,57600 (see docs/mavlink.md)")
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file (32 raw bytes or 64 hex)")
-    p.add_argument("--timeout", type=float, metavar="S", help="deadline for the first HEARTBEAT and for each operation (default 10 s / scales with size)")
-    p.add_argument("--item-timeout", type=float, default=1.5, metavar="S", help="retransmit after S (default 1.5)")
-    p.add_argument("--retries", type=int, default=5, help="retransmissions before giving up (default 5)")
+    p.add_argument("--timeout", type=options.timeout_s, metavar="S",
+                   help="deadline for the first HEARTBEAT and for each operation, (0, 86400] (default 10 s / scales with size)")
+    p.add_argument("--item-timeout", type=options.item_timeout_s, default=1.5, metavar="S", help="retransmit after S, (0, 60] (default 1.5)")
+    p.add_argument("--retries", type=options.retries, default=5, help="retransmissions before giving up, 0-100 (default 5)")
     p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
 
 
 def _fault_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--loss", type=float, default=0.0, help="packet loss rate, each direction")
-    p.add_argument("--dup", type=float, default=0.0, help="packet duplication rate, each direction")
-    p.add_argument("--delay", type=float, default=0.0, metavar="S", help="delay of every outgoing packet")
-    p.add_argument("--seed", type=int, default=0, help="seed of the fault RNG")
+    p.add_argument("--loss", type=options.rate, default=0.0, help="packet loss rate in [0, 1], each direction")
+    p.add_argument("--dup", type=options.rate, default=0.0, help="packet duplication rate in [0, 1], each direction")
+    p.add_argument("--delay", type=options.delay_s, default=0.0, metavar="S", help="delay of every outgoing packet, [0, 60]")
+    p.add_argument("--seed", type=options.seed, default=0, help="seed of the fault RNG")
 
 
 def _open(args: argparse.Namespace) -> Any:
@@ -93,17 +105,34 @@ def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
     print(json.dumps(data) if args.json else text)
 
 
-def _fence_of(args: argparse.Namespace, mission: m.Mission) -> tuple[m.MissionItem, ...]:
-    """The scenario's threat cylinders if --fence was given, else the file's own fence."""
-    if not args.fence:
-        return mission.fence
-    from ..mission.build import fence_items_from_scenario
+def _scenario_of(args: argparse.Namespace) -> Any:
+    """The scenario the mission is checked against (and the fence built from): --scenario, else --fence."""
+    path = args.scenario or args.fence
+    if not path:
+        return None
     from ..world.loader import load_scenario
 
     from ..data import scenario_path
 
-    return tuple(fence_items_from_scenario(load_scenario(scenario_path(args.fence), dem=args.dem,
-                                                         no_fly=tuple(args.no_fly))))
+    return load_scenario(scenario_path(path), dem=args.dem, no_fly=tuple(args.no_fly))
+
+
+def _gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> None:
+    """The mission gate before a byte goes on the wire: malformed is exit 2 always, a broken
+    hard limit exit 1 unless --force (then a warning on stderr)."""
+    from ..checks.mission import check_mission
+    from ..errors import CheckFailed
+
+    result = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt, source=args.mission)
+    if result.violations:
+        listing = "; ".join(v.message for v in result.violations)
+        if not args.force:
+            raise CheckFailed(f"{args.mission}: mission breaks {len(result.violations)} hard limit(s), nothing sent "
+                              f"(--force sends it anyway): {listing}")
+        print(f"gcs-planner: warning: uploading a mission that breaks {len(result.violations)} hard limit(s) (--force): "
+              f"{listing}", file=sys.stderr)
+    for note in result.assumptions:  # what the gate could not know, said once it let the mission through
+        print(f"gcs-planner: note: the mission check assumed {note}", file=sys.stderr)
 
 
 def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
@@ -112,18 +141,52 @@ def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_t
         link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
 
 
+def _restore(link: Any, previous: dict[int, tuple[m.MissionItem, ...]], done: list[int], failed: int,
+             timeout: float | None) -> str:
+    """After list `failed` could not be sent: put back the lists already replaced, so the vehicle
+    holds its previous mission and fence as a pair again; a sentence saying what it now holds."""
+    name = m.MISSION_TYPE_NAMES
+    replaced = ", ".join(name[t] for t in done)
+    try:
+        for mission_type in done:
+            link.upload(previous[mission_type], mission_type, timeout=timeout)
+    except (LinkError, KeyboardInterrupt) as exc:
+        why = str(exc) or "interrupted"
+        return (f"the vehicle holds the new {replaced} with its previous {name[failed]}: restoring the previous "
+                f"{replaced} failed too ({why})")
+    return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
+
+
 def cmd_upload(args: argparse.Namespace) -> int:
     mission = m.read_mission(args.mission)
+    scenario = _scenario_of(args)
+    fence = mission.fence
+    if args.fence:
+        from ..mission.build import fence_items_from_scenario
+
+        fence = tuple(fence_items_from_scenario(scenario))
+    _gate(args, m.Mission(mission.items, fence, mission.rally), scenario)
     route = mission.items[1:] if args.skip_home else mission.items
-    lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: _fence_of(args, mission),
-             m.MISSION_TYPE_RALLY: mission.rally}
+    lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: fence, m.MISSION_TYPE_RALLY: mission.rally}
     lists = {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
+    differences = {}
     with _open(args) as link:
+        # several lists are a pair the vehicle flies together, but each upload is atomic on its
+        # own: read what it holds first (a link that cannot do that fails here, before anything
+        # is sent), so an interruption half-way can put the old pair back
+        previous = {t: tuple(link.download(t, timeout=args.timeout)) for t in lists} if len(lists) > 1 else {}
+        done: list[int] = []
         for mission_type, items in lists.items():
-            _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
-        differences = {}
-        if args.verify:
-            for mission_type, items in lists.items():
+            try:
+                _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
+            except (LinkError, KeyboardInterrupt):  # Ctrl-C between the lists leaves a mixed pair too
+                if done:
+                    print(f"gcs-planner: warning: the {m.MISSION_TYPE_NAMES[mission_type]} upload failed after the "
+                          f"{', '.join(m.MISSION_TYPE_NAMES[t] for t in done)}; "
+                          f"{_restore(link, previous, done, mission_type, args.timeout)}", file=sys.stderr)
+                raise
+            done.append(mission_type)
+            if args.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
                 diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=not args.skip_home)
                 if diffs:
                     differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs

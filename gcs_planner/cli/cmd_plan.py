@@ -7,12 +7,15 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import CheckFailed, InputError
+from ..errors import CheckFailed
 from ..fsutil import atomic_directory, check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES
 from ..optim import PAPER_ALGORITHMS
 from .environment import kernel_from_environment
 from ..progress import progress
+from ..checks.mission import DEFAULT_RTL_ALT_M
+from ..world.loader import MAX_ITERATIONS, MAX_POPULATION
+from . import options
 
 
 NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (repeatable)"
@@ -24,15 +27,19 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.add_argument("scenario", nargs="?",
                    help="scenario TOML, or the name of a shipped one (`gcs-planner scenarios`; default: the shipped default)")
     p.add_argument("--algo", choices=PAPER_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
-    p.add_argument("--seed", type=int, help="random seed (default: the scenario's)")
-    p.add_argument("--pop", type=int, help="population size (default: the scenario's)")
-    p.add_argument("--iters", type=int, help="iterations (default: the scenario's)")
+    p.add_argument("--seed", type=options.seed, help="random seed (default: the scenario's)")
+    p.add_argument("--pop", type=options.bounded_int(2, MAX_POPULATION),
+                   help="population size (default: the scenario's; refused if it would not fit in memory)")
+    p.add_argument("--iters", type=options.bounded_int(1, MAX_ITERATIONS), help="iterations (default: the scenario's)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
     p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
     p.add_argument("--out", help="output folder (default: out/<scenario name>)")
     p.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative",
                    help="mission altitudes: AMSL, relative to home (default), or above terrain")
     p.add_argument("--finish", choices=FINISHES, default="land", help="land at the goal (default) or return to launch")
+    p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
+                   help=f"with --finish rtl: the vehicle's RTL altitude above home for checking the return leg "
+                        f"(default {DEFAULT_RTL_ALT_M:g}, ArduPilot's RTL_ALT)")
     p.add_argument("--force", action="store_true", help="write the mission even if the path breaks a hard limit")
     p.add_argument("--json", action="store_true", help="print report.json to stdout")
     p.set_defaults(func=run_plan)
@@ -42,13 +49,15 @@ def run_plan(args: argparse.Namespace) -> int:
     from ..planning.pipeline import plan_path  # heavy imports (OMPL, matplotlib) only when planning
     from ..world.loader import load_scenario
 
+    from ..checks.budget import check_population_fits  # before any allocation: refused with the figure
     from ..data import scenario_path as resolve
 
     scenario_path = resolve(args.scenario)
     scenario = load_scenario(scenario_path, dem=args.dem, no_fly=tuple(args.no_fly))
-    for flag, value, low in (("--pop", args.pop, 2), ("--iters", args.iters, 1)):
-        if value is not None and value < low:
-            raise InputError(None, flag, f"must be at least {low}, got {value}")
+    if args.pop is not None:
+        check_population_fits(scenario, args.pop, field="--pop")
+    else:
+        check_population_fits(scenario, scenario.optimizer.population, file=scenario_path)
     out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
     with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
@@ -58,17 +67,28 @@ def run_plan(args: argparse.Namespace) -> int:
         listing = "; ".join(v.message for v in outcome.violations)
         raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
                           f"(--force writes them anyway): {listing}")
+    from ..checks.mission import check_mission
+    from ..mission.build import path_to_mission
     from ..outputs.plan_files import write_outputs
 
-    report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish)
+    # the mission gate: every leg the vehicle will fly, the RTL return and takeoff/landing included
+    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=args.alt_frame, finish=args.finish)
+    gate = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt)
+    if gate.violations and not args.force:
+        listing = "; ".join(v.message for v in gate.violations)
+        raise CheckFailed(f"the mission breaks {len(gate.violations)} hard limit(s), no files written "
+                          f"(--force writes them anyway): {listing}")
+    report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish, mission=mission,
+                           mission_check=gate.to_dict())
     if args.json:
         print(json.dumps(report, indent=1))
     else:
         c = outcome.cost
-        state = "passes every hard limit" if not outcome.violations else f"BREAKS {len(outcome.violations)} hard limit(s) (--force)"
+        broken = len(outcome.violations) + len(gate.violations)
+        state = "passes every hard limit" if not broken else f"BREAKS {broken} hard limit(s) (--force)"
         print(f"{scenario.name}: {outcome.algorithm} seed {outcome.seed}: total {float(c.total):.2f} "
               f"(F1 {float(c.F1):.1f}, F2 {float(c.F2):.1f}, F3 {float(c.F3):.1f}, F4 {float(c.F4):.1f}); "
               f"path {state}; {outcome.timings_s['total']:.2f} s", file=sys.stdout)
         print(f"wrote {out}/ (mission.waypoints, mission.plan, mission.geojson, path.json, report.md, report.json, "
               f"view3d.png, topview.png, convergence.png)")
-    return 1 if outcome.violations else 0
+    return 1 if outcome.violations or gate.violations else 0
