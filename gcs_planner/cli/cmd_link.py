@@ -16,6 +16,7 @@ from ..errors import InputError, LinkError, VerificationFailed
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..progress import progress
 from . import options
+from .cmd_fly import add_sim_options, sim_from_args
 
 MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
@@ -59,6 +60,7 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
     p.add_argument("--duration", type=options.duration_s, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--json", action="store_true", help="print the URL as JSON")
+    add_sim_options(p)
     p.set_defaults(func=cmd_mock_vehicle)
 
     p = bench_subparsers.add_parser("link", help="upload reliability against the mocked vehicle under packet loss")
@@ -157,7 +159,9 @@ def _restore(link: Any, previous: dict[int, tuple[m.MissionItem, ...]], done: li
     return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
 
 
-def cmd_upload(args: argparse.Namespace) -> int:
+def upload_lists_of(args: argparse.Namespace) -> dict[int, tuple[m.MissionItem, ...]]:
+    """The lists `upload` (and `fly`) send, through the mission gate: the mission (without home
+    with --skip-home), the fence (the scenario's with --fence, else the file's), rally points."""
     mission = m.read_mission(args.mission)
     scenario = _scenario_of(args)
     fence = mission.fence
@@ -168,34 +172,44 @@ def cmd_upload(args: argparse.Namespace) -> int:
     _gate(args, m.Mission(mission.items, fence, mission.rally), scenario)
     route = mission.items[1:] if args.skip_home else mission.items
     lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: fence, m.MISSION_TYPE_RALLY: mission.rally}
-    lists = {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
+    return {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
+
+
+def upload_to(link: Any, lists: dict[int, tuple[m.MissionItem, ...]], args: argparse.Namespace) -> None:
+    """Upload every list on an open link and, with `args.verify`, read each back (VerificationFailed);
+    a failure between lists puts the vehicle's previous lists back."""
     differences = {}
-    with _open(args) as link:
-        # several lists are a pair the vehicle flies together, but each upload is atomic on its
-        # own: read what it holds first (a link that cannot do that fails here, before anything
-        # is sent), so an interruption half-way can put the old pair back
-        previous = {t: tuple(link.download(t, timeout=args.timeout)) for t in lists} if len(lists) > 1 else {}
-        done: list[int] = []
-        for mission_type, items in lists.items():
-            try:
-                _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
-            except (LinkError, KeyboardInterrupt):  # Ctrl-C between the lists leaves a mixed pair too
-                if done:
-                    print(f"gcs-planner: warning: the {m.MISSION_TYPE_NAMES[mission_type]} upload failed after the "
-                          f"{', '.join(m.MISSION_TYPE_NAMES[t] for t in done)}; "
-                          f"{_restore(link, previous, done, mission_type, args.timeout)}", file=sys.stderr)
-                raise
-            done.append(mission_type)
-            if args.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
-                diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=not args.skip_home)
-                if diffs:
-                    differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs
-        target = (link.target_system, link.target_component)
-    counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
+    # several lists are a pair the vehicle flies together, but each upload is atomic on its
+    # own: read what it holds first (a link that cannot do that fails here, before anything
+    # is sent), so an interruption half-way can put the old pair back
+    previous = {t: tuple(link.download(t, timeout=args.timeout)) for t in lists} if len(lists) > 1 else {}
+    done: list[int] = []
+    for mission_type, items in lists.items():
+        try:
+            _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
+        except (LinkError, KeyboardInterrupt):  # Ctrl-C between the lists leaves a mixed pair too
+            if done:
+                print(f"gcs-planner: warning: the {m.MISSION_TYPE_NAMES[mission_type]} upload failed after the "
+                      f"{', '.join(m.MISSION_TYPE_NAMES[t] for t in done)}; "
+                      f"{_restore(link, previous, done, mission_type, args.timeout)}", file=sys.stderr)
+            raise
+        done.append(mission_type)
+        if args.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
+            diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=not args.skip_home)
+            if diffs:
+                differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs
     if differences:
         first_type, diffs = next(iter(differences.items()))
         total = sum(len(d) for d in differences.values())
         raise VerificationFailed(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
+
+
+def cmd_upload(args: argparse.Namespace) -> int:
+    lists = upload_lists_of(args)
+    with _open(args) as link:
+        upload_to(link, lists, args)
+        target = (link.target_system, link.target_component)
+    counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
     summary = ", ".join(f"{n} {name} items" for name, n in counts.items())
     _report(args, f"uploaded {summary} to system {target[0]} component {target[1]}" + (" (verified)" if args.verify else ""),
             {"uploaded": counts, "target_system": target[0], "target_component": target[1], "verified": args.verify})
@@ -237,7 +251,8 @@ def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     key = load_signing_key(args.signing_key) if args.signing_key else None
     faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
                     delay_s=args.delay, seed=args.seed)
-    with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration) as vehicle:
+    with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration,
+                     sim=sim_from_args(args)) as vehicle:
         _report(args, f"mock vehicle listening; connect with --connect {vehicle.url}", {"url": vehicle.url})
         sys.stdout.flush()  # a script reading the URL from a pipe must get it now
         vehicle.wait()

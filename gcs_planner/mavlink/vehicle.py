@@ -24,8 +24,9 @@ import select
 import socket
 import threading
 import time
+from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..errors import ConnectionFailed
 from ..mission.items import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
@@ -34,6 +35,9 @@ from .endpoints import parse_endpoint
 from .protocol import item_from_message, send_float_item, send_item
 from .signing import enable_signing
 from .wire import mavlink
+
+if TYPE_CHECKING:
+    from .flight_sim import FlightModel
 
 _ACCEPTED_FRAMES = GLOBAL_FRAMES | {FRAME_MISSION}
 _LIST_TYPES = (MISSION_TYPE_MISSION, MISSION_TYPE_FENCE, MISSION_TYPE_RALLY)
@@ -194,7 +198,8 @@ class MockVehicle:
     def __init__(self, listen: str = "udpin:127.0.0.1:0", *, faults: Faults | None = None,
                  signing_key: bytes | None = None, system_id: int = 1, component_id: int = 1,
                  capacity: int = 700, request_int: bool = True, item_timeout: float = 1.5,
-                 retries: int = 5, heartbeat_s: float = 1.0, duration: float | None = None) -> None:
+                 retries: int = 5, heartbeat_s: float = 1.0, duration: float | None = None,
+                 sim: FlightModel | None = None) -> None:
         self.faults = faults or Faults()
         self.rng = random.Random(self.faults.seed)
         self.capacity, self.request_int = capacity, request_int
@@ -202,6 +207,8 @@ class MockVehicle:
         self.duration = duration
         self.silent = False
         self.rejected_signatures = 0
+        self.received: Counter[str] = Counter()  # message types heard from the ground, for tests
+        self.sim = sim  # a flight model (flight_sim.FlightModel) that flies the stored mission
         self.current_seq = 0
         self._lists: dict[int, tuple[MissionItem, ...]] = {t: () for t in _LIST_TYPES}
         self._last_ack: tuple[tuple[int, int], int, int] | None = None  # (peer, type, count) of the last completed upload
@@ -215,6 +222,8 @@ class MockVehicle:
         self.mav.robust_parsing = True
         if signing_key is not None:
             enable_signing(self.mav, signing_key)
+        if sim is not None:
+            sim.attach(self.mav, self._heartbeat)
         self._thread = threading.Thread(target=self._run, name="mock-vehicle", daemon=True)
 
     # ------------------------------------------------------------------ life cycle
@@ -269,6 +278,8 @@ class MockVehicle:
                 self._heartbeat()
                 next_beat = now + self.heartbeat_s
             self._check_upload_timeout(now)
+            if self.sim is not None:
+                self.sim.update(now)
             due = self._outbox.flush(self._transport)
             wait = 0.02 if due is None else min(0.02, max(due, 0.0))
             ready, _, _ = select.select(self._transport.sockets(), [], [], wait)
@@ -280,8 +291,9 @@ class MockVehicle:
                     self._receive(msg)
 
     def _heartbeat(self) -> None:
-        self.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                                mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 0, mavlink.MAV_STATE_STANDBY)
+        base, custom, status = (self.sim.heartbeat_fields() if self.sim is not None
+                                else (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 0, mavlink.MAV_STATE_STANDBY))
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base, custom, status)
 
     def _receive(self, msg: Any) -> None:
         if msg.get_type() == "BAD_DATA":
@@ -291,8 +303,11 @@ class MockVehicle:
             return
         if getattr(msg, "target_system", self.mav.srcSystem) not in (0, self.mav.srcSystem):
             return
+        self.received[msg.get_type()] += 1
         for _ in range(2 if self.rng.random() < self.faults.dup_in else 1):
             handler = getattr(self, f"_on_{msg.get_type().lower()}", None)
+            if handler is None and self.sim is not None:  # SET_MODE, PARAM_SET, ...: the flight model's
+                handler = getattr(self.sim, f"on_{msg.get_type().lower()}", None)
             if handler is not None:
                 handler(msg, (msg.get_srcSystem(), msg.get_srcComponent()))
 
@@ -374,6 +389,8 @@ class MockVehicle:
             self.commits.append((up.peer, up.mission_type, tuple(up.items)))
             if up.mission_type == MISSION_TYPE_MISSION:
                 self.current_seq = 0
+                if self.sim is not None:
+                    self.sim.mission_changed(up.items)
         self._upload = None
         self._last_ack = (up.peer, up.mission_type, up.count)
         self._ack(up.peer, mavlink.MAV_MISSION_ACCEPTED, up.mission_type)
@@ -426,6 +443,8 @@ class MockVehicle:
         total = len(self.mission())
         if 0 <= seq < total:
             self.current_seq = seq
+            if self.sim is not None:
+                self.sim.set_current(seq)
         self.mav.mission_current_send(self.current_seq, total)
         return self.current_seq == seq
 
@@ -433,6 +452,8 @@ class MockVehicle:
         self._set_current(msg.seq)
 
     def _on_command_long(self, msg: Any, peer: tuple[int, int]) -> None:
+        if self.sim is not None and msg.command != mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
+            return self.sim.on_command_long(msg, peer)  # arm, modes, mission start
         if msg.command != mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
             result = mavlink.MAV_RESULT_UNSUPPORTED
         else:

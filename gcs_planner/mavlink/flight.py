@@ -1,0 +1,361 @@
+"""The ground side of flying: start a mission only when asked, then follow the flight.
+
+`FlightLink` is a `MissionLink` (upload, verify, ...) that can also command ArduPilot's
+ground start — GUIDED, arm, AUTO, MAV_CMD_MISSION_START (DESIGN.md §4) — each confirmed by
+its COMMAND_ACK, a refusal raised as `VehicleRejected` with the vehicle's own STATUSTEXT
+("PreArm: ..."). Nothing here is sent unless a caller asks: `follow` and `watch_only` send only
+a GCS HEARTBEAT, which commands nothing and lets a `udpout:`/`tcpin:` vehicle find us.
+
+`follow` turns the vehicle's stream into a `FlightRecord` — GLOBAL_POSITION_INT samples on the
+vehicle's own clock (time_boot_ms, so a sped-up simulator's record is in simulated seconds),
+MISSION_ITEM_REACHED (or, when those were lost, reached items inferred from MISSION_CURRENT
+advancing), mode and arming changes, STATUSTEXT, HOME_POSITION — and yields events as they
+happen. Silence longer than `link_timeout` is a link loss: it is recorded as a gap, the
+connection is reopened every `link_timeout` until the vehicle is heard again, and the record
+carries on. Everything received goes to a `.tlog` through pymavlink's own logger
+(`mavfile.setup_logfile`: 8-byte big-endian microsecond timestamp + packet), which
+MAVExplorer, MAVProxy and Mission Planner replay.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Sequence
+
+from ..errors import ConnectionFailed, LinkError, VehicleRejected
+from ..mission.items import CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, MissionItem
+from .link import MissionLink, open_connection
+from .signing import enable_signing
+from .wire import mavlink, mavutil
+
+ARDUCOPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9}
+NAV_COMMANDS = (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
+_EARTH_RADIUS_M = 6378137.0
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One GLOBAL_POSITION_INT, with what the vehicle said last about its mode and mission."""
+
+    t_s: float  # vehicle time since boot
+    lat: float
+    lon: float
+    alt_m: float  # AMSL
+    rel_alt_m: float  # above home
+    vn: float  # m/s north, east, down
+    ve: float
+    vd: float
+    seq: int  # the mission item being flown to (MISSION_CURRENT)
+    mode: str
+    armed: bool
+
+
+@dataclass
+class Reached:
+    seq: int
+    t_s: float | None  # vehicle time; None if only inferred after a link loss
+    inferred: bool = False
+
+
+@dataclass
+class LinkGap:
+    lost_wall: float  # time.time() when the link was declared lost
+    last_t_s: float | None  # the last vehicle time heard before
+    restored_wall: float | None = None
+    first_t_s: float | None = None  # the first vehicle time heard after
+
+    @property
+    def seconds(self) -> float | None:
+        return None if self.restored_wall is None else self.restored_wall - self.lost_wall
+
+
+@dataclass
+class Event:
+    """What `follow` yields. kind: sample, reached, mode, armed, disarmed, text, link-lost,
+    link-restored, done."""
+
+    kind: str
+    text: str = ""
+    sample: Sample | None = None
+
+
+@dataclass
+class FlightRecord:
+    """Everything the flight report needs, and nothing it must not have lost."""
+
+    items: tuple[MissionItem, ...]  # the mission as uploaded (seq 0 = home)
+    samples: list[Sample] = field(default_factory=list)
+    reached: dict[int, Reached] = field(default_factory=dict)
+    gaps: list[LinkGap] = field(default_factory=list)
+    texts: list[tuple[float | None, int, str]] = field(default_factory=list)  # (t_s, severity, text)
+    modes: list[tuple[float | None, str]] = field(default_factory=list)
+    home: tuple[float, float, float] | None = None  # lat, lon, alt AMSL from HOME_POSITION
+    battery_v: float | None = None
+    outcome: str = "watching"  # landed, complete, timeout, interrupted, watching
+    mode: str = ""
+    armed: bool = False
+    was_armed: bool = False
+    seq: int = 0
+    mission_state: int = 0
+
+    @property
+    def nav_seqs(self) -> list[int]:
+        """Seqs the vehicle navigates to, in order (home, seq 0, is not one)."""
+        return [it.seq for it in self.items if it.seq > 0 and it.command in NAV_COMMANDS]
+
+    @property
+    def t_s(self) -> float | None:
+        return self.samples[-1].t_s if self.samples else None
+
+    def reached_in_order(self) -> list[int]:
+        return [seq for seq in self.nav_seqs if seq in self.reached]
+
+
+def distance_m(lat0: float, lon0: float, lat1: float, lon1: float) -> float:
+    """Horizontal distance for progress displays (equirectangular at the mean latitude)."""
+    north = math.radians(lat1 - lat0) * _EARTH_RADIUS_M
+    east = math.radians(lon1 - lon0) * _EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))
+    return math.hypot(north, east)
+
+
+def mode_name(heartbeat: Any) -> str:
+    """ArduPilot or PX4 mode name of a HEARTBEAT, as MAVProxy prints it."""
+    return mavutil.mode_string_v10(heartbeat)
+
+
+class FlightLink(MissionLink):
+    """A mission link that can start a mission on request and follow a flight."""
+
+    def __init__(self, url: str, *, tlog: Path | None = None, signing_key: bytes | None = None,
+                 **kwargs: Any) -> None:
+        super().__init__(url, signing_key=signing_key, **kwargs)
+        self._signing_key = signing_key
+        self.tlog = tlog
+        if tlog is not None:
+            self._conn.setup_logfile(str(tlog), mode="ab")
+        self.texts: list[str] = []  # STATUSTEXT heard during the last command
+
+    def close(self) -> None:
+        if self._conn.logfile is not None:
+            self._conn.logfile.close()
+            self._conn.logfile = None
+        super().close()
+
+    def heartbeat(self) -> Any | None:
+        """The vehicle's last HEARTBEAT (pymavlink keeps the last message of each type per system)."""
+        state = self._conn.sysid_state.get(self.target_system)
+        return state.messages.get("HEARTBEAT") if state is not None else None
+
+    def is_armed(self) -> bool:
+        hb = self.heartbeat()
+        return bool(hb is not None and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    def mode(self) -> str:
+        hb = self.heartbeat()
+        return mode_name(hb) if hb is not None else "unknown"
+
+    # ------------------------------------------------------------------ commands (only when asked)
+
+    def command(self, command: int, *params: float, what: str, ack_id: int | None = None,
+                timeout: float | None = None) -> None:
+        """COMMAND_LONG, retransmitted with a rising confirmation until its COMMAND_ACK; a result
+        other than ACCEPTED raises VehicleRejected naming the result and the vehicle's STATUSTEXT."""
+        ack_id = command if ack_id is None else ack_id
+        p = [float(v) for v in params] + [0.0] * (7 - len(params))
+        confirmation = [0]
+        self.texts = []
+
+        def send() -> None:
+            self._conn.mav.command_long_send(*self._target, command, confirmation[0], *p)
+            confirmation[0] = min(confirmation[0] + 1, 255)
+
+        def accept(msg: Any) -> Any:
+            if msg.get_type() == "STATUSTEXT":
+                self.texts.append(msg.text)
+            elif msg.get_type() == "COMMAND_ACK" and msg.command == ack_id:
+                return msg
+            return None
+
+        self._drain()
+        ack = self._exchange(send, accept, f"COMMAND_ACK for {what}", self._deadline(timeout, 0))
+        if ack.result != mavlink.MAV_RESULT_ACCEPTED:
+            entry = mavlink.enums["MAV_RESULT"].get(ack.result)
+            label = entry.name if entry else str(ack.result)
+            said = f" ({'; '.join(self.texts)})" if self.texts else ""
+            raise VehicleRejected(f"vehicle refused {what}: {label}{said}", ack.result, label)
+
+    def set_mode(self, name: str, *, timeout: float | None = None) -> None:
+        """An ArduCopter mode by name, with MAV_CMD_DO_SET_MODE (custom mode)."""
+        self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUCOPTER_MODES[name],
+                     what=f"mode {name}", timeout=timeout)
+
+    def arm(self, *, timeout: float | None = None) -> None:
+        self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming", timeout=timeout)
+
+    def start_mission(self, *, timeout: float | None = None) -> None:
+        """ArduPilot's ground start: GUIDED, arm, AUTO, MAV_CMD_MISSION_START (0, 0)."""
+        self.set_mode("GUIDED", timeout=timeout)
+        self.arm(timeout=timeout)
+        self.set_mode("AUTO", timeout=timeout)
+        self.command(mavlink.MAV_CMD_MISSION_START, 0, 0, what="mission start", timeout=timeout)
+
+    def set_sim_speedup(self, speedup: float, *, timeout: float = 3.0) -> bool:
+        """Set SITL's SIM_SPEEDUP parameter; False when the vehicle has none (not a simulator)."""
+        mav = self._conn.mav
+        try:
+            self._exchange(
+                lambda: mav.param_set_send(*self._target, b"SIM_SPEEDUP", float(speedup), mavlink.MAV_PARAM_TYPE_REAL32),
+                lambda m: m if m.get_type() == "PARAM_VALUE" and m.param_id.rstrip("\x00") == "SIM_SPEEDUP"
+                and abs(m.param_value - speedup) < 1e-3 else None,
+                "PARAM_VALUE SIM_SPEEDUP", time.monotonic() + timeout)
+        except LinkError:  # no answer: no such parameter
+            return False
+        return True
+
+    # ------------------------------------------------------------------ following
+
+    def _reopen(self) -> None:
+        """A fresh connection to the same URL (the old socket may be dead: TCP EOF, a new address)."""
+        logfile = self._conn.logfile
+        self._conn.logfile = None
+        try:
+            self._conn.close()
+        except OSError:
+            pass
+        self._conn = open_connection(self.url)
+        if self._signing_key is not None:
+            enable_signing(self._conn.mav, self._signing_key)
+        self._conn.logfile = logfile
+
+    def follow(self, record: FlightRecord, *, link_timeout: float = 3.0, deadline: float | None = None,
+               until_done: bool = True) -> Iterator[Event]:
+        """Events of the flight until it ends (disarmed after flying, or a mission completed in the
+        air), or `deadline` (monotonic) passes. Sends nothing but GCS HEARTBEATs."""
+        last_heard = time.monotonic()
+        next_beat = next_reopen = 0.0
+        gap: LinkGap | None = None
+        if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
+            yield from self._absorb(record, hb)
+        while True:
+            now = time.monotonic()
+            if deadline is not None and now >= deadline:
+                record.outcome = "timeout"
+                yield Event("done", "timeout")
+                return
+            if now >= next_beat:
+                try:
+                    self._conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+                except OSError:
+                    pass
+                next_beat = now + 1.0
+            try:
+                msg = self._recv(min(now + 0.1, next_beat))
+            except (ConnectionFailed, OSError):
+                msg, last_heard = None, min(last_heard, now - link_timeout)  # a dead socket: lost at once
+            if msg is None or not self._from_target(msg):
+                if gap is None and now - last_heard > link_timeout:
+                    gap = LinkGap(time.time(), record.t_s)
+                    record.gaps.append(gap)
+                    next_reopen = now
+                    yield Event("link-lost", f"link lost: nothing from the vehicle for {link_timeout:g} s "
+                                             f"(last heard at t={record.t_s or 0:.1f} s); reconnecting")
+                if gap is not None and now >= next_reopen:
+                    try:
+                        self._reopen()
+                    except (ConnectionFailed, OSError):
+                        pass
+                    next_reopen = now + link_timeout
+                continue
+            last_heard = now
+            events = list(self._absorb(record, msg))
+            if gap is not None and record.samples and msg.get_type() == "GLOBAL_POSITION_INT":
+                gap.restored_wall, gap.first_t_s = time.time(), record.t_s
+                yield Event("link-restored", f"link restored after {gap.seconds:.1f} s; vehicle time "
+                                             f"{gap.last_t_s or 0:.1f} -> {gap.first_t_s:.1f} s")
+                gap = None
+            yield from events
+            if until_done and record.outcome in ("landed", "complete"):
+                yield Event("done", record.outcome)
+                return
+
+    def _absorb(self, record: FlightRecord, msg: Any) -> Iterator[Event]:
+        """Update the record with one message from the vehicle; the events it makes."""
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.type == mavlink.MAV_TYPE_GCS:
+                return
+            armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            mode = mode_name(msg)
+            if mode != record.mode:
+                record.mode = mode
+                record.modes.append((record.t_s, mode))
+                yield Event("mode", f"mode {mode}")
+            if armed != record.armed:
+                record.armed = armed
+                if armed:
+                    record.was_armed = True
+                    yield Event("armed", "armed")
+                else:
+                    yield Event("disarmed", "disarmed")
+                    if record.was_armed:
+                        record.outcome = "landed"
+        elif kind == "GLOBAL_POSITION_INT":
+            s = Sample(msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
+                       msg.relative_alt / 1000.0, msg.vx / 100.0, msg.vy / 100.0, msg.vz / 100.0,
+                       record.seq, record.mode, record.armed)
+            if record.samples and s.t_s <= record.samples[-1].t_s:
+                return  # a duplicate or a reordered packet
+            record.samples.append(s)
+            yield Event("sample", sample=s)
+        elif kind == "MISSION_ITEM_REACHED":
+            if msg.seq not in record.reached:
+                record.reached[msg.seq] = Reached(msg.seq, record.t_s)
+                yield Event("reached", f"reached item {msg.seq}")
+        elif kind == "MISSION_CURRENT":
+            yield from self._current(record, msg)
+        elif kind == "STATUSTEXT":
+            record.texts.append((record.t_s, msg.severity, msg.text))
+            yield Event("text", msg.text)
+        elif kind == "HOME_POSITION":
+            record.home = (msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+        elif kind == "SYS_STATUS" and msg.voltage_battery != 65535:
+            record.battery_v = msg.voltage_battery / 1000.0
+
+    @staticmethod
+    def _current(record: FlightRecord, msg: Any) -> Iterator[Event]:
+        """MISSION_CURRENT: items skipped over while armed were reached even if their
+        MISSION_ITEM_REACHED was lost (a link gap); a completed mission flown in the air ends it."""
+        previous, record.seq = record.seq, msg.seq
+        record.mission_state = getattr(msg, "mission_state", 0)
+        if record.armed and msg.seq > previous:
+            for seq in record.nav_seqs:
+                if previous <= seq < msg.seq and seq not in record.reached:
+                    record.reached[seq] = Reached(seq, None, inferred=True)
+                    yield Event("reached", f"reached item {seq} (inferred from MISSION_CURRENT)")
+        nav = record.nav_seqs
+        if (record.mission_state == mavlink.MISSION_STATE_COMPLETE and record.armed and nav
+                and record.items[nav[-1]].command not in (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
+                and nav[-1] in record.reached):
+            record.outcome = "complete"
+
+
+def next_target(record: FlightRecord) -> tuple[int, float | None]:
+    """The item being flown to and the horizontal distance to it from the last sample."""
+    seq = record.seq
+    if not record.samples or not 0 < seq < len(record.items):
+        return seq, None
+    item, s = record.items[seq], record.samples[-1]
+    if item.x == 0 and item.y == 0:
+        return seq, None
+    return seq, distance_m(s.lat, s.lon, item.lat, item.lon)
+
+
+def sequence_summary(items: Sequence[MissionItem]) -> str:
+    """'14 waypoints, takeoff, land' for messages."""
+    n = sum(it.command == CMD_NAV_WAYPOINT for it in items[1:])
+    ends = [name for cmd, name in ((CMD_NAV_TAKEOFF, "takeoff"), (CMD_NAV_LAND, "land"),
+                                   (CMD_NAV_RETURN_TO_LAUNCH, "RTL")) if any(it.command == cmd for it in items)]
+    return ", ".join([f"{n} waypoints", *ends])

@@ -1,0 +1,347 @@
+"""Flown against planned: the flight record as a track, and the report of how it went.
+
+A `FlightRecord` (mavlink.flight) holds what the vehicle said; here it meets the scenario the
+plan was checked against. Every number is computed in the scenario's planning frame (metres),
+where the plan's own checks were made: threat distances are 2-D, from each threat centre to
+the flown polyline between two samples (as the planner measures a leg), terrain clearance is
+the height above the DEM under each sample, cross-track error is the 3-D distance of each
+sample from the planned leg. Segments that span a link gap are not used for distances: the
+report says which legs had one.
+
+Legs are mission legs: from the item reached before to the item reached now (the takeoff
+climb, then waypoint to waypoint); a landing or RTL leg has no cross-track error (the vehicle
+flies level, then descends). "Cruise" is from reaching the first waypoint to reaching the
+last: there the altitude band and terrain clearance apply, as in the plan's checks.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..cost.geometry import leg_terrain_margin, segment_distances
+from ..fsutil import atomic_write_text
+from ..mavlink.flight import FlightRecord
+from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
+                             FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT_INT, MissionItem, int_frame)
+from ..world.scenario import Scenario
+
+_EARTH_RADIUS_M = 6378137.0
+NAMES = {CMD_NAV_TAKEOFF: "takeoff", CMD_NAV_WAYPOINT: "waypoint", CMD_NAV_LAND: "land", CMD_NAV_RETURN_TO_LAUNCH: "RTL"}
+
+
+@dataclass(frozen=True)
+class Speeds:
+    """The speeds a planned time is estimated with (ArduCopter's WPNAV defaults)."""
+
+    cruise_mps: float = 10.0
+    climb_mps: float = 2.5
+    descent_mps: float = 1.5
+
+
+class Frame:
+    """WGS84 -> the scenario's planning frame and terrain; without a scenario, metres east/north
+    of the mission's home (equirectangular) and no terrain."""
+
+    def __init__(self, scenario: Scenario | None, items: Sequence[MissionItem], home_alt: float) -> None:
+        self.scenario = scenario
+        self.home_alt = home_alt
+        self._origin = (items[0].lat, items[0].lon) if items else (0.0, 0.0)
+
+    def xy(self, lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
+        if self.scenario is not None and self.scenario.georef is not None:
+            return self.scenario.georef.from_wgs84(lat, lon)
+        lat0, lon0 = self._origin
+        return (np.radians(lon - lon0) * _EARTH_RADIUS_M * math.cos(math.radians(lat0)),
+                np.radians(lat - lat0) * _EARTH_RADIUS_M)
+
+    def ground(self, x: np.ndarray, y: np.ndarray) -> np.ndarray | None:
+        if self.scenario is None:
+            return None
+        return self.scenario.terrain.height(np.asarray(x, dtype=float), np.asarray(y, dtype=float),
+                                            self.scenario.cost.terrain_sampling)
+
+    def item_amsl(self, item: MissionItem, x: float, y: float) -> float:
+        frame = int_frame(item.frame)
+        if frame == FRAME_GLOBAL_INT:
+            return item.z
+        if frame == FRAME_GLOBAL_TERRAIN_ALT_INT:
+            g = self.ground(np.array([x]), np.array([y]))
+            return item.z + (float(g[0]) if g is not None else self.home_alt)
+        return item.z + self.home_alt
+
+
+def planned_points(record: FlightRecord, frame: Frame) -> dict[int, tuple[float, float, float]]:
+    """(x, y, AMSL) of each navigation item; a landing point on the ground, RTL at home."""
+    out = {}
+    hx, hy = frame.xy(record.items[0].lat, record.items[0].lon)
+    for seq in record.nav_seqs:
+        item = record.items[seq]
+        if item.command == CMD_NAV_RETURN_TO_LAUNCH or (item.x == 0 and item.y == 0):
+            x, y = float(hx), float(hy)
+        else:
+            x, y = (float(v) for v in frame.xy(item.lat, item.lon))
+        if item.command == CMD_NAV_LAND or item.command == CMD_NAV_RETURN_TO_LAUNCH:
+            g = frame.ground(np.array([x]), np.array([y]))
+            z = float(g[0]) if g is not None else frame.home_alt
+        else:
+            z = frame.item_amsl(item, x, y)
+        out[seq] = (x, y, z)
+    return out
+
+
+def _segment_point_distance(P: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """3-D distance of points P (n, 3) from segment a-b."""
+    ab = b - a
+    denom = float(ab @ ab)
+    t = np.clip(((P - a) @ ab) / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(P))
+    return np.linalg.norm(P - (a + t[:, None] * ab), axis=1)
+
+
+def _num(v: float | None, nd: int = 2) -> float | None:
+    return None if v is None or not math.isfinite(v) else round(float(v), nd)
+
+
+def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, speeds: Speeds = Speeds()) -> dict[str, Any]:
+    """The report as one JSON-able dict (flight.json); `flight_markdown` renders it."""
+    home_alt = record.home[2] if record.home is not None else (record.items[0].z if record.items else 0.0)
+    frame = Frame(scenario, record.items, home_alt)
+    S = record.samples
+    t = np.array([s.t_s for s in S])
+    x, y = frame.xy(np.array([s.lat for s in S]), np.array([s.lon for s in S])) if S else (np.zeros(0), np.zeros(0))
+    z = np.array([s.alt_m for s in S])
+    ground = frame.ground(x, y) if S else None
+    agl = z - ground if ground is not None else None
+    P = np.column_stack([x, y, z]) if S else np.zeros((0, 3))
+    armed = np.array([s.armed for s in S], dtype=bool)
+    # a segment spanning a link gap carries no distances
+    gap_seg = np.zeros(max(len(S) - 1, 0), dtype=bool)
+    for g in record.gaps:
+        if g.last_t_s is not None:
+            gap_seg |= (t[:-1] <= g.last_t_s + 1e-6) & (t[1:] > g.last_t_s + 1e-6)
+    planned = planned_points(record, frame)
+    threats = scenario.threats if scenario is not None else None
+    lim = scenario.limits if scenario is not None else None
+    keep_out = threats.radii + lim.drone_size_m if threats is not None else np.zeros(0)
+
+    def window(t0: float | None, t1: float | None) -> np.ndarray:
+        if t0 is None or t1 is None:
+            return np.zeros(0, dtype=np.intp)
+        return np.flatnonzero((t >= t0 - 1e-9) & (t <= t1 + 1e-9))
+
+    def polyline_threat_min(idx: np.ndarray) -> np.ndarray | None:
+        if threats is None or len(idx) == 0:
+            return None
+        if len(idx) == 1:
+            return np.hypot(*(threats.centers - P[idx[0], :2]).T)
+        d = segment_distances(P[idx][:, :], threats.centers)  # (n-1, K)
+        d = np.where(gap_seg[idx[:-1]][:, None], np.inf, d)
+        return d.min(axis=0)
+
+    waypoints, legs = [], []
+    nav = record.nav_seqs
+    times = {seq: (r.t_s if r is not None else None) for seq in nav for r in [record.reached.get(seq)]}
+    t_start = next((s.t_s for s in S if s.armed), S[0].t_s if S else None)
+    prev_seq, prev_t = 0, t_start
+    for k, seq in enumerate(nav):
+        item = record.items[seq]
+        r = record.reached.get(seq)
+        px, py, pz = planned[seq]
+        t_next = times.get(nav[k + 1]) if k + 1 < len(nav) else None
+        win = window(prev_t, t_next if t_next is not None else (t[-1] if S else None))
+        if len(win) == 0:
+            win = np.arange(len(S))
+        miss = None
+        if S and item.command in (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT):
+            miss = float(np.linalg.norm(P[win] - (px, py, pz), axis=1).min())
+        elif S and r is not None:  # landing / RTL: horizontal distance of where it came down
+            miss = float(math.hypot(P[-1, 0] - px, P[-1, 1] - py))
+        waypoints.append({"seq": seq, "command": NAMES[item.command], "reached": r is not None,
+                          "t_s": _num(r.t_s if r else None, 1), "inferred": bool(r.inferred) if r else False,
+                          "miss_m": _num(miss)})
+        leg = {"from_seq": prev_seq, "to_seq": seq, "command": NAMES[item.command]}
+        idx = window(prev_t, r.t_s if r else None)
+        if r is not None and len(idx):
+            if item.command == CMD_NAV_TAKEOFF or (item.command == CMD_NAV_WAYPOINT and prev_seq in planned):
+                # the takeoff is a vertical climb from where the vehicle stood
+                a = np.array([px, py, P[idx[0], 2]]) if item.command == CMD_NAV_TAKEOFF else np.array(planned[prev_seq])
+                e = _segment_point_distance(P[idx], a, np.array([px, py, pz]))
+                leg["cross_track_max_m"] = _num(float(e.max()))
+                leg["cross_track_rms_m"] = _num(float(np.sqrt(np.mean(e ** 2))))
+            dmin = polyline_threat_min(idx)
+            if dmin is not None:
+                leg["threat_min_m"] = [_num(v, 1) for v in dmin]
+                if prev_seq in planned and item.command == CMD_NAV_WAYPOINT:
+                    seg = np.array([planned[prev_seq], planned[seq]])
+                    leg["planned_threat_min_m"] = [_num(v, 1) for v in segment_distances(seg, threats.centers)[0]]
+            if agl is not None:
+                leg["terrain_min_m"] = _num(float(agl[idx].min()), 1)
+                if prev_seq in planned and item.command == CMD_NAV_WAYPOINT:
+                    seg = np.array([planned[prev_seq], planned[seq]])
+                    leg["planned_terrain_min_m"] = _num(float(leg_terrain_margin(
+                        seg, seg[:, 2], scenario.terrain, scenario.cost.terrain_sampling)[0]), 1)
+            leg["link_gap"] = bool(gap_seg[idx[:-1]].any()) if len(idx) > 1 else False
+            leg["samples"] = int(len(idx))
+        legs.append(leg)
+        prev_seq, prev_t = seq, (r.t_s if r is not None and r.t_s is not None else prev_t)
+
+    # the whole flight against the limits, over the cruise (first to last waypoint reached)
+    wps = [seq for seq in nav if record.items[seq].command == CMD_NAV_WAYPOINT]
+    clearance: dict[str, Any] = {}
+    violations: list[str] = []
+    if S and wps and times.get(wps[0]) is not None:
+        t_end = times.get(wps[-1]) if times.get(wps[-1]) is not None else t[-1]
+        cruise = window(times[wps[0]], t_end)
+        dmin = polyline_threat_min(cruise)
+        if dmin is not None and len(cruise):
+            margin = dmin - keep_out
+            k = int(np.argmin(margin))
+            clearance["threat"] = {"least_margin_m": _num(float(margin[k]), 1), "threat": k,
+                                   "distance_m": _num(float(dmin[k]), 1), "keep_out_m": _num(float(keep_out[k]), 1),
+                                   "danger_distance_m": lim.danger_distance_m}
+            for j in np.flatnonzero(margin <= 0):
+                violations.append(f"entered threat {j}'s keep-out: {dmin[j]:.1f} m from its centre, keep-out {keep_out[j]:g} m")
+        if agl is not None and len(cruise):
+            lo = float(agl[cruise].min())
+            clearance["terrain"] = {"least_m": _num(lo, 1), "limit_m": lim.terrain_clearance_m}
+            if lo < lim.terrain_clearance_m:
+                violations.append(f"came within {lo:.1f} m of the terrain (clearance {lim.terrain_clearance_m:g} m)")
+            # the band is the plan's waypoint constraint (F3 and its check): height where each was reached
+            at_wp = {seq: float(agl[np.argmin(np.abs(t - times[seq]))]) for seq in wps if times.get(seq) is not None}
+            if at_wp:
+                lo_wp, hi_wp = min(at_wp.values()), max(at_wp.values())
+                clearance["altitude_band"] = {"min_m": _num(lo_wp, 1), "max_m": _num(hi_wp, 1),
+                                              "band_m": [lim.h_min_m, lim.h_max_m], "between_waypoints_m": [
+                                                  _num(lo, 1), _num(float(agl[cruise].max()), 1)]}
+                for seq, h in at_wp.items():
+                    if not lim.h_min_m <= h <= lim.h_max_m:
+                        violations.append(f"reached item {seq} {h:.1f} m above terrain, outside the band "
+                                          f"[{lim.h_min_m:g}, {lim.h_max_m:g}] m")
+
+    flown_idx = np.flatnonzero(armed) if armed.any() else np.arange(len(S))
+    steps = np.linalg.norm(np.diff(P[flown_idx], axis=0), axis=1) if len(flown_idx) > 1 else np.zeros(0)
+    route = [np.array([planned[nav[0]][0], planned[nav[0]][1], home_alt])] + [np.array(planned[s]) for s in nav] if nav else []
+    plan_dist = plan_time = 0.0
+    for a, b in zip(route[:-1], route[1:]):
+        hor, dz = math.hypot(*(b[:2] - a[:2])), float(b[2] - a[2])
+        plan_dist += math.hypot(hor, dz)
+        plan_time += max(hor / speeds.cruise_mps, dz / speeds.climb_mps if dz > 0 else -dz / speeds.descent_mps)
+    flight_time = float(t[flown_idx[-1]] - t[flown_idx[0]]) if len(flown_idx) > 1 else 0.0
+    reached = record.reached_in_order()
+    return {
+        "outcome": record.outcome,
+        "mission_items": len(record.items),
+        "waypoints_reached": f"{len(reached)}/{len(nav)}",
+        "all_reached_in_order": reached == nav and all(
+            (times[a] or 0) <= (times[b] or math.inf) for a, b in zip(nav[:-1], nav[1:])),
+        "samples": len(S),
+        "link_gaps": [{"seconds": _num(g.seconds, 1), "vehicle_t_s": [_num(g.last_t_s, 1), _num(g.first_t_s, 1)]}
+                      for g in record.gaps],
+        "time": {"flown_s": _num(flight_time, 1), "planned_s": _num(plan_time, 1),
+                 "planned_at": {"cruise_mps": speeds.cruise_mps, "climb_mps": speeds.climb_mps,
+                                "descent_mps": speeds.descent_mps}},
+        "distance": {"flown_m": _num(float(steps.sum()), 1), "planned_m": _num(plan_dist, 1)},
+        "clearance": clearance,
+        "violations": violations,
+        "waypoints": waypoints,
+        "legs": legs,
+        "scenario": str(scenario.source) if scenario is not None else None,
+        "statustext": [text for _, _, text in record.texts][-20:],
+    }
+
+
+def flight_markdown(r: dict[str, Any]) -> str:
+    fmt = lambda v, unit="": "-" if v is None else f"{v:g}{unit}"  # noqa: E731
+    lines = [
+        "# Flight report", "",
+        f"- outcome: **{r['outcome']}**; waypoints reached {r['waypoints_reached']}"
+        f"{' in order' if r['all_reached_in_order'] else ''}; {r['samples']} position samples",
+        f"- flight time {fmt(r['time']['flown_s'], ' s')} (plan {fmt(r['time']['planned_s'], ' s')} at "
+        f"{r['time']['planned_at']['cruise_mps']:g} m/s cruise), distance {fmt(r['distance']['flown_m'], ' m')} "
+        f"(plan {fmt(r['distance']['planned_m'], ' m')})",
+        f"- link gaps: {len(r['link_gaps'])}" + "".join(
+            f"; {fmt(g['seconds'], ' s')} (vehicle time {fmt(g['vehicle_t_s'][0])}-{fmt(g['vehicle_t_s'][1])} s)"
+            for g in r["link_gaps"]),
+        f"- scenario: `{r['scenario']}`" if r["scenario"] else "- no scenario: threat and terrain clearance not evaluated",
+        "",
+    ]
+    c = r["clearance"]
+    if c:
+        lines += ["## Clearance over the cruise, against the plan's limits", "", "| what | flown | limit |", "|---|---|---|"]
+        if "threat" in c:
+            t = c["threat"]
+            lines.append(f"| least distance to a threat's keep-out (threat {t['threat']}) | {fmt(t['least_margin_m'], ' m')} "
+                         f"({fmt(t['distance_m'], ' m')} from its centre) | > 0 (keep-out {fmt(t['keep_out_m'], ' m')}) |")
+        if "terrain" in c:
+            lines.append(f"| least height above terrain | {fmt(c['terrain']['least_m'], ' m')} | ≥ {c['terrain']['limit_m']:g} m |")
+            b = c.get("altitude_band")
+            if b:
+                lines.append(f"| height above terrain at the waypoints | {fmt(b['min_m'])}-{fmt(b['max_m'], ' m')} | "
+                             f"{b['band_m'][0]:g}-{b['band_m'][1]:g} m |")
+                lines.append(f"| height above terrain between waypoints (not a plan limit) | "
+                             f"{fmt(b['between_waypoints_m'][0])}-{fmt(b['between_waypoints_m'][1], ' m')} | - |")
+        lines.append("")
+    lines += ["**Limits broken:** " + "; ".join(r["violations"]) if r["violations"] else "No limit broken in flight.", ""]
+    lines += ["## Waypoints", "", "| seq | command | reached at (s) | miss (m) |", "|---|---|---|---|"]
+    for w in r["waypoints"]:
+        when = "no" if not w["reached"] else ("during a link gap" if w["inferred"] else fmt(w["t_s"]))
+        lines.append(f"| {w['seq']} | {w['command']} | {when} | {fmt(w['miss_m'])} |")
+    lines += ["", "## Legs", "",
+              "| leg | cross-track max / RMS (m) | least threat distance flown (planned) (m) | least height above terrain flown (planned) (m) | gap |",
+              "|---|---|---|---|---|"]
+    for g in r["legs"]:
+        xt = f"{fmt(g.get('cross_track_max_m'))} / {fmt(g.get('cross_track_rms_m'))}" if "cross_track_max_m" in g else "-"
+        th = "-"
+        if g.get("threat_min_m"):
+            k = int(np.argmin([v if v is not None else math.inf for v in g["threat_min_m"]]))
+            planned = g.get("planned_threat_min_m")
+            th = f"threat {k}: {fmt(g['threat_min_m'][k])}" + (f" ({fmt(planned[k])})" if planned else "")
+        te = fmt(g.get("terrain_min_m")) + (f" ({fmt(g['planned_terrain_min_m'])})" if "planned_terrain_min_m" in g else "")
+        lines.append(f"| {g['from_seq']}→{g['to_seq']} {g['command']} | {xt} | {th} | {te} | {'yes' if g.get('link_gap') else ''} |")
+    lines += ["", "![flown over planned](flight.png)", ""]
+    return "\n".join(lines)
+
+
+def track_rows(record: FlightRecord, scenario: Scenario | None) -> list[dict[str, Any]]:
+    """The flown track, one row per position sample."""
+    S = record.samples
+    if not S:
+        return []
+    frame = Frame(scenario, record.items, 0.0)
+    x, y = frame.xy(np.array([s.lat for s in S]), np.array([s.lon for s in S]))
+    ground = frame.ground(x, y)
+    return [{"t_s": round(s.t_s, 3), "lat": f"{s.lat:.7f}", "lon": f"{s.lon:.7f}", "alt_amsl_m": round(s.alt_m, 3),
+             "alt_rel_m": round(s.rel_alt_m, 3), "agl_m": round(float(s.alt_m - ground[i]), 2) if ground is not None else "",
+             "ground_speed_mps": round(math.hypot(s.vn, s.ve), 2), "seq": s.seq, "mode": s.mode, "armed": int(s.armed)}
+            for i, s in enumerate(S)]
+
+
+def write_flight_files(out: Path, record: FlightRecord, scenario: Scenario | None, report: dict[str, Any]) -> list[str]:
+    """track.csv, track.geojson, flight.json, flight.md (each written atomically); the names."""
+    rows = track_rows(record, scenario)
+    buf = io.StringIO()
+    fields = ["t_s", "lat", "lon", "alt_amsl_m", "alt_rel_m", "agl_m", "ground_speed_mps", "seq", "mode", "armed"]
+    writer = csv.DictWriter(buf, fieldnames=fields, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write_text(out / "track.csv", buf.getvalue())
+    features = [{"type": "Feature", "properties": {"name": "flown track"},
+                 "geometry": {"type": "LineString", "coordinates": [[round(s.lon, 7), round(s.lat, 7), round(s.alt_m, 2)]
+                                                                    for s in record.samples]}}]
+    for w in report["waypoints"]:
+        if w["reached"] and record.samples:
+            s = min(record.samples, key=lambda s: abs(s.t_s - (w["t_s"] if w["t_s"] is not None else math.inf)))
+            features.append({"type": "Feature", "properties": {"name": f"reached {w['seq']}", **w},
+                             "geometry": {"type": "Point", "coordinates": [round(s.lon, 7), round(s.lat, 7), round(s.alt_m, 2)]}})
+    atomic_write_text(out / "track.geojson", json.dumps({"type": "FeatureCollection", "features": features}) + "\n")
+    atomic_write_text(out / "flight.json", json.dumps(report, indent=1) + "\n")
+    atomic_write_text(out / "flight.md", flight_markdown(report))
+    return ["track.csv", "track.geojson", "flight.json", "flight.md"]
