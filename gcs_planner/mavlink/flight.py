@@ -12,14 +12,15 @@ MISSION_ITEM_REACHED (or, when those were lost, reached items inferred from MISS
 advancing), mode and arming changes, STATUSTEXT, HOME_POSITION — and yields events as they
 happen. Silence longer than `link_timeout` is a link loss: it is recorded as a gap, the
 connection is reopened every `link_timeout` until the vehicle is heard again, and the record
-carries on. Everything received goes to a `.tlog` through pymavlink's own logger
-(`mavfile.setup_logfile`: 8-byte big-endian microsecond timestamp + packet), which
-MAVExplorer, MAVProxy and Mission Planner replay.
+carries on. Everything received goes to a `.tlog` in pymavlink's format (what `mavfile.recv_msg` writes:
+an 8-byte big-endian microsecond timestamp, then the packet), which MAVExplorer, MAVProxy
+and Mission Planner replay.
 """
 
 from __future__ import annotations
 
 import math
+import struct
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -131,18 +132,32 @@ class FlightLink(MissionLink):
 
     def __init__(self, url: str, *, tlog: Path | None = None, signing_key: bytes | None = None,
                  **kwargs: Any) -> None:
-        super().__init__(url, signing_key=signing_key, **kwargs)
-        self._signing_key = signing_key
         self.tlog = tlog
-        if tlog is not None:
-            self._conn.setup_logfile(str(tlog), mode="ab")
+        self._tlog = open(tlog, "ab") if tlog is not None else None  # before connecting: log the first HEARTBEAT too
+        try:
+            super().__init__(url, signing_key=signing_key, **kwargs)
+        except BaseException:
+            self._close_tlog()
+            raise
+        self._signing_key = signing_key
         self.texts: list[str] = []  # STATUSTEXT heard during the last command
 
+    def _close_tlog(self) -> None:
+        if self._tlog is not None:
+            self._tlog.close()
+            self._tlog = None
+
     def close(self) -> None:
-        if self._conn.logfile is not None:
-            self._conn.logfile.close()
-            self._conn.logfile = None
+        self._close_tlog()
         super().close()
+
+    def _recv(self, until: float) -> Any | None:
+        """Every message received also goes to the .tlog, as mavfile.recv_msg logs it (pymavlink's
+        UDP links do not log, so we write the same record: 8-byte big-endian usec + packet)."""
+        msg = super()._recv(until)
+        if msg is not None and self._tlog is not None:
+            self._tlog.write(struct.pack(">Q", int(time.time() * 1.0e6) & ~3) + msg.get_msgbuf())
+        return msg
 
     def heartbeat(self) -> Any | None:
         """The vehicle's last HEARTBEAT (pymavlink keeps the last message of each type per system)."""
@@ -219,8 +234,6 @@ class FlightLink(MissionLink):
 
     def _reopen(self) -> None:
         """A fresh connection to the same URL (the old socket may be dead: TCP EOF, a new address)."""
-        logfile = self._conn.logfile
-        self._conn.logfile = None
         try:
             self._conn.close()
         except OSError:
@@ -228,7 +241,6 @@ class FlightLink(MissionLink):
         self._conn = open_connection(self.url)
         if self._signing_key is not None:
             enable_signing(self._conn.mav, self._signing_key)
-        self._conn.logfile = logfile
 
     def follow(self, record: FlightRecord, *, link_timeout: float = 3.0, deadline: float | None = None,
                until_done: bool = True) -> Iterator[Event]:
@@ -330,9 +342,11 @@ class FlightLink(MissionLink):
         MISSION_ITEM_REACHED was lost (a link gap); a completed mission flown in the air ends it."""
         previous, record.seq = record.seq, msg.seq
         record.mission_state = getattr(msg, "mission_state", 0)
-        if record.armed and msg.seq > previous:
+        complete = record.mission_state == mavlink.MISSION_STATE_COMPLETE and record.was_armed
+        if (record.armed and msg.seq > previous) or complete:
+            last = msg.seq + 1 if complete else msg.seq  # a completed mission has done its current item too
             for seq in record.nav_seqs:
-                if previous <= seq < msg.seq and seq not in record.reached:
+                if min(previous, msg.seq) <= seq < last and seq not in record.reached:
                     record.reached[seq] = Reached(seq, None, inferred=True)
                     yield Event("reached", f"reached item {seq} (inferred from MISSION_CURRENT)")
         nav = record.nav_seqs

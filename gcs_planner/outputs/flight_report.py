@@ -106,6 +106,24 @@ def _segment_point_distance(P: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.n
     return np.linalg.norm(P - (a + t[:, None] * ab), axis=1)
 
 
+def _reach_times(record: FlightRecord, P: np.ndarray, t: np.ndarray,
+                 planned: dict[int, tuple[float, float, float]]) -> dict[int, float | None]:
+    """When each item was reached: as the vehicle said, or for an item whose MISSION_ITEM_REACHED
+    was lost (reached inferred from MISSION_CURRENT), the time of the closest sample between the
+    neighbouring known times."""
+    nav = record.nav_seqs
+    times = {seq: (record.reached[seq].t_s if seq in record.reached else None) for seq in nav}
+    for k, seq in enumerate(nav):
+        if seq not in record.reached or times[seq] is not None or not len(t):
+            continue
+        lo = max([times[s] for s in nav[:k] if times[s] is not None], default=t[0])
+        hi = min([times[s] for s in nav[k + 1:] if times[s] is not None], default=t[-1])
+        idx = np.flatnonzero((t >= lo) & (t <= hi))
+        if len(idx):
+            times[seq] = float(t[idx[np.argmin(np.linalg.norm(P[idx] - planned[seq], axis=1))]])
+    return times
+
+
 def _num(v: float | None, nd: int = 2) -> float | None:
     return None if v is None or not math.isfinite(v) else round(float(v), nd)
 
@@ -148,7 +166,7 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
 
     waypoints, legs = [], []
     nav = record.nav_seqs
-    times = {seq: (r.t_s if r is not None else None) for seq in nav for r in [record.reached.get(seq)]}
+    times = _reach_times(record, P, t, planned)
     t_start = next((s.t_s for s in S if s.armed), S[0].t_s if S else None)
     prev_seq, prev_t = 0, t_start
     for k, seq in enumerate(nav):
@@ -165,10 +183,10 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
         elif S and r is not None:  # landing / RTL: horizontal distance of where it came down
             miss = float(math.hypot(P[-1, 0] - px, P[-1, 1] - py))
         waypoints.append({"seq": seq, "command": NAMES[item.command], "reached": r is not None,
-                          "t_s": _num(r.t_s if r else None, 1), "inferred": bool(r.inferred) if r else False,
+                          "t_s": _num(times.get(seq) if r else None, 1), "inferred": bool(r.inferred) if r else False,
                           "miss_m": _num(miss)})
         leg = {"from_seq": prev_seq, "to_seq": seq, "command": NAMES[item.command]}
-        idx = window(prev_t, r.t_s if r else None)
+        idx = window(prev_t, times.get(seq))
         if r is not None and len(idx):
             if item.command == CMD_NAV_TAKEOFF or (item.command == CMD_NAV_WAYPOINT and prev_seq in planned):
                 # the takeoff is a vertical climb from where the vehicle stood
@@ -191,7 +209,7 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
             leg["link_gap"] = bool(gap_seg[idx[:-1]].any()) if len(idx) > 1 else False
             leg["samples"] = int(len(idx))
         legs.append(leg)
-        prev_seq, prev_t = seq, (r.t_s if r is not None and r.t_s is not None else prev_t)
+        prev_seq, prev_t = seq, (times[seq] if times.get(seq) is not None else prev_t)
 
     # the whole flight against the limits, over the cruise (first to last waypoint reached)
     wps = [seq for seq in nav if record.items[seq].command == CMD_NAV_WAYPOINT]
@@ -292,7 +310,7 @@ def flight_markdown(r: dict[str, Any]) -> str:
     lines += ["**Limits broken:** " + "; ".join(r["violations"]) if r["violations"] else "No limit broken in flight.", ""]
     lines += ["## Waypoints", "", "| seq | command | reached at (s) | miss (m) |", "|---|---|---|---|"]
     for w in r["waypoints"]:
-        when = "no" if not w["reached"] else ("during a link gap" if w["inferred"] else fmt(w["t_s"]))
+        when = "no" if not w["reached"] else (f"{fmt(w['t_s'])} (inferred)" if w["inferred"] else fmt(w["t_s"]))
         lines.append(f"| {w['seq']} | {w['command']} | {when} | {fmt(w['miss_m'])} |")
     lines += ["", "## Legs", "",
               "| leg | cross-track max / RMS (m) | least threat distance flown (planned) (m) | least height above terrain flown (planned) (m) | gap |",

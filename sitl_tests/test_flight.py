@@ -1,0 +1,221 @@
+"""`fly` and `monitor` over loopback against the mocked vehicle's flight model (MockVehicle(sim=...)).
+
+The default plan (pinned in tests/data, so the planner's evolution does not move these numbers)
+is flown to the end at 200x; shorter flights check refusals, link loss, Ctrl-C and that nothing
+arms a vehicle without --arm. Expected values come from the plan itself (the pinned path and
+cost.geometry on it), never from the report under test.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner import mission as m
+from gcs_planner.cli.cmd_fly import ground_of
+from gcs_planner.cost.geometry import segment_distances
+from gcs_planner.errors import VehicleRejected
+from gcs_planner.mavlink.flight import FlightLink
+from gcs_planner.mavlink.flight_sim import FlightModel
+from gcs_planner.mavlink.vehicle import MockVehicle
+from gcs_planner.mavlink.wire import mavlink, mavutil
+from gcs_planner.mission.build import path_to_mission
+from gcs_planner.mission.pathfile import load_path, save_path
+from gcs_planner.world.loader import load_scenario
+
+pytestmark = pytest.mark.timeout(120)
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "missions" / "default.toml"
+PINNED = ROOT / "tests" / "data" / "default_plan_path.json"
+FAST = ["--item-timeout", "0.1", "--retries", "10"]
+TOLERANCE_M = 5.0  # the model cuts corners by ~3 m (lag) and accepts a waypoint within 2 m
+
+
+def fly(*args: str, timeout: float = 90) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gcs_planner", "--quiet", *args], capture_output=True, text=True,
+                          timeout=timeout, cwd=ROOT)
+
+
+def start_fly(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "gcs_planner", "--quiet", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=ROOT)
+
+
+def wait_for(condition, timeout: float = 30.0) -> None:
+    end = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < end, "condition not met in time"
+        time.sleep(0.02)
+
+
+def line_mission(legs: int = 5, spacing_m: float = 300.0, lat0: float = 47.3977419, lon0: float = 8.5455938):
+    """Home, takeoff to 30 m, `legs` waypoints `spacing_m` apart heading north-east, land."""
+    dlat, dlon = spacing_m / 111_320.0 * 0.8, spacing_m / (111_320.0 * np.cos(np.radians(lat0))) * 0.6
+    items = [m.home_item(lat0, lon0, 488.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, lat0, lon0, 30.0)]
+    for k in range(1, legs + 1):
+        items.append(m.MissionItem.at(len(items), m.CMD_NAV_WAYPOINT, lat0 + k * dlat, lon0 + k * dlon, 30.0))
+    items.append(m.MissionItem.at(len(items), m.CMD_NAV_LAND, lat0 + legs * dlat, lon0 + legs * dlon, 0.0))
+    return tuple(items)
+
+
+@pytest.fixture(scope="module")
+def default_plan(tmp_path_factory):
+    """A plan folder as `plan` writes it (mission.plan + path.json), from the pinned default path."""
+    scenario = load_scenario(SCENARIO)
+    W = load_path(PINNED)
+    folder = tmp_path_factory.mktemp("default-plan")
+    m.write_plan(folder / "mission.plan", path_to_mission(scenario, W, with_fence=False))
+    save_path(folder / "path.json", W, scenario=str(SCENARIO))
+    return scenario, W, folder
+
+
+def short_plan(tmp_path: Path, legs: int = 5) -> Path:
+    folder = tmp_path / "short"
+    m.write_plan(folder / "mission.plan", m.Mission(line_mission(legs)))
+    return folder
+
+
+def test_default_plan_flown_to_the_end(default_plan, tmp_path):
+    scenario, W, folder = default_plan
+    out = tmp_path / "flight"
+    sim = FlightModel(speedup=200, ground=ground_of(scenario))
+    with MockVehicle(sim=sim) as vehicle:
+        proc = fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), "--json", *FAST)
+        assert proc.returncode == 0, proc.stderr
+        assert not sim.armed and sim.landed
+        arms = [c for c, p in sim.commands if c == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and p[0] == 1]
+        assert len(arms) == 1
+    report = json.loads(proc.stdout)
+    n_nav = len(W) + 2  # takeoff, every path point, land
+    assert report["outcome"] == "landed"
+    assert report["waypoints_reached"] == f"{n_nav}/{n_nav}" and report["all_reached_in_order"]
+    # a MISSION_ITEM_REACHED lost from a full UDP buffer on a loaded machine is inferred, never missing
+    assert sum(w["inferred"] for w in report["waypoints"]) <= 2
+    assert report["violations"] == []
+    # mission leg seq i+2 -> i+3 flies path leg i: its least distance to each threat is the plan's
+    planned = segment_distances(W, scenario.threats.centers)  # (legs, threats), independent of the report
+    legs = {(g["from_seq"], g["to_seq"]): g for g in report["legs"]}
+    for i in range(len(W) - 1):
+        flown = np.array(legs[(i + 2, i + 3)]["threat_min_m"])
+        assert np.all(np.abs(flown - planned[i]) <= TOLERANCE_M), (i, flown, planned[i])
+        assert legs[(i + 2, i + 3)]["cross_track_max_m"] <= TOLERANCE_M
+    assert all(w["miss_m"] <= 2.5 for w in report["waypoints"] if w["command"] == "waypoint")
+    # the track and the .tlog hold the same flight (pymavlink reads the log back)
+    rows = list(csv.DictReader(open(out / "track.csv")))
+    assert len(rows) == report["samples"] > 1000
+    log = mavutil.mavlink_connection(str(out / "flight.tlog"))
+    positions = 0
+    while (msg := log.recv_match(type="GLOBAL_POSITION_INT")) is not None:
+        positions += 1
+    assert positions >= len(rows)
+    geo = json.loads((out / "track.geojson").read_text())
+    assert len(geo["features"][0]["geometry"]["coordinates"]) == len(rows)
+    assert (out / "flight.png").stat().st_size > 10_000 and "# Flight report" in (out / "flight.md").read_text()
+
+
+def test_arming_refused_without_a_mission():
+    sim = FlightModel(speedup=50, home=(47.3977419, 8.5455938, 488.0))
+    with MockVehicle(sim=sim) as vehicle, FlightLink(vehicle.url, item_timeout=0.1, retries=10) as link:
+        link.set_mode("GUIDED")
+        with pytest.raises(VehicleRejected) as refused:
+            link.arm()
+        assert refused.value.result == mavlink.MAV_RESULT_FAILED
+        assert "PreArm: Missing mission item: takeoff" in str(refused.value)
+        with pytest.raises(VehicleRejected, match="MAV_RESULT_FAILED.*Mode change to AUTO failed"):
+            link.set_mode("AUTO")
+        assert not sim.armed and sim.mode == "GUIDED"
+        # with a mission: arming in AUTO is refused as ArduPilot does; the ground sequence flies
+        items = line_mission(1)
+        link.upload(items)
+        link.set_mode("AUTO")
+        with pytest.raises(VehicleRejected, match="Arm: Mode not armable"):
+            link.arm()
+        link.start_mission()
+        wait_for(lambda: sim.alt > 488.0 + 5)
+        with pytest.raises(VehicleRejected, match="MAV_RESULT_FAILED"):  # no disarm in the air
+            link.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, what="disarming")
+        assert sim.armed and sim.mode == "AUTO"
+
+
+def test_link_loss_mid_flight_is_reported_and_the_record_stays_whole(tmp_path):
+    """The mock goes silent for 2 s of wall time (50 s of its flight at 25x) halfway through."""
+    folder, out = short_plan(tmp_path, legs=5), tmp_path / "flight"
+    sim = FlightModel(speedup=25)
+    with MockVehicle(sim=sim) as vehicle:
+        proc = start_fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), "--json",
+                         "--link-timeout", "0.5", *FAST)
+        wait_for(lambda: sim.mission_running and sim.seq >= 3)
+        vehicle.silent = True
+        time.sleep(2.0)
+        vehicle.silent = False
+        stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 0, stderr
+    assert "link lost" in stderr and "link restored" in stderr
+    report = json.loads(stdout)
+    assert report["outcome"] == "landed" and report["all_reached_in_order"]
+    assert report["waypoints_reached"] == "7/7"
+    assert len(report["link_gaps"]) == 1 and report["link_gaps"][0]["seconds"] >= 1.0
+    t_lost, t_back = report["link_gaps"][0]["vehicle_t_s"]
+    assert t_back - t_lost >= 30  # 2 s x 25, less the link timeout's detection delay
+    rows = list(csv.DictReader(open(out / "track.csv")))
+    t = [float(r["t_s"]) for r in rows]
+    assert t == sorted(t) and min(t) < t_lost and max(t) > t_back  # before and after the gap, in one record
+    assert any(g.get("link_gap") for g in report["legs"])
+
+
+def test_ctrl_c_leaves_the_mock_flying(tmp_path):
+    folder, out = short_plan(tmp_path, legs=5), tmp_path / "flight"
+    sim = FlightModel(speedup=10)
+    with MockVehicle(sim=sim) as vehicle:
+        proc = start_fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), *FAST)
+        wait_for(lambda: sim.mission_running and sim.seq >= 2)
+        seen = len(sim.commands)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=30)
+        assert proc.returncode == 130, stderr
+        assert "left as it is (armed, mode AUTO" in stderr and "no command was sent" in stderr
+        time.sleep(0.3)
+        assert sim.armed and sim.mode == "AUTO" and not sim.landed and sim.mission_running
+        assert len(sim.commands) == seen  # nothing sent on the way out
+    assert (out / "flight.md").is_file() and (out / "flight.tlog").stat().st_size > 0
+
+
+def test_nothing_arms_a_vehicle_without_arm(tmp_path):
+    folder = short_plan(tmp_path, legs=2)
+    sim = FlightModel(speedup=50)
+    with MockVehicle(sim=sim) as vehicle:
+        proc = fly("fly", str(folder), "--connect", vehicle.url, "--timeout", "1.5", "--out", str(tmp_path / "f"), *FAST)
+        assert proc.returncode == 3, proc.stderr
+        assert "waiting for the operator" in proc.stderr and "left as it is (disarmed" in proc.stderr
+        assert vehicle.mission() == line_mission(2)  # it did upload and verify
+        proc = fly("monitor", "--connect", vehicle.url, "--timeout", "1.0", "--out", str(tmp_path / "m"), *FAST)
+        assert proc.returncode == 0, proc.stderr
+        assert "read-only" in proc.stderr
+        assert sim.commands == [] and not sim.armed and sim.mode == "STABILIZE"
+        commanding = {"COMMAND_LONG", "COMMAND_INT", "SET_MODE", "PARAM_SET", "SET_POSITION_TARGET_GLOBAL_INT"}
+        assert not commanding & set(vehicle.received), vehicle.received
+
+
+def test_monitor_follows_a_flight_started_elsewhere(tmp_path):
+    """monitor joins an armed vehicle (started here by another FlightLink, as an operator's GCS would)."""
+    items = line_mission(3)
+    sim = FlightModel(speedup=25)
+    with MockVehicle("tcpin:127.0.0.1:0", sim=sim) as vehicle:
+        with FlightLink(vehicle.url, item_timeout=0.1, retries=10) as operator:
+            operator.upload(items)
+            operator.start_mission()
+        plan = tmp_path / "p"
+        m.write_plan(plan / "mission.plan", m.Mission(items))
+        proc = fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--out", str(tmp_path / "m"), "--json", *FAST)
+        assert proc.returncode == 0, proc.stderr
+        report = json.loads(proc.stdout)
+        assert report["outcome"] == "landed" and not sim.armed
+        assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's only
