@@ -1,0 +1,71 @@
+"""The flight report and the live alerts on synthetic records whose answers are known by construction."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gcs_planner import mission as m
+from gcs_planner.mavlink.flight import FlightRecord, LinkGap, Reached, Sample
+from gcs_planner.outputs.flight_alerts import FlightAlerts
+from gcs_planner.outputs.flight_report import flight_report
+from gcs_planner.world.loader import load_scenario
+
+R = 6378137.0
+LAT0, LON0, HOME = 47.0, 8.0, 500.0
+
+
+def to_latlon(east: float, north: float) -> tuple[float, float]:
+    return LAT0 + math.degrees(north / R), LON0 + math.degrees(east / (R * math.cos(math.radians(LAT0))))
+
+
+def straight_flight(offset_east_m: float) -> FlightRecord:
+    """Takeoff to 50 m, one 1000 m leg north, land; flown `offset_east_m` east of the leg."""
+    end = to_latlon(0.0, 1000.0)
+    items = (m.home_item(LAT0, LON0, HOME), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, LAT0, LON0, 50.0),
+             m.MissionItem.at(2, m.CMD_NAV_WAYPOINT, *end, 50.0), m.MissionItem.at(3, m.CMD_NAV_LAND, *end, 0.0))
+    rec = FlightRecord(items, home=(LAT0, LON0, HOME), outcome="landed")
+    t = 0.0
+    for north in np.linspace(0.0, 1000.0, 101):  # 10 m/s along the leg, 1 s apart
+        rec.samples.append(Sample(t, *to_latlon(offset_east_m, float(north)), HOME + 50.0, 50.0, 10.0, 0.0, 0.0, 2, "AUTO", True))
+        t += 1.0
+    rec.reached = {1: Reached(1, 0.0), 2: Reached(2, 100.0), 3: Reached(3, 100.0)}
+    return rec
+
+
+def test_cross_track_time_and_distance_of_a_known_flight():
+    r = flight_report(straight_flight(3.0))
+    leg = next(g for g in r["legs"] if g["to_seq"] == 2)
+    # takeoff was at the home point: the leg's planned start is where the takeoff ended (home, 50 m up)
+    assert abs(leg["cross_track_max_m"] - 3.0) < 0.01 and abs(leg["cross_track_rms_m"] - 3.0) < 0.01
+    assert r["distance"]["flown_m"] == 1000.0 and r["time"]["flown_s"] == 100.0
+    # planned: 50 m up at 2.5 m/s (20 s), 1000 m at 10 m/s (100 s), 50 m down at 1.5 m/s (33.3 s)
+    assert r["distance"]["planned_m"] == 1100.0 and r["time"]["planned_s"] == 153.3
+    assert r["waypoints_reached"] == "3/3" and r["all_reached_in_order"]
+    assert next(w for w in r["waypoints"] if w["seq"] == 2)["miss_m"] == 3.0
+
+
+def test_a_link_gap_is_reported_and_its_segment_not_used():
+    rec = straight_flight(0.0)
+    del rec.samples[30:70]  # silence from t = 29 s to t = 70 s
+    rec.gaps.append(LinkGap(lost_wall=0.0, last_t_s=29.0, restored_wall=4.0, first_t_s=70.0))
+    r = flight_report(rec)
+    assert r["link_gaps"] == [{"seconds": 4.0, "vehicle_t_s": [29.0, 70.0]}]
+    assert next(g for g in r["legs"] if g["to_seq"] == 2)["link_gap"] is True
+
+
+def test_alerts_say_once_when_a_keep_out_is_entered_and_when_it_is_clear(tmp_path):
+    scenario = load_scenario("missions/default.toml")
+    items = (m.home_item(36.5, -84.2, 400.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, 36.5, -84.2, 100.0))
+    alerts = FlightAlerts(scenario, FlightRecord(items))
+    (cx, cy), keep_out = scenario.threats.centers[0], scenario.threats.radii[0] + scenario.limits.drone_size_m
+
+    def at(x: float, y: float, t: float) -> Sample:
+        lat, lon = scenario.georef.to_wgs84(np.array([x]), np.array([y]))
+        return Sample(t, float(lat[0]), float(lon[0]), 2000.0, 1600.0, 0, 0, 0, 1, "AUTO", True)
+
+    inside = alerts.check(at(cx + keep_out - 10.0, cy, 1.0))
+    assert len(inside) == 1 and inside[0].startswith("ALERT t=1.0 s: inside threat 0's keep-out")
+    assert alerts.check(at(cx + keep_out - 5.0, cy, 2.0)) == []  # still inside: not repeated
+    assert alerts.check(at(cx + keep_out + 5.0, cy, 3.0)) == ["clear t=3.0 s: threat 0 no longer broken"]
