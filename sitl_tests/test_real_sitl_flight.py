@@ -14,6 +14,7 @@ import time
 
 import pytest
 
+from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink, FlightRecord
 from gcs_planner.outputs.flight_report import flight_report
 
@@ -38,7 +39,7 @@ def test_fly_a_mission_on_real_sitl(tmp_path):
             try:
                 link.start_mission()
                 break
-            except Exception:
+            except VehicleRejected:  # PreArm: ... while SITL initialises
                 if time.monotonic() > end:
                     raise
                 time.sleep(2)

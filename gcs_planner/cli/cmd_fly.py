@@ -182,7 +182,7 @@ def _follow(link: Any, record: Any, scenario: Any, args: argparse.Namespace, dea
             elif event.kind == "reached":
                 bar.update(len(record.reached_in_order()) - bar.n)
             elif event.kind in ("mode", "armed", "disarmed", "link-lost", "link-restored"):
-                _say(f"t={record.t_s or 0:.1f} s: {event.text}")
+                _say(f"{'t=%.1f s' % record.t_s if record.t_s is not None else 'at start'}: {event.text}")
             elif event.kind == "text":
                 _say(f"vehicle: {event.text}")
 
