@@ -204,9 +204,12 @@ def test_nothing_arms_a_vehicle_without_arm(tmp_path):
         assert not commanding & set(vehicle.received), vehicle.received
 
 
-def test_monitor_follows_a_flight_started_elsewhere(tmp_path):
-    """monitor joins an armed vehicle (started here by another FlightLink, as an operator's GCS would)."""
-    items = line_mission(3)
+def test_monitor_follows_a_flight_started_elsewhere_and_alerts(tmp_path):
+    """monitor joins an armed vehicle (started here by another FlightLink, as an operator's GCS
+    would) flying through threat 0 of the default scenario: it alerts, and commands nothing."""
+    scenario = load_scenario(SCENARIO)
+    lat, lon = scenario.georef.to_wgs84(scenario.threats.centers[:1, 0], scenario.threats.centers[:1, 1])
+    items = line_mission(3, lat0=float(lat[0]), lon0=float(lon[0]))
     sim = FlightModel(speedup=25)
     with MockVehicle("tcpin:127.0.0.1:0", sim=sim) as vehicle:
         with FlightLink(vehicle.url, item_timeout=0.1, retries=10) as operator:
@@ -214,8 +217,11 @@ def test_monitor_follows_a_flight_started_elsewhere(tmp_path):
             operator.start_mission()
         plan = tmp_path / "p"
         m.write_plan(plan / "mission.plan", m.Mission(items))
-        proc = fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--out", str(tmp_path / "m"), "--json", *FAST)
+        proc = fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--scenario", str(SCENARIO),
+                   "--out", str(tmp_path / "m"), "--json", *FAST)
         assert proc.returncode == 0, proc.stderr
         report = json.loads(proc.stdout)
         assert report["outcome"] == "landed" and not sim.armed
+        assert proc.stderr.count("ALERT") >= 1 and "inside threat 0's keep-out" in proc.stderr
+        assert any("threat 0's keep-out" in v for v in report["violations"])
         assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's only

@@ -24,17 +24,16 @@ import struct
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Iterator
 
 from ..errors import ConnectionFailed, LinkError, VehicleRejected
 from ..mission.items import CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, MissionItem
 from .link import MissionLink, open_connection
+from .protocol import COPTER_MODES, distance_ne
 from .signing import enable_signing
 from .wire import mavlink, mavutil
 
-ARDUCOPTER_MODES = {"STABILIZE": 0, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6, "LAND": 9}
 NAV_COMMANDS = (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
-_EARTH_RADIUS_M = 6378137.0
 
 
 @dataclass(frozen=True)
@@ -113,13 +112,6 @@ class FlightRecord:
 
     def reached_in_order(self) -> list[int]:
         return [seq for seq in self.nav_seqs if seq in self.reached]
-
-
-def distance_m(lat0: float, lon0: float, lat1: float, lon1: float) -> float:
-    """Horizontal distance for progress displays (equirectangular at the mean latitude)."""
-    north = math.radians(lat1 - lat0) * _EARTH_RADIUS_M
-    east = math.radians(lon1 - lon0) * _EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))
-    return math.hypot(north, east)
 
 
 def mode_name(heartbeat: Any) -> str:
@@ -204,7 +196,7 @@ class FlightLink(MissionLink):
 
     def set_mode(self, name: str, *, timeout: float | None = None) -> None:
         """An ArduCopter mode by name, with MAV_CMD_DO_SET_MODE (custom mode)."""
-        self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUCOPTER_MODES[name],
+        self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, COPTER_MODES[name],
                      what=f"mode {name}", timeout=timeout)
 
     def arm(self, *, timeout: float | None = None) -> None:
@@ -212,6 +204,11 @@ class FlightLink(MissionLink):
 
     def start_mission(self, *, timeout: float | None = None) -> None:
         """ArduPilot's ground start: GUIDED, arm, AUTO, MAV_CMD_MISSION_START (0, 0)."""
+        hb = self.heartbeat()
+        if hb is not None and hb.autopilot != mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+            raise VehicleRejected("starting a mission is implemented for ArduPilot's modes only: start it from the "
+                                  "vehicle's own ground station and follow it without arming",
+                                  mavlink.MAV_RESULT_UNSUPPORTED, "MAV_RESULT_UNSUPPORTED")
         self.set_mode("GUIDED", timeout=timeout)
         self.arm(timeout=timeout)
         self.set_mode("AUTO", timeout=timeout)
@@ -364,12 +361,5 @@ def next_target(record: FlightRecord) -> tuple[int, float | None]:
     item, s = record.items[seq], record.samples[-1]
     if item.x == 0 and item.y == 0:
         return seq, None
-    return seq, distance_m(s.lat, s.lon, item.lat, item.lon)
+    return seq, math.hypot(*distance_ne(s.lat, s.lon, item.lat, item.lon))
 
-
-def sequence_summary(items: Sequence[MissionItem]) -> str:
-    """'14 waypoints, takeoff, land' for messages."""
-    n = sum(it.command == CMD_NAV_WAYPOINT for it in items[1:])
-    ends = [name for cmd, name in ((CMD_NAV_TAKEOFF, "takeoff"), (CMD_NAV_LAND, "land"),
-                                   (CMD_NAV_RETURN_TO_LAUNCH, "RTL")) if any(it.command == cmd for it in items)]
-    return ", ".join([f"{n} waypoints", *ends])

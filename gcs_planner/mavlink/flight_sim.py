@@ -42,17 +42,15 @@ from typing import Any, Callable, Sequence
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_GLOBAL_TERRAIN_ALT_INT,
                              MissionItem, int_frame)
+from .protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from .wire import mavlink
 
-COPTER_MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6,
-                "CIRCLE": 7, "LAND": 9}
 MODE_NAMES = {number: name for name, number in COPTER_MODES.items()}
 FLOWN_MODES = ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND")  # the modes this model flies
 NOT_ARMABLE = ("AUTO", "RTL", "LAND")  # Copter's allows_arming() is false here by default
 FORCE_MAGIC = (2989.0, 21196.0)  # param2 values that skip arming checks / force a disarm
 NAV_COMMANDS = (CMD_NAV_WAYPOINT, CMD_NAV_TAKEOFF, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
-_EARTH_RADIUS_M = 6378137.0
-_MSG_ID_SET_MODE = 11  # ArduPilot acknowledges the SET_MODE *message* with COMMAND_ACK.command = 11
+_MSG_ID_SET_MODE = mavlink.MAVLINK_MSG_ID_SET_MODE  # ArduPilot acknowledges the SET_MODE *message* with its id
 
 
 @dataclass
@@ -77,14 +75,6 @@ class SimParams:
     endurance_s: float = 1800.0  # armed time from full to empty
     rates_hz: dict[str, float] = field(default_factory=lambda: {
         "GLOBAL_POSITION_INT": 4.0, "MISSION_CURRENT": 1.0, "SYS_STATUS": 1.0, "HOME_POSITION": 0.2})
-
-
-def _distance_ne(lat0: float, lon0: float, lat1: float, lon1: float) -> tuple[float, float]:
-    """North and east metres from point 0 to point 1, scaled at their mean latitude (ArduPilot's
-    `Location::get_distance_NE`)."""
-    north = math.radians(lat1 - lat0) * _EARTH_RADIUS_M
-    east = math.radians(lon1 - lon0) * _EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))
-    return north, east
 
 
 class FlightModel:
@@ -401,7 +391,7 @@ class FlightModel:
             self.vel = [0.0, 0.0, 0.0]
             return
         lat, lon, alt = self._target
-        north, east = _distance_ne(self.lat, self.lon, lat, lon)
+        north, east = distance_ne(self.lat, self.lon, lat, lon)
         up = alt - self.alt
         if self._phase == "land":  # hold over the landing point, descend at the landing rate
             ground = self._ground(self.lat, self.lon)
@@ -413,8 +403,8 @@ class FlightModel:
         for k in range(3):  # first-order lag toward the command, bounded by the acceleration limit
             dv = (cmd[k] - self.vel[k]) * min(1.0, dt / self.p.lag_s)
             self.vel[k] += max(-a, min(a, dv))
-        self.lat += math.degrees(self.vel[0] * dt / _EARTH_RADIUS_M)
-        self.lon += math.degrees(self.vel[1] * dt / (_EARTH_RADIUS_M * math.cos(math.radians(self.lat))))
+        self.lat += math.degrees(self.vel[0] * dt / EARTH_RADIUS_M)
+        self.lon += math.degrees(self.vel[1] * dt / (EARTH_RADIUS_M * math.cos(math.radians(self.lat))))
         self.alt += self.vel[2] * dt
         self._check_progress()
 
@@ -437,7 +427,7 @@ class FlightModel:
 
     def _check_progress(self) -> None:
         lat, lon, alt = self._target
-        north, east = _distance_ne(self.lat, self.lon, lat, lon)
+        north, east = distance_ne(self.lat, self.lon, lat, lon)
         dist = math.sqrt(north * north + east * east + (alt - self.alt) ** 2)
         phase = self._phase
         if phase == "land":

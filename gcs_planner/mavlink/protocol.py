@@ -7,12 +7,15 @@ vehicle's refusal reads as `MAV_MISSION_NO_SPACE (...)` rather than a bare numbe
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from ..mission.items import MissionItem, coordinate_scale, plain_frame
-from .wire import mavlink
+from .wire import mavlink, mavutil
 
 REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
+EARTH_RADIUS_M = 6378137.0  # ArduPilot's RADIUS_OF_EARTH (the WGS84 semi-major axis)
+COPTER_MODES = {name: number for number, name in mavutil.mode_mapping_acm.items()}  # ArduCopter custom modes
 ITEM_TYPES = ("MISSION_ITEM_INT", "MISSION_ITEM")
 
 
@@ -37,6 +40,14 @@ def item_from_message(msg: Any) -> MissionItem:
     return MissionItem(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
                        msg.param1, msg.param2, msg.param3, msg.param4,
                        round(msg.x * scale), round(msg.y * scale), msg.z, msg.mission_type)
+
+
+def distance_ne(lat0: float, lon0: float, lat1: float, lon1: float) -> tuple[float, float]:
+    """North and east metres from point 0 to point 1, scaled at their mean latitude (ArduPilot's
+    `Location::get_distance_NE`): how the flight model steers and the ground side shows progress."""
+    north = math.radians(lat1 - lat0) * EARTH_RADIUS_M
+    east = math.radians(lon1 - lon0) * EARTH_RADIUS_M * math.cos(math.radians(0.5 * (lat0 + lat1)))
+    return north, east
 
 
 def result_name(code: int) -> str:
