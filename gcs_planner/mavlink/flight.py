@@ -20,6 +20,7 @@ and Mission Planner replay.
 from __future__ import annotations
 
 import math
+import socket
 import struct
 import time
 from dataclasses import dataclass, field
@@ -114,6 +115,21 @@ class FlightRecord:
         return [seq for seq in self.nav_seqs if seq in self.reached]
 
 
+RECEIVE_BUFFER_BYTES = 4 << 20
+
+
+def _enlarge_receive_buffer(conn: Any) -> None:
+    """A sped-up simulator streams hundreds of datagrams a second in bursts; the kernel's default
+    UDP buffer (~208 KiB, ~250 datagrams) overflows when a loaded machine deschedules us. Ask
+    for 4 MiB (the OS caps it at net.core.rmem_max); a serial link has no socket and is left alone."""
+    sock = getattr(conn, "port", None)
+    if isinstance(sock, socket.socket):
+        try:
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+        except OSError:
+            pass
+
+
 def mode_name(heartbeat: Any) -> str:
     """ArduPilot or PX4 mode name of a HEARTBEAT, as MAVProxy prints it."""
     return mavutil.mode_string_v10(heartbeat)
@@ -132,6 +148,7 @@ class FlightLink(MissionLink):
             self._close_tlog()
             raise
         self._signing_key = signing_key
+        _enlarge_receive_buffer(self._conn)
         self.texts: list[str] = []  # STATUSTEXT heard during the last command
 
     def _close_tlog(self) -> None:
@@ -236,6 +253,7 @@ class FlightLink(MissionLink):
         except OSError:
             pass
         self._conn = open_connection(self.url)
+        _enlarge_receive_buffer(self._conn)
         if self._signing_key is not None:
             enable_signing(self._conn.mav, self._signing_key)
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
-                             FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_GLOBAL_TERRAIN_ALT_INT,
+                             FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT_INT,
                              MissionItem, int_frame)
 from .protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from .wire import mavlink

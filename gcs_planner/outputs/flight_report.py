@@ -128,145 +128,174 @@ def _num(v: float | None, nd: int = 2) -> float | None:
     return None if v is None or not math.isfinite(v) else round(float(v), nd)
 
 
-def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, speeds: Speeds = Speeds()) -> dict[str, Any]:
-    """The report as one JSON-able dict (flight.json); `flight_markdown` renders it."""
-    home_alt = record.home[2] if record.home is not None else (record.items[0].z if record.items else 0.0)
-    frame = Frame(scenario, record.items, home_alt)
-    S = record.samples
-    t = np.array([s.t_s for s in S])
-    x, y = frame.xy(np.array([s.lat for s in S]), np.array([s.lon for s in S])) if S else (np.zeros(0), np.zeros(0))
-    z = np.array([s.alt_m for s in S])
-    ground = frame.ground(x, y) if S else None
-    agl = z - ground if ground is not None else None
-    P = np.column_stack([x, y, z]) if S else np.zeros((0, 3))
-    armed = np.array([s.armed for s in S], dtype=bool)
-    # a segment spanning a link gap carries no distances
-    gap_seg = np.zeros(max(len(S) - 1, 0), dtype=bool)
-    for g in record.gaps:
-        if g.last_t_s is not None:
-            gap_seg |= (t[:-1] <= g.last_t_s + 1e-6) & (t[1:] > g.last_t_s + 1e-6)
-    planned = planned_points(record, frame)
-    threats = scenario.threats if scenario is not None else None
-    lim = scenario.limits if scenario is not None else None
-    keep_out = threats.radii + lim.drone_size_m if threats is not None else np.zeros(0)
+class _Track:
+    """The flown samples as arrays in the planning frame, and the distances the report takes."""
 
-    def window(t0: float | None, t1: float | None) -> np.ndarray:
+    def __init__(self, record: FlightRecord, frame: Frame, scenario: Scenario | None) -> None:
+        S = record.samples
+        self.t = np.array([s.t_s for s in S])
+        x, y = frame.xy(np.array([s.lat for s in S]), np.array([s.lon for s in S]))
+        self.P = np.column_stack([x, y, [s.alt_m for s in S]]) if S else np.zeros((0, 3))
+        ground = frame.ground(x, y) if S else None
+        self.agl = self.P[:, 2] - ground if ground is not None else None
+        self.armed = np.array([s.armed for s in S], dtype=bool)
+        self.threats = scenario.threats if scenario is not None else None
+        # a segment spanning a link gap carries no distances
+        self.gap_seg = np.zeros(max(len(S) - 1, 0), dtype=bool)
+        for g in record.gaps:
+            if g.last_t_s is not None:
+                self.gap_seg |= (self.t[:-1] <= g.last_t_s + 1e-6) & (self.t[1:] > g.last_t_s + 1e-6)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def window(self, t0: float | None, t1: float | None) -> np.ndarray:
+        """Indices of the samples from t0 to t1 (vehicle time), both included."""
         if t0 is None or t1 is None:
             return np.zeros(0, dtype=np.intp)
-        return np.flatnonzero((t >= t0 - 1e-9) & (t <= t1 + 1e-9))
+        return np.flatnonzero((self.t >= t0 - 1e-9) & (self.t <= t1 + 1e-9))
 
-    def polyline_threat_min(idx: np.ndarray) -> np.ndarray | None:
-        if threats is None or len(idx) == 0:
+    def threat_min(self, idx: np.ndarray) -> np.ndarray | None:
+        """Least 2-D distance from each threat centre to the polyline through samples idx."""
+        if self.threats is None or len(idx) == 0:
             return None
         if len(idx) == 1:
-            return np.hypot(*(threats.centers - P[idx[0], :2]).T)
-        d = segment_distances(P[idx][:, :], threats.centers)  # (n-1, K)
-        d = np.where(gap_seg[idx[:-1]][:, None], np.inf, d)
-        return d.min(axis=0)
+            return np.hypot(*(self.threats.centers - self.P[idx[0], :2]).T)
+        d = segment_distances(self.P[idx], self.threats.centers)  # (n-1, K)
+        return np.where(self.gap_seg[idx[:-1]][:, None], np.inf, d).min(axis=0)
 
+
+def _waypoints_and_legs(record: FlightRecord, track: _Track, planned: dict[int, tuple[float, float, float]],
+                        times: dict[int, float | None], scenario: Scenario | None) -> tuple[list[dict], list[dict]]:
+    """Per navigation item: when it was reached and by how much it was missed; per leg into it:
+    cross-track error, least distance to each threat and to the terrain, flown and planned."""
     waypoints, legs = [], []
-    nav = record.nav_seqs
-    times = _reach_times(record, P, t, planned)
-    t_start = next((s.t_s for s in S if s.armed), S[0].t_s if S else None)
-    prev_seq, prev_t = 0, t_start
+    nav, P = record.nav_seqs, track.P
+    prev_seq, prev_t = 0, next((s.t_s for s in record.samples if s.armed), track.t[0] if len(track) else None)
     for k, seq in enumerate(nav):
-        item = record.items[seq]
-        r = record.reached.get(seq)
-        px, py, pz = planned[seq]
+        item, r, target = record.items[seq], record.reached.get(seq), np.array(planned[seq])
         t_next = times.get(nav[k + 1]) if k + 1 < len(nav) else None
-        win = window(prev_t, t_next if t_next is not None else (t[-1] if S else None))
-        if len(win) == 0:
-            win = np.arange(len(S))
+        around = track.window(prev_t, t_next if t_next is not None else (track.t[-1] if len(track) else None))
+        around = around if len(around) else np.arange(len(track))
         miss = None
-        if S and item.command in (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT):
-            miss = float(np.linalg.norm(P[win] - (px, py, pz), axis=1).min())
-        elif S and r is not None:  # landing / RTL: horizontal distance of where it came down
-            miss = float(math.hypot(P[-1, 0] - px, P[-1, 1] - py))
+        if len(track) and item.command in (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT):
+            miss = float(np.linalg.norm(P[around] - target, axis=1).min())
+        elif len(track) and r is not None:  # landing / RTL: horizontal distance of where it came down
+            miss = float(np.hypot(*(P[-1, :2] - target[:2])))
         waypoints.append({"seq": seq, "command": NAMES[item.command], "reached": r is not None,
                           "t_s": _num(times.get(seq) if r else None, 1), "inferred": bool(r.inferred) if r else False,
                           "miss_m": _num(miss)})
-        leg = {"from_seq": prev_seq, "to_seq": seq, "command": NAMES[item.command]}
-        idx = window(prev_t, times.get(seq))
+        leg: dict[str, Any] = {"from_seq": prev_seq, "to_seq": seq, "command": NAMES[item.command]}
+        idx = track.window(prev_t, times.get(seq))
+        between = item.command == CMD_NAV_WAYPOINT and prev_seq in planned  # a leg the plan has
         if r is not None and len(idx):
-            if item.command == CMD_NAV_TAKEOFF or (item.command == CMD_NAV_WAYPOINT and prev_seq in planned):
+            if item.command == CMD_NAV_TAKEOFF or between:
                 # the takeoff is a vertical climb from where the vehicle stood
-                a = np.array([px, py, P[idx[0], 2]]) if item.command == CMD_NAV_TAKEOFF else np.array(planned[prev_seq])
-                e = _segment_point_distance(P[idx], a, np.array([px, py, pz]))
+                a = np.array([target[0], target[1], P[idx[0], 2]]) if item.command == CMD_NAV_TAKEOFF \
+                    else np.array(planned[prev_seq])
+                e = _segment_point_distance(P[idx], a, target)
                 leg["cross_track_max_m"] = _num(float(e.max()))
                 leg["cross_track_rms_m"] = _num(float(np.sqrt(np.mean(e ** 2))))
-            dmin = polyline_threat_min(idx)
+            seg = np.array([planned[prev_seq], planned[seq]]) if between else None
+            dmin = track.threat_min(idx)
             if dmin is not None:
                 leg["threat_min_m"] = [_num(v, 1) for v in dmin]
-                if prev_seq in planned and item.command == CMD_NAV_WAYPOINT:
-                    seg = np.array([planned[prev_seq], planned[seq]])
-                    leg["planned_threat_min_m"] = [_num(v, 1) for v in segment_distances(seg, threats.centers)[0]]
-            if agl is not None:
-                leg["terrain_min_m"] = _num(float(agl[idx].min()), 1)
-                if prev_seq in planned and item.command == CMD_NAV_WAYPOINT:
-                    seg = np.array([planned[prev_seq], planned[seq]])
+                if seg is not None:
+                    leg["planned_threat_min_m"] = [_num(v, 1) for v in segment_distances(seg, track.threats.centers)[0]]
+            if track.agl is not None:
+                leg["terrain_min_m"] = _num(float(track.agl[idx].min()), 1)
+                if seg is not None:
                     leg["planned_terrain_min_m"] = _num(float(leg_terrain_margin(
                         seg, seg[:, 2], scenario.terrain, scenario.cost.terrain_sampling)[0]), 1)
-            leg["link_gap"] = bool(gap_seg[idx[:-1]].any()) if len(idx) > 1 else False
+            leg["link_gap"] = bool(track.gap_seg[idx[:-1]].any()) if len(idx) > 1 else False
             leg["samples"] = int(len(idx))
+            # lost packets (a full receive buffer, a lossy radio) thin the track: say how much
+            leg["max_sample_interval_s"] = _num(float(np.diff(track.t[idx]).max()), 2) if len(idx) > 1 else None
         legs.append(leg)
         prev_seq, prev_t = seq, (times[seq] if times.get(seq) is not None else prev_t)
+    return waypoints, legs
 
-    # the whole flight against the limits, over the cruise (first to last waypoint reached)
-    wps = [seq for seq in nav if record.items[seq].command == CMD_NAV_WAYPOINT]
+
+def _cruise_clearance(record: FlightRecord, track: _Track, times: dict[int, float | None],
+                      scenario: Scenario | None) -> tuple[dict[str, Any], list[str]]:
+    """The whole flight's least clearance against the plan's limits, from the first waypoint
+    reached to the last; the limits broken, one sentence each."""
     clearance: dict[str, Any] = {}
     violations: list[str] = []
-    if S and wps and times.get(wps[0]) is not None:
-        t_end = times.get(wps[-1]) if times.get(wps[-1]) is not None else t[-1]
-        cruise = window(times[wps[0]], t_end)
-        dmin = polyline_threat_min(cruise)
-        if dmin is not None and len(cruise):
-            margin = dmin - keep_out
-            k = int(np.argmin(margin))
-            clearance["threat"] = {"least_margin_m": _num(float(margin[k]), 1), "threat": k,
-                                   "distance_m": _num(float(dmin[k]), 1), "keep_out_m": _num(float(keep_out[k]), 1),
-                                   "danger_distance_m": lim.danger_distance_m}
-            for j in np.flatnonzero(margin <= 0):
-                violations.append(f"entered threat {j}'s keep-out: {dmin[j]:.1f} m from its centre, keep-out {keep_out[j]:g} m")
-        if agl is not None and len(cruise):
-            lo = float(agl[cruise].min())
-            clearance["terrain"] = {"least_m": _num(lo, 1), "limit_m": lim.terrain_clearance_m}
-            if lo < lim.terrain_clearance_m:
-                violations.append(f"came within {lo:.1f} m of the terrain (clearance {lim.terrain_clearance_m:g} m)")
-            # the band is the plan's waypoint constraint (F3 and its check): height where each was reached
-            at_wp = {seq: float(agl[np.argmin(np.abs(t - times[seq]))]) for seq in wps if times.get(seq) is not None}
-            if at_wp:
-                lo_wp, hi_wp = min(at_wp.values()), max(at_wp.values())
-                clearance["altitude_band"] = {"min_m": _num(lo_wp, 1), "max_m": _num(hi_wp, 1),
-                                              "band_m": [lim.h_min_m, lim.h_max_m], "between_waypoints_m": [
-                                                  _num(lo, 1), _num(float(agl[cruise].max()), 1)]}
-                for seq, h in at_wp.items():
-                    if not lim.h_min_m <= h <= lim.h_max_m:
-                        violations.append(f"reached item {seq} {h:.1f} m above terrain, outside the band "
-                                          f"[{lim.h_min_m:g}, {lim.h_max_m:g}] m")
+    wps = [seq for seq in record.nav_seqs if record.items[seq].command == CMD_NAV_WAYPOINT]
+    if scenario is None or not len(track) or not wps or times.get(wps[0]) is None:
+        return clearance, violations
+    lim, t = scenario.limits, track.t
+    cruise = track.window(times[wps[0]], times.get(wps[-1]) if times.get(wps[-1]) is not None else t[-1])
+    if not len(cruise):
+        return clearance, violations
+    keep_out = scenario.threats.radii + lim.drone_size_m
+    dmin = track.threat_min(cruise)
+    margin = dmin - keep_out
+    k = int(np.argmin(margin))
+    clearance["threat"] = {"least_margin_m": _num(float(margin[k]), 1), "threat": k,
+                           "distance_m": _num(float(dmin[k]), 1), "keep_out_m": _num(float(keep_out[k]), 1),
+                           "danger_distance_m": lim.danger_distance_m}
+    for j in np.flatnonzero(margin <= 0):
+        violations.append(f"entered threat {j}'s keep-out: {dmin[j]:.1f} m from its centre, keep-out {keep_out[j]:g} m")
+    agl = track.agl[cruise]
+    lo = float(agl.min())
+    clearance["terrain"] = {"least_m": _num(lo, 1), "limit_m": lim.terrain_clearance_m}
+    if lo < lim.terrain_clearance_m:
+        violations.append(f"came within {lo:.1f} m of the terrain (clearance {lim.terrain_clearance_m:g} m)")
+    # the band is the plan's waypoint constraint (F3 and its check): the height where each was reached
+    at_wp = {seq: float(track.agl[np.argmin(np.abs(t - times[seq]))]) for seq in wps if times.get(seq) is not None}
+    clearance["altitude_band"] = {"min_m": _num(min(at_wp.values()), 1), "max_m": _num(max(at_wp.values()), 1),
+                                  "band_m": [lim.h_min_m, lim.h_max_m],
+                                  "between_waypoints_m": [_num(lo, 1), _num(float(agl.max()), 1)]}
+    for seq, h in at_wp.items():
+        if not lim.h_min_m <= h <= lim.h_max_m:
+            violations.append(f"reached item {seq} {h:.1f} m above terrain, outside the band "
+                              f"[{lim.h_min_m:g}, {lim.h_max_m:g}] m")
+    return clearance, violations
 
-    flown_idx = np.flatnonzero(armed) if armed.any() else np.arange(len(S))
-    steps = np.linalg.norm(np.diff(P[flown_idx], axis=0), axis=1) if len(flown_idx) > 1 else np.zeros(0)
+
+def _time_and_distance(record: FlightRecord, track: _Track, planned: dict[int, tuple[float, float, float]],
+                       home_alt: float, speeds: Speeds) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Flown (while armed) against planned: the route from the ground at home through every
+    navigation item, its time estimated at `speeds` along straight lines."""
+    flown = np.flatnonzero(track.armed) if track.armed.any() else np.arange(len(track))
+    distance = float(np.linalg.norm(np.diff(track.P[flown], axis=0), axis=1).sum()) if len(flown) > 1 else 0.0
+    duration = float(track.t[flown[-1]] - track.t[flown[0]]) if len(flown) > 1 else 0.0
+    nav = record.nav_seqs
     route = [np.array([planned[nav[0]][0], planned[nav[0]][1], home_alt])] + [np.array(planned[s]) for s in nav] if nav else []
     plan_dist = plan_time = 0.0
     for a, b in zip(route[:-1], route[1:]):
         hor, dz = math.hypot(*(b[:2] - a[:2])), float(b[2] - a[2])
         plan_dist += math.hypot(hor, dz)
         plan_time += max(hor / speeds.cruise_mps, dz / speeds.climb_mps if dz > 0 else -dz / speeds.descent_mps)
-    flight_time = float(t[flown_idx[-1]] - t[flown_idx[0]]) if len(flown_idx) > 1 else 0.0
-    reached = record.reached_in_order()
+    time_ = {"flown_s": _num(duration, 1), "planned_s": _num(plan_time, 1),
+             "planned_at": {"cruise_mps": speeds.cruise_mps, "climb_mps": speeds.climb_mps, "descent_mps": speeds.descent_mps}}
+    return time_, {"flown_m": _num(distance, 1), "planned_m": _num(plan_dist, 1)}
+
+
+def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, speeds: Speeds = Speeds()) -> dict[str, Any]:
+    """The report as one JSON-able dict (flight.json); `flight_markdown` renders it."""
+    home_alt = record.home[2] if record.home is not None else (record.items[0].z if record.items else 0.0)
+    frame = Frame(scenario, record.items, home_alt)
+    track = _Track(record, frame, scenario)
+    planned = planned_points(record, frame)
+    times = _reach_times(record, track.P, track.t, planned)
+    waypoints, legs = _waypoints_and_legs(record, track, planned, times, scenario)
+    clearance, violations = _cruise_clearance(record, track, times, scenario)
+    time_, distance = _time_and_distance(record, track, planned, home_alt, speeds)
+    nav, reached = record.nav_seqs, record.reached_in_order()
     return {
         "outcome": record.outcome,
         "mission_items": len(record.items),
         "waypoints_reached": f"{len(reached)}/{len(nav)}",
         "all_reached_in_order": reached == nav and all(
             (times[a] or 0) <= (times[b] or math.inf) for a, b in zip(nav[:-1], nav[1:])),
-        "samples": len(S),
+        "samples": len(track),
         "link_gaps": [{"seconds": _num(g.seconds, 1), "vehicle_t_s": [_num(g.last_t_s, 1), _num(g.first_t_s, 1)]}
                       for g in record.gaps],
-        "time": {"flown_s": _num(flight_time, 1), "planned_s": _num(plan_time, 1),
-                 "planned_at": {"cruise_mps": speeds.cruise_mps, "climb_mps": speeds.climb_mps,
-                                "descent_mps": speeds.descent_mps}},
-        "distance": {"flown_m": _num(float(steps.sum()), 1), "planned_m": _num(plan_dist, 1)},
+        "time": time_,
+        "distance": distance,
         "clearance": clearance,
         "violations": violations,
         "waypoints": waypoints,
