@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 
 from gcs_planner import mission as m
-from gcs_planner.cli.cmd_fly import ground_of
 from gcs_planner.cost.geometry import segment_distances
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink
@@ -29,6 +28,7 @@ from gcs_planner.mavlink.vehicle import MockVehicle
 from gcs_planner.mavlink.wire import mavlink, mavutil
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.mission.pathfile import load_path, save_path
+from gcs_planner.outputs.flight_report import ground_amsl
 from gcs_planner.world.loader import load_scenario
 
 pytestmark = pytest.mark.timeout(120)
@@ -86,7 +86,7 @@ def short_plan(tmp_path: Path, legs: int = 5) -> Path:
 def test_default_plan_flown_to_the_end(default_plan, tmp_path):
     scenario, W, folder = default_plan
     out = tmp_path / "flight"
-    sim = FlightModel(speedup=200, ground=ground_of(scenario))
+    sim = FlightModel(speedup=200, ground=ground_amsl(scenario))
     with MockVehicle(sim=sim) as vehicle:
         proc = fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), "--json", *FAST)
         assert proc.returncode == 0, proc.stderr

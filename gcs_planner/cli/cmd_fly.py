@@ -89,25 +89,11 @@ def sim_from_args(args: argparse.Namespace) -> Any:
             raise InputError(None, "--home", f"expected LAT,LON,ALT, got {args.home!r}")
     ground = None
     if args.scenario:
+        from ..outputs.flight_report import ground_amsl
         from ..world.loader import load_scenario
 
-        ground = ground_of(load_scenario(args.scenario))
+        ground = ground_amsl(load_scenario(args.scenario))
     return FlightModel(speedup=args.speedup, home=home, ground=ground)
-
-
-def ground_of(scenario: Any) -> Any:
-    """ground(lat, lon) -> metres AMSL from a scenario's DEM, for the flight model."""
-    import numpy as np
-
-    ref, terrain, sampling = scenario.georef, scenario.terrain, scenario.cost.terrain_sampling
-    if ref is None:
-        raise InputError(scenario.source, "geo", "the scenario has no georeference")
-
-    def ground(lat: float, lon: float) -> float:
-        x, y = ref.from_wgs84(np.array([lat]), np.array([lon]))
-        return float(terrain.height(x, y, sampling)[0])
-
-    return ground
 
 
 # ---------------------------------------------------------------------------- shared
@@ -239,7 +225,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     scenario = _scenario_of(args, mission_path if mission_path.is_dir() else mission_path.parent)
     out = _out_dir(args, mission_path)
     route = m.renumber(lists[m.MISSION_TYPE_MISSION], m.MISSION_TYPE_MISSION)
-    record = FlightRecord(route)
+    record = FlightRecord(route, home_at_seq0=not args.skip_home)
     interrupted = False
     with _open_link(args, out / "flight.tlog") as link:
         if link.is_armed():

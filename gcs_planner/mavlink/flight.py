@@ -87,7 +87,8 @@ class Event:
 class FlightRecord:
     """Everything the flight report needs, and nothing it must not have lost."""
 
-    items: tuple[MissionItem, ...]  # the mission as uploaded (seq 0 = home)
+    items: tuple[MissionItem, ...]  # the mission as uploaded
+    home_at_seq0: bool = True  # ArduPilot keeps home in seq 0; PX4 (upload --skip-home) flies it
     samples: list[Sample] = field(default_factory=list)
     reached: dict[int, Reached] = field(default_factory=dict)
     gaps: list[LinkGap] = field(default_factory=list)
@@ -104,8 +105,9 @@ class FlightRecord:
 
     @property
     def nav_seqs(self) -> list[int]:
-        """Seqs the vehicle navigates to, in order (home, seq 0, is not one)."""
-        return [it.seq for it in self.items if it.seq > 0 and it.command in NAV_COMMANDS]
+        """Seqs the vehicle navigates to, in order (ArduPilot's home, seq 0, is not one)."""
+        first = 1 if self.home_at_seq0 else 0
+        return [it.seq for it in self.items if it.seq >= first and it.command in NAV_COMMANDS]
 
     @property
     def t_s(self) -> float | None:
@@ -257,8 +259,8 @@ class FlightLink(MissionLink):
         if self._signing_key is not None:
             enable_signing(self._conn.mav, self._signing_key)
 
-    def follow(self, record: FlightRecord, *, link_timeout: float = 3.0, deadline: float | None = None,
-               until_done: bool = True) -> Iterator[Event]:
+    def follow(self, record: FlightRecord, *, link_timeout: float = 3.0,
+               deadline: float | None = None) -> Iterator[Event]:
         """Events of the flight until it ends (disarmed after flying, or a mission completed in the
         air), or `deadline` (monotonic) passes. Sends nothing but GCS HEARTBEATs."""
         last_heard = time.monotonic()
@@ -304,7 +306,7 @@ class FlightLink(MissionLink):
                                              f"{gap.last_t_s or 0:.1f} -> {gap.first_t_s:.1f} s")
                 gap = None
             yield from events
-            if until_done and record.outcome in ("landed", "complete"):
+            if record.outcome in ("landed", "complete"):
                 yield Event("done", record.outcome)
                 return
 

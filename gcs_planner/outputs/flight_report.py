@@ -22,11 +22,12 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from ..cost.geometry import leg_terrain_margin, segment_distances
+from ..errors import InputError
 from ..fsutil import atomic_write_text
 from ..mavlink.flight import FlightRecord
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
@@ -77,6 +78,18 @@ class Frame:
             g = self.ground(np.array([x]), np.array([y]))
             return item.z + (float(g[0]) if g is not None else self.home_alt)
         return item.z + self.home_alt
+
+
+def ground_amsl(scenario: Scenario) -> Callable[[float, float], float]:
+    """ground(lat, lon) -> metres AMSL of the scenario's DEM: the terrain under a simulated vehicle."""
+    if scenario.georef is None:
+        raise InputError(scenario.source, "geo", "the scenario has no georeference")
+    frame = Frame(scenario, (), 0.0)
+
+    def ground(lat: float, lon: float) -> float:
+        return float(frame.ground(*frame.xy(np.array([lat]), np.array([lon])))[0])
+
+    return ground
 
 
 def planned_points(record: FlightRecord, frame: Frame) -> dict[int, tuple[float, float, float]]:
