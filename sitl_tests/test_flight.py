@@ -232,3 +232,16 @@ def test_monitor_follows_a_flight_started_elsewhere_and_alerts(tmp_path):
         assert proc.stderr.count("ALERT") >= 1 and "inside threat 0's keep-out" in proc.stderr
         assert any("threat 0's keep-out" in v for v in report["violations"])
         assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's only
+
+
+def test_fly_refuses_an_armed_vehicle_and_leaves_its_mission(tmp_path):
+    items = line_mission(3)
+    sim = FlightModel(speedup=10)
+    with MockVehicle(sim=sim) as vehicle:
+        with FlightLink(vehicle.url, item_timeout=0.1, retries=10) as operator:
+            operator.upload(items)
+            operator.start_mission()
+        proc = fly("fly", str(short_plan(tmp_path, legs=5)), "--connect", vehicle.url, "--arm", *FAST)
+        assert proc.returncode == 3 and "the vehicle is armed (AUTO)" in proc.stderr, proc.stderr
+        assert vehicle.mission() == items and sim.armed and sim.mode == "AUTO"
+        assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's
