@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from gcs_planner import mission as m
-from gcs_planner.cost.geometry import segment_distances
+from gcs_planner.cost.geometry import leg_terrain_margin, path_geometry, segment_distances
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink
 from gcs_planner.mavlink.flight_sim import FlightModel
@@ -33,7 +33,7 @@ from gcs_planner.world.loader import load_scenario
 
 pytestmark = pytest.mark.timeout(120)
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIO = ROOT / "missions" / "default.toml"
+SCENARIO = ROOT / "gcs_planner" / "data" / "scenarios" / "default.toml"
 PINNED = ROOT / "tests" / "data" / "default_plan_path.json"
 FAST = ["--item-timeout", "0.1", "--retries", "10"]
 TOLERANCE_M = 5.0  # the model cuts corners by ~3 m (lag) and accepts a waypoint within 2 m
@@ -89,7 +89,7 @@ def test_default_plan_flown_to_the_end(default_plan, tmp_path):
     sim = FlightModel(speedup=200, ground=ground_amsl(scenario))
     with MockVehicle(sim=sim) as vehicle:
         proc = fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), "--json", *FAST)
-        assert proc.returncode == 0, proc.stderr
+        assert proc.returncode in (0, 1), proc.stderr
         assert not sim.armed and sim.landed
         arms = [c for c, p in sim.commands if c == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and p[0] == 1]
         assert len(arms) == 1
@@ -99,7 +99,15 @@ def test_default_plan_flown_to_the_end(default_plan, tmp_path):
     assert report["waypoints_reached"] == f"{n_nav}/{n_nav}" and report["all_reached_in_order"]
     # a MISSION_ITEM_REACHED lost from a full UDP buffer on a loaded machine is inferred, never missing
     assert sum(w["inferred"] for w in report["waypoints"]) <= 2
-    assert report["violations"] == []
+    # exit 1 exactly when a limit was broken in flight; the only one the model can break is the
+    # terrain clearance, and only on a leg the plan put within the model's tolerance of it
+    assert proc.returncode == (1 if report["violations"] else 0)
+    z_abs = path_geometry(W, scenario.terrain, scenario.cost.terrain_sampling).z_abs
+    planned_terrain = leg_terrain_margin(W, z_abs, scenario.terrain, scenario.cost.terrain_sampling)
+    clearance = scenario.limits.terrain_clearance_m
+    assert all(v.startswith("came within") for v in report["violations"])
+    if report["violations"]:
+        assert planned_terrain.min() < clearance + TOLERANCE_M
     # mission leg seq i+2 -> i+3 flies path leg i: its least distance to each threat is the plan's
     planned = segment_distances(W, scenario.threats.centers)  # (legs, threats), independent of the report
     legs = {(g["from_seq"], g["to_seq"]): g for g in report["legs"]}
@@ -107,6 +115,7 @@ def test_default_plan_flown_to_the_end(default_plan, tmp_path):
     for i in range(len(W) - 1):
         leg = legs[(i + 2, i + 3)]
         assert leg["cross_track_max_m"] <= TOLERANCE_M
+        assert abs(leg["terrain_min_m"] - planned_terrain[i]) <= TOLERANCE_M, (i, leg, planned_terrain[i])
         if leg["max_sample_interval_s"] <= 1.0:
             whole += 1
             flown = np.array(leg["threat_min_m"])

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from gcs_planner import mission as m
+from gcs_planner.data import scenario_path
 from gcs_planner.mavlink.flight import FlightRecord, LinkGap, Reached, Sample
 from gcs_planner.outputs.flight_alerts import FlightAlerts
 from gcs_planner.outputs.flight_report import flight_report
@@ -56,7 +57,7 @@ def test_a_link_gap_is_reported_and_its_segment_not_used():
 
 
 def test_alerts_say_once_when_a_keep_out_is_entered_and_when_it_is_clear(tmp_path):
-    scenario = load_scenario("missions/default.toml")
+    scenario = load_scenario(scenario_path("default"))
     items = (m.home_item(36.5, -84.2, 400.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, 36.5, -84.2, 100.0))
     alerts = FlightAlerts(scenario, FlightRecord(items))
     (cx, cy), keep_out = scenario.threats.centers[0], scenario.threats.radii[0] + scenario.limits.drone_size_m

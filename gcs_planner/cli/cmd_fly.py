@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import mission as m
+from ..data import scenario_path
 from ..errors import InputError, LinkError
 from ..progress import progress
 
@@ -52,7 +53,8 @@ def register(sub: Any, bench_sub: Any) -> None:
 
 
 def _watch_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--scenario", metavar="FILE", help="scenario for clearance (default: the one in the plan folder's path.json)")
+    p.add_argument("--scenario", metavar="FILE",
+                   help="scenario for clearance, a file or a shipped name (default: the one in the plan folder's path.json)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
     p.add_argument("--out", metavar="DIR", help="flight record folder (default: <plan folder>/flight, or <mission>-flight)")
     p.add_argument("--link-timeout", type=float, default=DEFAULT_LINK_TIMEOUT_S, metavar="S",
@@ -68,7 +70,8 @@ def add_sim_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", action="store_true", help="fly the mission (arm, modes, AUTO) as a simulated ArduCopter")
     p.add_argument("--speedup", type=float, default=1.0, metavar="N", help="with --sim: simulated time runs N x wall time")
     p.add_argument("--home", metavar="LAT,LON,ALT", help="with --sim: start here (default: the first uploaded mission's home)")
-    p.add_argument("--scenario", metavar="FILE", help="with --sim: the ground under the vehicle is this scenario's DEM")
+    p.add_argument("--scenario", metavar="FILE", help="with --sim: the ground under the vehicle is this scenario's DEM "
+                   "(a file, or a shipped scenario by name: default)")
 
 
 def sim_from_args(args: argparse.Namespace) -> Any:
@@ -92,7 +95,7 @@ def sim_from_args(args: argparse.Namespace) -> Any:
         from ..outputs.flight_report import ground_amsl
         from ..world.loader import load_scenario
 
-        ground = ground_amsl(load_scenario(args.scenario))
+        ground = ground_amsl(load_scenario(scenario_path(args.scenario)))
     return FlightModel(speedup=args.speedup, home=home, ground=ground)
 
 
@@ -110,7 +113,7 @@ def _scenario_of(args: argparse.Namespace, folder: Path | None) -> Any:
     from ..world.loader import load_scenario
 
     if args.scenario:
-        return load_scenario(args.scenario, dem=args.dem)
+        return load_scenario(scenario_path(args.scenario), dem=args.dem)
     if folder is not None and (folder / "path.json").is_file():
         try:
             named = json.loads((folder / "path.json").read_text()).get("scenario")
