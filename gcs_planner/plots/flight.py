@@ -48,7 +48,14 @@ def plot_flight(scenario: Scenario | None, planned_xyz: np.ndarray, flown_xyz: n
             prof.fill_between(along / 1000, ground.min() - 20, ground, color="tan", label="terrain under the track")
             lim = scenario.limits
             prof.fill_between(along / 1000, ground + lim.h_min_m, ground + lim.h_max_m, color="green", alpha=0.12,
-                              label=f"altitude band {lim.h_min_m:g}-{lim.h_max_m:g} m")
+                              label=f"altitude band {lim.h_min_m:g}-{lim.h_max_m:g} m (at waypoints)")
+            prof.plot(along / 1000, ground + lim.terrain_clearance_m, "--", color="brown", linewidth=0.8,
+                      label=f"terrain clearance {lim.terrain_clearance_m:g} m")
+            low = flown_xyz[:, 2] - ground < lim.terrain_clearance_m
+            low[: int(np.argmax(flown_xyz[:, 2] - ground > lim.terrain_clearance_m))] = False  # not the takeoff
+            low[len(low) - int(np.argmax((flown_xyz[::-1, 2] - ground[::-1]) > lim.terrain_clearance_m)):] = False
+            if low.any():
+                prof.plot(along[low] / 1000, flown_xyz[low, 2], "x", color="red", label="below the clearance")
         # planned waypoints at the along-track position of the flown sample nearest each
         near = [int(np.argmin(np.hypot(*(flown_xyz[:, :2] - p[:2]).T))) for p in planned_xyz]
         prof.plot(along[near] / 1000, planned_xyz[:, 2], "o", color="navy", markersize=4, label="planned waypoints")
