@@ -254,3 +254,17 @@ def test_fly_refuses_an_armed_vehicle_and_leaves_its_mission(tmp_path):
         assert proc.returncode == 3 and "the vehicle is armed (AUTO)" in proc.stderr, proc.stderr
         assert vehicle.mission() == items and sim.armed and sim.mode == "AUTO"
         assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's
+
+
+def test_fly_goes_through_uploads_mission_gate(tmp_path):
+    """A mission across a threat of its scenario is refused before a byte is sent (exit 1)."""
+    scenario = load_scenario(SCENARIO)
+    lat, lon = scenario.georef.to_wgs84(scenario.threats.centers[:1, 0], scenario.threats.centers[:1, 1])
+    plan = tmp_path / "p"
+    m.write_plan(plan / "mission.plan", m.Mission(line_mission(3, lat0=float(lat[0]), lon0=float(lon[0]))))
+    sim = FlightModel(speedup=10)
+    with MockVehicle(sim=sim) as vehicle:
+        proc = fly("fly", str(plan), "--connect", vehicle.url, "--arm", "--scenario", "default", *FAST)
+        assert proc.returncode == 1, proc.stderr
+        assert "nothing sent" in proc.stderr and "Traceback" not in proc.stderr
+        assert vehicle.mission() == () and sim.commands == [] and not vehicle.received

@@ -21,10 +21,13 @@ from pathlib import Path
 from typing import Any
 
 from .. import mission as m
+from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..data import scenario_path
 from ..errors import InputError, LinkError
 from ..progress import progress
+from . import options
 
+SPEEDUP = options.bounded_float(0.0, 1000.0, low_open=True)  # SITL's SIM_SPEEDUP range is similar
 DEFAULT_LINK_TIMEOUT_S = 3.0  # silence after which the link counts as lost (QGC says "communication lost" at ~3-5 s)
 
 
@@ -35,11 +38,15 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--connect", required=True, metavar="URL", help="udpin:/udpout:/tcp:/tcpin:HOST:PORT or a serial device")
     p.add_argument("--arm", action="store_true",
                    help="arm and start the mission (GUIDED, arm, AUTO, MISSION_START); without it fly waits for the operator")
-    p.add_argument("--sim-speedup", type=float, metavar="N",
+    p.add_argument("--sim-speedup", type=SPEEDUP, metavar="N",
                    help="set the simulator's SIM_SPEEDUP (ArduPilot SITL or mock-vehicle --sim) before the flight")
-    p.add_argument("--timeout", type=float, metavar="S", help="stop following after S seconds of wall time (the vehicle is left as it is)")
+    p.add_argument("--timeout", type=options.timeout_s, metavar="S",
+                   help="stop following after S seconds of wall time (the vehicle is left as it is)")
     p.add_argument("--fence", metavar="SCENARIO", help="also upload the scenario's threat cylinders as exclusion fences")
     p.add_argument("--skip-home", action="store_true", help="do not send item 0 (home), for PX4")
+    p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
+                   help=f"the vehicle's RTL altitude above home, for the mission check (default {DEFAULT_RTL_ALT_M:g})")
+    p.add_argument("--force", action="store_true", help="upload and fly even if the mission breaks a hard limit")
     _watch_options(p)
     p.set_defaults(func=cmd_fly)
 
@@ -47,7 +54,7 @@ def register(sub: Any, bench_sub: Any) -> None:
     p = sub.add_parser("monitor", help=text, description=text)
     p.add_argument("--connect", required=True, metavar="URL", help="udpin:/udpout:/tcp:/tcpin:HOST:PORT or a serial device")
     p.add_argument("--plan", metavar="DIR", help="the plan folder (mission and scenario); without it the mission is read back")
-    p.add_argument("--timeout", type=float, metavar="S", help="stop watching after S seconds of wall time")
+    p.add_argument("--timeout", type=options.timeout_s, metavar="S", help="stop watching after S seconds of wall time")
     _watch_options(p)
     p.set_defaults(func=cmd_monitor)
 
@@ -56,19 +63,22 @@ def _watch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario for clearance, a file or a shipped name (default: the one in the plan folder's path.json)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
+    p.add_argument("--no-fly", action="append", default=[], metavar="FILE",
+                   help="add no-fly zones to the scenario (.plan geofence, GeoJSON, KML; repeatable)")
     p.add_argument("--out", metavar="DIR", help="flight record folder (default: <plan folder>/flight, or <mission>-flight)")
-    p.add_argument("--link-timeout", type=float, default=DEFAULT_LINK_TIMEOUT_S, metavar="S",
+    p.add_argument("--link-timeout", type=options.timeout_s, default=DEFAULT_LINK_TIMEOUT_S, metavar="S",
                    help=f"silence that counts as a lost link, then reconnect (default {DEFAULT_LINK_TIMEOUT_S:g})")
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file")
-    p.add_argument("--item-timeout", type=float, default=1.5, metavar="S", help="mission protocol retransmit after S (default 1.5)")
-    p.add_argument("--retries", type=int, default=5, help="retransmissions before giving up (default 5)")
+    p.add_argument("--item-timeout", type=options.item_timeout_s, default=1.5, metavar="S",
+                   help="mission protocol retransmit after S (default 1.5)")
+    p.add_argument("--retries", type=options.retries, default=5, help="retransmissions before giving up (default 5)")
     p.add_argument("--json", action="store_true", help="print flight.json on stdout")
 
 
 def add_sim_options(p: argparse.ArgumentParser) -> None:
     """`mock-vehicle --sim`: the mocked vehicle flies its mission."""
     p.add_argument("--sim", action="store_true", help="fly the mission (arm, modes, AUTO) as a simulated ArduCopter")
-    p.add_argument("--speedup", type=float, default=1.0, metavar="N", help="with --sim: simulated time runs N x wall time")
+    p.add_argument("--speedup", type=SPEEDUP, default=1.0, metavar="N", help="with --sim: simulated time runs N x wall time")
     p.add_argument("--home", metavar="LAT,LON,ALT", help="with --sim: start here (default: the first uploaded mission's home)")
     p.add_argument("--scenario", metavar="FILE", help="with --sim: the ground under the vehicle is this scenario's DEM "
                    "(a file, or a shipped scenario by name: default)")
@@ -80,8 +90,6 @@ def sim_from_args(args: argparse.Namespace) -> Any:
         return None
     from ..mavlink.flight_sim import FlightModel
 
-    if args.speedup <= 0:
-        raise InputError(None, "--speedup", f"must be positive, got {args.speedup:g}")
     home = None
     if args.home:
         try:
@@ -108,22 +116,29 @@ def _say(text: str) -> None:
     tqdm.write(f"gcs-planner: {text}", file=sys.stderr)
 
 
-def _scenario_of(args: argparse.Namespace, folder: Path | None) -> Any:
-    """--scenario, else the scenario named in the plan folder's path.json, else None (no clearance)."""
-    from ..world.loader import load_scenario
-
+def _scenario_file(args: argparse.Namespace, folder: Path | None) -> Path | None:
+    """--scenario (a file or a shipped name), else the scenario named in the plan folder's path.json."""
     if args.scenario:
-        return load_scenario(scenario_path(args.scenario), dem=args.dem)
+        return scenario_path(args.scenario)
     if folder is not None and (folder / "path.json").is_file():
         try:
             named = json.loads((folder / "path.json").read_text()).get("scenario")
         except (json.JSONDecodeError, AttributeError):
             named = None
-        for candidate in (Path(named), folder / named) if named else ():
+        for candidate in (Path(named), folder / named) if isinstance(named, str) else ():
             if candidate.is_file():
-                return load_scenario(candidate, dem=args.dem)
-    _say("no scenario (give --scenario, or a plan folder with path.json): no threat or terrain clearance in the report")
+                return candidate
     return None
+
+
+def _scenario_of(args: argparse.Namespace, path: Path | None) -> Any:
+    """The scenario flown against, or None (no clearance in the report, said once)."""
+    if path is None:
+        _say("no scenario (give --scenario, or a plan folder with path.json): no threat or terrain clearance in the report")
+        return None
+    from ..world.loader import load_scenario
+
+    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly))
 
 
 def _out_dir(args: argparse.Namespace, mission_path: Path | None) -> Path:
@@ -223,9 +238,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
     from ..mavlink.flight import FlightRecord
     from .cmd_link import upload_lists_of, upload_to
 
-    lists = upload_lists_of(args)  # bad input ends here, before any link is opened
     mission_path = Path(args.mission)
-    scenario = _scenario_of(args, mission_path if mission_path.is_dir() else mission_path.parent)
+    path = _scenario_file(args, mission_path if mission_path.is_dir() else mission_path.parent)
+    args.scenario = str(path) if path is not None else None  # upload's mission gate checks against it too
+    lists = upload_lists_of(args)  # bad input and a mission breaking a limit end here, before any link
+    scenario = _scenario_of(args, path)
     out = _out_dir(args, mission_path)
     route = m.renumber(lists[m.MISSION_TYPE_MISSION], m.MISSION_TYPE_MISSION)
     record = FlightRecord(route, home_at_seq0=not args.skip_home)
@@ -269,7 +286,7 @@ def cmd_monitor(args: argparse.Namespace) -> int:
     folder = Path(args.plan) if args.plan else None
     if folder is not None and not folder.is_dir():
         raise InputError(folder, None, "no such plan folder")
-    scenario = _scenario_of(args, folder)
+    scenario = _scenario_of(args, _scenario_file(args, folder))
     out = _out_dir(args, None) if folder is None or args.out else _out_dir(args, folder)
     with _open_link(args, out / "flight.tlog") as link:
         if folder is not None:
