@@ -70,3 +70,35 @@ def test_alerts_say_once_when_a_keep_out_is_entered_and_when_it_is_clear(tmp_pat
     assert len(inside) == 1 and inside[0].startswith("ALERT t=1.0 s: inside threat 0's keep-out")
     assert alerts.check(at(cx + keep_out - 5.0, cy, 2.0)) == []  # still inside: not repeated
     assert alerts.check(at(cx + keep_out + 5.0, cy, 3.0)) == ["clear t=3.0 s: threat 0 no longer broken"]
+
+
+def test_a_track_through_a_no_fly_polygon_is_a_violation_and_an_alert():
+    """ridge_nofly's polygon: a straight flight through a point inside it (shapely's
+    representative point, inside by construction) must be reported at distance 0 and alerted."""
+    from shapely.geometry import Polygon
+
+    scenario = load_scenario(scenario_path("ridge_nofly"))
+    ring = scenario.keep_outs[0]
+    inside = Polygon(ring).representative_point()
+    xs = np.linspace(inside.x - 3000.0, inside.x + 3000.0, 601)  # 10 m apart, 1 s apart at 10 m/s
+    lat, lon = scenario.georef.to_wgs84(xs, np.full_like(xs, inside.y))
+    ground = scenario.terrain.height(xs, np.full_like(xs, inside.y), scenario.cost.terrain_sampling)
+    items = (m.home_item(float(lat[0]), float(lon[0]), float(ground[0])),
+             m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, float(lat[0]), float(lon[0]), 500.0),
+             m.MissionItem.at(2, m.CMD_NAV_WAYPOINT, float(lat[0]), float(lon[0]), 500.0),
+             m.MissionItem.at(3, m.CMD_NAV_WAYPOINT, float(lat[-1]), float(lon[-1]), 500.0),
+             m.MissionItem.at(4, m.CMD_NAV_LAND, float(lat[-1]), float(lon[-1]), 0.0))
+    rec = FlightRecord(items, home=(float(lat[0]), float(lon[0]), float(ground[0])))
+    alerts = FlightAlerts(scenario, rec)
+    said = []
+    for k in range(len(xs)):
+        s = Sample(float(k), float(lat[k]), float(lon[k]), float(ground[0]) + 500.0, 500.0, 0, 10.0, 0, 3, "AUTO", True)
+        rec.samples.append(s)
+        said += alerts.check(s)
+    rec.reached = {1: Reached(1, 0.0), 2: Reached(2, 0.0), 3: Reached(3, float(len(xs) - 1))}
+    r = flight_report(rec, scenario)
+    assert r["clearance"]["no_fly"]["distance_m"] == 0.0 and r["clearance"]["no_fly"]["zone"] == 0
+    assert any(v.startswith("entered no-fly polygon 0") for v in r["violations"])
+    leg = next(g for g in r["legs"] if g["to_seq"] == 3)
+    assert leg["no_fly_min_m"][0] == 0.0 and leg["planned_no_fly_min_m"][0] == 0.0
+    assert sum("inside no-fly polygon 0" in line for line in said) == 1  # said once, on entering

@@ -2,7 +2,7 @@
 
 Fed by the watcher's samples (`mavlink.flight.Sample`), so the MAVLink layer never needs the
 scenario. An alert is said once when a limit starts being broken and once when it is clear
-again, not on every sample. Keep-out applies all flight; the altitude band and the terrain
+again, not on every sample. Threat keep-outs and no-fly polygons apply all flight; the altitude band and the terrain
 clearance only in the cruise (from the first waypoint to the last), where the plan's check
 applied it; the altitude band, as in the plan, where each waypoint is reached — between
 waypoints the terrain rises and falls under a straight leg (takeoff and landing are below
@@ -16,7 +16,7 @@ import numpy as np
 from ..mavlink.flight import FlightRecord, Sample
 from ..mission.items import CMD_NAV_WAYPOINT
 from ..world.scenario import Scenario
-from .flight_report import Frame
+from .flight_report import Frame, zone_distance
 
 
 class FlightAlerts:
@@ -46,6 +46,11 @@ class FlightAlerts:
         for k in np.flatnonzero(d <= self.keep_out):
             now[f"threat {k}"] = (f"inside threat {k}'s keep-out: {d[k]:.0f} m from its centre, keep-out "
                                   f"{self.keep_out[k]:g} m")
+        for k, ring in enumerate(self.scenario.keep_outs):
+            dz = zone_distance(ring, np.array([[x[0], y[0]]]))
+            if dz <= lim.drone_size_m:
+                now[f"no-fly {k}"] = (f"inside no-fly polygon {k}" if dz == 0 else
+                                      f"{dz:.1f} m from no-fly polygon {k}, within the drone size {lim.drone_size_m:g} m")
         if self._cruising(s) and agl < lim.terrain_clearance_m:
             now["terrain"] = f"below the terrain clearance: {agl:.1f} m above the DEM, limit {lim.terrain_clearance_m:g} m"
         lines = [f"ALERT t={s.t_s:.1f} s: {text}" for key, text in now.items() if key not in self._active]

@@ -111,6 +111,17 @@ def planned_points(record: FlightRecord, frame: Frame) -> dict[int, tuple[float,
     return out
 
 
+def zone_distance(ring: np.ndarray, xy: np.ndarray, broken: np.ndarray | None = None) -> float:
+    """Distance from polygon `ring` to the polyline through points xy (n, 2), 0 where it enters;
+    `broken[i]` leaves out the segment from point i to i + 1."""
+    from shapely.geometry import LineString, Point, Polygon
+
+    zone = Polygon(ring)
+    cuts = np.flatnonzero(broken) + 1 if broken is not None and len(broken) else np.zeros(0, dtype=int)
+    runs = np.split(xy, cuts)
+    return min(float(zone.distance(LineString(r) if len(r) > 1 else Point(r[0]))) for r in runs if len(r))
+
+
 def _segment_point_distance(P: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """3-D distance of points P (n, 3) from segment a-b."""
     ab = b - a
@@ -153,6 +164,7 @@ class _Track:
         self.agl = self.P[:, 2] - ground if ground is not None else None
         self.armed = np.array([s.armed for s in S], dtype=bool)
         self.threats = scenario.threats if scenario is not None else None
+        self.zones = scenario.keep_outs if scenario is not None else ()  # no-fly polygons (planning frame)
         # a segment spanning a link gap carries no distances
         self.gap_seg = np.zeros(max(len(S) - 1, 0), dtype=bool)
         for g in record.gaps:
@@ -176,6 +188,13 @@ class _Track:
             return np.hypot(*(self.threats.centers - self.P[idx[0], :2]).T)
         d = segment_distances(self.P[idx], self.threats.centers)  # (n-1, K)
         return np.where(self.gap_seg[idx[:-1]][:, None], np.inf, d).min(axis=0)
+
+    def zone_min(self, idx: np.ndarray) -> np.ndarray | None:
+        """Least distance from each no-fly polygon to the flown track through samples idx (0 inside),
+        measured with shapely as the plan's check measures it; link-gap segments are left out."""
+        if not self.zones or len(idx) == 0:
+            return None
+        return np.array([zone_distance(ring, self.P[idx, :2], self.gap_seg[idx[:-1]]) for ring in self.zones])
 
 
 def _waypoints_and_legs(record: FlightRecord, track: _Track, planned: dict[int, tuple[float, float, float]],
@@ -215,6 +234,11 @@ def _waypoints_and_legs(record: FlightRecord, track: _Track, planned: dict[int, 
                 leg["threat_min_m"] = [_num(v, 1) for v in dmin]
                 if seg is not None:
                     leg["planned_threat_min_m"] = [_num(v, 1) for v in segment_distances(seg, track.threats.centers)[0]]
+            zmin = track.zone_min(idx)
+            if zmin is not None:
+                leg["no_fly_min_m"] = [_num(v, 1) for v in zmin]
+                if seg is not None:
+                    leg["planned_no_fly_min_m"] = [_num(zone_distance(ring, seg[:, :2]), 1) for ring in track.zones]
             if track.agl is not None:
                 leg["terrain_min_m"] = _num(float(track.agl[idx].min()), 1)
                 if seg is not None:
@@ -251,6 +275,14 @@ def _cruise_clearance(record: FlightRecord, track: _Track, times: dict[int, floa
                            "danger_distance_m": lim.danger_distance_m}
     for j in np.flatnonzero(margin <= 0):
         violations.append(f"entered threat {j}'s keep-out: {dmin[j]:.1f} m from its centre, keep-out {keep_out[j]:g} m")
+    zmin = track.zone_min(cruise)
+    if zmin is not None:
+        j = int(np.argmin(zmin))
+        clearance["no_fly"] = {"least_margin_m": _num(float(zmin[j] - lim.drone_size_m), 1), "zone": j,
+                               "distance_m": _num(float(zmin[j]), 1), "drone_size_m": lim.drone_size_m}
+        for j in np.flatnonzero(zmin <= lim.drone_size_m):
+            how = "entered" if zmin[j] == 0 else f"came within {zmin[j]:.1f} m of"
+            violations.append(f"{how} no-fly polygon {j} (must stay more than drone size {lim.drone_size_m:g} m away)")
     agl = track.agl[cruise]
     lo = float(agl.min())
     clearance["terrain"] = {"least_m": _num(lo, 1), "limit_m": lim.terrain_clearance_m}
@@ -340,6 +372,10 @@ def flight_markdown(r: dict[str, Any]) -> str:
             t = c["threat"]
             lines.append(f"| least distance to a threat's keep-out (threat {t['threat']}) | {fmt(t['least_margin_m'], ' m')} "
                          f"({fmt(t['distance_m'], ' m')} from its centre) | > 0 (keep-out {fmt(t['keep_out_m'], ' m')}) |")
+        if "no_fly" in c:
+            z = c["no_fly"]
+            lines.append(f"| least distance to a no-fly polygon (polygon {z['zone']}) | {fmt(z['distance_m'], ' m')} | "
+                         f"> {z['drone_size_m']:g} m (drone size) |")
         if "terrain" in c:
             lines.append(f"| least height above terrain | {fmt(c['terrain']['least_m'], ' m')} | ≥ {c['terrain']['limit_m']:g} m |")
             b = c.get("altitude_band")

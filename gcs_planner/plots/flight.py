@@ -28,6 +28,9 @@ def plot_flight(scenario: Scenario | None, planned_xyz: np.ndarray, flown_xyz: n
         for k, ((cx, cy), r) in enumerate(zip(scenario.threats.centers, keep_out)):
             top.add_patch(plt.Circle((cx, cy), r, color="red", alpha=0.3))
             top.annotate(f"threat {k}", (cx, cy), ha="center", fontsize=8)
+        for k, ring in enumerate(scenario.keep_outs):
+            top.fill(ring[:, 0], ring[:, 1], color="purple", alpha=0.3)
+            top.annotate(f"no-fly {k}", tuple(ring.mean(axis=0)), ha="center", fontsize=8)
     top.plot(planned_xyz[:, 0], planned_xyz[:, 1], "o--", color="navy", markersize=4, linewidth=1, label="planned")
     if len(flown_xyz):
         top.plot(flown_xyz[:, 0], flown_xyz[:, 1], "-", color="orange", linewidth=1.5, label="flown")
