@@ -64,7 +64,8 @@ def plot_flight(scenario: Scenario | None, planned_xyz: np.ndarray, flown_xyz: n
         prof.plot(along[near] / 1000, planned_xyz[:, 2], "o", color="navy", markersize=4, label="planned waypoints")
     prof.set_xlabel("distance flown (km)")
     prof.set_ylabel("altitude AMSL (m)")
-    prof.legend(loc="best", fontsize=8)
+    if prof.get_legend_handles_labels()[0]:  # nothing flown yet (a timeout before takeoff): no legend
+        prof.legend(loc="best", fontsize=8)
     prof.set_title("profile")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
