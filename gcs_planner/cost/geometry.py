@@ -89,17 +89,32 @@ def segment_distances(W: np.ndarray, centers: np.ndarray) -> np.ndarray:
     return np.hypot(px, py)
 
 
-def leg_terrain_margin(W: np.ndarray, z_abs: np.ndarray, terrain: Terrain, sampling: str) -> np.ndarray:
-    """Lowest height above terrain along each leg, shape (..., L).
+@dataclass(frozen=True)
+class LegSamples:
+    """Points along every leg at which the terrain clearance is checked, flattened over legs.
 
-    Each leg is sampled at its end points and every half cell in between (`Terrain.sample_step`); the leg's altitude is linear between its waypoints' AMSL
-    altitudes. Legs get as many samples as their length needs, flattened into one lookup.
+    The one sampling that `leg_terrain_margin` (hence the checks and the cost model) uses; the
+    altitude profile of a plan's view draws these same points, so a clearance it shows is the
+    clearance that was checked.
+    """
+
+    leg: np.ndarray  # (S,) flat leg index (over the batch's legs) of each sample
+    starts: np.ndarray  # (B*L,) index of each leg's first sample
+    t: np.ndarray  # (S,) position along its leg, 0 at the leg's start, 1 at its end
+    xy: np.ndarray  # (S, 2) planning-frame position
+    z: np.ndarray  # (S,) altitude AMSL, linear between the leg's waypoints
+    terrain: np.ndarray  # (S,) terrain height AMSL under the sample
+
+
+def leg_samples(W: np.ndarray, z_abs: np.ndarray, terrain: Terrain, sampling: str) -> LegSamples:
+    """Sample each leg at its end points and every half cell in between (`Terrain.sample_step`).
+
+    Legs get as many samples as their length needs, flattened into one terrain lookup.
     """
     W = np.asarray(W, dtype=float)
-    lead = W.shape[:-2]
     N = W.shape[-2]
     P = W.reshape(-1, N, 3)
-    Z = z_abs.reshape(-1, N)
+    Z = np.asarray(z_abs, dtype=float).reshape(-1, N)
     a_xy, b_xy = P[:, :-1, :2].reshape(-1, 2), P[:, 1:, :2].reshape(-1, 2)
     a_z, b_z = Z[:, :-1].reshape(-1), Z[:, 1:].reshape(-1)
     hor = np.hypot(*(b_xy - a_xy).T)
@@ -109,5 +124,14 @@ def leg_terrain_margin(W: np.ndarray, z_abs: np.ndarray, terrain: Terrain, sampl
     t = (np.arange(leg.size) - starts[leg]) / (counts[leg] - 1)
     xy = a_xy[leg] + t[:, None] * (b_xy - a_xy)[leg]
     z = a_z[leg] + t * (b_z - a_z)[leg]
-    margin = z - terrain.height(xy[:, 0], xy[:, 1], sampling)
-    return np.minimum.reduceat(margin, starts).reshape(*lead, N - 1)
+    return LegSamples(leg, starts, t, xy, z, terrain.height(xy[:, 0], xy[:, 1], sampling))
+
+
+def leg_terrain_margin(W: np.ndarray, z_abs: np.ndarray, terrain: Terrain, sampling: str) -> np.ndarray:
+    """Lowest height above terrain along each leg, shape (..., L), over the `leg_samples` points.
+
+    The leg's altitude is linear between its waypoints' AMSL altitudes.
+    """
+    W = np.asarray(W, dtype=float)
+    s = leg_samples(W, z_abs, terrain, sampling)
+    return np.minimum.reduceat(s.z - s.terrain, s.starts).reshape(*W.shape[:-2], W.shape[-2] - 1)

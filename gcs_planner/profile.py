@@ -1,0 +1,60 @@
+"""The altitude profile of one path: terrain, flight altitude, band and clearance along the route.
+
+An operator reads a mission's vertical safety off a terrain profile (Mission Planner's and
+QGroundControl's "terrain profile" views). This one is drawn from the very points at which the
+checks test the terrain clearance (`geometry.leg_samples`), so the tightest clearance it shows
+is the one `checks` judged, not a re-sampled approximation. Both the HTML view and
+`profile.png` draw it; it writes nothing itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry import leg_samples, path_geometry
+from .scenario import Scenario
+
+
+@dataclass(frozen=True)
+class AltitudeProfile:
+    distance_m: np.ndarray  # (S,) horizontal distance along the route from the start
+    terrain_m: np.ndarray  # (S,) terrain AMSL under each sample
+    altitude_m: np.ndarray  # (S,) flight altitude AMSL (linear between waypoints)
+    leg: np.ndarray  # (S,) leg of each sample (leg i joins waypoints i and i + 1)
+    waypoint_distance_m: np.ndarray  # (N,)
+    waypoint_altitude_m: np.ndarray  # (N,) AMSL
+    h_min_m: float  # the band, as height above terrain
+    h_max_m: float
+    clearance_limit_m: float
+
+    @property
+    def clearance_m(self) -> np.ndarray:
+        return self.altitude_m - self.terrain_m
+
+    @property
+    def tightest(self) -> int:
+        """Index of the sample with the least clearance (the first, on a tie)."""
+        return int(np.argmin(self.clearance_m))
+
+
+def altitude_profile(scenario: Scenario, W: np.ndarray) -> AltitudeProfile:
+    """The profile of path W (N, 3) of (x, y, h above terrain), sampled as the checks sample it."""
+    W = np.asarray(W, dtype=float)
+    sampling = scenario.cost.terrain_sampling
+    geo = path_geometry(W, scenario.terrain, sampling)
+    s = leg_samples(W, geo.z_abs, scenario.terrain, sampling)
+    hor = np.hypot(geo.leg_xy[:, 0], geo.leg_xy[:, 1])
+    at_wp = np.concatenate([[0.0], np.cumsum(hor)])
+    lim = scenario.limits
+    return AltitudeProfile(at_wp[s.leg] + s.t * hor[s.leg], s.terrain, s.z, s.leg, at_wp, geo.z_abs,
+                           lim.h_min_m, lim.h_max_m, lim.terrain_clearance_m)
+
+
+def tightest_clearance(scenario: Scenario, W: np.ndarray) -> dict:
+    """The least height above terrain along the whole route, where it is, and the limit (JSON-able)."""
+    p = altitude_profile(scenario, W)
+    i = p.tightest
+    return {"min_m": round(float(p.clearance_m[i]), 3), "leg": int(p.leg[i]),
+            "distance_m": round(float(p.distance_m[i]), 1), "limit_m": p.clearance_limit_m}

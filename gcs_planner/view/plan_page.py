@@ -1,0 +1,292 @@
+"""`view.html` of one plan: 3-D scene, altitude profile, violations, convergence and cost breakdown.
+
+What an operator used to Mission Planner's and QGroundControl's planning views expects before
+a flight: the route over the terrain with numbered waypoints and home/takeoff/landing, the
+terrain profile under the route with the tightest clearance called out, every broken limit in
+red and listed, and the numbers the report gives. Everything is computed here from the
+scenario and the waypoints with the same geometry, profile and check code the planner used.
+"""
+
+from __future__ import annotations
+
+import html
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..checks import Violation
+from ..cost import CostBreakdown
+from ..geometry import path_geometry
+from ..profile import AltitudeProfile, altitude_profile
+from ..scenario import Scenario
+from . import scene3d
+from .page import Figure, Page, rounded, table_html, to_json
+
+_WAYPOINT_KINDS = ("turn", "altitude", "area")  # violations located at a waypoint; the others are on a leg
+
+
+@dataclass
+class PlanView:
+    """Everything one plan page shows. `history` is None for a path given without a run."""
+
+    scenario: Scenario
+    waypoints: np.ndarray  # (N, 3) x, y, h above terrain
+    cost: CostBreakdown
+    violations: list[Violation]
+    history: np.ndarray | None = None
+    alt_frame: str = "relative"
+    finish: str = "land"
+    summary: dict = field(default_factory=dict)  # label -> text shown in the header (algorithm, seed, ...)
+
+
+def violated_indices(violations: list[Violation]) -> tuple[set[int], set[int]]:
+    """(waypoint indices, leg indices) named by the violations' `where` ("waypoint 3", "leg 4 (...)")."""
+    points, legs = set(), set()
+    for v in violations:
+        m = re.match(r"(waypoint|leg) (\d+)", v.where)
+        if m:
+            (points if m.group(1) == "waypoint" else legs).add(int(m.group(2)))
+    return points, legs
+
+
+def _lat_lon(scenario: Scenario, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    if scenario.georef is None:
+        return None
+    return scenario.georef.to_wgs84(W[:, 0], W[:, 1])
+
+
+def _hover(view: PlanView, z_abs: np.ndarray, geo, bad_points: set[int], bad_legs: set[int]) -> list[str]:
+    """Per waypoint: seq, lat/lon, AMSL and above ground, turn angle and next-leg climb against the limits."""
+    s, W, lim = view.scenario, view.waypoints, view.scenario.limits
+    ll = _lat_lon(s, W)
+    red = lambda text, bad: f'<span style="color:{scene3d.VIOLATION_RED}"><b>{text}</b></span>' if bad else text  # noqa: E731
+    out = []
+    for j in range(len(W)):
+        lines = [f"<b>waypoint {j}</b> (mission seq {j + 2})"]
+        if ll is not None:
+            lines.append(f"lat {ll[0][j]:.7f}°, lon {ll[1][j]:.7f}°")
+        h = W[j, 2]
+        lines.append(f"{z_abs[j]:.1f} m AMSL, " + red(f"{h:.1f} m above ground", not lim.h_min_m <= h <= lim.h_max_m)
+                     + f" (band {lim.h_min_m:g}–{lim.h_max_m:g})")
+        if 0 < j < len(W) - 1:
+            turn = geo.turn_deg[j - 1]
+            lines.append(red(f"turn {turn:.1f}°", turn > lim.turn_max_deg) + f" (limit {lim.turn_max_deg:g}°)")
+        if j < len(W) - 1:
+            climb = geo.leg_climb_deg[j]
+            length = float(np.hypot(*geo.leg_xy[j]))
+            lines.append(red(f"next leg {climb:+.1f}° climb", abs(climb) > lim.climb_max_deg)
+                         + f" (limit ±{lim.climb_max_deg:g}°), {length:.0f} m"
+                         + (f' <span style="color:{scene3d.VIOLATION_RED}">leg {j} breaks a limit</span>' if j in bad_legs else ""))
+        if j in bad_points:
+            lines.append(red("breaks a limit here", True))
+        out.append("<br>".join(lines))
+    return out
+
+
+def scene_figure(view: PlanView) -> tuple[Figure, dict]:
+    """The 3-D figure and what its exaggeration control needs (base aspect ratio, default factor)."""
+    s, W = view.scenario, view.waypoints
+    geo = path_geometry(W, s.terrain, s.cost.terrain_sampling)
+    z_abs = geo.z_abs
+    bad_points, bad_legs = violated_indices(view.violations)
+    box = scene3d.view_box(s, [W])
+    terrain = scene3d.terrain_trace(s, box)
+    z_range = scene3d.altitude_range(s, terrain, [z_abs])
+    data = [terrain, *scene3d.threat_traces(s, z_range[0], z_range[1])]
+    colors = [scene3d.VIOLATION_RED if j in bad_points else scene3d.PATH_COLORS[0] for j in range(len(W))]
+    data.append(scene3d.path_trace(W, z_abs, name="route (waypoints numbered)", color=scene3d.PATH_COLORS[0],
+                                   hover=_hover(view, z_abs, geo, bad_points, bad_legs), marker_colors=colors))
+    P = np.column_stack([W[:, :2], z_abs])
+    if bad_legs:
+        data.append(scene3d.segments_trace([(P[i], P[i + 1]) for i in sorted(bad_legs)], name="legs breaking a limit",
+                                           color=scene3d.VIOLATION_RED, role="violations"))
+    ground = s.terrain.height(W[[0, -1], 0], W[[0, -1], 1], s.cost.terrain_sampling)
+    home = np.array([W[0, 0], W[0, 1], ground[0]])
+    data.append(scene3d.marker_trace(*home, name="HOME (seq 0)", symbol="square", color="#222",
+                                     hover=f"home (seq 0): ground under the start, {ground[0]:.1f} m AMSL"))
+    data.append(scene3d.marker_trace(*P[0], name="TAKEOFF (seq 1)", symbol="diamond", color="#2ca02c",
+                                     hover=f"NAV_TAKEOFF (seq 1) to {z_abs[0]:.1f} m AMSL"))
+    legs = [(home, P[0])]
+    if view.finish == "rtl":
+        legs.append((P[-1], np.array([home[0], home[1], z_abs[-1]])))
+        data.append(scene3d.marker_trace(home[0], home[1], z_abs[-1], name=f"RTL (seq {len(W) + 2})", symbol="x",
+                                         color="#9467bd", hover=f"NAV_RETURN_TO_LAUNCH (seq {len(W) + 2})"))
+    else:
+        land = np.array([W[-1, 0], W[-1, 1], ground[1]])
+        legs.append((P[-1], land))
+        data.append(scene3d.marker_trace(*land, name=f"LAND (seq {len(W) + 2})", symbol="x", color="#9467bd",
+                                         hover=f"NAV_LAND (seq {len(W) + 2}) at the goal, ground {ground[1]:.1f} m AMSL"))
+    data.append(scene3d.segments_trace(legs, name="takeoff / landing", color="#555", role="mission-legs", width=3, dash="dash"))
+    ve = scene3d.default_exaggeration(box, z_range)
+    scene = scene3d.scene_layout(s, box, z_range, ve)
+    scene["annotations"] = scene3d.labels(P, [str(j) for j in range(len(W))], colors) + scene3d.labels(
+        np.array([home, legs[-1][1]]), ["HOME", "RTL" if view.finish == "rtl" else "LAND"], yshift=-14)
+    layout = {"scene": scene, "margin": {"l": 0, "r": 0, "t": 30, "b": 0},
+              "legend": {"x": 0.01, "y": 0.99, "bgcolor": "rgba(255,255,255,0.7)"}, "uirevision": "keep",
+              "title": {"text": "route over the terrain (drag to rotate, scroll to zoom)", "font": {"size": 13}}}
+    return Figure("scene3d", data, layout, height_px=640), {"base": scene3d.aspect_ratio(box, z_range, 1.0), "ve": ve}
+
+
+def _distance_unit(s: Scenario) -> tuple[float, str]:
+    return (1.0, "distance along the route (model metres = pixels)") if s.terrain.frame == "pixel" \
+        else (1000.0, "distance along the route (km)")
+
+
+def profile_figure(view: PlanView, p: AltitudeProfile | None = None) -> Figure:
+    """Terrain, band and flight altitude along the route (top) and the terrain clearance (bottom)."""
+    s = view.scenario
+    p = p or altitude_profile(s, view.waypoints)
+    div, unit = _distance_unit(s)
+    d = rounded(p.distance_m / div, 4)
+    bad_points, bad_legs = violated_indices(view.violations)
+    clearance = p.clearance_m
+    i = p.tightest
+    data = [
+        {"type": "scatter", "x": d, "y": rounded(p.terrain_m), "name": "terrain", "meta": {"role": "profile-terrain"},
+         "fill": "tozeroy", "fillcolor": "rgba(150,110,70,0.55)", "line": {"color": "#7a5230", "width": 1},
+         "hovertemplate": "terrain %{y:.1f} m AMSL<extra></extra>"},
+        {"type": "scatter", "x": d, "y": rounded(p.terrain_m + p.h_min_m), "name": f"band {p.h_min_m:g}–{p.h_max_m:g} m above ground",
+         "meta": {"role": "band-low"}, "line": {"color": "rgba(40,160,60,0.7)", "width": 1, "dash": "dot"},
+         "legendgroup": "band", "hoverinfo": "skip"},
+        {"type": "scatter", "x": d, "y": rounded(p.terrain_m + p.h_max_m), "name": "band", "meta": {"role": "band-high"},
+         "fill": "tonexty", "fillcolor": "rgba(40,160,60,0.15)", "line": {"color": "rgba(40,160,60,0.7)", "width": 1, "dash": "dot"},
+         "legendgroup": "band", "showlegend": False, "hoverinfo": "skip"},
+        {"type": "scatter", "x": d, "y": rounded(p.altitude_m), "name": "flight altitude", "meta": {"role": "profile-altitude"},
+         "line": {"color": scene3d.PATH_COLORS[0], "width": 2.5}, "hovertemplate": "flight %{y:.1f} m AMSL<extra></extra>"},
+        {"type": "scatter", "mode": "markers+text", "x": rounded(p.waypoint_distance_m / div, 4),
+         "y": rounded(p.waypoint_altitude_m), "name": "waypoints", "meta": {"role": "profile-waypoints"},
+         "text": [str(j) for j in range(len(view.waypoints))], "textposition": "top center",
+         "marker": {"size": 7, "color": [scene3d.VIOLATION_RED if j in bad_points else scene3d.PATH_COLORS[0]
+                                         for j in range(len(view.waypoints))]},
+         "hovertemplate": "waypoint %{text}: %{y:.1f} m AMSL<extra></extra>"},
+        {"type": "scatter", "x": d, "y": rounded(clearance, 3), "name": "terrain clearance", "meta": {"role": "clearance"},
+         "xaxis": "x2", "yaxis": "y2", "line": {"color": "#444", "width": 1.5},
+         "hovertemplate": "clearance %{y:.1f} m<extra></extra>"},
+        {"type": "scatter", "x": [d[0], d[-1]], "y": [p.clearance_limit_m] * 2, "name": f"clearance limit {p.clearance_limit_m:g} m",
+         "meta": {"role": "clearance-limit"}, "xaxis": "x2", "yaxis": "y2", "mode": "lines",
+         "line": {"color": scene3d.VIOLATION_RED, "width": 1, "dash": "dash"}, "hoverinfo": "name"},
+        {"type": "scatter", "mode": "markers+text", "x": [d[i]], "y": [round(float(clearance[i]), 3)],
+         "name": "tightest clearance", "meta": {"role": "min-clearance", "leg": int(p.leg[i])}, "xaxis": "x2", "yaxis": "y2",
+         "text": [f"tightest {clearance[i]:.1f} m (leg {int(p.leg[i])})"], "textposition": "top right",
+         "marker": {"size": 11, "symbol": "triangle-down",
+                    "color": scene3d.VIOLATION_RED if clearance[i] < p.clearance_limit_m else "#ff9800",
+                    "line": {"color": "#000", "width": 1}},
+         "hovertemplate": "tightest clearance %{y:.2f} m<extra></extra>"},
+    ]
+    if bad_legs:
+        mask = np.isin(p.leg, sorted(bad_legs))
+        gap = lambda a: [round(float(v), 3) if m else None for v, m in zip(a, mask)]  # noqa: E731
+        dd = [v if m else None for v, m in zip(d, mask)]
+        data.append({"type": "scatter", "x": dd, "y": gap(p.altitude_m), "name": "legs breaking a limit",
+                     "meta": {"role": "profile-violations"}, "line": {"color": scene3d.VIOLATION_RED, "width": 4},
+                     "hoverinfo": "name"})
+        data.append({"type": "scatter", "x": dd, "y": gap(clearance), "showlegend": False, "xaxis": "x2", "yaxis": "y2",
+                     "meta": {"role": "profile-violations"}, "line": {"color": scene3d.VIOLATION_RED, "width": 3},
+                     "hoverinfo": "skip", "name": "legs breaking a limit"})
+    top = float(max(np.max(p.altitude_m), np.max(p.terrain_m) + p.h_max_m))
+    low = float(np.min(p.terrain_m))
+    pad = 0.06 * (top - low)
+    layout = {
+        "margin": {"l": 60, "r": 20, "t": 70, "b": 45}, "hovermode": "x unified",
+        "title": {"text": "altitude profile (sampled where the checks sample the terrain)", "font": {"size": 13}},
+        "xaxis": {"anchor": "y", "showticklabels": False},
+        "xaxis2": {"anchor": "y2", "matches": "x", "title": {"text": unit}},
+        "yaxis": {"domain": [0.36, 1.0], "title": {"text": "m AMSL"}, "range": [low - pad, top + pad]},
+        "yaxis2": {"domain": [0.0, 0.28], "title": {"text": "clearance (m)"},
+                   "range": [min(0.0, float(np.min(clearance))) - 5, float(np.max(clearance)) * 1.1 + 5]},
+        "legend": {"orientation": "h", "x": 0, "y": 1.0, "yanchor": "bottom"},
+    }
+    return Figure("profile", data, layout, height_px=460)
+
+
+def convergence_figure(histories: dict[str, np.ndarray], div: str = "convergence", title: str = "convergence",
+                       ylabel: str = "best cost (penalised while infeasible)") -> Figure:
+    """Best cost per iteration (index 0 = initial population), a log/linear switch, log when it spans > 2 decades."""
+    values = np.concatenate([np.asarray(h, dtype=float).ravel() for h in histories.values()]) if histories else np.ones(1)
+    positive = values[np.isfinite(values) & (values > 0)]
+    log = positive.size > 0 and np.log10(positive.max()) - np.log10(positive.min()) > 2.0
+    data = [{"type": "scatter", "mode": "lines", "name": name, "meta": {"role": "convergence", "label": name},
+             "x": list(range(len(h))), "y": [float(v) if np.isfinite(v) else None for v in np.asarray(h, dtype=float)],
+             "line": {"width": 2, "color": scene3d.PATH_COLORS[k % len(scene3d.PATH_COLORS)]}}
+            for k, (name, h) in enumerate(histories.items())]
+    buttons = [{"label": "linear", "method": "relayout", "args": [{"yaxis.type": "linear"}]},
+               {"label": "log", "method": "relayout", "args": [{"yaxis.type": "log"}]}]
+    layout = {"margin": {"l": 70, "r": 20, "t": 40, "b": 45}, "title": {"text": title, "font": {"size": 13}},
+              "xaxis": {"title": {"text": "iteration"}}, "yaxis": {"title": {"text": ylabel}, "type": "log" if log else "linear"},
+              "updatemenus": [{"type": "buttons", "direction": "right", "x": 1.0, "xanchor": "right", "y": 1.15,
+                               "buttons": buttons, "active": 1 if log else 0}]}
+    return Figure(div, data, layout, height_px=340)
+
+
+def cost_table(view: PlanView) -> str:
+    """The cost breakdown of report.md: each term, its weight and its weighted share of the total."""
+    c, w = view.cost, view.scenario.cost.weights
+    fmt = lambda v: "inf" if not np.isfinite(v) else f"{v:,.2f}"  # noqa: E731
+    rows = [["term", "value", "weight", "weighted"]]
+    for k, label in enumerate(("F1 length", "F2 threat", "F3 altitude", "F4 smoothness")):
+        value = float(getattr(c, f"F{k + 1}"))
+        rows.append([label, fmt(value), f"{w[k]:g}", fmt(w[k] * value)])
+    rows.append(["total", "", "", fmt(float(c.total))])
+    state = '<span class="ok">feasible</span>' if bool(c.feasible) else '<span class="bad">infeasible (inf)</span>'
+    return table_html(rows) + f"<p>{state} in the paper's cost model ({html.escape(view.scenario.cost.smoothness)} smoothness).</p>"
+
+
+def violations_html(violations: list[Violation]) -> str:
+    if not violations:
+        return '<p class="ok" id="violations">All hard limits pass: turn and climb angles, altitude band, threat and terrain clearance.</p>'
+    items = "".join(f"<li><b>{html.escape(v.kind)}</b> at {html.escape(v.where)}: {html.escape(v.message)}</li>"
+                    for v in violations)
+    return (f'<p class="bad">This path breaks {len(violations)} hard limit(s); the plan was written only because it was forced.</p>'
+            f'<ul class="viol" id="violations">{items}</ul>')
+
+
+_VE_CONTROL = """<div class="ctl">vertical exaggeration <input type="range" id="ve" min="1" max="20" step="1" value="{ve:g}">
+<span id="ve-val">{ve:g}×</span> (1× = true vertical scale)</div>"""
+
+_VE_SCRIPT = """
+  var base = {base};
+  var ve = document.getElementById('ve');
+  ve.addEventListener('input', function () {{
+    var f = Number(ve.value);
+    document.getElementById('ve-val').textContent = f + '×';
+    Plotly.relayout('scene3d', {{'scene.aspectratio': {{x: base.x, y: base.y, z: base.z * f}}}});
+  }});
+"""
+
+
+def plan_page(view: PlanView) -> Page:
+    s = view.scenario
+    scene, control = scene_figure(view)
+    profile = altitude_profile(s, view.waypoints)
+    page = Page(f"{s.name}: plan view")
+    page.add(f"<h1>{html.escape(s.name)}</h1>")
+    facts = {**view.summary, "cost": "inf" if not np.isfinite(float(view.cost.total)) else f"{float(view.cost.total):,.2f}",
+             "waypoints": str(len(view.waypoints)), "route": f"{profile.distance_m[-1]:,.0f} m horizontal",
+             "tightest clearance": f"{profile.clearance_m[profile.tightest]:.1f} m (limit {profile.clearance_limit_m:g} m)",
+             "mission": f"altitudes {view.alt_frame}, finish {view.finish}"}
+    page.add('<p class="meta">' + " · ".join(f"{html.escape(k)}: <b>{html.escape(str(v))}</b>" for k, v in facts.items())
+             + f" · gcs-planner {__version__}</p>")
+    page.add("<h2>Hard limits</h2>")
+    page.add(violations_html(view.violations))
+    page.add("<h2>3-D view</h2>")
+    page.add(_VE_CONTROL.format(ve=control["ve"]))
+    page.add(scene)
+    page.add("<h2>Altitude profile</h2>")
+    page.add(profile_figure(view, profile))
+    page.add("<h2>Cost breakdown</h2>")
+    page.add(cost_table(view))
+    page.add("<h2>Convergence</h2>")
+    if view.history is not None:
+        page.add(convergence_figure({view.summary.get("algorithm", "best"): view.history}))
+    else:
+        page.add('<p class="meta">No convergence curve: this path was given, not planned here.</p>')
+    page.script = _VE_SCRIPT.format(base=to_json(control["base"]))
+    return page
+
+
+def write_plan_view(path: str | Path, view: PlanView) -> int:
+    """Write `view.html` atomically; returns its size in bytes."""
+    return plan_page(view).write(path)
