@@ -90,5 +90,5 @@ def run_plan(args: argparse.Namespace) -> int:
               f"(F1 {float(c.F1):.1f}, F2 {float(c.F2):.1f}, F3 {float(c.F3):.1f}, F4 {float(c.F4):.1f}); "
               f"path {state}; {outcome.timings_s['total']:.2f} s", file=sys.stdout)
         print(f"wrote {out}/ (mission.waypoints, mission.plan, mission.geojson, path.json, report.md, report.json, "
-              f"view3d.png, topview.png, convergence.png)")
+              f"view3d.png, profile.png, topview.png, convergence.png, view.html)")
     return 1 if outcome.violations or gate.violations else 0

@@ -16,8 +16,10 @@ from ..mission.items import Mission
 from ..mission.pathfile import save_path
 from ..planning.pipeline import PlanOutcome
 from ..plots.convergence import plot_convergence
+from ..plots.profile import plot_profile
 from ..plots.scene import plot_3d, plot_top
 from ..values import finite_or_none
+from ..view.plan_page import view_of_outcome, write_plan_view
 from .report import plan_report_dict, plan_report_markdown
 
 
@@ -46,4 +48,6 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         plot_top(scenario, label, stage / "topview.png")
         plot_convergence({outcome.algorithm: outcome.result.history}, stage / "convergence.png",
                          title=f"{scenario.name}: convergence", ylabel="best cost (penalised while infeasible)")
+        plot_profile(scenario, outcome.waypoints, stage / "profile.png", violations=outcome.violations)
+        write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish))
     return report

@@ -7,6 +7,7 @@ import platform
 import numpy as np
 
 from .. import __version__
+from ..checks.profile import tightest_clearance
 from ..planning.pipeline import PlanOutcome
 from ..values import finite_or_none as _num
 
@@ -27,6 +28,8 @@ def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> di
         "evaluations": outcome.result.evaluations,
         "timings_s": {k: round(v, 4) for k, v in outcome.timings_s.items()},
         "waypoints": np.round(outcome.waypoints, 3).tolist(),
+        "terrain_clearance": tightest_clearance(s, outcome.waypoints),  # least height above terrain along the route
+        "convergence": [_num(float(v)) for v in outcome.result.history],  # so `gcs-planner view` can redraw it
         "mission": {"alt_frame": alt_frame, "finish": finish},
         "software": {"gcs_planner": __version__, "python": platform.python_version(), "numpy": np.__version__},
     }
@@ -71,5 +74,7 @@ def plan_report_markdown(r: dict) -> str:
         lines += [f"- assumption: {a}" for a in gate["assumptions"]]
     lines += ["", "## Waypoints (x, y, h above terrain)", "", "| # | x | y | h |", "|---|---|---|---|"]
     lines += [f"| {i} | {x:.2f} | {y:.2f} | {h:.2f} |" for i, (x, y, h) in enumerate(r["waypoints"])]
-    lines += ["", "![3-D view](view3d.png)", "", "![Top view](topview.png)", "", "![Convergence](convergence.png)", ""]
+    lines += ["", "Interactive 3-D view and altitude profile: [view.html](view.html)", "",
+              "![3-D view](view3d.png)", "", "![Altitude profile](profile.png)", "", "![Top view](topview.png)", "",
+              "![Convergence](convergence.png)", ""]
     return "\n".join(lines)

@@ -46,23 +46,35 @@ def _y_axis_note(scenario: Scenario) -> str:
 
 
 def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
-    """Terrain surface, threat cylinders from the ground to above the band, and each path in AMSL."""
+    """Terrain surface, threat cylinders from the ground to above the band, and each path in AMSL.
+
+    matplotlib's 3-D axes have no depth buffer: by its own depth sort the surface hides the route.
+    So depth sorting is off (`computed_zorder=False`) and the layers are stacked by hand: a
+    translucent surface, then the cylinders, then each path with drop lines to the ground, then
+    the start and goal markers on top, so the route is always visible above the terrain.
+    """
     X, Y, Z = _terrain_grid(scenario, _MAX_GRID)
     fig = plt.figure(figsize=(9, 7))
-    ax = fig.add_subplot(projection="3d")
-    ax.plot_surface(X, Y, Z, cmap="terrain", linewidth=0, antialiased=False, alpha=0.85, rcount=_MAX_GRID, ccount=_MAX_GRID)
+    ax = fig.add_subplot(projection="3d", computed_zorder=False)
+    ax.plot_surface(X, Y, Z, cmap="terrain", linewidth=0, antialiased=False, alpha=0.55, rcount=_MAX_GRID,
+                    ccount=_MAX_GRID, zorder=1)
     top = float(np.nanmax(Z)) + scenario.limits.h_max_m
     theta = np.linspace(0, 2 * np.pi, 48)
     heights = np.array([float(np.nanmin(Z)), top])
     for (cx, cy), r in zip(scenario.threats.centers, scenario.threats.radii):
         T, H = np.meshgrid(theta, heights)
-        ax.plot_surface(cx + r * np.cos(T), cy + r * np.sin(T), H, color="red", alpha=0.25, linewidth=0)
+        ax.plot_surface(cx + r * np.cos(T), cy + r * np.sin(T), H, color="red", alpha=0.25, linewidth=0, zorder=2)
     for label, W in paths.items():
         z = _abs_path(scenario, W)
-        ax.plot(W[:, 0], W[:, 1], z, marker="o", markersize=3, linewidth=2, label=label)
+        ground = z - W[:, 2]
+        for x, y, z0, z1 in zip(W[:, 0], W[:, 1], ground, z):  # drop lines: where each waypoint stands over the ground
+            ax.plot([x, x], [y, y], [z0, z1], color="0.25", linewidth=0.6, zorder=3)
+        ax.plot(W[:, 0], W[:, 1], z, marker="o", markersize=3, linewidth=2.2, label=label, zorder=4)
     s, g = scenario.start, scenario.goal
-    ax.scatter(*s[:2], _abs_path(scenario, s[None])[0], color="k", marker="^", s=60, label="start")
-    ax.scatter(*g[:2], _abs_path(scenario, g[None])[0], color="k", marker="*", s=90, label="goal")
+    ax.scatter(*s[:2], _abs_path(scenario, s[None])[0], color="k", marker="^", s=60, label="start", zorder=5,
+               depthshade=False)
+    ax.scatter(*g[:2], _abs_path(scenario, g[None])[0], color="k", marker="*", s=90, label="goal", zorder=5,
+               depthshade=False)
     ax.set_xlabel("x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)")
     ax.set_ylabel(_y_axis_note(scenario))
     ax.set_zlabel("altitude AMSL (m)")

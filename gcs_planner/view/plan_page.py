@@ -13,6 +13,7 @@ import html
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,7 +26,8 @@ from ..scenario import Scenario
 from . import scene3d
 from .page import Figure, Page, rounded, table_html, to_json
 
-_WAYPOINT_KINDS = ("turn", "altitude", "area")  # violations located at a waypoint; the others are on a leg
+if TYPE_CHECKING:
+    from ..planning import PlanOutcome
 
 
 @dataclass
@@ -290,3 +292,25 @@ def plan_page(view: PlanView) -> Page:
 def write_plan_view(path: str | Path, view: PlanView) -> int:
     """Write `view.html` atomically; returns its size in bytes."""
     return plan_page(view).write(path)
+
+
+def view_of_outcome(outcome: "PlanOutcome", *, alt_frame: str, finish: str) -> PlanView:
+    """The page of a fresh plan: its path, cost, violations and convergence history."""
+    return PlanView(outcome.scenario, outcome.waypoints, outcome.cost, outcome.violations, outcome.result.history,
+                    alt_frame, finish, {"algorithm": outcome.algorithm, "seed": str(outcome.seed),
+                                        "planned in": f"{outcome.timings_s['total']:.2f} s"})
+
+
+def view_of_path(scenario: Scenario, W: np.ndarray, report: dict | None = None) -> PlanView:
+    """The page of any path: cost and violations recomputed; history, frame and finish from a report if given."""
+    from ..checks import check_path
+    from ..cost import CostModel
+
+    W = np.asarray(W, dtype=float)
+    report = report or {}
+    history = report.get("convergence")
+    mission = report.get("mission") or {}
+    summary = {k: str(report[k]) for k in ("algorithm", "seed") if k in report}
+    return PlanView(scenario, W, CostModel.from_scenario(scenario).evaluate(W), check_path(scenario, W),
+                    None if not history else np.array([np.inf if v is None else v for v in history], dtype=float),
+                    mission.get("alt_frame", "relative"), mission.get("finish", "land"), summary)

@@ -1,0 +1,46 @@
+"""`gcs-planner view`: (re)build the interactive HTML view of a plan folder or of any path file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..errors import InputError
+
+
+def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
+    text = ("write view.html, a self-contained interactive 3-D view and altitude profile of a plan "
+            "(open it in any browser, offline)")
+    p = sub.add_parser("view", help=text, description=text + ". PLAN_DIR: a folder `plan` wrote; or SCENARIO PATH.json.")
+    p.add_argument("target", nargs="+", metavar="PLAN_DIR | SCENARIO PATH.json",
+                   help="a plan folder, or a scenario TOML and a path JSON")
+    p.add_argument("--scenario", help="with PLAN_DIR: the scenario, if path.json's is no longer where it was")
+    p.add_argument("--dem", help="replace the scenario's terrain file")
+    p.add_argument("--out", help="HTML file to write (default: view.html in the plan folder / beside PATH.json)")
+    p.set_defaults(func=run_view)
+
+
+def run_view(args: argparse.Namespace) -> int:
+    from ..pathfile import load_path
+    from ..scenario import load_scenario
+    from ..view.plan_dir import view_of_plan_dir
+    from ..view.plan_page import view_of_path, write_plan_view
+
+    if len(args.target) == 1:
+        folder = Path(args.target[0])
+        view = view_of_plan_dir(folder, args.scenario, args.dem)
+        out = Path(args.out) if args.out else folder / "view.html"
+    elif len(args.target) == 2:
+        if args.scenario:
+            raise InputError(None, "--scenario", "only with PLAN_DIR; with SCENARIO PATH.json the scenario is given")
+        scenario_path, path_file = (Path(t) for t in args.target)
+        view = view_of_path(load_scenario(scenario_path, dem=args.dem), load_path(path_file))
+        out = Path(args.out) if args.out else path_file.parent / "view.html"
+    else:
+        raise InputError(None, "view", f"expected PLAN_DIR or SCENARIO PATH.json, got {len(args.target)} arguments")
+    if out.is_dir():
+        raise InputError(out, None, "output is a folder; give a file name")
+    size = write_plan_view(out, view)
+    state = "passes every hard limit" if not view.violations else f"BREAKS {len(view.violations)} hard limit(s), shown in red"
+    print(f"wrote {out} ({size / 1e6:.1f} MB); path {state}")
+    return 0

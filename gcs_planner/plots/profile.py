@@ -1,0 +1,79 @@
+"""`profile.png`: the altitude profile along the route, for reports (the HTML view has the live one).
+
+Same data as the page's profile (`profile.altitude_profile`, the checks' own terrain samples):
+terrain, the h_min..h_max band over it, the flight altitude with numbered waypoints, and the
+terrain clearance below with its limit and the tightest point marked; legs that break a limit
+are drawn in red.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..checks import Violation  # noqa: E402
+from ..fsutil import atomic_write_bytes  # noqa: E402
+from ..profile import altitude_profile  # noqa: E402
+from ..scenario import Scenario  # noqa: E402
+
+
+def _bad_legs(violations: Sequence[Violation]) -> set[int]:
+    return {int(m.group(1)) for v in violations if (m := re.match(r"leg (\d+)", v.where))}
+
+
+def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violations: Sequence[Violation] = (),
+                 title: str = "") -> None:
+    p = altitude_profile(scenario, W)
+    div, unit = (1.0, "distance along the route (model m = pixels)") if scenario.terrain.frame == "pixel" \
+        else (1000.0, "distance along the route (km)")
+    d = p.distance_m / div
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 5.6), sharex=True, gridspec_kw={"height_ratios": [2.4, 1]})
+    try:
+        low = float(np.min(p.terrain_m))
+        base = low - 0.06 * (float(np.max(p.altitude_m)) - low)
+        top.fill_between(d, base, p.terrain_m, color="#a47c55", alpha=0.7, label="terrain", linewidth=0)
+        top.fill_between(d, p.terrain_m + p.h_min_m, p.terrain_m + p.h_max_m, color="#2ca02c", alpha=0.15,
+                         label=f"band {p.h_min_m:g}–{p.h_max_m:g} m above ground")
+        top.plot(d, p.altitude_m, color="#1f5fd0", linewidth=2, label="flight altitude")
+        bad = _bad_legs(violations)
+        if bad:
+            mask = np.isin(p.leg, sorted(bad))
+            top.plot(d, np.where(mask, p.altitude_m, np.nan), color="#e00000", linewidth=3.5, label="leg breaking a limit")
+            bottom.plot(d, np.where(mask, p.clearance_m, np.nan), color="#e00000", linewidth=3)
+        wd = p.waypoint_distance_m / div
+        top.plot(wd, p.waypoint_altitude_m, "o", color="#1f5fd0", markersize=4)
+        for j, (x, z) in enumerate(zip(wd, p.waypoint_altitude_m)):
+            top.annotate(str(j), (x, z), textcoords="offset points", xytext=(0, 5), ha="center", fontsize=7)
+        top.set_ylim(bottom=base)
+        top.set_ylabel("m AMSL")
+        top.legend(loc="upper left", fontsize=7, ncol=2)
+        top.grid(alpha=0.3)
+        top.set_title(title or f"{scenario.name}: altitude profile")
+        bottom.plot(d, p.clearance_m, color="#444", linewidth=1.2, label="terrain clearance")
+        bottom.axhline(p.clearance_limit_m, color="#e00000", linestyle="--", linewidth=1,
+                       label=f"limit {p.clearance_limit_m:g} m")
+        i = p.tightest
+        c = float(p.clearance_m[i])
+        bottom.plot([d[i]], [c], "v", color="#e00000" if c < p.clearance_limit_m else "#ff9800", markersize=9,
+                    markeredgecolor="k")
+        bottom.annotate(f"tightest {c:.1f} m (leg {int(p.leg[i])})", (d[i], c), textcoords="offset points",
+                        xytext=(6, 6), fontsize=8)
+        bottom.set_ylim(min(0.0, float(np.min(p.clearance_m))) - 5, float(np.max(p.clearance_m)) * 1.15 + 5)
+        bottom.set_ylabel("clearance (m)")
+        bottom.set_xlabel(unit)
+        bottom.legend(loc="upper right", fontsize=7)
+        bottom.grid(alpha=0.3)
+        fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=100)
+    finally:
+        plt.close(fig)
+    atomic_write_bytes(out, buf.getvalue())
