@@ -31,5 +31,5 @@ def run(args: argparse.Namespace) -> int:
         args.out, dim=args.dim, runs=args.runs, pop_size=args.pop, iters=args.iters, base_seed=args.seed,
         stack=args.stack, shifted=args.shifted, ablation=args.ablation, workers=args.workers,
         scheduler=args.scheduler, settings=campaign_settings(args), quiet=args.quiet)
-    print(f"{runs_total} runs in {wall_s:.1f} s; tables and curves in {args.out}")
+    print(f"{runs_total} runs in {wall_s:.1f} s; tables and curves in {args.out} (open index.html)")
     return 0

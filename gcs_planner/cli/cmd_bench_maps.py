@@ -46,5 +46,5 @@ def run(args: argparse.Namespace) -> int:
                                scheduler=args.scheduler, encoding=args.encoding, paper_objective=args.paper_objective,
                                kernel=kernel_from_environment(), settings=campaign_settings(args), quiet=args.quiet)
     print(rows_markdown(result.rows))
-    print(f"{result.runs_total} runs in {result.wall_s:.1f} s; tables, curves and pictures in {args.out}")
+    print(f"{result.runs_total} runs in {result.wall_s:.1f} s; tables, curves and pictures in {args.out} (open index.html)")
     return 0

@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 
 from ..fsutil import atomic_directory
 from ..optim import ABLATION
-from .campaign import ProblemSpec, make_jobs, run_campaign, write_settings, write_suite
+from .campaign import DISPLAY, ProblemSpec, make_jobs, mean_convergence, run_campaign, write_settings, write_suite
 from .functions import benchmark
 
 
@@ -42,8 +42,21 @@ def run_functions_campaign(algorithms: Sequence[str], functions: Sequence[str], 
     records = run_campaign(jobs, workers=workers, scheduler=scheduler, desc="bench functions", quiet=quiet)
     elapsed = time.perf_counter() - start
 
+    from ..view.campaign import functions_index
+
     with atomic_directory(out) as staging:
+        pages = []
         for name, is_shifted, names in suites:
-            write_suite(staging, name, [r for r in records if r.problem in labels[is_shifted]], names)
+            mine = [r for r in records if r.problem in labels[is_shifted]]
+            write_suite(staging, name, mine, names)
+            pages.append((name, (staging / f"{name}.md").read_text(), suite_curves(mine, names)))
         write_settings(staging, settings or {}, elapsed, len(records))
+        functions_index(pages, settings or {}).write(staging / "index.html")
     return len(records), elapsed
+
+
+def suite_curves(records: Sequence, algorithms: Sequence[str]) -> dict:
+    """{function: {algorithm label: mean best-so-far curve}} of one suite's runs, for its index page."""
+    curves = mean_convergence([r for r in records if r.algorithm in algorithms])
+    return {problem: {DISPLAY.get(a, a): curves[(problem, a)] for a in algorithms if (problem, a) in curves}
+            for problem in dict.fromkeys(p for p, _ in curves)}

@@ -161,6 +161,7 @@ def run_maps_campaign(algorithms: Sequence[str], maps: Sequence[int], out: str |
     """Table 5 into `out` (atomically): tables, every run, convergence curves and best-path pictures."""
     from ..plots.convergence import plot_convergence  # matplotlib only when a campaign runs
     from ..plots.scene import plot_3d, plot_top
+    from ..view.campaign import write_maps_pages
 
     specs = map_specs(maps, dem, encoding, paper_objective, kernel)
     problems = build_problems(specs)  # fails fast, in this process, on a missing DEM or a bad scenario
@@ -185,4 +186,7 @@ def run_maps_campaign(algorithms: Sequence[str], maps: Sequence[int], out: str |
             plot_3d(scenario, paths.get(name, {}), stage / f"view3d_{name}.png", title=f"{name}: best path per algorithm")
             plot_top(scenario, paths.get(name, {}), stage / f"topview_{name}.png", title=f"{name}: best path per algorithm")
         write_settings(stage, settings or {}, elapsed, len(records))
+        write_maps_pages(stage, rows_markdown(rows), {s.name: problems[s.name].scenario for s in specs}, paths,
+                         {s.name: {DISPLAY.get(a, a): curves[(s.name, a)] for a in algorithms if (s.name, a) in curves}
+                          for s in specs}, settings or {})
     return MapsCampaign(rows, len(records), elapsed)

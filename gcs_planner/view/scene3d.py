@@ -175,7 +175,7 @@ def scene_layout(scenario: Scenario, box: Box, z_range: tuple[float, float], exa
         "zaxis": {"title": {"text": "altitude AMSL (m)"}, "range": list(z_range)},
         "aspectmode": "manual",
         "aspectratio": aspect_ratio(box, z_range, exaggeration),
-        "camera": {"eye": {"x": -0.75, "y": -1.2, "z": 0.75}},
+        "camera": {"eye": {"x": -0.85, "y": -1.35, "z": 0.8}},
     }
 
 
