@@ -1,0 +1,140 @@
+"""view.html, profile.png and `gcs-planner view` without a browser: the numbers the page embeds.
+
+The browser tests (test_view_browser.py) check what Chromium draws; these check, fast and
+everywhere, that the data put into the page is right, against expectations derived by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.checks import check_path
+from gcs_planner.geometry import leg_terrain_margin, path_geometry
+from gcs_planner.pathfile import save_path
+from gcs_planner.profile import altitude_profile, tightest_clearance
+from gcs_planner.scenario import load_scenario
+from gcs_planner.view.plan_page import view_of_path, write_plan_view
+
+WALL = 80.0  # a one-cell wall across the route, at column 150 (x = 150.5 m)
+
+
+def page_figures(html: str) -> dict[str, dict]:
+    """The figures a page embeds, by div id, parsed back from its JSON."""
+    start = html.index("var figures = ") + len("var figures = ")
+    end = html.index(";\n  window.gcsView", start)
+    return {f["div"]: f for f in json.loads(html[start:end])}
+
+
+def role(fig: dict, name: str) -> list[dict]:
+    return [t for t in fig["data"] if (t.get("meta") or {}).get("role") == name]
+
+
+def walled_scenario(make_scenario, clearance_m: float = 100.0) -> Path:
+    terrain = np.zeros((301, 301))
+    terrain[:, 150] = WALL
+
+    def edit(d):
+        d["route"] = {"start": [10.0, 150.0, 150.0], "goal": [290.0, 150.0, 150.0], "interior_waypoints": 1}
+        d["limits"]["terrain_clearance_m"] = clearance_m
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+
+    return make_scenario(terrain=terrain, edit=edit)
+
+
+W_OVER_WALL = np.array([[10.0, 150.0, 150.0], [200.0, 150.0, 150.0], [290.0, 150.0, 150.0]])
+
+
+def test_profile_finds_the_wall_at_the_checks_samples(make_scenario):
+    s = load_scenario(walled_scenario(make_scenario))
+    p = altitude_profile(s, W_OVER_WALL)
+    # flight level 150 m AMSL over flat ground, 80 m wall: 70 m clearance, on leg 0, 140.5 m from the start
+    assert p.clearance_m.min() == pytest.approx(150.0 - WALL)
+    assert p.leg[p.tightest] == 0 and p.distance_m[p.tightest] == pytest.approx(150.5 - 10.0)
+    assert p.distance_m[-1] == pytest.approx(280.0) and list(p.waypoint_distance_m) == [0.0, 190.0, 280.0]
+    # the same points as the checks: per-leg minima agree with leg_terrain_margin
+    geo = path_geometry(W_OVER_WALL, s.terrain, "bilinear")
+    margins = leg_terrain_margin(W_OVER_WALL, geo.z_abs, s.terrain, "bilinear")
+    per_leg = [p.clearance_m[p.leg == i].min() for i in range(2)]
+    np.testing.assert_allclose(per_leg, margins)
+    assert tightest_clearance(s, W_OVER_WALL) == {"min_m": 70.0, "leg": 0, "distance_m": 140.5, "limit_m": 100.0}
+
+
+def test_page_embeds_path_threats_profile_and_violations(make_scenario, tmp_path):
+    s = load_scenario(walled_scenario(make_scenario))
+    violations = check_path(s, W_OVER_WALL)
+    assert [v.kind for v in violations] == ["terrain"]  # leg 0 passes 70 m over the wall, limit 100 m
+    out = tmp_path / "view.html"
+    size = write_plan_view(out, view_of_path(s, W_OVER_WALL))
+    text = out.read_text()
+    assert size == out.stat().st_size and "<script src" not in text and "<link" not in text  # self-contained
+    figs = page_figures(text)
+
+    (path,) = role(figs["scene3d"], "path")
+    np.testing.assert_allclose(np.column_stack([path["x"], path["y"]]), W_OVER_WALL[:, :2])
+    np.testing.assert_allclose(path["z"], W_OVER_WALL[:, 2])  # flat ground at 0: AMSL = height above ground
+    assert "mission seq 3" in path["hovertext"][1] and "lat 47.00" in path["hovertext"][0]
+    assert len(role(figs["scene3d"], "threat")) == 1 and len(role(figs["scene3d"], "threat-keepout")) == 1
+    (red,) = role(figs["scene3d"], "violations")
+    assert red["x"] == [10.0, 200.0, None]  # leg 0 only
+
+    (tight,) = role(figs["profile"], "min-clearance")
+    assert tight["y"] == [70.0] and tight["meta"]["leg"] == 0
+    assert len(role(figs["profile"], "profile-violations")) == 2  # altitude and clearance panels
+    assert violations[0].message in text.replace("&#x27;", "'")
+    assert "convergence" not in figs  # a given path has no run
+
+
+def test_pages_of_a_clean_path_have_no_red(make_scenario, tmp_path):
+    s = load_scenario(walled_scenario(make_scenario, clearance_m=30.0))
+    assert check_path(s, W_OVER_WALL) == []  # 70 m over the wall, limit 30 m
+    write_plan_view(tmp_path / "v.html", view_of_path(s, W_OVER_WALL))
+    text = (tmp_path / "v.html").read_text()
+    figs = page_figures(text)
+    assert not role(figs["scene3d"], "violations") and not role(figs["profile"], "profile-violations")
+    assert "All hard limits pass" in text
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "gcs_planner", "--quiet", *args], capture_output=True, text=True, timeout=300)
+
+
+def test_view_verb_on_a_path_and_bad_input(make_scenario, tmp_path):
+    scenario = walled_scenario(make_scenario)
+    save_path(tmp_path / "p.json", W_OVER_WALL)
+    r = run_cli("view", str(scenario), str(tmp_path / "p.json"), "--out", str(tmp_path / "page.html"))
+    assert r.returncode == 0 and "BREAKS 1 hard limit" in r.stdout, r.stderr
+    figs = page_figures((tmp_path / "page.html").read_text())
+    assert len(role(figs["scene3d"], "path")[0]["x"]) == 3
+    for args, words in ((["view", str(tmp_path / "missing")], "no such plan folder"),
+                        (["view", str(scenario), str(tmp_path / "nope.json")], "no such path file"),
+                        (["view", "a", "b", "c"], "expected PLAN_DIR or SCENARIO PATH.json")):
+        r = run_cli(*args)
+        assert r.returncode == 2 and words in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_plan_writes_view_and_profile_and_view_rebuilds_them(tmp_path):
+    out = tmp_path / "plan"
+    r = run_cli("plan", "--pop", "30", "--iters", "5", "--out", str(out), "--force")
+    assert r.returncode in (0, 1), r.stderr
+    assert {"view.html", "profile.png"} <= {p.name for p in out.iterdir()}
+    report = json.loads((out / "report.json").read_text())
+    s = load_scenario(Path(__file__).resolve().parents[1] / "missions/default.toml")
+    W = np.array(json.loads((out / "path.json").read_text())["waypoints"])
+    geo = path_geometry(W, s.terrain, s.cost.terrain_sampling)
+    assert report["terrain_clearance"]["min_m"] == pytest.approx(
+        leg_terrain_margin(W, geo.z_abs, s.terrain, s.cost.terrain_sampling).min(), abs=1e-3)
+    assert len(report["convergence"]) == 6  # iters + 1
+    figs = page_figures((out / "view.html").read_text())
+    assert role(figs["profile"], "min-clearance")[0]["y"][0] == pytest.approx(report["terrain_clearance"]["min_m"], abs=1e-3)
+    assert (out / "view.html").stat().st_size < 8e6  # the issue's budget for the default scenario
+    (out / "view.html").unlink()
+    r = run_cli("view", str(out))
+    assert r.returncode == 0, r.stderr
+    rebuilt = page_figures((out / "view.html").read_text())
+    assert rebuilt["convergence"]["data"][0]["y"] == figs["convergence"]["data"][0]["y"]
