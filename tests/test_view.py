@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs_planner.checks import check_path
-from gcs_planner.geometry import leg_terrain_margin, path_geometry
-from gcs_planner.pathfile import save_path
-from gcs_planner.profile import altitude_profile, tightest_clearance
-from gcs_planner.scenario import load_scenario
+from gcs_planner.checks.path import check_path
+from gcs_planner.checks.profile import altitude_profile, tightest_clearance
+from gcs_planner.cost.geometry import leg_terrain_margin, path_geometry
+from gcs_planner.mission.pathfile import save_path
+from gcs_planner.world.loader import load_scenario
 from gcs_planner.view.plan_page import view_of_path, write_plan_view
 
 WALL = 80.0  # a one-cell wall across the route, at column 150 (x = 150.5 m)

@@ -21,8 +21,8 @@ import pytest
 
 import browser
 from gcs_planner.mission import read_mission
-from gcs_planner.pathfile import save_path
-from gcs_planner.scenario import load_scenario
+from gcs_planner.mission.pathfile import save_path
+from gcs_planner.world.loader import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 ARTIFACTS = Path(os.environ.get("GCS_TEST_ARTIFACTS", REPO / "test-artifacts"))

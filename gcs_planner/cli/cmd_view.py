@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import InputError
+from .environment import kernel_from_environment
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -21,20 +22,21 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
 
 
 def run_view(args: argparse.Namespace) -> int:
-    from ..pathfile import load_path
-    from ..scenario import load_scenario
+    from ..mission.pathfile import load_path
+    from ..world.loader import load_scenario
     from ..view.plan_dir import view_of_plan_dir
     from ..view.plan_page import view_of_path, write_plan_view
 
     if len(args.target) == 1:
         folder = Path(args.target[0])
-        view = view_of_plan_dir(folder, args.scenario, args.dem)
+        view = view_of_plan_dir(folder, args.scenario, args.dem, kernel_from_environment())
         out = Path(args.out) if args.out else folder / "view.html"
     elif len(args.target) == 2:
         if args.scenario:
             raise InputError(None, "--scenario", "only with PLAN_DIR; with SCENARIO PATH.json the scenario is given")
         scenario_path, path_file = (Path(t) for t in args.target)
-        view = view_of_path(load_scenario(scenario_path, dem=args.dem), load_path(path_file))
+        view = view_of_path(load_scenario(scenario_path, dem=args.dem), load_path(path_file),
+                            kernel=kernel_from_environment())
         out = Path(args.out) if args.out else path_file.parent / "view.html"
     else:
         raise InputError(None, "view", f"expected PLAN_DIR or SCENARIO PATH.json, got {len(args.target)} arguments")

@@ -1,6 +1,6 @@
 """`profile.png`: the altitude profile along the route, for reports (the HTML view has the live one).
 
-Same data as the page's profile (`profile.altitude_profile`, the checks' own terrain samples):
+Same data as the page's profile (`checks.profile.altitude_profile`, the checks' own terrain samples):
 terrain, the h_min..h_max band over it, the flight altitude with numbered waypoints, and the
 terrain clearance below with its limit and the tightest point marked; legs that break a limit
 are drawn in red.
@@ -19,10 +19,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..checks import Violation  # noqa: E402
+from ..checks.path import Violation  # noqa: E402
+from ..checks.profile import altitude_profile  # noqa: E402
 from ..fsutil import atomic_write_bytes  # noqa: E402
-from ..profile import altitude_profile  # noqa: E402
-from ..scenario import Scenario  # noqa: E402
+from ..world.scenario import Scenario  # noqa: E402
 
 
 def _bad_legs(violations: Sequence[Violation]) -> set[int]:

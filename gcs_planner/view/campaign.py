@@ -13,8 +13,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from ..geometry import path_geometry
-from ..scenario import Scenario
+from ..cost.geometry import path_geometry
+from ..world.scenario import Scenario
 from . import scene3d
 from .page import Figure, Page, markdown_table_rows, table_html
 from .plan_page import convergence_figure

@@ -10,8 +10,9 @@ import json
 from pathlib import Path
 
 from ..errors import InputError
-from ..pathfile import load_path
-from ..scenario import Scenario, load_scenario
+from ..mission.pathfile import load_path
+from ..world.loader import load_scenario
+from ..world.scenario import Scenario
 from .plan_page import PlanView, view_of_path
 
 
@@ -25,7 +26,8 @@ def _read_json(path: Path) -> dict:
     return data
 
 
-def view_of_plan_dir(folder: str | Path, scenario: str | Path | None = None, dem: str | None = None) -> PlanView:
+def view_of_plan_dir(folder: str | Path, scenario: str | Path | None = None, dem: str | None = None,
+                     kernel: str = "auto") -> PlanView:
     """The page of a plan folder. The scenario is path.json's `scenario` unless given; the terrain the
     report names is used when it still exists (a plan made with --dem shows that DEM)."""
     folder = Path(folder)
@@ -45,4 +47,4 @@ def view_of_plan_dir(folder: str | Path, scenario: str | Path | None = None, dem
         terrain = (report.get("scenario") or {}).get("terrain")
         dem = terrain if isinstance(terrain, str) and Path(terrain).is_file() else None
     s: Scenario = load_scenario(name, dem=dem)
-    return view_of_path(s, W, report)
+    return view_of_path(s, W, report, kernel)

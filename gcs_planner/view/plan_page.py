@@ -18,16 +18,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import __version__
-from ..checks import Violation
-from ..cost import CostBreakdown
-from ..geometry import path_geometry
-from ..profile import AltitudeProfile, altitude_profile
-from ..scenario import Scenario
+from ..checks.path import Violation
+from ..checks.profile import AltitudeProfile, altitude_profile
+from ..cost.geometry import path_geometry
+from ..cost.model import CostBreakdown
+from ..world.scenario import Scenario
 from . import scene3d
 from .page import Figure, Page, rounded, table_html, to_json
 
 if TYPE_CHECKING:
-    from ..planning import PlanOutcome
+    from ..planning.pipeline import PlanOutcome
 
 
 @dataclass
@@ -301,16 +301,16 @@ def view_of_outcome(outcome: "PlanOutcome", *, alt_frame: str, finish: str) -> P
                                         "planned in": f"{outcome.timings_s['total']:.2f} s"})
 
 
-def view_of_path(scenario: Scenario, W: np.ndarray, report: dict | None = None) -> PlanView:
+def view_of_path(scenario: Scenario, W: np.ndarray, report: dict | None = None, kernel: str = "auto") -> PlanView:
     """The page of any path: cost and violations recomputed; history, frame and finish from a report if given."""
-    from ..checks import check_path
-    from ..cost import CostModel
+    from ..checks.path import check_path
+    from ..cost.model import CostModel
 
     W = np.asarray(W, dtype=float)
     report = report or {}
     history = report.get("convergence")
     mission = report.get("mission") or {}
     summary = {k: str(report[k]) for k in ("algorithm", "seed") if k in report}
-    return PlanView(scenario, W, CostModel.from_scenario(scenario).evaluate(W), check_path(scenario, W),
+    return PlanView(scenario, W, CostModel.from_scenario(scenario, kernel).evaluate(W), check_path(scenario, W),
                     None if not history else np.array([np.inf if v is None else v for v in history], dtype=float),
                     mission.get("alt_frame", "relative"), mission.get("finish", "land"), summary)

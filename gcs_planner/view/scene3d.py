@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..scenario import Scenario
+from ..world.scenario import Scenario
 from .page import rounded
 
 TERRAIN_SAMPLES = 160  # per axis: the default scenario's ridges stay readable, the page stays < 1 MB of terrain

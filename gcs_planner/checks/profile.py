@@ -2,7 +2,7 @@
 
 An operator reads a mission's vertical safety off a terrain profile (Mission Planner's and
 QGroundControl's "terrain profile" views). This one is drawn from the very points at which the
-checks test the terrain clearance (`geometry.leg_samples`), so the tightest clearance it shows
+checks test the terrain clearance (`cost.geometry.leg_samples`), so the tightest clearance it shows
 is the one `checks` judged, not a re-sampled approximation. Both the HTML view and
 `profile.png` draw it; it writes nothing itself.
 """
@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import leg_samples, path_geometry
-from .scenario import Scenario
+from ..cost.geometry import leg_samples, path_geometry
+from ..world.scenario import Scenario
 
 
 @dataclass(frozen=True)
