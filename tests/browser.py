@@ -56,6 +56,7 @@ class Loaded:
 
     url: str
     render_ms: float  # performance.now() when every figure had been drawn (from navigation start)
+    first_ms: float  # ... when the first figure had been drawn
     figures: dict  # div id -> list of traces as plotly holds them (gd.data)
     console: list[dict]  # browser log entries
     requests: list[str]  # every URL the page requested (the page itself included)
@@ -72,7 +73,7 @@ def open_page(d, path: Path, timeout_s: float = 60.0) -> Loaded:
         if time.monotonic() > deadline:
             raise TimeoutError(f"{url} did not render within {timeout_s:.0f} s")
         time.sleep(0.05)
-    render_ms = float(d.execute_script("return window.gcsView.renderMs;"))
+    render_ms, first_ms = (float(v) for v in d.execute_script("return [window.gcsView.renderMs, window.gcsView.firstMs];"))
     figures = d.execute_script(
         "var out = {}; document.querySelectorAll('.js-plotly-plot').forEach(function (gd) {"
         " out[gd.id] = gd.data.map(function (t) { return {type: t.type, name: t.name, meta: t.meta || null,"
@@ -83,7 +84,7 @@ def open_page(d, path: Path, timeout_s: float = 60.0) -> Loaded:
         msg = json.loads(entry["message"])["message"]
         if msg.get("method") == "Network.requestWillBeSent":
             requests.append(msg["params"]["request"]["url"])
-    return Loaded(url, render_ms, figures, d.get_log("browser"), requests)
+    return Loaded(url, render_ms, first_ms, figures, d.get_log("browser"), requests)
 
 
 def traces(loaded: Loaded, div: str, role: str) -> list[dict]:

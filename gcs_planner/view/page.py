@@ -3,8 +3,9 @@
 Why not `plotly.io.to_html`: it writes one figure per call (each with its own script block),
 validates every trace in Python (slow for a terrain grid) and has no place for our controls.
 Here the page is a template with the library once, the figures' JSON and a small script that
-draws them and records when the first render finished (`window.gcsView`), which the browser
-tests and `benchmarks/bench_view.py` read.
+draws them and records when the first figure and when all of them were drawn
+(`window.gcsView.firstMs`, `.renderMs`, from navigation start), which the browser tests and
+`benchmarks/bench_view.py` read.
 """
 
 from __future__ import annotations
@@ -146,9 +147,11 @@ _TEMPLATE = """<!DOCTYPE html>
 <script>
 (function () {{
   var figures = {figures};
-  window.gcsView = {{figures: figures, rendered: false, renderMs: null}};
+  window.gcsView = {{figures: figures, rendered: false, renderMs: null, firstMs: null}};
   var drawn = figures.map(function (f) {{
-    return Plotly.newPlot(f.div, f.data, f.layout, f.config);
+    return Plotly.newPlot(f.div, f.data, f.layout, f.config).then(function () {{
+      if (window.gcsView.firstMs === null) window.gcsView.firstMs = performance.now();
+    }});
   }});
   Promise.all(drawn).then(function () {{
     window.gcsView.renderMs = performance.now();
