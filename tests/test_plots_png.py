@@ -1,0 +1,57 @@
+"""The PNGs for reports: view3d.png shows the route above the terrain, profile.png draws the profile."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+from cycler import cycler
+from matplotlib import image
+
+from gcs_planner.checks.path import check_path
+from gcs_planner.plots.profile import plot_profile
+from gcs_planner.plots.scene import plot_3d
+from gcs_planner.world.loader import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+MAGENTA = np.array([1.0, 0.0, 1.0])  # a route colour that no terrain colour map comes near
+
+
+def _magenta_pixels(png: Path) -> tuple[int, int]:
+    """(route-coloured pixels in the plot, in the legend's corner)."""
+    img = image.imread(png)[..., :3]
+    h, w = img.shape[:2]
+    near = np.linalg.norm(img - MAGENTA, axis=-1) < 0.25
+    legend = int(near[: int(0.2 * h), : int(0.3 * w)].sum())
+    return int(near.sum()) - legend, legend
+
+
+def test_view3d_route_is_drawn_over_the_terrain(tmp_path):
+    # the default scenario's straight start-goal line at 150 m: with matplotlib's own depth sort the
+    # surface covered it and about as many route pixels showed in the plot as in the legend's sample
+    # line (87 vs 91, measured before the fix); drawn last, the route shows over its whole length
+    s = load_scenario(REPO / "missions/default.toml")
+    W = np.linspace(s.start, s.goal, 14)
+    W[1:-1, 2] = 150.0
+    with matplotlib.rc_context({"axes.prop_cycle": cycler(color=["#ff00ff"])}):
+        plot_3d(s, {"route": W}, tmp_path / "view3d.png")
+    in_plot, in_legend = _magenta_pixels(tmp_path / "view3d.png")
+    assert in_legend > 0 and in_plot > 5 * in_legend, (in_plot, in_legend)
+
+
+def test_profile_png_marks_broken_legs_in_red(make_scenario, tmp_path):
+    terrain = np.zeros((301, 301))
+    terrain[:, 150] = 80.0
+
+    def edit(d):
+        d["route"] = {"start": [10.0, 150.0, 150.0], "goal": [290.0, 150.0, 150.0], "interior_waypoints": 1}
+        d["limits"]["terrain_clearance_m"] = 100.0
+
+    s = load_scenario(make_scenario(terrain=terrain, edit=edit))
+    W = np.array([[10.0, 150.0, 150.0], [200.0, 150.0, 150.0], [290.0, 150.0, 150.0]])
+    red = lambda png: int((np.linalg.norm(image.imread(png)[..., :3] - np.array([0.878, 0.0, 0.0]), axis=-1) < 0.1).sum())  # noqa: E731
+    plot_profile(s, W, tmp_path / "clean.png")
+    plot_profile(s, W, tmp_path / "forced.png", violations=check_path(s, W))
+    assert np.var(image.imread(tmp_path / "clean.png")[..., :3]) > 1e-3  # not blank
+    assert red(tmp_path / "forced.png") > red(tmp_path / "clean.png") + 500  # leg 0 drawn red on both panels
