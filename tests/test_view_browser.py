@@ -9,6 +9,7 @@ both (.ci/run).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import subprocess
@@ -38,9 +39,7 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def chromium():
-    try:
-        import selenium  # noqa: F401
-    except ImportError:
+    if importlib.util.find_spec("selenium") is None:
         pytest.skip("selenium is not installed (pip install -e '.[test]')")
     if browser.find_chromium() is None:
         pytest.skip("no Chromium here: install Debian's chromium and chromium-driver (CI does, in .ci/run)")

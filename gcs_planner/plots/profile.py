@@ -9,7 +9,6 @@ are drawn in red.
 from __future__ import annotations
 
 import io
-import re
 from pathlib import Path
 from typing import Sequence
 
@@ -19,14 +18,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..checks.locate import violated_indices  # noqa: E402
 from ..checks.path import Violation  # noqa: E402
 from ..checks.profile import altitude_profile  # noqa: E402
 from ..fsutil import atomic_write_bytes  # noqa: E402
 from ..world.scenario import Scenario  # noqa: E402
-
-
-def _bad_legs(violations: Sequence[Violation]) -> set[int]:
-    return {int(m.group(1)) for v in violations if (m := re.match(r"leg (\d+)", v.where))}
 
 
 def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violations: Sequence[Violation] = (),
@@ -43,7 +39,7 @@ def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violatio
         top.fill_between(d, p.terrain_m + p.h_min_m, p.terrain_m + p.h_max_m, color="#2ca02c", alpha=0.15,
                          label=f"band {p.h_min_m:g}–{p.h_max_m:g} m above ground")
         top.plot(d, p.altitude_m, color="#1f5fd0", linewidth=2, label="flight altitude")
-        bad = _bad_legs(violations)
+        bad = violated_indices(violations)[1]
         if bad:
             mask = np.isin(p.leg, sorted(bad))
             top.plot(d, np.where(mask, p.altitude_m, np.nan), color="#e00000", linewidth=3.5, label="leg breaking a limit")

@@ -17,7 +17,7 @@ from ..cost.geometry import path_geometry
 from ..world.scenario import Scenario
 from . import scene3d
 from .page import Figure, Page, markdown_table_rows, table_html
-from .plan_page import convergence_figure
+from .panels import convergence_figure
 
 
 def _settings_line(settings: Mapping) -> str:

@@ -10,7 +10,6 @@ scenario and the waypoints with the same geometry, profile and check code the pl
 from __future__ import annotations
 
 import html
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -18,13 +17,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import __version__
+from ..checks.locate import violated_indices
 from ..checks.path import Violation
-from ..checks.profile import AltitudeProfile, altitude_profile
+from ..checks.profile import altitude_profile
 from ..cost.geometry import path_geometry
 from ..cost.model import CostBreakdown
 from ..world.scenario import Scenario
 from . import scene3d
-from .page import Figure, Page, rounded, table_html, to_json
+from .page import Figure, Page, to_json
+from .panels import convergence_figure, cost_table, violations_html
+from .profile_panel import profile_figure
 
 if TYPE_CHECKING:
     from ..planning.pipeline import PlanOutcome
@@ -42,16 +44,6 @@ class PlanView:
     alt_frame: str = "relative"
     finish: str = "land"
     summary: dict = field(default_factory=dict)  # label -> text shown in the header (algorithm, seed, ...)
-
-
-def violated_indices(violations: list[Violation]) -> tuple[set[int], set[int]]:
-    """(waypoint indices, leg indices) named by the violations' `where` ("waypoint 3", "leg 4 (...)")."""
-    points, legs = set(), set()
-    for v in violations:
-        m = re.match(r"(waypoint|leg) (\d+)", v.where)
-        if m:
-            (points if m.group(1) == "waypoint" else legs).add(int(m.group(2)))
-    return points, legs
 
 
 def _lat_lon(scenario: Scenario, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -130,119 +122,6 @@ def scene_figure(view: PlanView) -> tuple[Figure, dict]:
               "legend": {"x": 0.01, "y": 0.99, "bgcolor": "rgba(255,255,255,0.7)"}, "uirevision": "keep",
               "title": {"text": "route over the terrain (drag to rotate, scroll to zoom)", "font": {"size": 13}}}
     return Figure("scene3d", data, layout, height_px=640), {"base": scene3d.aspect_ratio(box, z_range, 1.0), "ve": ve}
-
-
-def _distance_unit(s: Scenario) -> tuple[float, str]:
-    return (1.0, "distance along the route (model metres = pixels)") if s.terrain.frame == "pixel" \
-        else (1000.0, "distance along the route (km)")
-
-
-def profile_figure(view: PlanView, p: AltitudeProfile | None = None) -> Figure:
-    """Terrain, band and flight altitude along the route (top) and the terrain clearance (bottom)."""
-    s = view.scenario
-    p = p or altitude_profile(s, view.waypoints)
-    div, unit = _distance_unit(s)
-    d = rounded(p.distance_m / div, 4)
-    bad_points, bad_legs = violated_indices(view.violations)
-    clearance = p.clearance_m
-    i = p.tightest
-    data = [
-        {"type": "scatter", "x": d, "y": rounded(p.terrain_m), "name": "terrain", "meta": {"role": "profile-terrain"},
-         "fill": "tozeroy", "fillcolor": "rgba(150,110,70,0.55)", "line": {"color": "#7a5230", "width": 1},
-         "hovertemplate": "terrain %{y:.1f} m AMSL<extra></extra>"},
-        {"type": "scatter", "x": d, "y": rounded(p.terrain_m + p.h_min_m), "name": f"band {p.h_min_m:g}–{p.h_max_m:g} m above ground",
-         "meta": {"role": "band-low"}, "line": {"color": "rgba(40,160,60,0.7)", "width": 1, "dash": "dot"},
-         "legendgroup": "band", "hoverinfo": "skip"},
-        {"type": "scatter", "x": d, "y": rounded(p.terrain_m + p.h_max_m), "name": "band", "meta": {"role": "band-high"},
-         "fill": "tonexty", "fillcolor": "rgba(40,160,60,0.15)", "line": {"color": "rgba(40,160,60,0.7)", "width": 1, "dash": "dot"},
-         "legendgroup": "band", "showlegend": False, "hoverinfo": "skip"},
-        {"type": "scatter", "x": d, "y": rounded(p.altitude_m), "name": "flight altitude", "meta": {"role": "profile-altitude"},
-         "line": {"color": scene3d.PATH_COLORS[0], "width": 2.5}, "hovertemplate": "flight %{y:.1f} m AMSL<extra></extra>"},
-        {"type": "scatter", "mode": "markers+text", "x": rounded(p.waypoint_distance_m / div, 4),
-         "y": rounded(p.waypoint_altitude_m), "name": "waypoints", "meta": {"role": "profile-waypoints"},
-         "text": [str(j) for j in range(len(view.waypoints))], "textposition": "top center",
-         "marker": {"size": 7, "color": [scene3d.VIOLATION_RED if j in bad_points else scene3d.PATH_COLORS[0]
-                                         for j in range(len(view.waypoints))]},
-         "hovertemplate": "waypoint %{text}: %{y:.1f} m AMSL<extra></extra>"},
-        {"type": "scatter", "x": d, "y": rounded(clearance, 3), "name": "terrain clearance", "meta": {"role": "clearance"},
-         "xaxis": "x2", "yaxis": "y2", "line": {"color": "#444", "width": 1.5},
-         "hovertemplate": "clearance %{y:.1f} m<extra></extra>"},
-        {"type": "scatter", "x": [d[0], d[-1]], "y": [p.clearance_limit_m] * 2, "name": f"clearance limit {p.clearance_limit_m:g} m",
-         "meta": {"role": "clearance-limit"}, "xaxis": "x2", "yaxis": "y2", "mode": "lines",
-         "line": {"color": scene3d.VIOLATION_RED, "width": 1, "dash": "dash"}, "hoverinfo": "name"},
-        {"type": "scatter", "mode": "markers+text", "x": [d[i]], "y": [round(float(clearance[i]), 3)],
-         "name": "tightest clearance", "meta": {"role": "min-clearance", "leg": int(p.leg[i])}, "xaxis": "x2", "yaxis": "y2",
-         "text": [f"tightest {clearance[i]:.1f} m (leg {int(p.leg[i])})"], "textposition": "top right",
-         "marker": {"size": 11, "symbol": "triangle-down",
-                    "color": scene3d.VIOLATION_RED if clearance[i] < p.clearance_limit_m else "#ff9800",
-                    "line": {"color": "#000", "width": 1}},
-         "hovertemplate": "tightest clearance %{y:.2f} m<extra></extra>"},
-    ]
-    if bad_legs:
-        mask = np.isin(p.leg, sorted(bad_legs))
-        gap = lambda a: [round(float(v), 3) if m else None for v, m in zip(a, mask)]  # noqa: E731
-        dd = [v if m else None for v, m in zip(d, mask)]
-        data.append({"type": "scatter", "x": dd, "y": gap(p.altitude_m), "name": "legs breaking a limit",
-                     "meta": {"role": "profile-violations"}, "line": {"color": scene3d.VIOLATION_RED, "width": 4},
-                     "hoverinfo": "name"})
-        data.append({"type": "scatter", "x": dd, "y": gap(clearance), "showlegend": False, "xaxis": "x2", "yaxis": "y2",
-                     "meta": {"role": "profile-violations"}, "line": {"color": scene3d.VIOLATION_RED, "width": 3},
-                     "hoverinfo": "skip", "name": "legs breaking a limit"})
-    top = float(max(np.max(p.altitude_m), np.max(p.terrain_m) + p.h_max_m))
-    low = float(np.min(p.terrain_m))
-    pad = 0.06 * (top - low)
-    layout = {
-        "margin": {"l": 60, "r": 20, "t": 70, "b": 45}, "hovermode": "x unified",
-        "title": {"text": "altitude profile (sampled where the checks sample the terrain)", "font": {"size": 13}},
-        "xaxis": {"anchor": "y", "showticklabels": False},
-        "xaxis2": {"anchor": "y2", "matches": "x", "title": {"text": unit}},
-        "yaxis": {"domain": [0.36, 1.0], "title": {"text": "m AMSL"}, "range": [low - pad, top + pad]},
-        "yaxis2": {"domain": [0.0, 0.28], "title": {"text": "clearance (m)"},
-                   "range": [min(0.0, float(np.min(clearance))) - 5, float(np.max(clearance)) * 1.1 + 5]},
-        "legend": {"orientation": "h", "x": 0, "y": 1.0, "yanchor": "bottom"},
-    }
-    return Figure("profile", data, layout, height_px=460)
-
-
-def convergence_figure(histories: dict[str, np.ndarray], div: str = "convergence", title: str = "convergence",
-                       ylabel: str = "best cost (penalised while infeasible)") -> Figure:
-    """Best cost per iteration (index 0 = initial population), a log/linear switch, log when it spans > 2 decades."""
-    values = np.concatenate([np.asarray(h, dtype=float).ravel() for h in histories.values()]) if histories else np.ones(1)
-    positive = values[np.isfinite(values) & (values > 0)]
-    log = positive.size > 0 and np.log10(positive.max()) - np.log10(positive.min()) > 2.0
-    data = [{"type": "scatter", "mode": "lines", "name": name, "meta": {"role": "convergence", "label": name},
-             "x": list(range(len(h))), "y": [float(v) if np.isfinite(v) else None for v in np.asarray(h, dtype=float)],
-             "line": {"width": 2, "color": scene3d.PATH_COLORS[k % len(scene3d.PATH_COLORS)]}}
-            for k, (name, h) in enumerate(histories.items())]
-    buttons = [{"label": "linear", "method": "relayout", "args": [{"yaxis.type": "linear"}]},
-               {"label": "log", "method": "relayout", "args": [{"yaxis.type": "log"}]}]
-    layout = {"margin": {"l": 70, "r": 20, "t": 40, "b": 45}, "title": {"text": title, "font": {"size": 13}},
-              "xaxis": {"title": {"text": "iteration"}}, "yaxis": {"title": {"text": ylabel}, "type": "log" if log else "linear"},
-              "updatemenus": [{"type": "buttons", "direction": "right", "x": 1.0, "xanchor": "right", "y": 1.15,
-                               "buttons": buttons, "active": 1 if log else 0}]}
-    return Figure(div, data, layout, height_px=340)
-
-
-def cost_table(view: PlanView) -> str:
-    """The cost breakdown of report.md: each term, its weight and its weighted share of the total."""
-    c, w = view.cost, view.scenario.cost.weights
-    fmt = lambda v: "inf" if not np.isfinite(v) else f"{v:,.2f}"  # noqa: E731
-    rows = [["term", "value", "weight", "weighted"]]
-    for k, label in enumerate(("F1 length", "F2 threat", "F3 altitude", "F4 smoothness")):
-        value = float(getattr(c, f"F{k + 1}"))
-        rows.append([label, fmt(value), f"{w[k]:g}", fmt(w[k] * value)])
-    rows.append(["total", "", "", fmt(float(c.total))])
-    state = '<span class="ok">feasible</span>' if bool(c.feasible) else '<span class="bad">infeasible (inf)</span>'
-    return table_html(rows) + f"<p>{state} in the paper's cost model ({html.escape(view.scenario.cost.smoothness)} smoothness).</p>"
-
-
-def violations_html(violations: list[Violation]) -> str:
-    if not violations:
-        return '<p class="ok" id="violations">All hard limits pass: turn and climb angles, altitude band, threat and terrain clearance.</p>'
-    items = "".join(f"<li><b>{html.escape(v.kind)}</b> at {html.escape(v.where)}: {html.escape(v.message)}</li>"
-                    for v in violations)
-    return (f'<p class="bad">This path breaks {len(violations)} hard limit(s); the plan was written only because it was forced.</p>'
-            f'<ul class="viol" id="violations">{items}</ul>')
 
 
 _VE_CONTROL = """<div class="ctl">vertical exaggeration <input type="range" id="ve" min="1" max="20" step="1" value="{ve:g}">
