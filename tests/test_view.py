@@ -138,3 +138,23 @@ def test_plan_writes_view_and_profile_and_view_rebuilds_them(tmp_path):
     assert r.returncode == 0, r.stderr
     rebuilt = page_figures((out / "view.html").read_text())
     assert rebuilt["convergence"]["data"][0]["y"] == figs["convergence"]["data"][0]["y"]
+
+
+def test_bench_functions_index_has_each_suite_table_and_curves(tmp_path):
+    out = tmp_path / "functions"
+    r = run_cli("bench", "functions", "--runs", "2", "--pop", "6", "--iters", "4", "--functions", "F1,F5",
+                "--algos", "woa,rwoa", "--shifted", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    text = (out / "index.html").read_text()
+    figs = page_figures(text)
+    assert set(figs) == {"convergence-table2-F1", "convergence-table2-F5",
+                         "convergence-table2_shifted-F1s", "convergence-table2_shifted-F5s"}
+    for fig in figs.values():
+        assert [t["name"] for t in fig["data"]] == ["WOA", "R*WOA"] and all(len(t["y"]) == 5 for t in fig["data"])
+    for suite in ("table2", "table2_shifted"):  # every row of the suite's Markdown table is a row on the page
+        lines = [line for line in (out / f"{suite}.md").read_text().splitlines() if line.startswith("|")]
+        header, rule, *rows = [[c.strip() for c in line.strip("|").split("|")] for line in lines]
+        assert set("".join(rule)) <= set("-:") and len(rows) == 2 * 6  # two functions, six statistics each
+        assert "<tr>" + "".join(f"<th>{c}</th>" for c in header) + "</tr>" in text
+        for cells in rows:
+            assert "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>" in text, cells
