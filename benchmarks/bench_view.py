@@ -10,6 +10,8 @@ One default plan at its own budget (pop 500, 200 iterations), then:
   also when the first figure (the 3-D scene or the profile, whichever finishes first) was drawn.
   "cold" is the first load in a fresh browser (no compiled-code cache for plotly.js), "warm"
   the median of reloads. Software WebGL (SwiftShader): no GPU here; a laptop with one is faster.
+  On a shared machine the wall times grow with the load average (printed before and after);
+  the page's main-thread CPU time (Chromium's `ThreadTime` metric) much less so.
 """
 
 from __future__ import annotations
@@ -71,17 +73,26 @@ def report(repeats: int, seed: int) -> None:
             print("no chromium/chromedriver: load time not measured")
             return
         d = browser.start_browser(width=1400, height=1000)
+        d.execute_cdp_cmd("Performance.enable", {})
+
+        def load() -> dict[str, float]:
+            loaded = browser.open_page(d, page, timeout_s=120)
+            m = {x["name"]: x["value"] for x in d.execute_cdp_cmd("Performance.getMetrics", {})["metrics"]}
+            return {"first_ms": loaded.first_ms, "render_ms": loaded.render_ms, "cpu_ms": 1000 * m["ThreadTime"],
+                    "script_ms": 1000 * m["ScriptDuration"], "compile_ms": 1000 * m["V8CompileDuration"]}
+
         try:
-            cold = browser.open_page(d, page, timeout_s=120)
-            warm = [browser.open_page(d, page, timeout_s=120) for _ in range(repeats)]
+            cold = load()
+            warm = [load() for _ in range(repeats)]
         finally:
             d.quit()
-        print(f"headless Chromium, ms from navigation start (warm: median of {repeats} reloads):")
-        for what in ("first_ms", "render_ms"):
-            w = [getattr(x, what) for x in warm]
-            label = "first figure drawn" if what == "first_ms" else "every figure drawn"
-            print(f"  {label:19s} cold {getattr(cold, what):6.0f}, warm {statistics.median(w):6.0f} "
-                  f"(min {min(w):.0f}, max {max(w):.0f})")
+        print(f"headless Chromium, ms (cold: first load in a fresh browser; warm: median of {repeats} reloads):")
+        for what, label in (("first_ms", "first figure drawn (wall, from navigation start)"),
+                            ("render_ms", "every figure drawn (wall, from navigation start)"),
+                            ("cpu_ms", "page main-thread CPU time (less load-dependent)"),
+                            ("script_ms", "of which JavaScript (wall)"), ("compile_ms", "V8 compile (wall)")):
+            w = [x[what] for x in warm]
+            print(f"  {label:50s} cold {cold[what]:6.0f}, warm {statistics.median(w):6.0f} (min {min(w):.0f}, max {max(w):.0f})")
     print(describe().split("; ")[-1])
 
 
