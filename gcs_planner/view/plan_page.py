@@ -18,10 +18,10 @@ import numpy as np
 
 from .. import __version__
 from ..checks.locate import violated_indices
-from ..checks.path import Violation
+from ..checks.path import Violation, check_path
 from ..checks.profile import altitude_profile
 from ..cost.geometry import path_geometry
-from ..cost.model import CostBreakdown
+from ..cost.model import CostBreakdown, CostModel
 from ..world.scenario import Scenario
 from . import scene3d
 from .page import Figure, Page, to_json
@@ -182,9 +182,6 @@ def view_of_outcome(outcome: "PlanOutcome", *, alt_frame: str, finish: str) -> P
 
 def view_of_path(scenario: Scenario, W: np.ndarray, report: dict | None = None, kernel: str = "auto") -> PlanView:
     """The page of any path: cost and violations recomputed; history, frame and finish from a report if given."""
-    from ..checks.path import check_path
-    from ..cost.model import CostModel
-
     W = np.asarray(W, dtype=float)
     report = report or {}
     history = report.get("convergence")
