@@ -29,6 +29,7 @@ from gcs_planner.plots.profile import plot_profile
 from gcs_planner.plots.scene import plot_3d, plot_top
 from gcs_planner.view.page import plotly_js
 from gcs_planner.view.plan_page import view_of_outcome, write_plan_view
+from gcs_planner.data import scenario_path
 from gcs_planner.world.loader import load_scenario
 
 from .machine import describe, repeats_and_seed_main
@@ -49,7 +50,7 @@ def _median(fn, repeats: int) -> float:
 
 def report(repeats: int, seed: int) -> None:
     print(describe())
-    s = load_scenario(REPO / "missions" / "default.toml")
+    s = load_scenario(scenario_path(None))
     outcome = plan_path(s, seed=seed)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "default"

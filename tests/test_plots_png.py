@@ -12,6 +12,7 @@ from matplotlib import image
 from gcs_planner.checks.path import check_path
 from gcs_planner.plots.profile import plot_profile
 from gcs_planner.plots.scene import plot_3d
+from gcs_planner.data import scenario_path
 from gcs_planner.world.loader import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
@@ -30,8 +31,8 @@ def _magenta_pixels(png: Path) -> tuple[int, int]:
 def test_view3d_route_is_drawn_over_the_terrain(tmp_path):
     # the default scenario's straight start-goal line at 150 m: with matplotlib's own depth sort the
     # surface covered it and about as many route pixels showed in the plot as in the legend's sample
-    # line (87 vs 91, measured before the fix); drawn last, the route shows over its whole length
-    s = load_scenario(REPO / "missions/default.toml")
+    # line (82 vs 91, measured before the fix); drawn last, the route shows over its whole length (~1,100)
+    s = load_scenario(scenario_path(None))
     W = np.linspace(s.start, s.goal, 14)
     W[1:-1, 2] = 150.0
     with matplotlib.rc_context({"axes.prop_cycle": cycler(color=["#ff00ff"])}):

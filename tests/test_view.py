@@ -18,6 +18,7 @@ from gcs_planner.checks.path import check_path
 from gcs_planner.checks.profile import altitude_profile, tightest_clearance
 from gcs_planner.cost.geometry import leg_terrain_margin, path_geometry
 from gcs_planner.mission.pathfile import save_path
+from gcs_planner.data import scenario_path
 from gcs_planner.world.loader import load_scenario
 from gcs_planner.view.plan_page import view_of_path, write_plan_view
 
@@ -124,7 +125,7 @@ def test_plan_writes_view_and_profile_and_view_rebuilds_them(tmp_path):
     assert r.returncode in (0, 1), r.stderr
     assert {"view.html", "profile.png"} <= {p.name for p in out.iterdir()}
     report = json.loads((out / "report.json").read_text())
-    s = load_scenario(Path(__file__).resolve().parents[1] / "missions/default.toml")
+    s = load_scenario(scenario_path(None))
     W = np.array(json.loads((out / "path.json").read_text())["waypoints"])
     geo = path_geometry(W, s.terrain, s.cost.terrain_sampling)
     assert report["terrain_clearance"]["min_m"] == pytest.approx(
@@ -158,3 +159,24 @@ def test_bench_functions_index_has_each_suite_table_and_curves(tmp_path):
         assert "<tr>" + "".join(f"<th>{c}</th>" for c in header) + "</tr>" in text
         for cells in rows:
             assert "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>" in text, cells
+
+
+def test_no_fly_polygons_are_prisms_and_a_crossing_leg_is_red(tmp_path):
+    """ridge_nofly: its straight start-goal line crosses the shipped no-fly polygon (so its description says)."""
+    s = load_scenario(scenario_path("ridge_nofly"))
+    assert len(s.keep_outs) >= 1
+    W = np.linspace(s.start, s.goal, 3)
+    violations = check_path(s, W)
+    crossing = {int(v.where.split()[1]) for v in violations if v.kind == "no-fly"}
+    assert crossing  # the straight line enters the polygon
+    write_plan_view(tmp_path / "v.html", view_of_path(s, W))
+    figs = page_figures((tmp_path / "v.html").read_text())
+    prisms = role(figs["scene3d"], "no-fly")
+    assert len(prisms) == len(s.keep_outs)
+    for prism, ring in zip(prisms, s.keep_outs):  # the walls stand on the polygon's own vertices
+        m = len(ring)
+        np.testing.assert_allclose(np.column_stack([prism["x"][:m], prism["y"][:m]]), ring, atol=0.05)
+        assert len(prism["i"]) == 2 * m and prism["z"][0] < prism["z"][m]
+    (red,) = role(figs["scene3d"], "violations")
+    drawn = {round(x, 3) for x in red["x"] if x is not None}
+    assert all(round(float(W[i, 0]), 3) in drawn for i in crossing)

@@ -23,6 +23,7 @@ import pytest
 import browser
 from gcs_planner.mission import read_mission
 from gcs_planner.mission.pathfile import save_path
+from gcs_planner.data import scenario_path
 from gcs_planner.world.loader import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
@@ -89,7 +90,7 @@ def test_plan_page_in_chromium(chromium, forced_plan):
     assert_offline_and_clean(loaded)
     report = json.loads((forced_plan / "report.json").read_text())
     W = np.array(json.loads((forced_plan / "path.json").read_text())["waypoints"])
-    s = load_scenario(REPO / "missions/default.toml")
+    s = load_scenario(scenario_path(None))
 
     # the route: one vertex per mission waypoint, at path.json's x, y and at its h over the DEM
     (route,) = browser.traces(loaded, "scene3d", "path")

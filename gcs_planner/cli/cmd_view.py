@@ -14,14 +14,17 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
             "(open it in any browser, offline)")
     p = sub.add_parser("view", help=text, description=text + ". PLAN_DIR: a folder `plan` wrote; or SCENARIO PATH.json.")
     p.add_argument("target", nargs="+", metavar="PLAN_DIR | SCENARIO PATH.json",
-                   help="a plan folder, or a scenario TOML and a path JSON")
+                   help="a plan folder, or a scenario (TOML file or shipped name) and a path JSON")
     p.add_argument("--scenario", help="with PLAN_DIR: the scenario, if path.json's is no longer where it was")
     p.add_argument("--dem", help="replace the scenario's terrain file")
+    p.add_argument("--no-fly", action="append", default=[], metavar="FILE",
+                   help="no-fly zones to add, as given to `plan --no-fly` (repeatable)")
     p.add_argument("--out", help="HTML file to write (default: view.html in the plan folder / beside PATH.json)")
     p.set_defaults(func=run_view)
 
 
 def run_view(args: argparse.Namespace) -> int:
+    from ..data import scenario_path
     from ..mission.pathfile import load_path
     from ..world.loader import load_scenario
     from ..view.plan_dir import view_of_plan_dir
@@ -29,13 +32,15 @@ def run_view(args: argparse.Namespace) -> int:
 
     if len(args.target) == 1:
         folder = Path(args.target[0])
-        view = view_of_plan_dir(folder, args.scenario, args.dem, kernel_from_environment())
+        view = view_of_plan_dir(folder, args.scenario and scenario_path(args.scenario), args.dem,
+                                kernel_from_environment(), no_fly=tuple(args.no_fly))
         out = Path(args.out) if args.out else folder / "view.html"
     elif len(args.target) == 2:
         if args.scenario:
             raise InputError(None, "--scenario", "only with PLAN_DIR; with SCENARIO PATH.json the scenario is given")
-        scenario_path, path_file = (Path(t) for t in args.target)
-        view = view_of_path(load_scenario(scenario_path, dem=args.dem), load_path(path_file),
+        scenario_arg, path_file = args.target[0], Path(args.target[1])
+        scenario = load_scenario(scenario_path(scenario_arg), dem=args.dem, no_fly=tuple(args.no_fly))
+        view = view_of_path(scenario, load_path(path_file),
                             kernel=kernel_from_environment())
         out = Path(args.out) if args.out else path_file.parent / "view.html"
     else:

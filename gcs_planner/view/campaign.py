@@ -33,7 +33,7 @@ def map_scene(name: str, scenario: Scenario, paths: Mapping[str, np.ndarray]) ->
     amsl = {label: path_geometry(np.asarray(W, dtype=float), scenario.terrain, scenario.cost.terrain_sampling).z_abs
             for label, W in paths.items()}
     z_range = scene3d.altitude_range(scenario, terrain, list(amsl.values()))
-    data = [terrain, *scene3d.threat_traces(scenario, *z_range)]
+    data = [terrain, *scene3d.zone_traces(scenario, *z_range), *scene3d.threat_traces(scenario, *z_range)]
     for k, (label, W) in enumerate(paths.items()):
         W = np.asarray(W, dtype=float)
         hover = [f"<b>{html.escape(label)}</b> waypoint {j}<br>{z:.1f} m AMSL, {h:.1f} m above ground"

@@ -27,9 +27,10 @@ def _read_json(path: Path) -> dict:
 
 
 def view_of_plan_dir(folder: str | Path, scenario: str | Path | None = None, dem: str | None = None,
-                     kernel: str = "auto") -> PlanView:
+                     kernel: str = "auto", no_fly: tuple[str | Path, ...] = ()) -> PlanView:
     """The page of a plan folder. The scenario is path.json's `scenario` unless given; the terrain the
-    report names is used when it still exists (a plan made with --dem shows that DEM)."""
+    report names is used when it still exists (a plan made with --dem shows that DEM). The plan's
+    --no-fly files are not recorded: give them again as `no_fly`."""
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError(folder, None, "no such plan folder")
@@ -46,5 +47,5 @@ def view_of_plan_dir(folder: str | Path, scenario: str | Path | None = None, dem
     if dem is None:
         terrain = (report.get("scenario") or {}).get("terrain")
         dem = terrain if isinstance(terrain, str) and Path(terrain).is_file() else None
-    s: Scenario = load_scenario(name, dem=dem)
+    s: Scenario = load_scenario(name, dem=dem, no_fly=no_fly)
     return view_of_path(s, W, report, kernel)

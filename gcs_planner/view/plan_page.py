@@ -89,7 +89,7 @@ def scene_figure(view: PlanView) -> tuple[Figure, dict]:
     box = scene3d.view_box(s, [W])
     terrain = scene3d.terrain_trace(s, box)
     z_range = scene3d.altitude_range(s, terrain, [z_abs])
-    data = [terrain, *scene3d.threat_traces(s, z_range[0], z_range[1])]
+    data = [terrain, *scene3d.zone_traces(s, *z_range), *scene3d.threat_traces(s, *z_range)]
     colors = [scene3d.VIOLATION_RED if j in bad_points else scene3d.PATH_COLORS[0] for j in range(len(W))]
     data.append(scene3d.path_trace(W, z_abs, name="route (waypoints numbered)", color=scene3d.PATH_COLORS[0],
                                    hover=_hover(view, z_abs, geo, bad_points, bad_legs), marker_colors=colors))

@@ -31,7 +31,7 @@ Box = tuple[float, float, float, float]  # x_min, x_max, y_min, y_max
 
 
 def view_box(scenario: Scenario, paths: list[np.ndarray], margin: float = 0.12) -> Box:
-    """The part of the flight area worth drawing: the route(s), start, goal and every threat's danger zone.
+    """The part of the flight area worth drawing: route(s), start, goal, threat danger zones, no-fly polygons.
 
     A mission map centres on the mission, not on the whole DEM: the default scenario's DEM is
     30 km across, its route 14 km, and at full extent the route is a thread lost in the relief.
@@ -40,7 +40,7 @@ def view_box(scenario: Scenario, paths: list[np.ndarray], margin: float = 0.12) 
     reach = scenario.threats.radii + lim.drone_size_m + lim.danger_distance_m
     xs = [scenario.start[0], scenario.goal[0], *(scenario.threats.centers[:, 0] - reach), *(scenario.threats.centers[:, 0] + reach)]
     ys = [scenario.start[1], scenario.goal[1], *(scenario.threats.centers[:, 1] - reach), *(scenario.threats.centers[:, 1] + reach)]
-    for W in paths:
+    for W in [*paths, *scenario.keep_outs]:  # inclusion fences may be the whole area: not a reason to zoom out
         xs += list(W[:, 0])
         ys += list(W[:, 1])
     x0, x1, y0, y1 = min(xs), max(xs), min(ys), max(ys)
@@ -122,6 +122,33 @@ def threat_traces(scenario: Scenario, z0: float, z1: float, legend_group: str = 
     return out
 
 
+def _prism(ring: np.ndarray, z0: float, z1: float) -> tuple[list, ...]:
+    """The walls of a vertical prism over a polygon ring (M, 2): two triangles per edge."""
+    m = len(ring)
+    x = np.tile(ring[:, 0], 2)
+    y = np.tile(ring[:, 1], 2)
+    z = np.repeat([z0, z1], m)
+    a = np.arange(m)
+    b = (a + 1) % m
+    return (rounded(x, 1), rounded(y, 1), rounded(z, 1), np.concatenate([a, b]).tolist(),
+            np.concatenate([b, m + b]).tolist(), np.concatenate([m + a, m + a]).tolist())
+
+
+def zone_traces(scenario: Scenario, z0: float, z1: float) -> list[dict]:
+    """No-fly polygons as dark-red prisms (hard keep-outs: no leg within D of one), inclusion
+    fences as faint green walls (every leg must stay inside), one trace per polygon."""
+    out = []
+    for role, rings, color, opacity, word in (("no-fly", scenario.keep_outs, "#8b0000", 0.5, "no-fly polygon"),
+                                              ("inclusion", scenario.inclusions, "#2ca02c", 0.12, "inclusion fence")):
+        for k, ring in enumerate(rings):
+            x, y, z, i, j, kk = _prism(np.asarray(ring, dtype=float), z0, z1)
+            label = f"{word} {k} ({len(ring)} vertices)"
+            out.append({"type": "mesh3d", "x": x, "y": y, "z": z, "i": i, "j": j, "k": kk, "name": f"{word}s" if k == 0 else label,
+                        "meta": {"role": role, "index": k}, "color": color, "opacity": opacity, "flatshading": True,
+                        "legendgroup": role, "showlegend": k == 0, "hovertext": [label] * len(x), "hoverinfo": "text"})
+    return out
+
+
 def labels(points: np.ndarray, texts: list[str], colors: list[str] | None = None, yshift: int = 12) -> list[dict]:
     """Scene annotations: text pinned to 3-D points, drawn as page text (cheap) rather than WebGL glyphs."""
     colors = colors or ["#111"] * len(texts)
@@ -175,7 +202,7 @@ def scene_layout(scenario: Scenario, box: Box, z_range: tuple[float, float], exa
         "zaxis": {"title": {"text": "altitude AMSL (m)"}, "range": list(z_range)},
         "aspectmode": "manual",
         "aspectratio": aspect_ratio(box, z_range, exaggeration),
-        "camera": {"eye": {"x": -0.85, "y": -1.35, "z": 0.8}},
+        "camera": {"eye": {"x": -1.0, "y": -1.5, "z": 0.85}},
     }
 
 
