@@ -121,7 +121,7 @@ def test_view_verb_on_a_path_and_bad_input(make_scenario, tmp_path):
 
 def test_plan_writes_view_and_profile_and_view_rebuilds_them(tmp_path):
     out = tmp_path / "plan"
-    r = run_cli("plan", "--pop", "30", "--iters", "5", "--out", str(out), "--force")
+    r = run_cli("plan", "--pop", "30", "--iters", "5", "--finish", "rtl", "--out", str(out), "--force")
     assert r.returncode in (0, 1), r.stderr
     assert {"view.html", "profile.png"} <= {p.name for p in out.iterdir()}
     report = json.loads((out / "report.json").read_text())
@@ -134,6 +134,10 @@ def test_plan_writes_view_and_profile_and_view_rebuilds_them(tmp_path):
     figs = page_figures((out / "view.html").read_text())
     assert role(figs["profile"], "min-clearance")[0]["y"][0] == pytest.approx(report["terrain_clearance"]["min_m"], abs=1e-3)
     assert (out / "view.html").stat().st_size < 8e6  # the budget for the default scenario
+    # the mission gate's verdict on the items as uploaded: the default's RTL return crosses threats 0 and 1
+    gate = report["mission"]["gate"]["violations"]
+    assert gate and (out / "view.html").read_text().count("<li><b>") == len(gate) + len(report["checks"]["violations"])
+    assert role(figs["scene3d"], "gate-violations") and role(figs["scene3d"], "rtl")
     (out / "view.html").unlink()
     r = run_cli("view", str(out))
     assert r.returncode == 0, r.stderr

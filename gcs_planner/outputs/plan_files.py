@@ -49,5 +49,5 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         plot_convergence({outcome.algorithm: outcome.result.history}, stage / "convergence.png",
                          title=f"{scenario.name}: convergence", ylabel="best cost (penalised while infeasible)")
         plot_profile(scenario, outcome.waypoints, stage / "profile.png", violations=outcome.violations)
-        write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish))
+        write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish, gate=mission_check))
     return report

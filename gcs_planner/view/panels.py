@@ -54,3 +54,18 @@ def violations_html(violations: list[Violation]) -> str:
                     for v in violations)
     return (f'<p class="bad">This path breaks {len(violations)} hard limit(s); the plan was written only because it was forced.</p>'
             f'<ul class="viol" id="violations">{items}</ul>')
+
+
+def gate_html(gate: dict | None) -> str:
+    """The mission gate's verdict (`checks.mission.MissionCheck.to_dict`): the items as uploaded,
+    takeoff, landing and RTL legs included, which the path's own checks do not see."""
+    if not gate:
+        return ""
+    legs = len(gate.get("legs", []))
+    found = gate.get("violations") or []
+    if not found:
+        return f'<p class="ok" id="mission-gate">Mission gate: all {legs} legs of the mission as uploaded pass.</p>'
+    items = "".join(f"<li><b>{html.escape(str(v.get('kind')))}</b> at {html.escape(str(v.get('where')))}: "
+                    f"{html.escape(str(v.get('message')))}</li>" for v in found)
+    return (f'<p class="bad">Mission gate: {len(found)} of the mission\'s legs break a limit (takeoff, landing and '
+            f'return legs included).</p><ul class="viol" id="mission-gate">{items}</ul>')

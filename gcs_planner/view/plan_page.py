@@ -25,7 +25,7 @@ from ..cost.model import CostBreakdown, CostModel
 from ..world.scenario import Scenario
 from . import scene3d
 from .page import Figure, Page, to_json
-from .panels import convergence_figure, cost_table, violations_html
+from .panels import convergence_figure, cost_table, gate_html, violations_html
 from .profile_panel import profile_figure
 
 if TYPE_CHECKING:
@@ -44,6 +44,7 @@ class PlanView:
     alt_frame: str = "relative"
     finish: str = "land"
     summary: dict = field(default_factory=dict)  # label -> text shown in the header (algorithm, seed, ...)
+    gate: dict | None = None  # the mission gate's verdict on the items as uploaded (report.json mission.gate)
 
 
 def _lat_lon(scenario: Scenario, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -114,6 +115,9 @@ def scene_figure(view: PlanView) -> tuple[Figure, dict]:
         data.append(scene3d.marker_trace(*land, name=f"LAND (seq {len(W) + 2})", symbol="x", color="#9467bd",
                                          hover=f"NAV_LAND (seq {len(W) + 2}) at the goal, ground {ground[1]:.1f} m AMSL"))
     data.append(scene3d.segments_trace(legs, name="takeoff / landing", color="#555", role="mission-legs", width=3, dash="dash"))
+    if view.finish == "rtl" and any("RTL" in str(v.get("where")) for v in (view.gate or {}).get("violations", [])):
+        data.append(scene3d.segments_trace([legs[-1]], name="RTL return breaks a limit (mission gate)",
+                                           color=scene3d.VIOLATION_RED, role="gate-violations", dash="dash"))
     ve = scene3d.default_exaggeration(box, z_range)
     scene = scene3d.scene_layout(s, box, z_range, ve)
     scene["annotations"] = scene3d.labels(P, [str(j) for j in range(len(W))], colors) + scene3d.labels(
@@ -152,6 +156,7 @@ def plan_page(view: PlanView) -> Page:
              + f" · gcs-planner {__version__}</p>")
     page.add("<h2>Hard limits</h2>")
     page.add(violations_html(view.violations))
+    page.add(gate_html(view.gate))
     page.add("<h2>3-D view</h2>")
     page.add(_VE_CONTROL.format(ve=control["ve"]))
     page.add(scene)
@@ -173,11 +178,11 @@ def write_plan_view(path: str | Path, view: PlanView) -> int:
     return plan_page(view).write(path)
 
 
-def view_of_outcome(outcome: "PlanOutcome", *, alt_frame: str, finish: str) -> PlanView:
-    """The page of a fresh plan: its path, cost, violations and convergence history."""
+def view_of_outcome(outcome: "PlanOutcome", *, alt_frame: str, finish: str, gate: dict | None = None) -> PlanView:
+    """The page of a fresh plan: its path, cost, violations, convergence history and mission gate."""
     return PlanView(outcome.scenario, outcome.waypoints, outcome.cost, outcome.violations, outcome.result.history,
                     alt_frame, finish, {"algorithm": outcome.algorithm, "seed": str(outcome.seed),
-                                        "planned in": f"{outcome.timings_s['total']:.2f} s"})
+                                        "planned in": f"{outcome.timings_s['total']:.2f} s"}, gate)
 
 
 def view_of_path(scenario: Scenario, W: np.ndarray, report: dict | None = None, kernel: str = "auto") -> PlanView:
@@ -189,4 +194,4 @@ def view_of_path(scenario: Scenario, W: np.ndarray, report: dict | None = None, 
     summary = {k: str(report[k]) for k in ("algorithm", "seed") if k in report}
     return PlanView(scenario, W, CostModel.from_scenario(scenario, kernel).evaluate(W), check_path(scenario, W),
                     None if not history else np.array([np.inf if v is None else v for v in history], dtype=float),
-                    mission.get("alt_frame", "relative"), mission.get("finish", "land"), summary)
+                    mission.get("alt_frame", "relative"), mission.get("finish", "land"), summary, mission.get("gate"))
