@@ -22,8 +22,9 @@ class Sphere:
         return ((X - self.centre) ** 2).sum(axis=-1)
 
 
-# GA converges linearly rather than geometrically; it gets a longer run and a looser bar.
-BUDGET = {"ga": (30, 300, 1e-3)}
+# GA converges linearly rather than geometrically; it gets a longer run and a looser bar. The
+# hybrid's pattern search resolves to min_step x span (1e-2 here) until restarts stall.
+BUDGET = {"ga": (30, 300, 1e-3), "hybrid": (20, 100, 1e-4)}
 
 
 @pytest.mark.parametrize("name", list(ALGORITHMS))

@@ -22,7 +22,7 @@ PIN = json.loads((Path(__file__).parent / "data" / "pin_map4_seed1.json").read_t
 @pytest.mark.parametrize("kernel", ["numpy", "numba"])
 def test_map4_seed1_is_bit_identical_to_the_recorded_plan(kernel, paper_dem):
     scenario = load_scenario(REPO / "missions" / "paper" / "map4.toml", dem=paper_dem)
-    outcome = plan_path(scenario, seed=1, kernel=kernel)
+    outcome = plan_path(scenario, algorithm="rwoa", seed=1, kernel=kernel)  # the paper's method, not the default
     assert (outcome.result.settings.get("pop_size", 500), len(outcome.result.history)) == (500, 201)
     assert float(outcome.cost.total) == PIN["total"]
     assert [float(outcome.cost.F1), float(outcome.cost.F2), float(outcome.cost.F3), float(outcome.cost.F4)] == PIN["F"]

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..errors import CheckFailed
+from ..errors import CheckFailed, InputError
 from ..fsutil import atomic_directory, check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES
 from ..optim import PAPER_ALGORITHMS
@@ -22,11 +22,15 @@ NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (re
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
-    text = "plan a path with R*WOA (or a baseline), check it and write mission files, report and pictures"
+    text = ("plan a path with the hybrid planner (or R*WOA, the paper's, or a baseline), check it and write "
+            "mission files, report and pictures")
     p = sub.add_parser("plan", help=text, description=text)
     p.add_argument("scenario", nargs="?",
                    help="scenario TOML, or the name of a shipped one (`gcs-planner scenarios`; default: the shipped default)")
-    p.add_argument("--algo", choices=PAPER_ALGORITHMS, help="optimiser (default: the scenario's, normally rwoa)")
+    p.add_argument("--algo", choices=("hybrid", *PAPER_ALGORITHMS),
+                   help="optimiser (default: the scenario's, normally hybrid; rwoa is the paper's R*WOA)")
+    p.add_argument("--time-budget", type=float, metavar="SECONDS",
+                   help="hybrid only: plan for this wall time instead of the evaluation budget (anytime)")
     p.add_argument("--seed", type=options.seed, help="random seed (default: the scenario's)")
     p.add_argument("--pop", type=options.bounded_int(2, MAX_POPULATION),
                    help="population size (default: the scenario's; refused if it would not fit in memory)")
@@ -58,28 +62,36 @@ def run_plan(args: argparse.Namespace) -> int:
         check_population_fits(scenario, args.pop, field="--pop")
     else:
         check_population_fits(scenario, scenario.optimizer.population, file=scenario_path)
+    if args.time_budget is not None and not args.time_budget > 0:
+        raise InputError(None, "--time-budget", f"must be positive, got {args.time_budget}")
     out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
-    with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
-        outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
-                            callback=lambda t, best: bar.update(1) if t else None, kernel=kernel_from_environment())
-    if outcome.violations and not args.force:
-        listing = "; ".join(v.message for v in outcome.violations)
-        raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
-                          f"(--force writes them anyway): {listing}")
     from ..checks.mission import check_mission
     from ..mission.build import path_to_mission
+    from ..outputs.picture_workers import PictureWorkers
     from ..outputs.plan_files import write_outputs
 
-    # the mission gate: every leg the vehicle will fly, the RTL return and takeoff/landing included
-    mission = path_to_mission(scenario, outcome.waypoints, alt_frame=args.alt_frame, finish=args.finish)
-    gate = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt)
-    if gate.violations and not args.force:
-        listing = "; ".join(v.message for v in gate.violations)
-        raise CheckFailed(f"the mission breaks {len(gate.violations)} hard limit(s), no files written "
-                          f"(--force writes them anyway): {listing}")
-    report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish, mission=mission,
-                           mission_check=gate.to_dict())
+    workers = PictureWorkers(scenario).start()  # draw the pictures in forked processes while planning
+    try:
+        with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
+            outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
+                                callback=lambda t, best: bar.update(1) if t else None, kernel=kernel_from_environment(),
+                                time_budget_s=args.time_budget)
+        if outcome.violations and not args.force:
+            listing = "; ".join(v.message for v in outcome.violations)
+            raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
+                              f"(--force writes them anyway): {listing}")
+        # the mission gate: every leg the vehicle will fly, the RTL return and takeoff/landing included
+        mission = path_to_mission(scenario, outcome.waypoints, alt_frame=args.alt_frame, finish=args.finish)
+        gate = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt)
+        if gate.violations and not args.force:
+            listing = "; ".join(v.message for v in gate.violations)
+            raise CheckFailed(f"the mission breaks {len(gate.violations)} hard limit(s), no files written "
+                              f"(--force writes them anyway): {listing}")
+        report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish, mission=mission,
+                               mission_check=gate.to_dict(), pictures=workers)
+    finally:
+        workers.close()
     if args.json:
         print(json.dumps(report, indent=1))
     else:

@@ -19,7 +19,8 @@ import numpy as np
 
 from ..checks.path import check_path
 from ..fsutil import atomic_directory
-from ..planning.problem import PATH_SEEDING, PathProblem
+from ..planning.hybrid import PLAN_SEEDING
+from ..planning.problem import PathProblem
 from ..world.loader import load_scenario
 from .campaign import (DISPLAY, ProblemSpec, RunRecord, Summary, make_jobs, mean_convergence, rows_markdown,
                        run_campaign, runs_csv, summarize, write_settings)
@@ -58,7 +59,7 @@ def map_specs(maps: Sequence[int], dem: str | None, encoding: str | None = None,
               paper_objective: bool = False, kernel: str = "auto") -> list[ProblemSpec]:
     return [ProblemSpec(f"Map{k}", map_problem, {"scenario": str(PAPER_MAPS / f"map{k}.toml"), "dem": dem,
                                                  "encoding": encoding, "paper_objective": paper_objective,
-                                                 "kernel": kernel}, seeding=PATH_SEEDING)
+                                                 "kernel": kernel}, seeding=PLAN_SEEDING)  # also seeds the hybrid
             for k in maps]
 
 

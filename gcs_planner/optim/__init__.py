@@ -13,6 +13,7 @@ from typing import Sequence
 from .base import Callback, Optimizer, Problem, Result, SeedLike, as_generator
 from .ga import GA
 from .hho import HHO
+from .hybrid import CandidateSampling, Hybrid
 from .rrt_init import box_rrt_population, resample_by_arc_length, rrt_star_paths
 from .rwoa import RWOA
 from .seeding import BoxRRTSampling, GivenSampling, Sampling, Seeding, UniformSampling
@@ -37,6 +38,7 @@ ALGORITHMS: dict[str, Optimizer] = {
     "ga": GA(),
     **ABLATION,
     "rwoa_falling": RWOA(inertia="falling"),
+    "hybrid": Hybrid(),  # the product default (issue 14): RRT* seeds + batched pattern search
 }
 
 
@@ -88,6 +90,8 @@ def optimize(
 __all__ = [
     "ABLATION",
     "ALGORITHMS",
+    "CandidateSampling",
+    "Hybrid",
     "PAPER_ALGORITHMS",
     "Optimizer",
     "Problem",

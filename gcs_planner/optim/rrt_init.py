@@ -43,6 +43,9 @@ from ompl import geometric as og
 from ompl import util as ou
 
 Validity = Callable[[np.ndarray], np.ndarray]
+# optional exact tests on plain floats, for callers that can write them (no numpy per call):
+PointTest = Callable[[float, float, float], bool]  # (x, y, h) -> valid?
+MotionTest = Callable[[float, float, float, float, float, float], bool]  # segment a -> b valid?
 
 
 _OMPL_LOCK = threading.RLock()
@@ -177,6 +180,17 @@ class _SegmentValidator(ob.MotionValidator):
         return bool(np.all(self._is_valid(densify(np.stack([a, b]), self._resolution))))
 
 
+class _ExactMotionValidator(ob.MotionValidator):
+    """Checks a motion with the caller's exact segment test: one call on six floats."""
+
+    def __init__(self, si: ob.SpaceInformation, motion: MotionTest):
+        super().__init__(si)
+        self._motion = motion
+
+    def checkMotion(self, s1: ob.State, s2: ob.State, *_: object) -> bool:
+        return bool(self._motion(s1[0], s1[1], s1[2], s2[0], s2[1], s2[2]))
+
+
 def densify(path: np.ndarray, resolution: float) -> np.ndarray:
     """Points along the polyline `path` (k, 3), no two consecutive farther than `resolution`."""
     path = np.asarray(path, dtype=float)
@@ -214,11 +228,17 @@ def _plan_once(
     iterations: int,
     time_cap_s: float,
     resolution: float,
+    exact: tuple[PointTest, MotionTest] | None = None,
 ) -> np.ndarray | None:
     """One seeded RRT* plan; the exact solution path (k, 3) or None."""
     def validity(si: ob.SpaceInformation) -> None:
-        si.setStateValidityChecker(lambda s: bool(is_valid(np.array([_values(s, 3)]))[0]))
-        si.setMotionValidator(_SegmentValidator(si, is_valid, resolution))
+        if exact is None:
+            si.setStateValidityChecker(lambda s: bool(is_valid(np.array([_values(s, 3)]))[0]))
+            si.setMotionValidator(_SegmentValidator(si, is_valid, resolution))
+        else:
+            point, motion = exact
+            si.setStateValidityChecker(lambda s: bool(point(s[0], s[1], s[2])))
+            si.setMotionValidator(_ExactMotionValidator(si, motion))
 
     with _seeded_setup(rng, lower, upper) as setup:
         planner = _rrt_star(setup, start, goal, validity)
@@ -251,6 +271,7 @@ def rrt_star_paths(
     resolution: float = 5.0,
     iterations: int = 500,
     max_attempts: int | None = None,
+    exact: tuple[PointTest, MotionTest] | None = None,
 ) -> list[np.ndarray]:
     """Up to `n_paths` distinct exact RRT* start→goal paths, each an array (k, 3) of (x, y, h).
 
@@ -261,6 +282,11 @@ def rrt_star_paths(
     more than `resolution` from an earlier one are dropped as duplicates. Tries at most
     `max_attempts` (default 3 × n_paths) seeds, so fewer than `n_paths` paths may come back
     in a cramped workspace; the list is empty only if RRT* never found a path.
+
+    `exact` = (point test, segment test) on plain floats replaces the sampled checks inside
+    the planner (`is_valid` still checks the ends): OMPL calls a motion check thousands of
+    times per tree, and one exact test on six floats costs a fraction of densifying and
+    testing a numpy batch. Without it the behaviour is the sampled one, unchanged.
     """
     lower, upper, start, goal = (np.asarray(v, dtype=float) for v in (lower, upper, start, goal))
     ends = np.stack([start, goal])
@@ -270,7 +296,7 @@ def rrt_star_paths(
     for _ in range(max_attempts or 3 * n_paths):
         if len(paths) == n_paths:
             break
-        path = _plan_once(is_valid, lower, upper, start, goal, rng, iterations, time_per_path_s, resolution)
+        path = _plan_once(is_valid, lower, upper, start, goal, rng, iterations, time_per_path_s, resolution, exact)
         if path is not None and _distinct(path, paths, resolution):
             paths.append(path)
     return paths

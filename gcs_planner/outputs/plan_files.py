@@ -15,27 +15,29 @@ from ..mission.files import write_geojson, write_plan, write_waypoints
 from ..mission.items import Mission
 from ..mission.pathfile import save_path
 from ..planning.pipeline import PlanOutcome
-from ..plots.convergence import plot_convergence
 from ..plots.profile import plot_profile
-from ..plots.scene import plot_3d, plot_top
 from ..values import finite_or_none
 from ..view.plan_page import view_of_outcome, write_plan_view
+from .picture_workers import PictureWorkers
 from .report import plan_report_dict, plan_report_markdown
 
 
 def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: str, mission: Mission | None = None,
-                  mission_check: dict | None = None) -> dict:
+                  mission_check: dict | None = None, pictures: PictureWorkers | None = None) -> dict:
     """Every output file into a staging folder, moved into `out` only once all are written.
 
     `mission` is the one the gate checked (built here if not given); `mission_check` its
-    result (`checks.mission.MissionCheck.to_dict`), reported beside the path's checks."""
+    result (`checks.mission.MissionCheck.to_dict`), reported beside the path's checks; `pictures`: started workers that draw the PNGs in
+    parallel (default: drawn here)."""
     scenario = outcome.scenario
     if mission is None:
         mission = path_to_mission(scenario, outcome.waypoints, alt_frame=alt_frame, finish=finish)
     report = plan_report_dict(outcome, alt_frame=alt_frame, finish=finish)
     if mission_check is not None:
         report["mission"]["gate"] = mission_check
+    pictures = pictures or PictureWorkers(scenario)
     with atomic_directory(out) as stage:
+        pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, stage)
         save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
                   algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
         write_waypoints(stage / "mission.waypoints", mission)
@@ -43,11 +45,8 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         write_geojson(stage / "mission.geojson", mission)
         (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
         (stage / "report.md").write_text(plan_report_markdown(report))
-        label = {outcome.algorithm: outcome.waypoints}
-        plot_3d(scenario, label, stage / "view3d.png")
-        plot_top(scenario, label, stage / "topview.png")
-        plot_convergence({outcome.algorithm: outcome.result.history}, stage / "convergence.png",
-                         title=f"{scenario.name}: convergence", ylabel="best cost (penalised while infeasible)")
+        # view3d, topview and convergence are drawn by the workers meanwhile (picture_workers)
         plot_profile(scenario, outcome.waypoints, stage / "profile.png", violations=outcome.violations)
         write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish, gate=mission_check))
+        pictures.wait()
     return report

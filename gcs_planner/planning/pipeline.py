@@ -14,7 +14,8 @@ from ..checks.path import Violation, check_path
 from ..cost.model import CostBreakdown
 from ..errors import InputError
 from ..optim import ALGORITHMS, Result, make_algorithm, optimize
-from .problem import PATH_SEEDING, PathProblem
+from .hybrid import PLAN_SEEDING
+from .problem import PathProblem
 from ..world.scenario import Scenario
 
 
@@ -34,8 +35,11 @@ class PlanOutcome:
 
 def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int | None = None,
               iters: int | None = None, seed: int | None = None, callback=None,
-              kernel: str = "auto") -> PlanOutcome:
-    """Optimise the scenario's path; arguments left as None come from the scenario's [optimizer]."""
+              kernel: str = "auto", time_budget_s: float | None = None) -> PlanOutcome:
+    """Optimise the scenario's path; arguments left as None come from the scenario's [optimizer].
+
+    `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime.
+    """
     opt = scenario.optimizer
     name = algorithm or opt.algorithm
     if name not in ALGORITHMS:
@@ -46,6 +50,12 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
         raise InputError(scenario.source, "optimizer.params", f"not a parameter of {name}: {exc}") from None
     except ValueError as exc:  # a known parameter with a value the algorithm refuses
         raise InputError(scenario.source, "optimizer.params", str(exc)) from None
+    if time_budget_s is not None:
+        if algo.name != "hybrid":
+            raise InputError(None, "time_budget_s", f"a time budget needs the hybrid planner, not {name}")
+        if not time_budget_s > 0:
+            raise InputError(None, "time_budget_s", f"must be positive, got {time_budget_s}")
+        algo = make_algorithm(algo, time_budget_s=time_budget_s)
     pop_size = pop_size or opt.population
     iters = iters or opt.iterations
     seed = opt.seed if seed is None else seed
@@ -54,7 +64,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
 
     t0 = time.perf_counter()
     problem = PathProblem(scenario, kernel)
-    result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PATH_SEEDING)
+    result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PLAN_SEEDING)
     t1 = time.perf_counter()
     W = problem.encoding.decode(result.best_x)
     cost = problem.breakdown(result.best_x)

@@ -192,7 +192,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
 
     opt_t = root.table("optimizer", required=False)
     optimizer = OptimizerSettings(
-        algorithm=opt_t.string("algorithm", "rwoa"),
+        algorithm=opt_t.string("algorithm", "hybrid"),
         population=opt_t.integer("population", 500, minimum=2, maximum=MAX_POPULATION),
         iterations=opt_t.integer("iterations", 200, minimum=1, maximum=MAX_ITERATIONS),
         seed=opt_t.integer("seed", 1, minimum=0, maximum=MAX_SEED),

@@ -1,0 +1,162 @@
+"""A plan's pictures drawn in forked processes, started before planning, while it plans.
+
+Why: in a fresh `gcs-planner plan` of the paper's map 4, importing matplotlib and encoding the
+three PNGs took ~1.2 s of a ~3.3 s process (docs/performance.md), all after the path was
+known. Forked right after the scenario is loaded, a worker imports matplotlib and the plot
+modules and draws a throw-away PNG (fonts, Agg) while the parent plans, then forks a second
+worker that inherits that warm state; once the path is sent each draws its share (the 3-D
+view; the top view and the convergence curves) on its own core; the parent writes the mission files
+meanwhile and waits for both before its output folder is committed. The pictures are those of
+`plots/` unchanged. Where fork is unavailable the pictures are drawn in-process, as before.
+
+Fork before anything starts threads (numba's pool, OMPL): the workers are plain Python.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import traceback
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+# the pictures each worker draws: one each, the three take 0.2-0.5 s apiece (docs/performance.md)
+SHARES: tuple[tuple[str, ...], ...] = (("view3d",), ("topview",), ("convergence",))
+
+
+def draw(scenario: Any, names: tuple[str, ...], label: str, waypoints: np.ndarray, history: np.ndarray,
+         stage: Path) -> None:
+    """Draw the named pictures of one planned path into `stage` (plots/ does the drawing)."""
+    from ..plots.convergence import plot_convergence
+    from ..plots.scene import plot_3d, plot_top
+
+    paths = {label: waypoints}
+    for name in names:
+        if name == "view3d":
+            plot_3d(scenario, paths, stage / "view3d.png")
+        elif name == "topview":
+            plot_top(scenario, paths, stage / "topview.png")
+        elif name == "convergence":
+            plot_convergence({label: history}, stage / "convergence.png", title=f"{scenario.name}: convergence",
+                             ylabel="best cost (penalised while infeasible)")
+        else:
+            raise ValueError(f"unknown picture {name!r}")
+
+
+def _warm() -> None:
+    """Import matplotlib and the plot modules and draw one throw-away PNG (fonts, Agg, PIL)."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..plots import convergence, scene  # noqa: F401  (the expensive imports)
+
+    fig, ax = plt.subplots(figsize=(2, 2))
+    ax.plot([0, 1], [0, 1])
+    ax.set_title("warm")
+    fig.savefig(io.BytesIO(), format="png")
+    plt.close(fig)
+
+
+def _serve(conn: Any, scenario: Any, names: tuple[str, ...]) -> None:
+    """Wait for one job, draw it, report None (done) or the traceback."""
+    job = conn.recv()
+    if job is None:
+        return
+    try:
+        draw(scenario, names, *job)
+        conn.send(None)
+    except Exception:
+        conn.send(traceback.format_exc())
+
+
+def _leader(conns: list[Any], scenario: Any) -> None:
+    """Warm matplotlib once, then fork one process per further share (they inherit the warm
+    state: one import for all), and serve the first share here."""
+    try:
+        _warm()
+    except Exception:  # reported when the job arrives and drawing fails
+        pass
+    children = []
+    for conn, names in list(zip(conns, SHARES))[1:]:
+        pid = os.fork()
+        if pid == 0:
+            try:
+                _serve(conn, scenario, names)
+            finally:
+                os._exit(0)
+        children.append(pid)
+    _serve(conns[0], scenario, SHARES[0])
+    for pid in children:
+        os.waitpid(pid, 0)
+
+
+class PictureWorkers:
+    """Forked picture processes for one scenario: `start()`, later `draw(...)` and `wait()`."""
+
+    def __init__(self, scenario: Any):
+        self.scenario = scenario
+        self._proc: Any = None  # the leader process; it forks the others
+        self._conns: list[tuple[Any, tuple[str, ...]]] = []
+
+    def start(self) -> "PictureWorkers":
+        if "fork" not in mp.get_all_start_methods():
+            return self
+        ctx = mp.get_context("fork")
+        pipes = [ctx.Pipe() for _ in SHARES]
+        proc = ctx.Process(target=_leader, args=([child for _, child in pipes], self.scenario))
+        proc.start()
+        for _, child in pipes:
+            child.close()
+        self._proc = proc
+        self._conns = [(parent, names) for (parent, _), names in zip(pipes, SHARES)]
+        return self
+
+    def draw(self, label: str, waypoints: np.ndarray, history: np.ndarray, stage: Path) -> None:
+        """Hand the path to the workers (or draw in-process when none started)."""
+        if self._proc is None:
+            draw(self.scenario, sum(SHARES, ()), label, waypoints, history, stage)
+            return
+        for conn, _ in self._conns:
+            conn.send((label, np.asarray(waypoints), np.asarray(history), Path(stage)))
+
+    def wait(self) -> None:
+        """Block until every worker has drawn; raise RuntimeError with a worker's traceback."""
+        if self._proc is None:
+            return
+        errors = []
+        for conn, names in self._conns:
+            try:
+                message = conn.recv()
+            except EOFError:
+                message = f"the picture worker for {', '.join(names)} stopped without a word"
+            if message:
+                errors.append(message)
+        self._stop()
+        if errors:
+            raise RuntimeError("drawing the pictures failed:\n" + "\n".join(errors))
+
+    def close(self) -> None:
+        """Stop workers that never got a job (planning failed); a no-op after `wait`."""
+        if self._proc is None:
+            return
+        for conn, _ in self._conns:
+            try:
+                conn.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+        self._stop()
+
+    def _stop(self) -> None:
+        self._proc.join(timeout=10)
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join()
+        for conn, _ in self._conns:
+            conn.close()
+        self._proc, self._conns = None, []

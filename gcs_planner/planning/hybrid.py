@@ -1,0 +1,113 @@
+"""The scenario-aware half of the hybrid planner (`optim.hybrid`): its seeds.
+
+Why mid-band heights: the altitude term F3 = Σ|h − h_mid| costs b3 = 10 per metre off the
+band's middle while a metre of path costs b1 = 5, so on the paper's maps the best paths fly
+at h ≈ h_mid almost everywhere. RRT* samples h uniformly in the band, and its paths wander
+in h: setting every interior waypoint of an RRT* path to h_mid took the best of 8 seeds on
+map 4 from 5881 to 4704 (measured, docs/results-maps.md). Both variants are offered to the
+search, which keeps whichever polishes better (the raw heights can win where terrain
+clearance along legs matters, as on missions/default.toml).
+
+`PLAN_SEEDING` is `problem.PATH_SEEDING` with a sampler that also offers the hybrid its
+candidates: R*WOA and the baselines draw exactly the populations they drew before.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..optim import CandidateSampling, Seeding, resample_by_arc_length, rrt_star_paths
+from .problem import RRT_ITERATIONS, PathProblem, WorkspaceRRTSampling
+
+PointTest = Callable[[float, float, float], bool]
+MotionTest = Callable[[float, float, float, float, float, float], bool]
+
+
+def with_mid_band(problem: PathProblem, X: np.ndarray) -> np.ndarray:
+    """Decision vectors X (k, d) with every interior waypoint's height set to the band's middle."""
+    W = problem.encoding.decode(X)
+    W[..., 1:-1, 2] = problem.scenario.limits.h_mid_m
+    return problem.encoding.encode(W)
+
+
+def exact_tests(problem: PathProblem) -> tuple[PointTest, MotionTest] | None:
+    """`PathProblem.is_valid` as exact tests on plain floats, for OMPL's callbacks; None (use the
+    sampled checks) for a scenario with no-fly polygons or inclusion fences, which it does not model.
+
+    The area and the band are boxes, so a segment with valid ends stays in them; a cylinder's
+    keep-out is left iff the 2-D segment's closest point to the centre is farther than the
+    radius. Pure Python on a handful of threats: RRT* seeding of map 4 went from 0.62 s to
+    0.12 s for 8 paths (docs/performance.md) against densifying every motion into a numpy batch.
+    """
+    s = problem.scenario
+    if s.keep_outs or s.inclusions:
+        return None
+    x_min, x_max, y_min, y_max = (float(v) for v in s.area)
+    h_min, h_max = float(s.limits.h_min_m), float(s.limits.h_max_m)
+    circles = [(float(c[0]), float(c[1]), float(r2)) for c, r2 in zip(s.threats.centers, problem._keep_out_sq)]
+
+    def point(x: float, y: float, h: float) -> bool:
+        if not (x_min <= x <= x_max and y_min <= y <= y_max and h_min <= h <= h_max):
+            return False
+        return all((x - cx) ** 2 + (y - cy) ** 2 > r2 for cx, cy, r2 in circles)
+
+    def motion(ax: float, ay: float, ah: float, bx: float, by: float, bh: float) -> bool:
+        if not (point(ax, ay, ah) and point(bx, by, bh)):
+            return False
+        dx, dy = bx - ax, by - ay
+        seg2 = dx * dx + dy * dy
+        for cx, cy, r2 in circles:
+            t = 0.0 if seg2 == 0.0 else min(1.0, max(0.0, ((cx - ax) * dx + (cy - ay) * dy) / seg2))
+            px, py = ax + t * dx - cx, ay + t * dy - cy
+            if px * px + py * py <= r2:
+                return False
+        return True
+
+    return point, motion
+
+
+def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generator,
+                    deadline: float = math.inf) -> np.ndarray:
+    """RRT* paths, each raw and at mid-band: (2k, d) decision vectors.
+
+    Plans one path at a time (RRT* as R*WOA's seeding plans them, with the exact tests) until
+    `max_paths` exist or `deadline` (time.perf_counter) has passed; the first path is always
+    planned, so a tiny time budget still gets a seed. Uniform samples if RRT* finds none.
+    """
+    started = time.perf_counter()
+    s = problem.scenario
+    x_min, x_max, y_min, y_max = s.area
+    lower = np.array([x_min, y_min, s.limits.h_min_m])
+    upper = np.array([x_max, y_max, s.limits.h_max_m])
+    span = float(np.hypot(x_max - x_min, y_max - y_min))
+    tests = exact_tests(problem)
+    seeds: list[np.ndarray] = []
+    for _ in range(3 * max_paths):
+        if len(seeds) == max_paths or (seeds and time.perf_counter() >= deadline):
+            break
+        found = rrt_star_paths(problem.is_valid, lower, upper, s.start, s.goal, 1, rng, time_per_path_s=2.0,
+                               resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests)
+        seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
+    problem.rrt_time_s += time.perf_counter() - started
+    if not seeds:
+        return problem.lower + rng.random((max_paths, problem.lower.size)) * (problem.upper - problem.lower)
+    X = np.stack(seeds)
+    return np.concatenate([X, with_mid_band(problem, X)])
+
+
+@dataclass(frozen=True)
+class HybridWorkspaceSampling(WorkspaceRRTSampling, CandidateSampling):
+    """R*WOA's workspace RRT* population (`sample`, unchanged) plus the hybrid's `candidates`."""
+
+    def candidates(self, problem: PathProblem, max_count: int, rng: np.random.Generator,
+                   deadline: float = math.inf) -> np.ndarray:
+        return seed_candidates(problem, max_count, rng, deadline)
+
+
+# How every optimiser is seeded on a path problem (plain data, so it travels to workers).
+PLAN_SEEDING = Seeding(rrt=HybridWorkspaceSampling())

@@ -1,0 +1,139 @@
+"""The hybrid planner (issue 14): pattern search, seeds, budget, determinism; R*WOA pinned."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gcs_planner.checks.path import check_path
+from gcs_planner.errors import InputError
+from gcs_planner.optim import CandidateSampling, Seeding, UniformSampling, make_algorithm, optimize
+from gcs_planner.optim.pattern import Budget, block_moves, pattern_search
+from gcs_planner.optim.rrt_init import densify
+from gcs_planner.planning.hybrid import PLAN_SEEDING, exact_tests, seed_candidates, with_mid_band
+from gcs_planner.planning.pipeline import plan_path
+from gcs_planner.planning.problem import PathProblem
+from gcs_planner.world.loader import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+class Counted:
+    """A separable quadratic in blocks of 3, counting what it evaluates."""
+
+    def __init__(self, dim: int = 9):
+        self.lower = np.full(dim, -5.0)
+        self.upper = np.full(dim, 5.0)
+        self.target = np.linspace(-2.0, 3.0, dim)
+        self.calls = 0
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(X)
+        self.calls += len(X)
+        return ((X - self.target) ** 2).sum(axis=-1)
+
+
+def test_block_moves_are_every_nonzero_corner_and_edge():
+    moves = block_moves(3)
+    assert moves.shape == (26, 3) and not np.any(np.all(moves == 0, axis=1))
+    assert len({tuple(m) for m in moves}) == 26
+
+
+def test_pattern_search_improves_and_keeps_to_its_budget():
+    p = Counted()
+    x0 = np.zeros(9)
+    f0 = float(p.evaluate(x0)[0])
+    budget = Budget(evaluations=2000)
+    x, f = pattern_search(p.evaluate, x0, f0, p.lower, p.upper, block=3, step=1.0, min_step=1e-3, budget=budget)
+    assert f < 1e-4 and f == pytest.approx(float(p.evaluate(x)[0]))
+    assert p.calls - 1 <= 2000 and budget.evaluations >= 0
+    # a start that is already optimal is returned unchanged: never worse than the start
+    x2, f2 = pattern_search(p.evaluate, p.target, 0.0, p.lower, p.upper, block=3, step=1.0, min_step=0.1,
+                            budget=Budget(evaluations=10_000))
+    assert f2 == 0.0 and np.array_equal(x2, p.target)
+
+
+class NearTarget(UniformSampling, CandidateSampling):
+    """Hands the hybrid candidates near the optimum of `Counted`."""
+
+    def candidates(self, problem, max_count, rng, deadline=math.inf):
+        return problem.target + rng.normal(size=(max_count, problem.target.size))
+
+
+SEEDING = Seeding(rrt=NearTarget())
+
+
+def test_hybrid_is_seeded_deterministic_within_budget_and_never_worse_than_its_seeds():
+    p = Counted()
+    seeds = NearTarget().candidates(p, 8, np.random.default_rng(7))
+    a = optimize("hybrid", p, 20, 30, seed=7, seeding=SEEDING)
+    b = optimize("hybrid", Counted(), 20, 30, seed=7, seeding=SEEDING)
+    c = optimize("hybrid", Counted(), 20, 30, seed=8, seeding=SEEDING)
+    assert np.array_equal(a.best_x, b.best_x) and np.array_equal(a.history, b.history)
+    assert not np.array_equal(a.best_x, c.best_x)
+    assert a.evaluations <= 20 * 31
+    assert a.best_cost <= p.evaluate(seeds).min()
+    assert np.all(np.diff(a.history) <= 0) and a.history[-1] == a.best_cost
+
+
+def test_hybrid_refuses_bad_parameters():
+    with pytest.raises(ValueError):
+        make_algorithm("hybrid", time_budget_s=0.0)
+    with pytest.raises(ValueError):
+        make_algorithm("hybrid", seed_share=1.0)
+
+
+def test_exact_tests_agree_with_the_sampled_validity(make_scenario):
+    s = load_scenario(make_scenario())
+    problem = PathProblem(s)
+    tests = exact_tests(problem)
+    assert tests is not None
+    point, motion = tests
+    rng = np.random.default_rng(0)
+    x_min, x_max, y_min, y_max = s.area
+    lo = np.array([x_min - 5, y_min - 5, 90.0])
+    hi = np.array([x_max + 5, y_max + 5, 210.0])
+    P = lo + rng.random((400, 3)) * (hi - lo)
+    assert [point(*p) for p in P] == list(problem.is_valid(P))
+    for a, b in lo + rng.random((200, 2, 3)) * (hi - lo):
+        if motion(*a, *b):  # exact valid => every sample valid
+            assert problem.is_valid(densify(np.stack([a, b]), 0.5)).all()
+
+
+def test_mid_band_sets_every_interior_height(make_scenario):
+    problem = PathProblem(load_scenario(make_scenario()))
+    X = problem.lower + np.random.default_rng(1).random((3, problem.lower.size)) * (problem.upper - problem.lower)
+    W = problem.encoding.decode(with_mid_band(problem, X))
+    assert np.all(W[:, 1:-1, 2] == problem.scenario.limits.h_mid_m)
+    np.testing.assert_allclose(W[:, 1:-1, :2], problem.encoding.decode(X)[:, 1:-1, :2])
+
+
+def test_time_budget_needs_the_hybrid(make_scenario):
+    s = load_scenario(make_scenario())
+    with pytest.raises(InputError, match="time_budget_s"):
+        plan_path(s, algorithm="rwoa", pop_size=10, iters=2, time_budget_s=0.5)
+    out = plan_path(s, algorithm="hybrid", time_budget_s=0.2)
+    assert out.algorithm == "hybrid" and out.cost.feasible
+
+
+def test_hybrid_plan_on_a_paper_map_beats_its_seeds_and_passes_every_limit(paper_dem):
+    s = load_scenario(REPO / "missions/paper/map1.toml", dem=paper_dem)
+    problem = PathProblem(s)
+    seeds = seed_candidates(problem, 8, np.random.default_rng(3))
+    res = optimize("hybrid", problem, 50, 40, seed=3, seeding=PLAN_SEEDING)  # a small budget: 2,050 evaluations
+    assert res.best_cost <= problem.evaluate(seeds).min()
+    W = problem.encoding.decode(res.best_x)
+    assert check_path(s, W) == [] and math.isfinite(float(problem.breakdown(res.best_x).total))
+
+
+def test_plan_seeding_leaves_rwoa_populations_unchanged(make_scenario):
+    """R*WOA draws the same population from PLAN_SEEDING as from the pipeline's PATH_SEEDING."""
+    from gcs_planner.planning.problem import PATH_SEEDING
+
+    problem = PathProblem(load_scenario(make_scenario()))
+    a = PLAN_SEEDING.for_init("rrt").sample(problem, 12, np.random.default_rng(5))
+    b = PATH_SEEDING.for_init("rrt").sample(problem, 12, np.random.default_rng(5))
+    np.testing.assert_array_equal(a, b)
