@@ -137,3 +137,14 @@ def test_plan_seeding_leaves_rwoa_populations_unchanged(make_scenario):
     a = PLAN_SEEDING.for_init("rrt").sample(problem, 12, np.random.default_rng(5))
     b = PATH_SEEDING.for_init("rrt").sample(problem, 12, np.random.default_rng(5))
     np.testing.assert_array_equal(a, b)
+
+
+def test_cli_time_budget_errors_name_the_flag(tmp_path):
+    import subprocess
+    import sys
+
+    for extra in (["--algo", "rwoa", "--time-budget", "1"], ["--time-budget", "0"]):
+        r = subprocess.run([sys.executable, "-m", "gcs_planner", "--quiet", "plan", "--out", str(tmp_path / "o"), *extra],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and "--time-budget" in r.stderr, r.stderr
+        assert not (tmp_path / "o").exists()

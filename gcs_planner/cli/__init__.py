@@ -18,7 +18,7 @@ from .options import OneLineParser
 
 # Core errors name the parameter; the user typed a flag. Fields not listed keep their name
 # (scenario fields are dotted, `limits.h_min_m`, and never collide with these).
-FLAG_OF_PARAMETER = {"seed": "--seed", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
+FLAG_OF_PARAMETER = {"seed": "--seed", "time_budget_s": "--time-budget", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
                      "dem": "--dem", "listen": "--listen"}
 
 
