@@ -32,7 +32,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 DEM = REPO.parent / "shared" / "dem" / "ChrismasTerrain.tif"
 SCENARIOS = {f"map{k}": REPO / "missions" / "paper" / f"map{k}.toml" for k in (1, 2, 3, 4)}
-SCENARIOS["default"] = REPO / "missions" / "default.toml"
+SCENARIOS["default"] = REPO / "gcs_planner" / "data" / "scenarios" / "default.toml"
 
 
 def run_scenario(name: str, seeds: list[int], budget_s: float) -> dict[str, list[tuple[float, bool, float]]]:

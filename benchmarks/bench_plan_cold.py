@@ -25,7 +25,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 DEM = REPO.parent / "shared" / "dem" / "ChrismasTerrain.tif"
 SCENARIOS = {"map4": (Path("missions/paper/map4.toml"), ["--dem", str(DEM)]),  # relative to the tree timed
-             "default": (Path("missions/default.toml"), [])}
+             "default": (Path("gcs_planner/data/scenarios/default.toml"), [])}
 
 
 def fresh_plan(tree: Path, scenario: str, algo: str | None, seed: int) -> float:
