@@ -184,3 +184,58 @@ def test_no_fly_polygons_are_prisms_and_a_crossing_leg_is_red(tmp_path):
     (red,) = role(figs["scene3d"], "violations")
     drawn = {round(x, 3) for x in red["x"] if x is not None}
     assert all(round(float(W[i, 0]), 3) in drawn for i in crossing)
+
+
+def test_flown_track_is_drawn_with_every_recorded_sample(make_scenario, tmp_path):
+    """A flight 3 m beside the planned legs, with a link gap: every track.csv row is a vertex of the
+    3-D flown trace at its AMSL, the gap breaks the line, and on the profile each sample sits at its
+    distance along the planned route (known by construction)."""
+    import csv
+
+    from synthetic_flight import flight_along, write_flight
+
+    from gcs_planner.view.flight_trace import read_flight
+
+    s = load_scenario(walled_scenario(make_scenario))
+    P, seq, along, ground = flight_along(s, W_OVER_WALL, offset_m=3.0)
+    write_flight(tmp_path / "flight", s, P, seq, ground, gap_after=10)
+    plain = view_of_path(s, W_OVER_WALL)
+    write_plan_view(tmp_path / "plain.html", plain)
+    flown_view = view_of_path(s, W_OVER_WALL)
+    flown_view.flights = [read_flight(tmp_path / "flight", s)]
+    write_plan_view(tmp_path / "view.html", flown_view)
+    before = page_figures((tmp_path / "plain.html").read_text())
+    figs = page_figures((tmp_path / "view.html").read_text())
+    assert len(figs["scene3d"]["data"]) == len(before["scene3d"]["data"]) + 1
+    assert len(figs["profile"]["data"]) == len(before["profile"]["data"]) + 2
+
+    rows = list(csv.DictReader(open(tmp_path / "flight" / "track.csv")))
+    (flown,) = role(figs["scene3d"], "flown")
+    assert flown["x"][11] is None and flown["x"][10] is not None  # the link gap after sample 10
+    xyz = np.array([[x, y, z] for x, y, z in zip(flown["x"], flown["y"], flown["z"]) if x is not None])
+    assert len(xyz) == len(rows) == len(P)
+    np.testing.assert_allclose(xyz[:, 2], [float(r["alt_amsl_m"]) for r in rows], atol=1e-3)
+    np.testing.assert_allclose(xyz[:, :2], P[:, :2], atol=0.02)  # lat/lon to 7 decimals: ~1 cm
+    assert np.all(np.abs(xyz[5:-5, 1] - 153.0) < 0.02)  # 3 m to the left of the legs (which run east at y 150)
+
+    (prof,) = role(figs["profile"], "profile-flown")
+    (clear,) = role(figs["profile"], "clearance-flown")
+    assert prof["legendgroup"] == clear["legendgroup"] and clear["showlegend"] is False  # one legend entry toggles both
+    d = np.array([v for v in prof["x"] if v is not None])
+    np.testing.assert_allclose(d, along / 1000.0, atol=2e-4)  # km; x - 10 along the straight route
+    np.testing.assert_allclose([v for v in clear["y"] if v is not None], [float(r["agl_m"]) for r in rows], atol=1e-2)
+
+
+def test_view_verb_draws_a_flight_and_names_a_missing_one(make_scenario, tmp_path):
+    from synthetic_flight import flight_along, write_flight
+
+    s = load_scenario(scenario := walled_scenario(make_scenario))
+    save_path(tmp_path / "p.json", W_OVER_WALL)
+    P, seq, _, ground = flight_along(s, W_OVER_WALL)
+    write_flight(tmp_path / "f", s, P, seq, ground)
+    r = run_cli("view", str(scenario), str(tmp_path / "p.json"), "--flight", str(tmp_path / "f"))
+    assert r.returncode == 0 and "1 flown track(s)" in r.stdout, r.stderr
+    assert len(role(page_figures((tmp_path / "view.html").read_text())["scene3d"], "flown")) == 1
+    r = run_cli("view", str(scenario), str(tmp_path / "p.json"), "--flight", str(tmp_path), "--out", str(tmp_path / "x.html"))
+    assert r.returncode == 2 and "track.csv" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "x.html").exists()

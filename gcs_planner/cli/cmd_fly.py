@@ -191,8 +191,30 @@ def _follow(link: Any, record: Any, scenario: Any, args: argparse.Namespace, dea
                 _say(f"vehicle: {event.text}")
 
 
-def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace) -> dict:
-    """Report, track, picture; prints the summary; returns the report."""
+def _update_plan_view(folder: Path | None, out: Path, args: argparse.Namespace) -> Path | None:
+    """Rewrite the plan folder's view.html (rebuilt from path.json) with this flight drawn over the
+    plan; the page, or None when the folder is no plan folder or the page cannot be rebuilt (said why:
+    the flight record is what matters, so this never fails the flight)."""
+    if folder is None or not (folder / "path.json").is_file():
+        return None
+    from ..view.flight_trace import read_flight
+    from ..view.plan_dir import view_of_plan_dir
+    from ..view.plan_page import write_plan_view
+    from .environment import kernel_from_environment
+
+    try:
+        view = view_of_plan_dir(folder, _scenario_file(args, folder), args.dem, kernel_from_environment(),
+                                tuple(args.no_fly))
+        view.flights = [read_flight(out, view.scenario)]
+    except InputError as exc:
+        _say(f"{folder / 'view.html'} not updated with the flight: {exc}")
+        return None
+    write_plan_view(folder / "view.html", view)
+    return folder / "view.html"
+
+
+def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace, plan: Path | None = None) -> dict:
+    """Report, track, picture, the plan's view.html with the flown track; prints the summary; returns the report."""
     import numpy as np
 
     from ..outputs.flight_report import Frame, planned_points, flight_report, write_flight_files
@@ -213,6 +235,7 @@ def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace) -> 
         plot_flight(scenario, planned, flown, out / "flight.png")
         names.append("flight.png")
     names.append("flight.tlog")
+    page = _update_plan_view(plan, out, args)
     if args.json:
         print(json.dumps(report, indent=1))
     else:
@@ -228,6 +251,8 @@ def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace) -> 
         for v in report["violations"]:
             print(f"LIMIT BROKEN: {v}")
         print(f"wrote {out}/ ({', '.join(names)})")
+        if page is not None:
+            print(f"wrote {page} (the flown track over the plan)")
     return report
 
 
@@ -272,7 +297,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
             record.outcome = "interrupted"
         state = (f"{'armed' if link.is_armed() else 'disarmed'}, mode {link.mode()}, "
                  f"mission item {record.seq} of {len(route) - 1}")
-    report = _finish(record, scenario, out, args)
+    report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
     if interrupted or record.outcome == "timeout":
         why = "interrupted" if interrupted else f"--timeout {args.timeout:g} s passed"
         _say(f"{why}: the vehicle was left as it is ({state}); no command was sent to it")
@@ -301,5 +326,5 @@ def cmd_monitor(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             record.outcome = "interrupted"
             _say("stopped watching; the vehicle was not commanded")
-    _finish(record, scenario, out, args)
+    _finish(record, scenario, out, args, folder)
     return 0

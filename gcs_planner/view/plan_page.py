@@ -23,7 +23,7 @@ from ..checks.profile import altitude_profile
 from ..cost.geometry import path_geometry
 from ..cost.model import CostBreakdown, CostModel
 from ..world.scenario import Scenario
-from . import scene3d
+from . import flight_trace, scene3d
 from .page import Figure, Page, to_json
 from .panels import convergence_figure, cost_table, gate_html, violations_html
 from .profile_panel import profile_figure
@@ -45,6 +45,7 @@ class PlanView:
     finish: str = "land"
     summary: dict = field(default_factory=dict)  # label -> text shown in the header (algorithm, seed, ...)
     gate: dict | None = None  # the mission gate's verdict on the items as uploaded (report.json mission.gate)
+    flights: list[flight_trace.FlownTrack] = field(default_factory=list)  # flown tracks drawn over the plan
 
 
 def _lat_lon(scenario: Scenario, W: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -87,9 +88,10 @@ def scene_figure(view: PlanView) -> tuple[Figure, dict]:
     geo = path_geometry(W, s.terrain, s.cost.terrain_sampling)
     z_abs = geo.z_abs
     bad_points, bad_legs = violated_indices(view.violations)
-    box = scene3d.view_box(s, [W])
+    flown = [np.column_stack([tr.x, tr.y]) for tr in view.flights]
+    box = scene3d.view_box(s, [W, *flown])
     terrain = scene3d.terrain_trace(s, box)
-    z_range = scene3d.altitude_range(s, terrain, [z_abs])
+    z_range = scene3d.altitude_range(s, terrain, [z_abs, *(tr.amsl_m for tr in view.flights)])
     data = [terrain, *scene3d.zone_traces(s, *z_range), *scene3d.threat_traces(s, *z_range)]
     colors = [scene3d.VIOLATION_RED if j in bad_points else scene3d.PATH_COLORS[0] for j in range(len(W))]
     data.append(scene3d.path_trace(W, z_abs, name="route (waypoints numbered)", color=scene3d.PATH_COLORS[0],
@@ -118,6 +120,7 @@ def scene_figure(view: PlanView) -> tuple[Figure, dict]:
     if view.finish == "rtl" and any("RTL" in str(v.get("where")) for v in (view.gate or {}).get("violations", [])):
         data.append(scene3d.segments_trace([legs[-1]], name="RTL return breaks a limit (mission gate)",
                                            color=scene3d.VIOLATION_RED, role="gate-violations", dash="dash"))
+    data += flight_trace.scene_traces(view.flights)
     ve = scene3d.default_exaggeration(box, z_range)
     scene = scene3d.scene_layout(s, box, z_range, ve)
     scene["annotations"] = scene3d.labels(P, [str(j) for j in range(len(W))], colors) + scene3d.labels(

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..checks.locate import violated_indices
 from ..checks.profile import AltitudeProfile, altitude_profile
-from . import scene3d
+from . import flight_trace, scene3d
 from .page import Figure, rounded
 
 if TYPE_CHECKING:
@@ -23,6 +23,12 @@ if TYPE_CHECKING:
 def _distance_unit(s: "Scenario") -> tuple[float, str]:
     return (1.0, "distance along the route (model metres = pixels)") if s.terrain.frame == "pixel" \
         else (1000.0, "distance along the route (km)")
+
+
+def _values(traces: list[dict], role: str) -> np.ndarray:
+    """The finite y values of the traces with `role` (nulls and NaN dropped)."""
+    y = np.array([v for t in traces if t["meta"]["role"] == role for v in t["y"] if v is not None], dtype=float)
+    return y[np.isfinite(y)]
 
 
 def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure:
@@ -76,8 +82,12 @@ def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure
         data.append({"type": "scatter", "x": dd, "y": gap(clearance), "showlegend": False, "xaxis": "x2", "yaxis": "y2",
                      "meta": {"role": "profile-violations"}, "line": {"color": scene3d.VIOLATION_RED, "width": 3},
                      "hoverinfo": "skip", "name": "legs breaking a limit"})
-    top = float(max(np.max(p.altitude_m), np.max(p.terrain_m) + p.h_max_m))
-    low = float(np.min(p.terrain_m))
+    flown = flight_trace.profile_traces(view.flights, view.waypoints, p.waypoint_distance_m, div, view.finish)
+    data += flown
+    flown_z = np.concatenate([p.altitude_m, _values(flown, "profile-flown")])  # the axes include the flights
+    clearance_all = np.concatenate([clearance, _values(flown, "clearance-flown")])
+    top = float(max(np.max(flown_z), np.max(p.terrain_m) + p.h_max_m))
+    low = float(min(np.min(p.terrain_m), np.min(flown_z)))
     pad = 0.06 * (top - low)
     layout = {
         "margin": {"l": 60, "r": 20, "t": 70, "b": 45}, "hovermode": "x unified",
@@ -86,7 +96,7 @@ def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure
         "xaxis2": {"anchor": "y2", "matches": "x", "title": {"text": unit}},
         "yaxis": {"domain": [0.36, 1.0], "title": {"text": "m AMSL"}, "range": [low - pad, top + pad]},
         "yaxis2": {"domain": [0.0, 0.28], "title": {"text": "clearance (m)"},
-                   "range": [min(0.0, float(np.min(clearance))) - 5, float(np.max(clearance)) * 1.1 + 5]},
+                   "range": [min(0.0, float(np.min(clearance_all))) - 5, float(np.max(clearance_all)) * 1.1 + 5]},
         "legend": {"orientation": "h", "x": 0, "y": 1.0, "yanchor": "bottom"},
     }
     return Figure("profile", data, layout, height_px=460)
