@@ -133,6 +133,15 @@ def test_default_plan_flown_to_the_end(default_plan, tmp_path):
     geo = json.loads((out / "track.geojson").read_text())
     assert len(geo["features"][0]["geometry"]["coordinates"]) == len(rows)
     assert (out / "flight.png").stat().st_size > 10_000 and "# Flight report" in (out / "flight.md").read_text()
+    # the plan folder's view.html (rebuilt from path.json) now carries the flown track, every sample a vertex
+    assert (folder / "view.html").is_file(), proc.stderr
+    page = (folder / "view.html").read_text()
+    start = page.index("var figures = ") + len("var figures = ")
+    figures = {f["div"]: f for f in json.loads(page[start:page.index(";\n  window.gcsView", start)])}
+    (flown,) = [t for t in figures["scene3d"]["data"] if (t.get("meta") or {}).get("role") == "flown"]
+    assert sum(x is not None for x in flown["x"]) == len(rows)
+    np.testing.assert_allclose([z for z in flown["z"] if z is not None], [float(r["alt_amsl_m"]) for r in rows], atol=1e-3)
+    assert [t["meta"]["role"] for t in figures["profile"]["data"]][-2:] == ["profile-flown", "clearance-flown"]
 
 
 def test_arming_refused_without_a_mission():

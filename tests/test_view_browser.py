@@ -181,3 +181,29 @@ def test_bench_maps_index_in_chromium(chromium, maps_index):
     table = (maps_index / "table5.md").read_text().strip().splitlines()
     assert rows == len(table) - 1  # every row of table5.md but its |---| rule
     assert_not_blank(keep_screenshot(chromium, "scene-Map2", "maps_scene_Map2.png"))
+
+
+def test_plan_page_with_a_flown_track_in_chromium(chromium, forced_plan, tmp_path):
+    """`view PLAN_DIR --flight DIR`: the page renders clean, with one more 3-D trace and two more profile
+    traces (flown altitude, flown clearance), the 3-D one holding every track.csv sample."""
+    import csv
+
+    from synthetic_flight import flight_along, write_flight
+
+    s = load_scenario(scenario_path(None))
+    W = np.array(json.loads((forced_plan / "path.json").read_text())["waypoints"])
+    P, seq, _, ground = flight_along(s, W, offset_m=4.0, step_m=50.0)
+    write_flight(tmp_path / "flight", s, P, seq, ground)
+    r = run_cli("view", str(forced_plan), "--flight", str(tmp_path / "flight"), "--out", str(tmp_path / "view.html"))
+    assert r.returncode == 0, r.stderr
+    plain = browser.open_page(chromium, forced_plan / "view.html", timeout_s=PAGE_TIMEOUT_S).figures
+    loaded = browser.open_page(chromium, tmp_path / "view.html", timeout_s=PAGE_TIMEOUT_S)
+    assert_offline_and_clean(loaded)
+    assert len(loaded.figures["scene3d"]) == len(plain["scene3d"]) + 1
+    assert len(loaded.figures["profile"]) == len(plain["profile"]) + 2
+    (flown,) = browser.traces(loaded, "scene3d", "flown")
+    rows = list(csv.DictReader(open(tmp_path / "flight" / "track.csv")))
+    assert len(flown["x"]) == len(rows)
+    np.testing.assert_allclose(flown["z"], [float(r["alt_amsl_m"]) for r in rows], atol=1e-3)
+    assert_not_blank(keep_screenshot(chromium, "scene3d", "flown_scene3d.png"))
+    assert_not_blank(keep_screenshot(chromium, "profile", "flown_profile.png"))

@@ -203,7 +203,8 @@ def _update_plan_view(folder: Path | None, out: Path, args: argparse.Namespace) 
     from .environment import kernel_from_environment
 
     try:
-        view = view_of_plan_dir(folder, _scenario_file(args, folder), args.dem, kernel_from_environment(),
+        named = _scenario_file(args, folder)
+        view = view_of_plan_dir(folder, str(named) if named else None, args.dem, kernel_from_environment(),
                                 tuple(args.no_fly))
         view.flights = [read_flight(out, view.scenario)]
     except InputError as exc:

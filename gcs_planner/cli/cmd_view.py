@@ -54,7 +54,7 @@ def run_view(args: argparse.Namespace) -> int:
         raise InputError(None, "view", f"expected PLAN_DIR or SCENARIO PATH.json, got {len(args.target)} arguments")
     if out.is_dir():
         raise InputError(out, None, "output is a folder; give a file name")
-    view.flights = [read_flight(f, view.scenario) for f in flights]
+    view.flights = [read_flight(f, view.scenario, None if len(flights) == 1 else f"flown track: {f}") for f in flights]
     size = write_plan_view(out, view)
     state = "passes every hard limit" if not view.violations else f"BREAKS {len(view.violations)} hard limit(s), shown in red"
     flown = f"; {len(flights)} flown track(s) drawn over it" if flights else ""

@@ -85,7 +85,7 @@ def read_flight(folder: str | Path, scenario: Scenario, name: str | None = None)
             gap_after |= (t[:-1] <= last + 1e-6) & (t[1:] > last + 1e-6)
     first_wp = min((w["seq"] for w in report.get("waypoints") or () if w.get("command") == "waypoint"),
                    default=PLAN_FIRST_WAYPOINT_SEQ)
-    return FlownTrack(name or f"flown ({folder.name})", t, np.asarray(x), np.asarray(y), amsl, agl,
+    return FlownTrack(name or "flown track", t, np.asarray(x), np.asarray(y), amsl, agl,
                       seq.astype(int), int(first_wp), gap_after)
 
 
