@@ -239,3 +239,16 @@ def test_view_verb_draws_a_flight_and_names_a_missing_one(make_scenario, tmp_pat
     r = run_cli("view", str(scenario), str(tmp_path / "p.json"), "--flight", str(tmp_path), "--out", str(tmp_path / "x.html"))
     assert r.returncode == 2 and "track.csv" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "x.html").exists()
+
+
+def test_a_bad_track_csv_is_named_by_file_column_and_row(make_scenario, tmp_path):
+    from gcs_planner.errors import InputError
+    from gcs_planner.view.flight_trace import read_flight
+
+    s = load_scenario(walled_scenario(make_scenario))
+    (tmp_path / "track.csv").write_text("t_s,lat,lon,alt_amsl_m,agl_m,seq\n0,47.0,8.0,150,150,1\n1,47.0,eight,150,150,3\n")
+    with pytest.raises(InputError, match=r"track\.csv: lon: row 3: not a number: 'eight'"):
+        read_flight(tmp_path, s)
+    (tmp_path / "track.csv").write_text("t_s,lat,lon,alt_amsl_m,seq\n")
+    with pytest.raises(InputError, match=r"track\.csv: agl_m: column missing"):
+        read_flight(tmp_path, s)

@@ -80,9 +80,11 @@ def read_flight(folder: str | Path, scenario: Scenario, name: str | None = None)
     report = _flight_json(folder / "flight.json")
     gap_after = np.zeros(len(t) - 1, dtype=bool)
     for g in report.get("link_gaps") or ():
-        last = (g.get("vehicle_t_s") or [None])[0]
-        if isinstance(last, (int, float)):  # as the report leaves a gap's segment out of its distances
-            gap_after |= (t[:-1] <= last + 1e-6) & (t[1:] > last + 1e-6)
+        span = g.get("vehicle_t_s") or ()
+        if len(span) == 2 and all(isinstance(v, (int, float)) for v in span):
+            # the report rounds the gap's ends to 0.1 s; a gap lasts seconds, so its middle finds the interval
+            mid = 0.5 * (span[0] + span[1])
+            gap_after |= (t[:-1] < mid) & (t[1:] >= mid)
     first_wp = min((w["seq"] for w in report.get("waypoints") or () if w.get("command") == "waypoint"),
                    default=PLAN_FIRST_WAYPOINT_SEQ)
     return FlownTrack(name or "flown track", t, np.asarray(x), np.asarray(y), amsl, agl,
