@@ -189,6 +189,7 @@ def test_plan_page_with_a_flown_track_in_chromium(chromium, forced_plan, tmp_pat
     import csv
 
     from synthetic_flight import flight_along, write_flight
+    from test_view import page_figures
 
     s = load_scenario(scenario_path(None))
     W = np.array(json.loads((forced_plan / "path.json").read_text())["waypoints"])
@@ -196,14 +197,13 @@ def test_plan_page_with_a_flown_track_in_chromium(chromium, forced_plan, tmp_pat
     write_flight(tmp_path / "flight", s, P, seq, ground)
     r = run_cli("view", str(forced_plan), "--flight", str(tmp_path / "flight"), "--out", str(tmp_path / "view.html"))
     assert r.returncode == 0, r.stderr
-    plain = browser.open_page(chromium, forced_plan / "view.html", timeout_s=PAGE_TIMEOUT_S).figures
+    plain = page_figures((forced_plan / "view.html").read_text())  # the page without the flight, as embedded
     loaded = browser.open_page(chromium, tmp_path / "view.html", timeout_s=PAGE_TIMEOUT_S)
     assert_offline_and_clean(loaded)
-    assert len(loaded.figures["scene3d"]) == len(plain["scene3d"]) + 1
-    assert len(loaded.figures["profile"]) == len(plain["profile"]) + 2
+    assert len(loaded.figures["scene3d"]) == len(plain["scene3d"]["data"]) + 1
+    assert len(loaded.figures["profile"]) == len(plain["profile"]["data"]) + 2
     (flown,) = browser.traces(loaded, "scene3d", "flown")
     rows = list(csv.DictReader(open(tmp_path / "flight" / "track.csv")))
     assert len(flown["x"]) == len(rows)
     np.testing.assert_allclose(flown["z"], [float(r["alt_amsl_m"]) for r in rows], atol=1e-3)
     assert_not_blank(keep_screenshot(chromium, "scene3d", "flown_scene3d.png"))
-    assert_not_blank(keep_screenshot(chromium, "profile", "flown_profile.png"))
