@@ -5,7 +5,7 @@ three PNGs took ~1.2 s of a ~3.3 s process (docs/performance.md), all after the 
 known. Forked right after the scenario is loaded, a worker imports matplotlib and the plot
 modules and draws a throw-away PNG (fonts, Agg) while the parent plans, then forks a second
 worker that inherits that warm state; once the path is sent each draws its share (the 3-D
-view; the top view and the convergence curves) on its own core; the parent writes the mission files
+view; the top view; the convergence curves and the altitude profile) on its own core; the parent writes the mission files
 meanwhile and waits for both before its output folder is committed. The pictures are those of
 `plots/` unchanged. Where fork is unavailable the pictures are drawn in-process, as before.
 
@@ -22,14 +22,16 @@ from typing import Any
 
 import numpy as np
 
-# the pictures each worker draws: one each, the three take 0.2-0.5 s apiece (docs/performance.md)
-SHARES: tuple[tuple[str, ...], ...] = (("view3d",), ("topview",), ("convergence",))
+# the pictures each worker draws: the 3-D and top views take 0.2-0.5 s apiece, convergence and
+# the altitude profile (0.2 s and ~0.4 s in a warm process) share one (docs/performance.md)
+SHARES: tuple[tuple[str, ...], ...] = (("view3d",), ("topview",), ("convergence", "profile"))
 
 
 def draw(scenario: Any, names: tuple[str, ...], label: str, waypoints: np.ndarray, history: np.ndarray,
-         stage: Path) -> None:
+         violations: list[Any], stage: Path) -> None:
     """Draw the named pictures of one planned path into `stage` (plots/ does the drawing)."""
     from ..plots.convergence import plot_convergence
+    from ..plots.profile import plot_profile
     from ..plots.scene import plot_3d, plot_top
 
     paths = {label: waypoints}
@@ -41,6 +43,8 @@ def draw(scenario: Any, names: tuple[str, ...], label: str, waypoints: np.ndarra
         elif name == "convergence":
             plot_convergence({label: history}, stage / "convergence.png", title=f"{scenario.name}: convergence",
                              ylabel="best cost (penalised while infeasible)")
+        elif name == "profile":
+            plot_profile(scenario, waypoints, stage / "profile.png", violations=violations)
         else:
             raise ValueError(f"unknown picture {name!r}")
 
@@ -54,7 +58,7 @@ def _warm() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..plots import convergence, scene  # noqa: F401  (the expensive imports)
+    from ..plots import convergence, profile, scene  # noqa: F401  (the expensive imports)
 
     fig, ax = plt.subplots(figsize=(2, 2))
     ax.plot([0, 1], [0, 1])
@@ -117,13 +121,15 @@ class PictureWorkers:
         self._conns = [(parent, names) for (parent, _), names in zip(pipes, SHARES)]
         return self
 
-    def draw(self, label: str, waypoints: np.ndarray, history: np.ndarray, stage: Path) -> None:
-        """Hand the path to the workers (or draw in-process when none started)."""
+    def draw(self, label: str, waypoints: np.ndarray, history: np.ndarray, violations: list[Any],
+             stage: Path) -> None:
+        """Hand the path (and its hard-limit violations, drawn red on the profile) to the workers,
+        or draw in-process when none started."""
         if self._proc is None:
-            draw(self.scenario, sum(SHARES, ()), label, waypoints, history, stage)
+            draw(self.scenario, sum(SHARES, ()), label, waypoints, history, violations, stage)
             return
         for conn, _ in self._conns:
-            conn.send((label, np.asarray(waypoints), np.asarray(history), Path(stage)))
+            conn.send((label, np.asarray(waypoints), np.asarray(history), list(violations), Path(stage)))
 
     def wait(self) -> None:
         """Block until every worker has drawn; raise RuntimeError with a worker's traceback."""

@@ -15,7 +15,6 @@ from ..mission.files import write_geojson, write_plan, write_waypoints
 from ..mission.items import Mission
 from ..mission.pathfile import save_path
 from ..planning.pipeline import PlanOutcome
-from ..plots.profile import plot_profile
 from ..values import finite_or_none
 from ..view.plan_page import view_of_outcome, write_plan_view
 from .picture_workers import PictureWorkers
@@ -37,7 +36,7 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         report["mission"]["gate"] = mission_check
     pictures = pictures or PictureWorkers(scenario)
     with atomic_directory(out) as stage:
-        pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, stage)
+        pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, outcome.violations, stage)
         save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
                   algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
         write_waypoints(stage / "mission.waypoints", mission)
@@ -45,8 +44,7 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         write_geojson(stage / "mission.geojson", mission)
         (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
         (stage / "report.md").write_text(plan_report_markdown(report))
-        # view3d, topview and convergence are drawn by the workers meanwhile (picture_workers)
-        plot_profile(scenario, outcome.waypoints, stage / "profile.png", violations=outcome.violations)
+        # view3d, topview, convergence and profile are drawn by the workers meanwhile (picture_workers)
         write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish, gate=mission_check))
         pictures.wait()
     return report
