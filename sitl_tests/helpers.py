@@ -25,6 +25,6 @@ def plan_mission(waypoints: int = 12, start: tuple[float, float] = (47.3977419, 
 
 def fence_circles() -> tuple[m.MissionItem, ...]:
     """Two exclusion circles, as mission_build makes from threat cylinders."""
-    return tuple(m.MissionItem.at(i, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, lat, lon, 0.0, frame=m.FRAME_GLOBAL_INT,
+    return tuple(m.MissionItem.at(i, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, lat, lon, 0.0, frame=m.FRAME_GLOBAL,
                                   params=(radius,), mission_type=m.MISSION_TYPE_FENCE)
                  for i, (lat, lon, radius) in enumerate([(47.3990001, 8.5470001, 35.5), (47.3960009, 8.5440009, 80.0)]))

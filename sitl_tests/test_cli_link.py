@@ -46,7 +46,7 @@ def test_upload_verify_download_clear(plan_folder, tmp_path):
         proc = run("upload", str(plan_folder), "--connect", vehicle.url, "--verify", "--json", *FAST)
         assert proc.returncode == 0, proc.stderr
         assert json.loads(proc.stdout) == {"uploaded": {"mission": 9, "fence": 2}, "target_system": 1,
-                                           "target_component": 1, "verified": True}
+                                           "target_component": 1, "verified": True, "home_sent": True}
         assert vehicle.mission() == plan_mission(6)
         assert vehicle.mission(m.MISSION_TYPE_FENCE) == fence_circles()
 

@@ -6,8 +6,10 @@ uploads to MAVSDK's MissionRawServer vehicle; MAVSDK's importers read our plan f
 
 from __future__ import annotations
 
+import math
 import socket
 import threading
+from dataclasses import replace
 
 import pytest
 
@@ -107,19 +109,23 @@ def test_our_uploader_to_mavsdk_vehicle(sdk_factory):
         assert link.verify(items) == []  # and MAVSDK serves it back to our download
 
 
-def test_mavsdk_importers_read_our_files(sdk_factory, tmp_path):
-    """MAVSDK's QGC-plan and Mission-Planner importers agree with our writers to the integer."""
-    items = plan_mission(4)
+@pytest.mark.parametrize("autopilot", ["ardupilot", "px4"])
+def test_mavsdk_importers_read_our_files(sdk_factory, tmp_path, autopilot):
+    """MAVSDK's QGC-plan and Mission-Planner importers agree with our writers to the integer,
+    field by field (NaN yaw read from `null`); home at seq 0 for ArduPilot only, as we upload."""
+    items = tuple(replace(it, param4=m.YAW_UNCHANGED) if it.seq else it for it in plan_mission(4))
     m.write_plan(tmp_path / "a.plan", m.Mission(items, fence_circles()))
     m.write_waypoints(tmp_path / "a.waypoints", m.Mission(items))
-    with MockVehicle() as vehicle:
+    with MockVehicle(autopilot=autopilot) as vehicle:
         raw = mavsdk_ground(sdk_factory, vehicle)
         plan = raw.import_qgroundcontrol_mission(str(tmp_path / "a.plan"))
-        # for ArduPilot MAVSDK puts plannedHomePosition at seq 0, as we do
-        assert compare_items(items, [from_raw(r) for r in plan.mission_items], skip_home=False) == []
+        imported = [from_raw(r) for r in plan.mission_items]
+        expected = items if autopilot == "ardupilot" else items[1:]  # plannedHomePosition only for ArduPilot
+        assert compare_items(expected, imported, skip_home=False) == []
+        assert [math.isnan(it.param4) for it in imported] == [math.isnan(it.param4) for it in expected]
         assert [(g.command, g.x, g.y, g.param1) for g in plan.geofence_items] == [
             (f.command, f.x, f.y, f.param1) for f in fence_circles()]
         wpl = raw.import_mission_planner_mission(str(tmp_path / "a.waypoints"))
-        # MAVSDK inserts its own home and keeps line 0 (our home) as an item: compare from there
-        got = [from_raw(r) for r in wpl.mission_items][1:]
+        # for ArduPilot MAVSDK inserts its own home and keeps line 0 (our home) as an item
+        got = [from_raw(r) for r in wpl.mission_items][1 if autopilot == "ardupilot" else 0:]
         assert [(g.command, g.x, g.y, g.z) for g in got] == [(it.command, it.x, it.y, it.z) for it in items]

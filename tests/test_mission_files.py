@@ -18,12 +18,12 @@ def sample_mission(n: int = 6) -> m.Mission:
     for k in range(n):
         items.append(m.MissionItem.at(len(items), m.CMD_NAV_WAYPOINT, 47.3980001 + k * 1.234567e-4,
                                       8.5460009 - k * 7.654321e-5, 40.0 + 0.37 * k, params=(0.0, 2.5)))
-    items.append(m.MissionItem(len(items), m.FRAME_GLOBAL_RELATIVE_ALT_INT, m.CMD_NAV_RETURN_TO_LAUNCH))
+    items.append(m.MissionItem(len(items), m.FRAME_MISSION, m.CMD_NAV_RETURN_TO_LAUNCH))
     fence = (
         m.MissionItem.at(0, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, 47.3990001, 8.5470001, 0.0,
-                         frame=m.FRAME_GLOBAL_INT, params=(35.5,), mission_type=m.MISSION_TYPE_FENCE),
+                         frame=m.FRAME_GLOBAL, params=(35.5,), mission_type=m.MISSION_TYPE_FENCE),
         m.MissionItem.at(1, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, 47.3960009, 8.5440009, 0.0,
-                         frame=m.FRAME_GLOBAL_INT, params=(80.0,), mission_type=m.MISSION_TYPE_FENCE),
+                         frame=m.FRAME_GLOBAL, params=(80.0,), mission_type=m.MISSION_TYPE_FENCE),
     )
     rally = (m.MissionItem.at(0, m.CMD_NAV_RALLY_POINT, 47.3970001, 8.5450001, 25.0,
                               mission_type=m.MISSION_TYPE_RALLY),)
@@ -71,7 +71,7 @@ def test_pymavlink_loader_reads_our_waypoints_to_1e7(tmp_path):
     assert loader.load(str(path)) == len(mission.items)
     for ours, theirs in zip(mission.items, (loader.wp(i) for i in range(loader.count()))):
         assert theirs.command == ours.command and theirs.seq == ours.seq
-        assert m.int_frame(theirs.frame) == ours.frame
+        assert m.plain_frame(theirs.frame) == ours.frame
         assert abs(theirs.x - ours.x / 1e7) < 1e-7 and abs(theirs.y - ours.y / 1e7) < 1e-7
         assert abs(theirs.z - ours.z) < 1e-4
         assert abs(theirs.param1 - ours.param1) < 1e-6 and abs(theirs.param2 - ours.param2) < 1e-6
@@ -104,7 +104,7 @@ def test_plan_document_fields(tmp_path):
 def test_plan_polygon_fence_round_trips(tmp_path):
     ring = [(47.1, 8.1), (47.1, 8.2), (47.2, 8.2), (47.2, 8.1)]
     fence = tuple(m.MissionItem.at(i, m.CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, lat, lon, 0.0,
-                                   frame=m.FRAME_GLOBAL_INT, params=(4,), mission_type=m.MISSION_TYPE_FENCE)
+                                   frame=m.FRAME_GLOBAL, params=(4,), mission_type=m.MISSION_TYPE_FENCE)
                   for i, (lat, lon) in enumerate(ring))
     mission = m.Mission((m.home_item(47.15, 8.15, 400.0),), fence)
     path = tmp_path / "p.plan"
@@ -122,7 +122,7 @@ def test_geojson_has_route_points_and_fence(tmp_path):
     route = doc["features"][0]
     assert route["geometry"]["type"] == "LineString"
     # home, takeoff, 3 waypoints have positions; RTL has none
-    assert len(route["geometry"]["coordinates"]) == 5 and kinds.count("item") == 5
+    assert len(route["geometry"]["coordinates"]) == 5 and kinds.count("item") == 4 and kinds.count("home") == 1
     assert route["geometry"]["coordinates"][0][:2] == [8.5455938, 47.3977419]  # lon, lat order
     circles = [f for f in doc["features"] if f["properties"]["kind"] == "fence_circle"]
     assert [c["properties"]["radius_m"] for c in circles] == [35.5, 80.0]
@@ -177,7 +177,7 @@ def test_missing_file_and_empty_folder(tmp_path):
 
 def test_mission_item_at_is_the_int_encoding():
     it = m.MissionItem.at(3, m.CMD_NAV_WAYPOINT, -33.8688197, 151.2092955, 12.5)
-    assert (it.x, it.y, it.frame) == (-338688197, 1512092955, m.FRAME_GLOBAL_RELATIVE_ALT_INT)
+    assert (it.x, it.y, it.frame) == (-338688197, 1512092955, m.FRAME_GLOBAL_RELATIVE_ALT)
     assert it.lat == pytest.approx(-33.8688197, abs=1e-9)
     assert m.Mission((it,)).of_type(m.MISSION_TYPE_MISSION) == (it,)
     assert m.renumber([it, it], m.MISSION_TYPE_FENCE)[1].seq == 1

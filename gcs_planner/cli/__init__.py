@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import json
 import pkgutil
 import sys
 
@@ -19,7 +20,8 @@ from .options import OneLineParser
 # Core errors name the parameter; the user typed a flag. Fields not listed keep their name
 # (scenario fields are dotted, `limits.h_min_m`, and never collide with these).
 FLAG_OF_PARAMETER = {"seed": "--seed", "time_budget_s": "--time-budget", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
-                     "dem": "--dem", "listen": "--listen"}
+                     "dem": "--dem", "listen": "--listen", "baud": "--baud", "source_system": "--source-system",
+                     "source_component": "--source-component"}
 
 
 def user_message(exc: PlannerError) -> str:
@@ -27,6 +29,15 @@ def user_message(exc: PlannerError) -> str:
     if isinstance(exc, InputError) and exc.field in FLAG_OF_PARAMETER:
         return str(InputError(exc.file, FLAG_OF_PARAMETER[exc.field], exc.reason))
     return str(exc)
+
+
+def report_error(args: argparse.Namespace, message: str, code: int) -> int:
+    """One line on stderr; with --json, also `{"error": ..., "exit": ...}` on stdout, so a
+    script reads every outcome from stdout and never parses English."""
+    if getattr(args, "json", False):
+        print(json.dumps({"error": message, "exit": code}))
+    print(f"gcs-planner: error: {message}", file=sys.stderr)
+    return code
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -55,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = args.func(args)
     except PlannerError as exc:
-        print(f"gcs-planner: error: {user_message(exc)}", file=sys.stderr)
-        return exc.exit_code
+        return report_error(args, user_message(exc), exc.exit_code)
     except KeyboardInterrupt:
         print("gcs-planner: interrupted", file=sys.stderr)
         return 130
@@ -67,8 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except OSError as exc:  # a folder we cannot create or write: the user's path, so bad input
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"gcs-planner: error: {where}{exc.strerror or exc}", file=sys.stderr)
-        return 2
+        return report_error(args, f"{where}{exc.strerror or exc}", 2)
     return int(code or 0)
 
 

@@ -42,7 +42,9 @@ def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
     c = CostModel.from_scenario(scenario, kernel_from_environment()).evaluate(W)
     violations = check_path(scenario, W)
     body = {key: finite_or_none(getattr(c, key)) for key in ("F1", "F2", "F3", "F4", "total")}
-    body["feasible"] = bool(c.feasible)
+    # off the DEM the terrain is unknown, so no clearance there is proven: not feasible, whatever
+    # the cost model extrapolated
+    body["feasible"] = bool(c.feasible) and not any(v.kind == "area" for v in violations)
     body["violations"] = [v.to_dict() for v in violations]
     return body, violations
 

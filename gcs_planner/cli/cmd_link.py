@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from typing import Any
 
 from .. import mission as m
@@ -32,8 +33,9 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p.add_argument("--no-fly", action="append", default=[], metavar="FILE",
                    help="with --fence or --scenario: add no-fly zones (.plan geofence, GeoJSON, KML; repeatable)")
     p.add_argument("--verify", action="store_true", help="read the mission back and compare item by item")
-    p.add_argument("--skip-home", action="store_true",
-                   help="do not send item 0 (home): PX4 flies seq 0 as a waypoint, ArduPilot overwrites it")
+    p.add_argument("--skip-home", action=argparse.BooleanOptionalAction, default=None,
+                   help="do not send item 0 (home); default: from the HEARTBEAT, skipped for PX4 (which "
+                        "flies seq 0), sent to ArduPilot (which overwrites it with its real home)")
     p.add_argument("--scenario", metavar="SCENARIO",
                    help="check the mission against this scenario's threats and terrain (--fence does too)")
     p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
@@ -56,6 +58,8 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p = subparsers.add_parser("mock-vehicle", help="run the mocked MAVLink vehicle (for QGC, MAVProxy, tests)")
     p.add_argument("--listen", default="udpin:127.0.0.1:14551", metavar="URL",
                    help="udpin:HOST:PORT, tcpin:HOST:PORT, or udpout:HOST:PORT to reach a listening GCS")
+    p.add_argument("--autopilot", choices=["ardupilot", "px4"],
+                   help="store and read back items as this firmware does (default: every field verbatim)")
     _fault_options(p)
     p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
     p.add_argument("--duration", type=options.duration_s, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
@@ -84,7 +88,12 @@ def _link_options(p: argparse.ArgumentParser) -> None:
                    help="deadline for the first HEARTBEAT and for each operation, (0, 86400] (default 10 s / scales with size)")
     p.add_argument("--item-timeout", type=options.item_timeout_s, default=1.5, metavar="S", help="retransmit after S, (0, 60] (default 1.5)")
     p.add_argument("--retries", type=options.retries, default=5, help="retransmissions before giving up, 0-100 (default 5)")
-    p.add_argument("--json", action="store_true", help="machine-readable result on stdout")
+    p.add_argument("--baud", type=int, metavar="N", help="serial baud rate (default 115200, or the one in --connect)")
+    p.add_argument("--source-system", type=int, default=255, metavar="ID",
+                   help="our MAVLink system id (default 255, as QGC and MAVProxy; 1-255)")
+    p.add_argument("--source-component", type=int, default=190, metavar="ID",
+                   help="our MAVLink component id (default 190, MAV_COMP_ID_MISSIONPLANNER)")
+    p.add_argument("--json", action="store_true", help="machine-readable result (and errors) on stdout")
 
 
 def _fault_options(p: argparse.ArgumentParser) -> None:
@@ -100,7 +109,8 @@ def _open(args: argparse.Namespace) -> Any:
 
     key = load_signing_key(args.signing_key) if args.signing_key else None
     return MissionLink(args.connect, signing_key=key, item_timeout=args.item_timeout, retries=args.retries,
-                       connect_timeout=args.timeout if args.timeout is not None else 10.0)
+                       connect_timeout=args.timeout if args.timeout is not None else 10.0, baud=args.baud,
+                       source_system=args.source_system, source_component=args.source_component)
 
 
 def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
@@ -175,9 +185,15 @@ def upload_lists_of(args: argparse.Namespace) -> dict[int, tuple[m.MissionItem, 
     return {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
 
 
-def upload_to(link: Any, lists: dict[int, tuple[m.MissionItem, ...]], args: argparse.Namespace) -> None:
+def upload_to(link: Any, lists: dict[int, tuple[m.MissionItem, ...]],
+              args: argparse.Namespace) -> tuple[dict[int, tuple[m.MissionItem, ...]], bool]:
     """Upload every list on an open link and, with `args.verify`, read each back (VerificationFailed);
-    a failure between lists puts the vehicle's previous lists back."""
+    a failure between lists puts the vehicle's previous lists back. Mission seq 0 (home) goes up
+    only to an autopilot that keeps home there (ArduPilot; the HEARTBEAT says), unless
+    `args.skip_home` says either way. Returns the lists sent and whether home was among them."""
+    home_sent = not args.skip_home
+    if args.skip_home is None and not link.wants_home_item:  # PX4 would fly seq 0 as a waypoint
+        lists, home_sent = {**lists, m.MISSION_TYPE_MISSION: lists[m.MISSION_TYPE_MISSION][1:]}, False
     differences = {}
     # several lists are a pair the vehicle flies together, but each upload is atomic on its
     # own: read what it holds first (a link that cannot do that fails here, before anything
@@ -195,24 +211,26 @@ def upload_to(link: Any, lists: dict[int, tuple[m.MissionItem, ...]], args: argp
             raise
         done.append(mission_type)
         if args.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
-            diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=not args.skip_home)
+            diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=home_sent)
             if diffs:
                 differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs
     if differences:
         first_type, diffs = next(iter(differences.items()))
         total = sum(len(d) for d in differences.values())
         raise VerificationFailed(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
+    return lists, home_sent
 
 
 def cmd_upload(args: argparse.Namespace) -> int:
     lists = upload_lists_of(args)
     with _open(args) as link:
-        upload_to(link, lists, args)
+        lists, home_sent = upload_to(link, lists, args)
         target = (link.target_system, link.target_component)
     counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
     summary = ", ".join(f"{n} {name} items" for name, n in counts.items())
     _report(args, f"uploaded {summary} to system {target[0]} component {target[1]}" + (" (verified)" if args.verify else ""),
-            {"uploaded": counts, "target_system": target[0], "target_component": target[1], "verified": args.verify})
+            {"uploaded": counts, "target_system": target[0], "target_component": target[1], "verified": args.verify,
+             "home_sent": home_sent})
     return 0
 
 
@@ -229,7 +247,15 @@ def cmd_download(args: argparse.Namespace) -> int:
                     bar.total = count
                     bar.update(1)
                 lists[mission_type] = tuple(link.download(mission_type, timeout=args.timeout, on_item=step))
-    mission = m.Mission(lists[m.MISSION_TYPE_MISSION], lists.get(m.MISSION_TYPE_FENCE, ()), lists.get(m.MISSION_TYPE_RALLY, ()))
+        route = lists[m.MISSION_TYPE_MISSION]
+        if not link.wants_home_item:  # PX4: every item is flown; home comes from HOME_POSITION
+            home = link.home_position(timeout=args.timeout)
+            if home is None:
+                print("gcs-planner: note: the vehicle sent no HOME_POSITION; home written as 0, 0, 0 m",
+                      file=sys.stderr)
+                home = m.home_item(0.0, 0.0, 0.0)
+            route = (home, *(replace(it, seq=it.seq + 1) for it in route))
+    mission = m.Mission(route, lists.get(m.MISSION_TYPE_FENCE, ()), lists.get(m.MISSION_TYPE_RALLY, ()))
     m.write_mission(args.out, mission)
     counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
     _report(args, f"wrote {args.out}: " + ", ".join(f"{n} {name} items" for name, n in counts.items()),
@@ -252,7 +278,7 @@ def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
                     delay_s=args.delay, seed=args.seed)
     with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration,
-                     sim=sim_from_args(args)) as vehicle:
+                     sim=sim_from_args(args), autopilot=args.autopilot) as vehicle:
         _report(args, f"mock vehicle listening; connect with --connect {vehicle.url}", {"url": vehicle.url})
         sys.stdout.flush()  # a script reading the URL from a pipe must get it now
         vehicle.wait()

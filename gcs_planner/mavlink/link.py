@@ -7,7 +7,11 @@ retransmissions, and every operation also has an overall deadline, so each failu
 `LinkError` with a sentence saying what was missing, never a hang. `compare_items` is the
 verification: what the vehicle returned against what was sent.
 
-Connection strings (pymavlink's, plus two serial spellings):
+The HEARTBEAT also names the autopilot (`link.autopilot`: ardupilot, px4 or generic), which
+decides whether seq 0 is sent as home and what a readback may differ in (`autopilots`).
+
+Connection strings (pymavlink's, plus two serial spellings; MAVSDK/QGC URLs such as
+`udpin://0.0.0.0:14550` or `udp://:14550` are refused with the pymavlink spelling to use):
   udpin:HOST:PORT     listen for the vehicle (SITL's default output 14550)
   udpout:HOST:PORT    send to a vehicle listening on UDP
   tcp:HOST:PORT       connect to a vehicle (ArduPilot SITL serves tcp:127.0.0.1:5760)
@@ -22,10 +26,11 @@ import re
 import time
 from typing import Any, Callable, Sequence
 
-from ..errors import (BadConnectionString, ConnectionFailed, LinkError, LinkTimeout, SigningFailure,
+from ..errors import (BadConnectionString, ConnectionFailed, InputError, LinkError, LinkTimeout, SigningFailure,
                       VehicleRejected)
-from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem,
-                             int_frame, renumber)
+from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem, home_item,
+                             plain_frame, renumber)
+from .autopilots import GENERIC, autopilot_of, expected_readback, wants_home_item
 from .endpoints import parse_endpoint, resolve
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
 from .signing import enable_signing
@@ -37,20 +42,49 @@ GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = mavlink.MAV_COMP_ID_MISSIONPLANNER
 _SERIAL = re.compile(r"^(?:serial:)?(?P<dev>/dev/[^,:]+|COM\d+)(?:[,:](?P<baud>\d+))?$")
 _NETWORK_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:")
+_OTHER_TOOL_URL = re.compile(r"^(?P<scheme>[a-z]+)://(?P<rest>.*)$")
+DEFAULT_BAUD = 115200
+
+
+def pymavlink_spelling(url: str) -> str | None:
+    """The pymavlink form of a MAVSDK/QGC-style URL (`udpin://0.0.0.0:14550` ->
+    `udpin:0.0.0.0:14550`, `udp://:14550` -> `udpin:0.0.0.0:14550`), or None if it is not one."""
+    match = _OTHER_TOOL_URL.match(url)
+    if match is None:
+        return None
+    scheme, rest = match["scheme"], match["rest"]
+    if scheme == "serial":  # serial:///dev/ttyUSB0:57600
+        device, _, baud = rest.rpartition(":") if rest.count(":") else (rest, "", "")
+        return f"{device},{baud}" if baud.isdigit() else rest
+    host, _, port = rest.rpartition(":")
+    if scheme == "udp":  # MAVSDK's old udp://[host]:port listens
+        scheme = "udpin"
+    return f"{scheme}:{host or ('0.0.0.0' if scheme in ('udpin', 'tcpin') else '127.0.0.1')}:{port}"
 
 
 def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
-                    source_component: int = GCS_COMPONENT_ID) -> Any:
-    """A pymavlink connection for one of the documented connection strings."""
+                    source_component: int = GCS_COMPONENT_ID, baud: int | None = None) -> Any:
+    """A pymavlink connection for one of the documented connection strings; `baud` for serial
+    devices (a baud rate in the string itself wins only if they agree)."""
+    for name, value, low in (("source_system", source_system, 1), ("source_component", source_component, 0)):
+        if not low <= value <= 255:
+            raise InputError(None, name, f"must be within [{low}, 255], got {value}")
+    spelling = pymavlink_spelling(url)
+    if spelling is not None:
+        raise BadConnectionString(f"{url!r} is another tool's URL form; pymavlink spells it {spelling!r}")
     serial = _SERIAL.match(url)
     if not serial and not url.startswith(_NETWORK_PREFIXES):
         raise BadConnectionString(f"unsupported connection string {url!r} (use udpin:, udpout:, tcp:, "
                                   "tcpin:HOST:PORT or a serial device like /dev/ttyUSB0,57600)")
+    if serial and baud is not None and serial["baud"] and int(serial["baud"]) != baud:
+        raise InputError(None, "baud", f"{baud} contradicts the baud rate {serial['baud']} in {url!r}")
+    if baud is not None and baud <= 0:
+        raise InputError(None, "baud", f"must be positive, got {baud}")
     if not serial:  # a typo is bad input (exit 2); an unresolvable host a link failure naming it
         resolve(parse_endpoint(url), url)
     try:
         if serial:
-            conn = mavutil.mavlink_connection(serial["dev"], baud=int(serial["baud"] or 115200),
+            conn = mavutil.mavlink_connection(serial["dev"], baud=int(serial["baud"] or baud or DEFAULT_BAUD),
                                               source_system=source_system, source_component=source_component)
         else:
             conn = mavutil.mavlink_connection(url, source_system=source_system,
@@ -67,22 +101,25 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
     return conn
 
 
-def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *,
+def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *, autopilot: str = GENERIC,
                   skip_home: bool = True, alt_tol_m: float = 0.01, param_tol: float = 1e-4) -> list[str]:
     """Differences between a sent list and the list read back, one sentence each.
 
-    Frames are compared modulo INT/non-INT (ArduPilot returns 3 for 6); seq 0 is skipped for
-    missions because the vehicle writes its real home there; lat/lon must match to the integer
-    (1e-7 deg), altitude to 1 cm, params to float32 precision (NaN equals NaN).
+    Each sent item is first turned into what `autopilot` stores of it (`autopilots.
+    expected_readback`: ArduPilot's +-1 land direction, dropped params, whole centimetres);
+    frames are compared modulo INT/non-INT (PX4 returns 6 for 3); seq 0 is skipped for
+    missions when `skip_home` (ArduPilot writes its real home there); lat/lon must match to the
+    integer (1e-7 deg), altitude to 1 cm, params to float32 precision (NaN equals NaN).
     """
     diffs = [] if len(sent) == len(got) else [f"vehicle holds {len(got)} items, {len(sent)} were sent"]
-    for a, b in zip(sent, got):
-        if skip_home and a.seq == 0 and a.mission_type == MISSION_TYPE_MISSION:
+    for sent_item, b in zip(sent, got):
+        if skip_home and sent_item.seq == 0 and sent_item.mission_type == MISSION_TYPE_MISSION:
             continue
+        a = expected_readback(sent_item, autopilot)
         where = f"item {a.seq}"
         if a.command != b.command:
             diffs.append(f"{where}: command {b.command}, sent {a.command}")
-        if int_frame(a.frame) != int_frame(b.frame):
+        if plain_frame(a.frame) != plain_frame(b.frame):
             diffs.append(f"{where}: frame {b.frame}, sent {a.frame}")
         if a.frame in GLOBAL_FRAMES and (a.x, a.y) != (b.x, b.y):
             diffs.append(f"{where}: position {b.x},{b.y}, sent {a.x},{a.y} (1e-7 deg)")
@@ -91,7 +128,8 @@ def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *,
         for k, (pa, pb) in enumerate(zip(a.params, b.params), start=1):
             same = (math.isnan(pa) and math.isnan(pb)) or abs(pa - pb) <= param_tol * max(1.0, abs(pa))
             if not same:
-                diffs.append(f"{where}: param{k} {pb:g}, sent {pa:g}")
+                sent_text = f"{pa:g}" if pa == sent_item.params[k - 1] else f"{sent_item.params[k - 1]:g}, kept as {pa:g}"
+                diffs.append(f"{where}: param{k} {pb:g}, sent {sent_text}")
         if a.autocontinue != b.autocontinue:
             diffs.append(f"{where}: autocontinue {b.autocontinue}, sent {a.autocontinue}")
     return diffs
@@ -110,13 +148,15 @@ class MissionLink:
 
     def __init__(self, url: str, *, signing_key: bytes | None = None, connect_timeout: float = 10.0,
                  item_timeout: float = DEFAULT_ITEM_TIMEOUT_S, retries: int = DEFAULT_RETRIES,
-                 source_system: int = GCS_SYSTEM_ID, source_component: int = GCS_COMPONENT_ID) -> None:
+                 source_system: int = GCS_SYSTEM_ID, source_component: int = GCS_COMPONENT_ID,
+                 baud: int | None = None) -> None:
         self.url = url
         self.item_timeout = item_timeout
         self.retries = retries
         self.bad_signatures = 0
+        self.autopilot = GENERIC  # from the vehicle's HEARTBEAT: ardupilot, px4 or generic
         self._answers = 0  # replies accepted in the current operation; 0 suggests signing trouble
-        self._conn = open_connection(url, source_system, source_component)
+        self._conn = open_connection(url, source_system, source_component, baud)
         try:
             if signing_key is not None:
                 enable_signing(self._conn.mav, signing_key)
@@ -133,6 +173,11 @@ class MissionLink:
 
     def close(self) -> None:
         self._conn.close()
+
+    @property
+    def wants_home_item(self) -> bool:
+        """Whether mission seq 0 is home for this vehicle (ArduPilot) or a flown item (PX4)."""
+        return wants_home_item(self.autopilot)
 
     @property
     def _target(self) -> tuple[int, int]:
@@ -178,6 +223,7 @@ class MissionLink:
             msg = self._recv(min(deadline, next_beat))
             if (msg is not None and msg.get_type() == "HEARTBEAT" and msg.type != mavlink.MAV_TYPE_GCS
                     and msg.autopilot != mavlink.MAV_AUTOPILOT_INVALID):
+                self.autopilot = autopilot_of(msg.autopilot)
                 return msg.get_srcSystem(), msg.get_srcComponent()
         hint = self._hint() if self.bad_signatures else ""
         raise self._timeout(f"no HEARTBEAT from a vehicle on {self.url} within {timeout:g} s{hint}")
@@ -338,9 +384,31 @@ class MissionLink:
         self._drain()
         self._exchange(send, accept, f"MISSION_CURRENT {seq}", self._deadline(timeout, 0))
 
+    def home_position(self, *, timeout: float | None = None) -> MissionItem | None:
+        """The vehicle's HOME_POSITION as a home item (AMSL), asked for with MAV_CMD_REQUEST_MESSAGE;
+        None when the vehicle has none to give (no GPS fix yet) within a couple of retries."""
+        mav = self._conn.mav
+
+        def accept(m: Any) -> Any:  # the position, or the vehicle's refusal to give one
+            refused = (m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE
+                       and m.result != mavlink.MAV_RESULT_ACCEPTED)
+            return m if m.get_type() == "HOME_POSITION" or refused else None
+
+        self._drain()
+        try:
+            msg = self._exchange(
+                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                              mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0),
+                accept, "HOME_POSITION", time.monotonic() + (timeout or 3 * self.item_timeout))
+        except LinkError:
+            return None
+        if msg.get_type() != "HOME_POSITION":
+            return None
+        return home_item(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+
     def verify(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
                timeout: float | None = None, skip_home: bool = True) -> list[str]:
-        """Read the list back and compare with what was sent; [] means identical. `skip_home`
-        ignores mission seq 0, which ArduPilot replaces with its real home."""
+        """Read the list back and compare with what this autopilot stores of what was sent; []
+        means it holds the mission. `skip_home` ignores mission seq 0, ArduPilot's real home."""
         return compare_items(renumber(items, mission_type), self.download(mission_type, timeout=timeout),
-                             skip_home=skip_home)
+                             autopilot=self.autopilot, skip_home=skip_home)

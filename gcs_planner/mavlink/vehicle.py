@@ -11,6 +11,11 @@ item k. With a signing key it signs its output and ignores unsigned or wrongly s
     with MockVehicle("udpin:127.0.0.1:0") as vehicle:
         with MissionLink(vehicle.url) as link: ...
 
+`autopilot="ardupilot"` or `"px4"` makes it store and read back items the way that firmware does
+(`mock_firmware`: ArduPilot's home at seq 0 and per-command fields, PX4's yaw wrapping and
+refusals), announce that autopilot in its HEARTBEAT and answer a HOME_POSITION request; the
+default keeps every field verbatim.
+
 Listen strings: `udpin:HOST:PORT` (ground uses `vehicle.url` = udpout:...), `tcpin:HOST:PORT`
 (ground uses tcp:...), `udpout:HOST:PORT` (the vehicle sends to a GCS listening there, as SITL
 does to QGroundControl on 14550). Port 0 picks a free port.
@@ -29,9 +34,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConnectionFailed
-from ..mission.items import (FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE,
-                             MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem)
+from ..mission.items import MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem
 from .endpoints import parse_endpoint
+from .mock_firmware import CMAC_HOME, FIRMWARES
 from .protocol import item_from_message, send_float_item, send_item
 from .signing import enable_signing
 from .wire import mavlink
@@ -39,7 +44,6 @@ from .wire import mavlink
 if TYPE_CHECKING:
     from .flight_sim import FlightModel
 
-_ACCEPTED_FRAMES = GLOBAL_FRAMES | {FRAME_MISSION}
 _LIST_TYPES = (MISSION_TYPE_MISSION, MISSION_TYPE_FENCE, MISSION_TYPE_RALLY)
 _REREQUEST_GAP_S = 0.02
 _MAX_UDP_PEERS = 8
@@ -199,7 +203,11 @@ class MockVehicle:
                  signing_key: bytes | None = None, system_id: int = 1, component_id: int = 1,
                  capacity: int = 700, request_int: bool = True, item_timeout: float = 1.5,
                  retries: int = 5, heartbeat_s: float = 1.0, duration: float | None = None,
-                 sim: FlightModel | None = None) -> None:
+                 sim: FlightModel | None = None, autopilot: str | None = None,
+                 home: tuple[float, float, float] = CMAC_HOME) -> None:
+        if autopilot not in FIRMWARES:
+            raise ValueError(f"autopilot must be one of {', '.join(str(k) for k in FIRMWARES)}, got {autopilot!r}")
+        self.firmware = FIRMWARES[autopilot](home)
         self.faults = faults or Faults()
         self.rng = random.Random(self.faults.seed)
         self.capacity, self.request_int = capacity, request_int
@@ -210,9 +218,10 @@ class MockVehicle:
         self.received: Counter[str] = Counter()  # message types heard from the ground, for tests
         self.sim = sim  # a flight model (flight_sim.FlightModel) that flies the stored mission
         self.current_seq = 0
-        self._lists: dict[int, tuple[MissionItem, ...]] = {t: () for t in _LIST_TYPES}
+        self._lists: dict[int, tuple[Any, ...]] = {t: () for t in _LIST_TYPES}  # in the firmware's form
         self._last_ack: tuple[tuple[int, int], int, int] | None = None  # (peer, type, count) of the last completed upload
-        self.commits: list[tuple[tuple[int, int], int, tuple[MissionItem, ...]]] = []  # (source, type, items) per upload stored
+        # (source, type, items as a download returns them) per upload stored
+        self.commits: list[tuple[tuple[int, int], int, tuple[MissionItem, ...]]] = []
         self._upload: _Upload | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -258,14 +267,15 @@ class MockVehicle:
             self._thread.join(timeout=0.2)
 
     def mission(self, mission_type: int = MISSION_TYPE_MISSION) -> tuple[MissionItem, ...]:
-        """The stored list of this type, as the vehicle would fly it."""
+        """The stored list of this type, as the vehicle returns it to a download."""
         with self._lock:
-            return self._lists[mission_type]
+            return tuple(self.firmware.readback(c, seq) for seq, c in enumerate(self._lists[mission_type]))
 
     def load(self, items: tuple[MissionItem, ...], mission_type: int = MISSION_TYPE_MISSION) -> None:
-        """Preload a stored list (as if uploaded earlier)."""
+        """Preload a stored list (as if uploaded earlier; items the firmware refuses are dropped)."""
+        stored = (self.firmware.store(it) for it in items)
         with self._lock:
-            self._lists[mission_type] = tuple(items)
+            self._lists[mission_type] = tuple(c for result, c in stored if c is not None)
 
     # ------------------------------------------------------------------ the loop
 
@@ -293,7 +303,7 @@ class MockVehicle:
     def _heartbeat(self) -> None:
         base, custom, status = (self.sim.heartbeat_fields() if self.sim is not None
                                 else (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 0, mavlink.MAV_STATE_STANDBY))
-        self.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base, custom, status)
+        self.mav.heartbeat_send(mavlink.MAV_TYPE_QUADROTOR, self.firmware.heartbeat_autopilot, base, custom, status)
 
     def _receive(self, msg: Any) -> None:
         if msg.get_type() == "BAD_DATA":
@@ -359,13 +369,14 @@ class MockVehicle:
             if msg.seq == len(up.items) - 1 and time.monotonic() - up.last_activity > _REREQUEST_GAP_S:
                 self._request(up)
             return
-        if msg.frame not in _ACCEPTED_FRAMES:
+        result, stored = self.firmware.store(item_from_message(msg))
+        if result != mavlink.MAV_MISSION_ACCEPTED:
             self._upload = None
-            return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED_FRAME, msg.mission_type)
+            return self._ack(peer, result, msg.mission_type)
         if msg.seq == self.faults.nack_seq:
             self._upload = None
             return self._ack(peer, self.faults.nack_result, msg.mission_type)
-        up.items.append(item_from_message(msg))
+        up.items.append(stored)
         up.retries = 0
         if self.faults.silent_after is not None and msg.seq >= self.faults.silent_after:
             self.silent = True
@@ -386,7 +397,8 @@ class MockVehicle:
     def _commit(self, up: _Upload) -> None:
         with self._lock:
             self._lists[up.mission_type] = tuple(up.items)
-            self.commits.append((up.peer, up.mission_type, tuple(up.items)))
+            self.commits.append((up.peer, up.mission_type,
+                                 tuple(self.firmware.readback(c, seq) for seq, c in enumerate(up.items))))
             if up.mission_type == MISSION_TYPE_MISSION:
                 self.current_seq = 0
                 if self.sim is not None:
@@ -419,11 +431,12 @@ class MockVehicle:
     def _on_mission_request_int(self, msg: Any, peer: tuple[int, int]) -> None:
         if self._receiving(msg.mission_type):
             return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
-        items = self.mission(msg.mission_type) if msg.mission_type in _LIST_TYPES else ()
+        with self._lock:
+            items = self._lists[msg.mission_type] if msg.mission_type in _LIST_TYPES else ()
         if msg.seq >= len(items):
             return self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
         send = send_item if msg.get_type() == "MISSION_REQUEST_INT" else send_float_item
-        send(self.mav, peer, items[msg.seq])
+        send(self.mav, peer, self.firmware.readback(items[msg.seq], msg.seq))
 
     _on_mission_request = _on_mission_request_int
 
@@ -451,7 +464,19 @@ class MockVehicle:
     def _on_mission_set_current(self, msg: Any, peer: tuple[int, int]) -> None:
         self._set_current(msg.seq)
 
+    def _on_request_message(self, msg: Any, peer: tuple[int, int]) -> None:
+        """MAV_CMD_REQUEST_MESSAGE for HOME_POSITION (ArduPilot and PX4 modes), else unsupported."""
+        ok = self.firmware.gives_home_position and int(msg.param1) == mavlink.MAVLINK_MSG_ID_HOME_POSITION
+        self.mav.command_ack_send(msg.command, mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_UNSUPPORTED,
+                                  0, 0, *peer)
+        if ok:
+            lat, lon, alt = self.firmware.home
+            self.mav.home_position_send(round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 0, 0, 0,
+                                        [1, 0, 0, 0], 0, 0, 0)
+
     def _on_command_long(self, msg: Any, peer: tuple[int, int]) -> None:
+        if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
+            return self._on_request_message(msg, peer)
         if self.sim is not None and msg.command != mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
             return self.sim.on_command_long(msg, peer)  # arm, modes, mission start
         if msg.command != mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:

@@ -10,19 +10,20 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import replace
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
+
+from pyproj import Geod
 
 from ..errors import InputError
 from ..fsutil import atomic_write_text
 from .validate import check_item_fields
-from .items import (CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_CIRCLE_INCLUSION,
+from .items import (CMD_DO_CHANGE_SPEED, CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_CIRCLE_INCLUSION,
                     CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
                     CMD_NAV_RALLY_POINT, CMD_NAV_WAYPOINT, FENCE_CIRCLES, FENCE_POLYGONS, FRAME_GLOBAL,
-                    FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_TERRAIN_ALT, GLOBAL_FRAMES,
-                    MISSION_TYPE_FENCE, MISSION_TYPE_RALLY, Mission, MissionItem, coordinate_scale, home_item,
-                    int_frame, plain_frame)
+                    FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_TERRAIN_ALT, GLOBAL_FRAMES, MISSION_TYPE_FENCE,
+                    MISSION_TYPE_RALLY, SPEED_TYPE_CLIMB, Mission, MissionItem, coordinate_scale, home_item,
+                    plain_frame)
 
 __all__ = [
     "waypoints_text",
@@ -41,14 +42,18 @@ __all__ = [
 _QGC_ALT_MODE = {FRAME_GLOBAL: 2, FRAME_GLOBAL_RELATIVE_ALT: 1, FRAME_GLOBAL_TERRAIN_ALT: 4}
 _QGC_FIRMWARE_ARDUPILOT = 3
 _QGC_VEHICLE_QUADROTOR = 2
+# QGC's defaults for a plan that sets no speed (its editor estimates flight time from them)
+QGC_CRUISE_M_S = 15.0
+QGC_HOVER_M_S = 5.0
 # ----------------------------------------------------------------------------- .waypoints
 
 _WPL_HEADER = "QGC WPL 110"
 
 
 def _num(v: float) -> str:
-    """Shortest text that parses back to the same float (params, altitudes)."""
-    return repr(float(v)) if math.isfinite(v) else "nan"
+    """Shortest text that parses back to the same float (params, altitudes); NaN as .NET and
+    Mission Planner spell it, which Python's float() (MAVProxy, pymavlink) also reads."""
+    return repr(float(v)) if not math.isnan(v) else "NaN"
 
 
 def _xy_text(value: int, frame: int) -> str:
@@ -74,7 +79,7 @@ def write_waypoints(path: str | os.PathLike, mission: Mission) -> None:
 
 
 def parse_waypoints(text: str, source: str | os.PathLike = "<text>") -> Mission:
-    """Read QGC WPL 110 (also 100/120 headers, spaces or tabs) into a Mission with INT frames."""
+    """Read QGC WPL 110 (also 100/120 headers, spaces or tabs) into a Mission, frames as 0/3/10."""
     lines = text.splitlines()
     if not lines or not lines[0].strip().startswith("QGC WPL"):
         raise InputError(source, "line 1", "not a QGC WPL file (expected header 'QGC WPL 110')")
@@ -94,7 +99,7 @@ def parse_waypoints(text: str, source: str | os.PathLike = "<text>") -> Mission:
         check_item_fields(source, f"line {number}", frame=frame, command=command, params=(p1, p2, p3, p4), x=fx, y=fy,
                           z=z, seq=seq, current=current, autocontinue=autocontinue)
         scale = coordinate_scale(frame)
-        items.append(MissionItem(seq, int_frame(frame), command, current, autocontinue,
+        items.append(MissionItem(seq, plain_frame(frame), command, current, autocontinue,
                                  p1, p2, p3, p4, round(fx * scale), round(fy * scale), z))
     for expected, it in enumerate(items):
         if it.seq != expected:
@@ -144,17 +149,25 @@ def _plan_fence(fence: Sequence[MissionItem]) -> dict[str, Any]:
     return {"circles": circles, "polygons": polygons, "version": 2}
 
 
+def _plan_speed(items: Sequence[MissionItem]) -> float | None:
+    """The first horizontal DO_CHANGE_SPEED of the mission (QGC shows it as the plan's speed)."""
+    return next((it.param2 for it in items if it.command == CMD_DO_CHANGE_SPEED and it.param1 < SPEED_TYPE_CLIMB
+                 and it.param2 > 0), None)
+
+
 def plan_dict(mission: Mission) -> dict[str, Any]:
-    """The QGroundControl plan document: item 0 becomes plannedHomePosition, the rest items."""
-    home = mission.items[0] if mission.items else MissionItem(0, FRAME_GLOBAL_INT, CMD_NAV_WAYPOINT)
+    """The QGroundControl plan document: item 0 (home, by the convention of every Mission) becomes
+    plannedHomePosition, the rest items; cruise/hover speed from the mission's DO_CHANGE_SPEED."""
+    home = mission.items[0] if mission.items else MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT)
+    speed = _plan_speed(mission.items)
     return {
         "fileType": "Plan",
         "geoFence": _plan_fence(mission.fence),
         "groundStation": "gcs-planner",
         "mission": {
-            "cruiseSpeed": 15,
+            "cruiseSpeed": QGC_CRUISE_M_S if speed is None else speed,
             "firmwareType": _QGC_FIRMWARE_ARDUPILOT,
-            "hoverSpeed": 5,
+            "hoverSpeed": QGC_HOVER_M_S if speed is None else speed,
             "items": [_plan_item(it) for it in mission.items[1:]],
             "plannedHomePosition": [_deg(home.x), _deg(home.y), home.z],
             "vehicleType": _QGC_VEHICLE_QUADROTOR,
@@ -166,7 +179,7 @@ def plan_dict(mission: Mission) -> dict[str, Any]:
 
 
 def write_plan(path: str | os.PathLike, mission: Mission) -> None:
-    atomic_write_text(path, json.dumps(plan_dict(mission), indent=4) + "\n")
+    atomic_write_text(path, json.dumps(plan_dict(mission), indent=4, allow_nan=False) + "\n")
 
 
 def _fence_from_plan(fence: dict[str, Any], source: str | os.PathLike) -> list[MissionItem]:
@@ -178,8 +191,8 @@ def _fence_from_plan(fence: dict[str, Any], source: str | os.PathLike) -> list[M
         if len(vertices) < 3:
             raise InputError(source, f"geoFence.polygons[{k}]", "a polygon needs at least 3 vertices")
         for lat, lon in vertices:
-            check_item_fields(source, f"geoFence.polygons[{k}]", frame=FRAME_GLOBAL_INT, command=command, params=(), x=lat, y=lon, z=0.0)
-            out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
+            check_item_fields(source, f"geoFence.polygons[{k}]", frame=FRAME_GLOBAL, command=command, params=(), x=lat, y=lon, z=0.0)
+            out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL,
                                       params=(len(vertices),), mission_type=MISSION_TYPE_FENCE))
     for k, circle in enumerate(fence.get("circles", [])):
         try:
@@ -187,8 +200,8 @@ def _fence_from_plan(fence: dict[str, Any], source: str | os.PathLike) -> list[M
         except (KeyError, TypeError, ValueError):
             raise InputError(source, f"geoFence.circles[{k}]", "expected circle.center [lat, lon] and circle.radius") from None
         command = CMD_NAV_FENCE_CIRCLE_INCLUSION if circle.get("inclusion", True) else CMD_NAV_FENCE_CIRCLE_EXCLUSION
-        check_item_fields(source, f"geoFence.circles[{k}]", frame=FRAME_GLOBAL_INT, command=command, params=(radius,), x=lat, y=lon, z=0.0)
-        out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL_INT,
+        check_item_fields(source, f"geoFence.circles[{k}]", frame=FRAME_GLOBAL, command=command, params=(radius,), x=lat, y=lon, z=0.0)
+        out.append(MissionItem.at(len(out), command, lat, lon, 0.0, frame=FRAME_GLOBAL,
                                   params=(radius,), mission_type=MISSION_TYPE_FENCE))
     return out
 
@@ -206,12 +219,12 @@ def _item_from_plan(seq: int, raw: dict[str, Any], where: str, source: str | os.
         raise InputError(source, f"{where}.params", f"expected 7 params, got {len(params)}")
     check_item_fields(source, where, frame=frame, command=command, params=params[:4], x=params[4], y=params[5], z=params[6])
     scale = coordinate_scale(frame)
-    return MissionItem(seq, int_frame(frame), command, 0, int(bool(raw.get("autoContinue", True))),
+    return MissionItem(seq, plain_frame(frame), command, 0, int(bool(raw.get("autoContinue", True))),
                        *params[:4], round(params[4] * scale), round(params[5] * scale), params[6])
 
 
 def parse_plan(text: str, source: str | os.PathLike = "<text>") -> Mission:
-    """Read a QGroundControl plan: plannedHomePosition becomes item 0 (frame GLOBAL_INT, AMSL)."""
+    """Read a QGroundControl plan: plannedHomePosition becomes item 0 (frame GLOBAL, AMSL)."""
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -225,7 +238,7 @@ def parse_plan(text: str, source: str | os.PathLike = "<text>") -> Mission:
         lat, lon, alt = (float(v) for v in mission["plannedHomePosition"])
     except (KeyError, TypeError, ValueError):
         raise InputError(source, "mission.plannedHomePosition", "expected [lat, lon, alt]") from None
-    check_item_fields(source, "mission.plannedHomePosition", frame=FRAME_GLOBAL_INT, command=CMD_NAV_WAYPOINT, params=(), x=lat, y=lon, z=alt)
+    check_item_fields(source, "mission.plannedHomePosition", frame=FRAME_GLOBAL, command=CMD_NAV_WAYPOINT, params=(), x=lat, y=lon, z=alt)
     items = [home_item(lat, lon, alt)]
     for k, raw in enumerate(mission["items"]):
         items.append(_item_from_plan(len(items), raw if isinstance(raw, dict) else {}, f"mission.items[{k}]", source))
@@ -238,38 +251,106 @@ def parse_plan(text: str, source: str | os.PathLike = "<text>") -> Mission:
 
 # ----------------------------------------------------------------------------- .geojson
 
+_GEOD = Geod(ellps="WGS84")
+CIRCLE_VERTICES = 72  # a 5-degree step: smooth at any zoom GIS users draw a fence at
+_FRAME_NAMES = {FRAME_GLOBAL: "amsl", FRAME_GLOBAL_RELATIVE_ALT: "relative", FRAME_GLOBAL_TERRAIN_ALT: "terrain"}
+Ground = Callable[[float, float], float]  # (lat, lon) -> terrain height AMSL
 
-def _point(it: MissionItem, kind: str) -> dict[str, Any]:
-    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": [_deg(it.y), _deg(it.x), it.z]},
-            "properties": {"kind": kind, "seq": it.seq, "command": it.command, "frame": it.frame,
-                           "params": list(it.params), "altitude_m": it.z}}
+
+def ring_area(ring: Sequence[Sequence[float]]) -> float:
+    """Signed shoelace area of a [lon, lat] ring: positive when counter-clockwise."""
+    return 0.5 * sum(x0 * y1 - x1 * y0 for (x0, y0, *_), (x1, y1, *_) in zip(ring, [*ring[1:], ring[0]]))
 
 
-def geojson_dict(mission: Mission) -> dict[str, Any]:
-    """A FeatureCollection: the route as a LineString, a Point per positioned item, the fence
-    circles as Points with `radius_m`, the fence polygons as Polygons, and rally Points."""
-    positioned = [it for it in mission.items if it.frame in GLOBAL_FRAMES and (it.x or it.y)]
-    features: list[dict[str, Any]] = [{
-        "type": "Feature",
-        "geometry": {"type": "LineString", "coordinates": [[_deg(it.y), _deg(it.x), it.z] for it in positioned]},
-        "properties": {"kind": "route", "items": len(mission.items)},
-    }]
-    features += [_point(it, "item") for it in positioned]
+def exterior_ring(ring: Sequence[Sequence[float]]) -> list[list[float]]:
+    """A closed, counter-clockwise ring: an exterior ring as RFC 7946 section 3.1.6 orders it."""
+    open_ring = [list(p) for p in ring]
+    if len(open_ring) > 1 and open_ring[0] == open_ring[-1]:
+        open_ring.pop()
+    if ring_area(open_ring) < 0:
+        open_ring.reverse()
+    return open_ring + open_ring[:1]
+
+
+def geodesic_circle(lat: float, lon: float, radius_m: float, vertices: int = CIRCLE_VERTICES) -> list[list[float]]:
+    """The exterior ring of a circle on the WGS84 ellipsoid, `vertices` points at `radius_m`."""
+    azimuths = [360.0 * k / vertices for k in range(vertices)]
+    lons, lats, _ = _GEOD.fwd([lon] * vertices, [lat] * vertices, azimuths, [radius_m] * vertices)
+    return exterior_ring([[round(x, 7), round(y, 7)] for x, y in zip(lons, lats)])
+
+
+def _amsl(it: MissionItem, home_amsl: float | None, ground: Ground | None) -> float | None:
+    """The item's altitude in metres AMSL, or None where the mission alone cannot tell."""
+    frame = plain_frame(it.frame)
+    if frame == FRAME_GLOBAL:
+        return it.z
+    if frame == FRAME_GLOBAL_RELATIVE_ALT:
+        return None if home_amsl is None else it.z + home_amsl
+    if frame == FRAME_GLOBAL_TERRAIN_ALT and ground is not None:
+        return it.z + ground(_deg(it.x), _deg(it.y))
+    return None
+
+
+def _position(it: MissionItem, amsl: float | None) -> list[float]:
+    xy = [_deg(it.y), _deg(it.x)]
+    return xy if amsl is None else [*xy, round(amsl, 3)]
+
+
+def _json_params(it: MissionItem) -> list[float | None]:
+    return [_plan_param(p) for p in it.params]
+
+
+def _point(it: MissionItem, kind: str, amsl: float | None) -> dict[str, Any]:
+    frame = plain_frame(it.frame)
+    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": _position(it, amsl)},
+            "properties": {"kind": kind, "seq": it.seq, "command": it.command, "frame": frame,
+                           "params": _json_params(it), "altitude_m": it.z,
+                           "altitude_frame": _FRAME_NAMES.get(frame, "other"), "altitude_amsl_m": amsl}}
+
+
+def _polygon(ring: list[list[float]], properties: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring]}, "properties": properties}
+
+
+def geojson_dict(mission: Mission, *, ground: Ground | None = None, threats: Sequence[Any] = ()) -> dict[str, Any]:
+    """An RFC 7946 FeatureCollection; every z is metres AMSL (the mission frame's altitude is kept
+    in `altitude_m`). Relative altitudes are converted through item 0 (home, AMSL); terrain-frame
+    ones through `ground` (the DEM), and left 2-D without it.
+
+    Features: the route LineString (when at least 2 items have a position), a Point per positioned
+    item, fence circles as geodesic Polygons (`radius_m` = the fence radius), fence polygons with
+    counter-clockwise rings, threats (objects with lat, lon, radius_m R, keep_out_m R + D) as
+    geodesic Polygons of radius R, and rally Points.
+    """
+    home_amsl = mission.items[0].z if mission.items and plain_frame(mission.items[0].frame) == FRAME_GLOBAL else None
+    positioned = [(it, _amsl(it, home_amsl, ground)) for it in mission.items
+                  if it.frame in GLOBAL_FRAMES and (it.x or it.y)]
+    features: list[dict[str, Any]] = []
+    if len(positioned) >= 2:
+        three_d = all(a is not None for _, a in positioned)  # one LineString, one dimension
+        features.append({"type": "Feature", "geometry": {"type": "LineString", "coordinates": [
+            _position(it, a if three_d else None) for it, a in positioned]},
+            "properties": {"kind": "route", "items": len(mission.items), "z": "metres AMSL" if three_d else None}})
+    features += [_point(it, "home" if it.seq == 0 else "item", a) for it, a in positioned]
     plan_fence = _plan_fence(mission.fence)
     for c in plan_fence["circles"]:
         (lat, lon), radius = c["circle"]["center"], c["circle"]["radius"]
-        features.append({"type": "Feature", "geometry": {"type": "Point", "coordinates": [lon, lat]},
-                         "properties": {"kind": "fence_circle", "radius_m": radius, "inclusion": c["inclusion"]}})
+        features.append(_polygon(geodesic_circle(lat, lon, radius),
+                                 {"kind": "fence_circle", "radius_m": radius, "inclusion": c["inclusion"]}))
     for p in plan_fence["polygons"]:
-        ring = [[lon, lat] for lat, lon in p["polygon"]]
-        features.append({"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [ring + ring[:1]]},
-                         "properties": {"kind": "fence_polygon", "inclusion": p["inclusion"]}})
-    features += [_point(it, "rally") for it in mission.rally]
+        features.append(_polygon(exterior_ring([[lon, lat] for lat, lon in p["polygon"]]),
+                                 {"kind": "fence_polygon", "inclusion": p["inclusion"]}))
+    for k, t in enumerate(threats):
+        features.append(_polygon(geodesic_circle(t.lat, t.lon, t.radius_m),
+                                 {"kind": "threat", "index": k, "radius_m": t.radius_m, "keep_out_m": t.keep_out_m}))
+    features += [_point(it, "rally", _amsl(it, home_amsl, ground)) for it in mission.rally]
     return {"type": "FeatureCollection", "features": features}
 
 
-def write_geojson(path: str | os.PathLike, mission: Mission) -> None:
-    atomic_write_text(path, json.dumps(geojson_dict(mission), indent=2) + "\n")
+def write_geojson(path: str | os.PathLike, mission: Mission, *, ground: Ground | None = None,
+                  threats: Sequence[Any] = ()) -> None:
+    text = json.dumps(geojson_dict(mission, ground=ground, threats=threats), indent=2, allow_nan=False)
+    atomic_write_text(path, text + "\n")
 
 
 # ----------------------------------------------------------------------------- dispatch

@@ -13,6 +13,7 @@ import (see `gcs_planner.mavlink.wire`), and file handling has no business decid
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Iterable, Sequence
 
@@ -26,6 +27,8 @@ __all__ = [
     "FRAME_GLOBAL_TERRAIN_ALT",
     "FRAME_GLOBAL_TERRAIN_ALT_INT",
     "GLOBAL_FRAMES",
+    "POSITION_FREE_COMMANDS",
+    "YAW_UNCHANGED",
     "MISSION_TYPE_MISSION",
     "MISSION_TYPE_FENCE",
     "MISSION_TYPE_RALLY",
@@ -35,6 +38,9 @@ __all__ = [
     "CMD_NAV_RETURN_TO_LAUNCH",
     "CMD_NAV_LAND",
     "CMD_NAV_TAKEOFF",
+    "CMD_DO_CHANGE_SPEED",
+    "SPEED_TYPE_GROUND",
+    "SPEED_TYPE_CLIMB",
     "CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION",
     "CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION",
     "CMD_NAV_FENCE_CIRCLE_INCLUSION",
@@ -42,7 +48,6 @@ __all__ = [
     "CMD_NAV_RALLY_POINT",
     "FENCE_CIRCLES",
     "FENCE_POLYGONS",
-    "int_frame",
     "plain_frame",
     "coordinate_scale",
     "MissionItem",
@@ -51,8 +56,9 @@ __all__ = [
     "renumber",
 ]
 
-# MAV_FRAME values (common.xml). The *_INT frames are the same frames with integer lat/lon;
-# on the wire inside MISSION_ITEM_INT both spellings occur (MAVProxy sends 3, QGC sends 3/6).
+# MAV_FRAME values (common.xml). The *_INT frames (5, 6, 11) are deprecated spellings of 0, 3, 10:
+# MISSION_ITEM_INT already says the coordinates are integers. We write 0/3/10 everywhere (wire
+# and files, as QGC and MAVProxy do) and accept 5/6/11 when reading (PX4 answers with them).
 FRAME_GLOBAL = 0
 FRAME_MISSION = 2
 FRAME_GLOBAL_RELATIVE_ALT = 3
@@ -60,10 +66,9 @@ FRAME_GLOBAL_INT = 5
 FRAME_GLOBAL_RELATIVE_ALT_INT = 6
 FRAME_GLOBAL_TERRAIN_ALT = 10
 FRAME_GLOBAL_TERRAIN_ALT_INT = 11
-_INT_OF_FRAME = {FRAME_GLOBAL: FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT: FRAME_GLOBAL_RELATIVE_ALT_INT,
-                 FRAME_GLOBAL_TERRAIN_ALT: FRAME_GLOBAL_TERRAIN_ALT_INT}
-_PLAIN_OF_FRAME = {v: k for k, v in _INT_OF_FRAME.items()}
-GLOBAL_FRAMES = frozenset(_INT_OF_FRAME) | frozenset(_PLAIN_OF_FRAME)
+_PLAIN_OF_FRAME = {FRAME_GLOBAL_INT: FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT_INT: FRAME_GLOBAL_RELATIVE_ALT,
+                   FRAME_GLOBAL_TERRAIN_ALT_INT: FRAME_GLOBAL_TERRAIN_ALT}
+GLOBAL_FRAMES = frozenset(_PLAIN_OF_FRAME) | frozenset(_PLAIN_OF_FRAME.values())
 
 # MAV_MISSION_TYPE values.
 MISSION_TYPE_MISSION = 0
@@ -78,6 +83,7 @@ CMD_NAV_WAYPOINT = 16
 CMD_NAV_RETURN_TO_LAUNCH = 20
 CMD_NAV_LAND = 21
 CMD_NAV_TAKEOFF = 22
+CMD_DO_CHANGE_SPEED = 178
 CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
 CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
 CMD_NAV_FENCE_CIRCLE_INCLUSION = 5003
@@ -85,16 +91,20 @@ CMD_NAV_FENCE_CIRCLE_EXCLUSION = 5004
 CMD_NAV_RALLY_POINT = 5100
 FENCE_CIRCLES = (CMD_NAV_FENCE_CIRCLE_INCLUSION, CMD_NAV_FENCE_CIRCLE_EXCLUSION)
 FENCE_POLYGONS = (CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
-
-
-
-def int_frame(frame: int) -> int:
-    """The `*_INT` spelling of a global frame (others unchanged): the form we store and compare."""
-    return _INT_OF_FRAME.get(frame, frame)
+# Commands without a position: sent in MAV_FRAME_MISSION, as QGC does (PX4 refuses them in a
+# global frame with MAV_MISSION_UNSUPPORTED).
+POSITION_FREE_COMMANDS = frozenset({CMD_NAV_RETURN_TO_LAUNCH, CMD_DO_CHANGE_SPEED})
+# DO_CHANGE_SPEED param1 (SPEED_TYPE): ArduPilot Copter and PX4 take 0/1 as horizontal speed.
+SPEED_TYPE_GROUND = 1
+SPEED_TYPE_CLIMB = 2
+# param4 of NAV_WAYPOINT / TAKEOFF / LAND: NaN keeps the vehicle's yaw mode (a 0 would point
+# a PX4 multicopter north at every waypoint); QGC writes it as null in `.plan`.
+YAW_UNCHANGED = math.nan
 
 
 def plain_frame(frame: int) -> int:
-    """The float spelling of a global frame, as Mission Planner writes it in `.waypoints`."""
+    """0/3/10 for a global frame in either spelling (others unchanged): the form we store,
+    write and compare."""
     return _PLAIN_OF_FRAME.get(frame, frame)
 
 
@@ -137,7 +147,7 @@ class MissionItem:
 
     @classmethod
     def at(cls, seq: int, command: int, lat_deg: float, lon_deg: float, alt_m: float, *,
-           frame: int = FRAME_GLOBAL_RELATIVE_ALT_INT, params: Sequence[float] = (),
+           frame: int = FRAME_GLOBAL_RELATIVE_ALT, params: Sequence[float] = (),
            mission_type: int = MISSION_TYPE_MISSION, current: int = 0) -> MissionItem:
         """An item at a position in degrees; `params` fills param1..param4 from the left."""
         p = [float(v) for v in params] + [0.0] * (4 - len(params))
@@ -161,12 +171,13 @@ class MissionItem:
 
 def home_item(lat_deg: float, lon_deg: float, alt_amsl_m: float) -> MissionItem:
     """Item 0 as ArduPilot, Mission Planner and QGC's plannedHomePosition expect it."""
-    return MissionItem.at(0, CMD_NAV_WAYPOINT, lat_deg, lon_deg, alt_amsl_m, frame=FRAME_GLOBAL_INT, current=1)
+    return MissionItem.at(0, CMD_NAV_WAYPOINT, lat_deg, lon_deg, alt_amsl_m, frame=FRAME_GLOBAL, current=1)
 
 
 @dataclass(frozen=True)
 class Mission:
-    """What goes to a vehicle: the mission (item 0 is home, as ArduPilot and QGC WPL expect),
+    """What goes to a vehicle: the mission (item 0 is home, as ArduPilot and QGC WPL expect; the
+    link leaves it out for PX4, and a download from PX4 puts the vehicle's HOME_POSITION there),
     and optionally the geofence and rally points, each numbered from seq 0 in its own list."""
 
     items: tuple[MissionItem, ...]

@@ -10,7 +10,7 @@ import json
 from pathlib import Path
 
 from ..fsutil import atomic_directory
-from ..mission.build import path_to_mission
+from ..mission.build import ground_amsl, path_to_mission, threat_circles
 from ..mission.files import write_geojson, write_plan, write_waypoints
 from ..mission.items import Mission
 from ..mission.pathfile import save_path
@@ -42,7 +42,7 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
                   algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
         write_waypoints(stage / "mission.waypoints", mission)
         write_plan(stage / "mission.plan", mission)
-        write_geojson(stage / "mission.geojson", mission)
+        write_geojson(stage / "mission.geojson", mission, ground=ground_amsl(scenario), threats=threat_circles(scenario))
         (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
         (stage / "report.md").write_text(plan_report_markdown(report))
         # view3d, topview and convergence are drawn by the workers meanwhile (picture_workers)

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
 from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
-                       Threats)
+                       Threats, VehicleSettings)
 from .raster import LOCAL_FRAMES
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
@@ -200,6 +200,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
         params=dict(opt_t.table("params", required=False).data),
     )
     opt_t.done()
+    vehicle = _load_vehicle(root)
     root.done()
     terrain.check_finite(area[:2], area[2:])
     return Scenario(
@@ -217,7 +218,16 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
         optimizer=optimizer,
         keep_outs=tuple(keep_outs),
         inclusions=tuple(inclusions),
+        vehicle=vehicle,
     )
+
+
+def _load_vehicle(root: _Table) -> VehicleSettings:
+    """[vehicle] cruise_m_s, climb_m_s: optional speeds, each a DO_CHANGE_SPEED in the mission."""
+    t = root.table("vehicle", required=False)
+    speeds = {key: t.number(key, positive=True) if t.has(key) else None for key in ("cruise_m_s", "climb_m_s")}
+    t.done()
+    return VehicleSettings(**speeds)
 
 
 def _string_list(t: _Table, key: str) -> list[str]:

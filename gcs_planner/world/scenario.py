@@ -69,6 +69,15 @@ class OptimizerSettings:
 
 
 @dataclass(frozen=True)
+class VehicleSettings:
+    """Speeds the mission asks for ([vehicle] in the scenario); None leaves the vehicle's own
+    setting (ArduPilot WPNAV_SPEED / WPNAV_SPEED_UP, PX4 MPC_XY_CRUISE / MPC_Z_V_AUTO_UP)."""
+
+    cruise_m_s: float | None = None
+    climb_m_s: float | None = None
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     source: Path
@@ -86,3 +95,4 @@ class Scenario:
     # keep-outs (no leg within D of one); a leg must stay inside every inclusion
     keep_outs: tuple[np.ndarray, ...] = ()
     inclusions: tuple[np.ndarray, ...] = ()
+    vehicle: VehicleSettings = field(default_factory=VehicleSettings)
