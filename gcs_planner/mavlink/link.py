@@ -101,6 +101,11 @@ def open_connection(url: str, source_system: int = GCS_SYSTEM_ID,
     return conn
 
 
+def _same(a: float, b: float, rel: float) -> bool:
+    """Equal to `rel` relative precision (absolute below 1); NaN equals NaN."""
+    return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= rel * max(1.0, abs(a))
+
+
 def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *, autopilot: str = GENERIC,
                   skip_home: bool = True, alt_tol_m: float = 0.01, param_tol: float = 1e-4) -> list[str]:
     """Differences between a sent list and the list read back, one sentence each.
@@ -125,11 +130,10 @@ def compare_items(sent: Sequence[MissionItem], got: Sequence[MissionItem], *, au
             diffs.append(f"{where}: position {b.x},{b.y}, sent {a.x},{a.y} (1e-7 deg)")
         if abs(a.z - b.z) > alt_tol_m:
             diffs.append(f"{where}: altitude {b.z:.3f} m, sent {a.z:.3f} m")
-        for k, (pa, pb) in enumerate(zip(a.params, b.params), start=1):
-            same = (math.isnan(pa) and math.isnan(pb)) or abs(pa - pb) <= param_tol * max(1.0, abs(pa))
-            if not same:
-                sent_text = f"{pa:g}" if pa == sent_item.params[k - 1] else f"{sent_item.params[k - 1]:g}, kept as {pa:g}"
-                diffs.append(f"{where}: param{k} {pb:g}, sent {sent_text}")
+        for k, (pa, pb, raw) in enumerate(zip(a.params, b.params, sent_item.params), start=1):
+            if not _same(pa, pb, param_tol):
+                kept = "" if _same(pa, raw, 0.0) else f", kept as {pa:g}"
+                diffs.append(f"{where}: param{k} {pb:g}, sent {raw:g}{kept}")
         if a.autocontinue != b.autocontinue:
             diffs.append(f"{where}: autocontinue {b.autocontinue}, sent {a.autocontinue}")
     return diffs
