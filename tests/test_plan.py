@@ -69,6 +69,10 @@ def test_plan_default_writes_everything_consistently(tmp_path):
     got = np.array([[it.x / 1e7, it.y / 1e7] for it in mission.items[2:-1]])
     np.testing.assert_allclose(got, np.column_stack([lat, lon]), atol=1e-7)
 
+    import geojson  # the GeoJSON output is RFC 7946 as the geojson package validates it
+
+    assert geojson.loads((out / "mission.geojson").read_text()).is_valid
+
 
 def _walled(make_scenario):
     terrain = np.zeros((301, 301))
