@@ -143,29 +143,79 @@ def test_writes_are_atomic_and_leave_no_temporaries(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.waypoints"]
 
 
+_HOME = '"plannedHomePosition": [1, 2, 3]'
+_SIMPLE = '{"type": "SimpleItem", "frame": 3, "command": 16, "params": [0, 0, 0, null, 47, 8, 30]}'
+
+
 @pytest.mark.parametrize("name, text, where, reason", [
-    ("bad.waypoints", "hello\n", "line 1", "not a QGC WPL file"),
+    ("bad.waypoints", "hello\n", "line 1", "not a QGC WPL file (expected header 'QGC WPL 110')"),
     ("bad.waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\n", "line 2", "expected 12 tab-separated fields, got 6"),
-    ("bad.waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\tabc\t8\t1\t1\n", "line 2", "not a number"),
-    ("bad.waypoints", "QGC WPL 110\n1\t1\t0\t16\t0\t0\t0\t0\t47\t8\t1\t1\n", "item 0", "sequence number 1"),
-    ("bad.plan", "{not json", "line 1", "invalid JSON"),
-    ("bad.plan", '{"fileType": "Mission"}', "fileType", "not a QGroundControl plan"),
+    ("bad.waypoints", "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\tabc\t8\t1\t1\n", "line 2",
+     "not a number (could not convert string to float: 'abc')"),
+    ("bad.waypoints", "QGC WPL 110\n1\t1\t0\t16\t0\t0\t0\t0\t47\t8\t1\t1\n", "item 0", "sequence number 1, expected 0"),
+    ("bad.plan", "{not json", "line 1", "invalid JSON (Expecting property name enclosed in double quotes)"),
+    ("bad.plan", '{"fileType": "Mission"}', "fileType", "not a QGroundControl plan (fileType must be 'Plan')"),
+    ("bad.plan", '["Plan"]', "fileType", "not a QGroundControl plan (fileType must be 'Plan')"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": {}}}', "mission.items", "missing or not a list"),
+    ("bad.plan", '{"fileType": "Plan"}', "mission.items", "missing or not a list"),
     ("bad.plan", '{"fileType": "Plan", "mission": {"items": [], "plannedHomePosition": [1, 2]}}',
      "mission.plannedHomePosition", "expected [lat, lon, alt]"),
-    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "ComplexItem"}], '
-     '"plannedHomePosition": [1, 2, 3]}}', "mission.items[0]", "'ComplexItem' is not supported"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": []}}', "mission.plannedHomePosition",
+     "expected [lat, lon, alt]"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "ComplexItem"}], ' + _HOME + '}}',
+     "mission.items[0]", "item type 'ComplexItem' is not supported (only SimpleItem; re-save the plan with "
+     "complex items converted to waypoints)"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [' + _SIMPLE + ', 7], ' + _HOME + '}}',
+     "mission.items[1]", "item type None is not supported (only SimpleItem; re-save the plan with "
+     "complex items converted to waypoints)"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "frame": "x", '
+     '"command": 16, "params": []}], ' + _HOME + '}}', "mission.items[0]",
+     "expected integer frame and command and a params array"),
     ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "frame": 3, '
-     '"command": 16, "params": [0, 0]}], "plannedHomePosition": [1, 2, 3]}}', "mission.items[0].params",
-     "expected 7 params, got 2"),
-    ("bad.txt", "", None, "unknown mission format"),
+     '"params": []}], ' + _HOME + '}}', "mission.items[0]", "expected integer frame and command and a params array"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [{"type": "SimpleItem", "frame": 3, '
+     '"command": 16, "params": [0, 0]}], ' + _HOME + '}}', "mission.items[0].params", "expected 7 params, got 2"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [], ' + _HOME + '}, "geoFence": {"polygons": [{"polygon": '
+     '[[1, 2], [1, 3]]}]}}', "geoFence.polygons[0]", "a polygon needs at least 3 vertices"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [], ' + _HOME + '}, "geoFence": {"polygons": [{}]}}',
+     "geoFence.polygons[0]", "a polygon needs at least 3 vertices"),
+    ("bad.plan", '{"fileType": "Plan", "mission": {"items": [], ' + _HOME + '}, "geoFence": {"circles": [{"circle": '
+     '{"center": [1, 2]}}]}}', "geoFence.circles[0]", "expected circle.center [lat, lon] and circle.radius"),
+    ("bad.txt", "", None, "unknown mission format (expected .waypoints, .plan or a plan folder)"),
 ])
 def test_bad_files_name_file_field_and_reason(tmp_path, name, text, where, reason):
     path = tmp_path / name
     path.write_text(text)
     with pytest.raises(InputError) as err:
         m.read_mission(path)
-    assert err.value.file == str(path) and err.value.field == where
-    assert reason in err.value.reason
+    assert (err.value.file, err.value.field, err.value.reason) == (str(path), where, reason)
+
+
+def test_plan_fence_defaults_and_inclusion_flags():
+    """QGC omits `inclusion` (true) and empty lists; polygons go up before circles."""
+    poly = [[47.0, 8.0], [47.0, 8.001], [47.001, 8.001]]
+    doc = {"fileType": "Plan", "mission": {"items": [], "plannedHomePosition": [47, 8, 400]},
+           "geoFence": {"polygons": [{"polygon": poly}, {"polygon": poly, "inclusion": False}],
+                        "circles": [{"circle": {"center": [47.0, 8.0], "radius": 20}},
+                                    {"circle": {"center": [47.0, 8.0], "radius": 30}, "inclusion": False}]}}
+    fence = m.parse_plan(json.dumps(doc)).fence
+    assert [(f.seq, f.command, f.param1, f.frame, f.mission_type) for f in fence] == [
+        (0, 5001, 3.0, 0, 1), (1, 5001, 3.0, 0, 1), (2, 5001, 3.0, 0, 1),
+        (3, 5002, 3.0, 0, 1), (4, 5002, 3.0, 0, 1), (5, 5002, 3.0, 0, 1),
+        (6, 5003, 20.0, 0, 1), (7, 5004, 30.0, 0, 1)]
+    assert [(f.x, f.y) for f in fence[:3]] == [(470000000, 80000000), (470000000, 80010000), (470010000, 80010000)]
+    for only in ({"circles": []}, {"polygons": []}, {}):
+        doc["geoFence"] = only
+        assert m.parse_plan(json.dumps(doc)).fence == ()
+    del doc["geoFence"]
+    assert m.parse_plan(json.dumps(doc)).fence == ()
+
+
+def test_write_to_an_unknown_format_names_the_path(tmp_path):
+    with pytest.raises(InputError) as err:
+        m.write_mission(tmp_path / "a.kml", sample_mission(1))
+    assert (err.value.file, err.value.field, err.value.reason) == (
+        str(tmp_path / "a.kml"), None, "unknown mission format (use one of .waypoints, .plan, .geojson)")
 
 
 def test_missing_file_and_empty_folder(tmp_path):
