@@ -65,3 +65,15 @@ def test_limits_are_inclusive(scenario):
     assert check_path(scenario, W) == []
     assert Violation("area", "w", 1.0, 2.0, "m").to_dict() == {"kind": "area", "where": "w", "value": 1.0,
                                                               "limit": 2.0, "message": "m"}
+
+
+def test_boundaries_are_where_the_limits_say(scenario):
+    """On the area's edge, at exactly the threat's keep-out distance (11 m: a violation, the
+    planner's `d <= R + D`) and exactly at the terrain clearance (10 m: allowed)."""
+    edge = np.array([[0.5, 0.5, 150], [100, 100, 150], [300.5, 300.5, 150]], float)
+    assert [v.kind for v in check_path(scenario, edge) if v.kind == "area"] == []
+    touching = np.array([[110, 26, 150], [210, 26, 150]], float)  # 11 m north of the threat's centre
+    assert [(v.kind, v.value) for v in check_path(scenario, touching)] == [("threat", pytest.approx(11.0))]
+    # the 200 m wall under a leg at h = 210 above flat ground: exactly 10 m over it
+    over = np.array([[10, 100, 210], [110, 100, 210]], float)
+    assert [v for v in check_path(scenario, over) if v.kind != "altitude"] == []

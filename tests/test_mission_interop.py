@@ -97,14 +97,15 @@ def test_send_item_is_mission_item_int_field_for_field():
 
 
 def test_float_item_scales_degrees_and_back():
-    it = m.MissionItem.at(7, 16, -35.25, 149.125, 12.5, params=(1.0, 2.0, 3.0, 4.0))  # float32-exact degrees
+    it = m.MissionItem.at(7, 16, -35.25, 149.125, 12.5, params=(1.0, 2.0, 3.0, 4.0),
+                          mission_type=m.MISSION_TYPE_RALLY)  # float32-exact degrees
     cap = _Capture()
     protocol.send_float_item(cap.mav, (3, 4), it)
     (msg,) = cap.decoded()
     assert msg.get_type() == "MISSION_ITEM"
     assert (msg.target_system, msg.target_component, msg.seq, msg.frame, msg.x, msg.y, msg.z) == (
         3, 4, 7, 3, -35.25, 149.125, 12.5)
-    assert (msg.param1, msg.param2, msg.param3, msg.param4, msg.mission_type) == (1.0, 2.0, 3.0, 4.0, 0)
+    assert (msg.param1, msg.param2, msg.param3, msg.param4, msg.mission_type) == (1.0, 2.0, 3.0, 4.0, 2)
     assert protocol.item_from_message(msg) == it
     local = m.MissionItem(0, m.FRAME_LOCAL_NED, 16, x=12345, y=-6789)  # local frames: metres x 1e4
     cap = _Capture()
@@ -114,6 +115,10 @@ def test_float_item_scales_degrees_and_back():
 
 
 def test_result_names():
-    assert protocol.result_name(mavlink.MAV_MISSION_NO_SPACE).startswith("MAV_MISSION_NO_SPACE (")
-    assert protocol.result_name(mavlink.MAV_MISSION_ACCEPTED).startswith("MAV_MISSION_ACCEPTED")
+    """common.xml's descriptions, without the final full stop; the enum's end marker has none."""
+    assert protocol.result_name(mavlink.MAV_MISSION_NO_SPACE) == "MAV_MISSION_NO_SPACE (Mission items exceed storage space)"
+    assert protocol.result_name(mavlink.MAV_MISSION_INVALID_PARAM5_X) == (
+        "MAV_MISSION_INVALID_PARAM5_X (x / param5 has an invalid value)")
+    assert protocol.result_name(mavlink.MAV_MISSION_ACCEPTED) == "MAV_MISSION_ACCEPTED (mission accepted OK)"
+    assert protocol.result_name(mavlink.MAV_MISSION_RESULT_ENUM_END) == "MAV_MISSION_RESULT_ENUM_END"
     assert protocol.result_name(250) == "unknown mission result 250"

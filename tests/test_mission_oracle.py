@@ -177,3 +177,60 @@ def test_report_waypoint_table_is_x_y_h():
     lines = plan_report_markdown(r).splitlines()
     header = lines.index("| # | x | y | h |")
     assert lines[header + 2:header + 4] == ["| 0 | 1.00 | 2.00 | 3.00 |", "| 1 | 40.50 | 60.25 | 150.00 |"]
+
+
+def test_sequence_numbers_fence_and_speed_items(ramp_scenario):
+    s = ramp_scenario(cruise_m_s=8.0, climb_m_s=2.0)
+    mission = path_to_mission(s, W, finish="rtl")
+    assert [it.seq for it in mission.items] == list(range(8)) and mission.items[-1].command == 20
+    assert [(f.seq, f.z, f.x != 0) for f in mission.fence] == [(0, 0.0, True)]
+    assert path_to_mission(s, W, with_fence=False).fence == ()
+    assert path_to_mission(s, W.astype(int)).items == path_to_mission(s, W).items  # integer paths too
+
+
+def test_the_scenarios_sampling_decides_the_ground(make_scenario):
+    """Nearest sampling (SPSO's) at x = 10.9: the cell centred at 10.5, ground 405.25 + ...;
+    bilinear would give the plane's own value at 10.9. The mission uses the scenario's choice."""
+    def edit(d):
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+        d["terrain"]["sampling"] = "nearest"
+
+    s = load_scenario(make_scenario(terrain=ramp(), edit=edit))
+    path = np.array([[10.9, 10.9, 150.0], [110.9, 30.9, 150.0], [210.9, 10.9, 150.0]])
+    home = path_to_mission(s, path, alt_frame="amsl").items[0]
+    assert home.z == pytest.approx(A * 10.5 + B * 10.5 + C)  # the nearest cell centre, not A*10.9 + B*10.9 + C
+    from gcs_planner.mission.build import ground_amsl
+
+    lat, lon = s.georef.to_wgs84(np.array([110.9]), np.array([30.9]))
+    assert ground_amsl(s)(float(lat[0]), float(lon[0])) == pytest.approx(A * 110.5 + B * 30.5 + C)
+
+
+def test_threat_radius_scaling_is_for_the_pixel_frame_only(make_scenario, ramp_scenario):
+    from gcs_planner.mission.build import threat_circles
+
+    def edit(d):
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+        d["terrain"]["cell_size_m"] = 2.0  # metric: radii are metres already, whatever the cell
+
+    metric = load_scenario(make_scenario(edit=edit))
+    assert [(c.radius_m, c.keep_out_m) for c in threat_circles(metric)] == [(10.0, 11.0)]
+    s = ramp_scenario()
+    pixel = replace(s, terrain=replace(s.terrain, frame="pixel", cell_size_m=(30.0, 30.0)))
+    assert [(c.radius_m, c.keep_out_m) for c in threat_circles(pixel)] == [(360.0, 435.0)]
+
+
+@pytest.mark.parametrize("kwargs, field, reason", [
+    ({"alt_frame": "agl"}, "alt_frame", "unknown value 'agl'; expected one of amsl, relative, terrain"),
+    ({"finish": "loiter"}, "finish", "unknown value 'loiter'; expected one of land, rtl")])
+def test_bad_arguments_name_the_parameter(ramp_scenario, kwargs, field, reason):
+    with pytest.raises(InputError) as err:
+        path_to_mission(ramp_scenario(), W, **kwargs)
+    assert (err.value.file, err.value.field, err.value.reason) == (None, field, reason)
+
+
+def test_no_georeference_is_named(ramp_scenario):
+    s = replace(ramp_scenario(), georef=None)
+    with pytest.raises(InputError) as err:
+        path_to_mission(s, W)
+    assert (err.value.file, err.value.field, err.value.reason) == (
+        str(s.source), "geo", "the scenario has no georeference: add [geo] origin_lat/origin_lon or use a DEM with a CRS")
