@@ -11,6 +11,7 @@ import pytest
 from pyproj import Geod
 
 from gcs_planner import mission as m
+from gcs_planner.errors import InputError
 from gcs_planner.mission.build import ThreatCircle
 from gcs_planner.mission.files import exterior_ring, geodesic_circle, ring_area
 
@@ -165,3 +166,60 @@ def test_waypoints_text_of_local_and_mission_frame_items():
                              m.MissionItem(1, m.FRAME_MISSION, 178, param1=1.0, param2=8.0, x=3, y=4)])
     assert text.splitlines()[1:] == ["0\t0\t1\t16\t0.0\t0.0\t0.0\t0.0\t1.2345\t-0.6789\t1.5\t1",
                                      "1\t0\t2\t178\t1.0\t8.0\t0.0\t0.0\t3.0\t4.0\t0.0\t1"]
+
+
+def test_waypoints_text_in_full():
+    mission = m.Mission((m.home_item(47.0, 8.0, 400.0), m.MissionItem.at(1, 22, 47.0, -8.5, 30.0, params=(0, 0, 0, NAN))))
+    assert m.waypoints_text(mission.items) == ("QGC WPL 110\n"
+                                               "0\t1\t0\t16\t0.0\t0.0\t0.0\t0.0\t47.0000000\t8.0000000\t400.0\t1\n"
+                                               "1\t0\t3\t22\t0.0\t0.0\t0.0\tNaN\t47.0000000\t-8.5000000\t30.0\t1\n")
+
+
+def test_waypoints_reader_layouts_and_defaults():
+    tabs = "0\t1\t0\t16\t0\t0\t0\t0\t47.0\t8.0\t400.0\t1"
+    spaces = "1  0  3  16  0 0 0 nan  47.1  8.1  30.0  1"
+    back = m.parse_waypoints(f"QGC WPL 120\n{tabs}\n\n{spaces}\n").items  # a blank line in between
+    assert [(it.seq, it.frame, it.x, it.z) for it in back] == [(0, 0, 470000000, 400.0), (1, 3, 471000000, 30.0)]
+    with pytest.raises(InputError) as err:
+        m.parse_waypoints("QGC WPL 110\n0\t1\t0\t16\t\t0\t0\t0\t47\t8\t1\t1\n")  # an empty field
+    assert (err.value.file, err.value.field, err.value.reason) == (
+        "<text>", "line 2", "not a number (could not convert string to float: '')")
+    with pytest.raises(InputError) as err:
+        m.parse_plan("[]")
+    assert err.value.file == "<text>"
+
+
+def test_plan_autocontinue_is_read_and_defaults_to_true():
+    doc = {"fileType": "Plan", "mission": {"plannedHomePosition": [47, 8, 400], "items": [
+        {"type": "SimpleItem", "frame": 3, "command": 16, "params": [0, 0, 0, 0, 47, 8, 30], "autoContinue": False},
+        {"type": "SimpleItem", "frame": 3, "command": 16, "params": [0, 0, 0, 0, 47, 8, 30]}]}}
+    assert [it.autocontinue for it in m.parse_plan(json.dumps(doc)).items[1:]] == [0, 1]
+
+
+def test_geojson_rally_and_2d_route_properties():
+    at = m.MissionItem.at
+    mission = m.Mission((m.home_item(47.0, 8.0, 400.0), at(1, 16, 47.001, 8.0, 20.0, frame=m.FRAME_GLOBAL_TERRAIN_ALT)),
+                        rally=(at(0, 5100, 47.0, 8.001, 5.0, frame=m.FRAME_GLOBAL_TERRAIN_ALT, mission_type=2),
+                               at(1, 5100, 47.0, 8.002, 5.0, frame=m.FRAME_MISSION, mission_type=2)))
+    route = m.geojson_dict(mission)["features"][0]
+    assert route["properties"] == {"kind": "route", "items": 2, "z": None}
+    rally = [f for f in m.geojson_dict(mission, ground=lambda lat, lon: 100.0)["features"]
+             if f["properties"]["kind"] == "rally"]
+    assert [(f["geometry"]["coordinates"], f["properties"]["altitude_frame"]) for f in rally] == [
+        ([8.001, 47.0, 105.0], "terrain"), ([8.002, 47.0], "other")]
+    assert exterior_ring([[1, 1], [1, 1]]) == [[1, 1], [1, 1]]
+
+
+def test_read_errors_are_exact(tmp_path):
+    with pytest.raises(InputError) as err:
+        m.read_mission(tmp_path / "nope.plan")
+    assert (err.value.file, err.value.field, err.value.reason) == (
+        str(tmp_path / "nope.plan"), None, "cannot read (FileNotFoundError: No such file or directory)")
+    with pytest.raises(InputError) as err:
+        m.read_mission(tmp_path)
+    assert (err.value.file, err.value.field, err.value.reason) == (
+        str(tmp_path), None, "folder holds neither mission.plan nor mission.waypoints")
+    (tmp_path / "u.plan").write_bytes(b"\xff\xfe")
+    with pytest.raises(InputError) as err:
+        m.read_mission(tmp_path / "u.plan")
+    assert err.value.reason.startswith("cannot read (UnicodeDecodeError: 'utf-8' codec can't decode byte 0xff")
