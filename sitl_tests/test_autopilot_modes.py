@@ -36,7 +36,7 @@ def default_mission() -> m.Mission:
     """The default scenario's mission along a 14-point straight path (what `plan` uploads)."""
     from pathlib import Path
 
-    s = load_scenario(Path(__file__).resolve().parents[1] / "missions" / "default.toml")
+    s = load_scenario(Path(__file__).resolve().parents[1] / "gcs_planner" / "data" / "scenarios" / "default.toml")
     W = np.linspace(s.start, s.goal, 14)
     return path_to_mission(s, W)
 

@@ -11,7 +11,7 @@ Skipped unless GCS_SITL_URL is set; docs/mavlink.md says how to start each SITL.
    took ~4 min at --speedup 10 here).
 
 The plan is GCS_SITL_PLAN (a `gcs-planner plan` output folder) or planned on the spot from
-missions/default.toml. SITL must start at the plan's home (`sim_vehicle.py -l LAT,LON,ALT,0`):
+the default scenario (`gcs-planner plan`). SITL must start at the plan's home (`sim_vehicle.py -l LAT,LON,ALT,0`):
 the test prints it and refuses to fly if the vehicle's home is more than 50 m away.
 """
 

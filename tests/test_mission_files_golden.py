@@ -130,7 +130,7 @@ def test_geojson_edge_cases():
     a local-frame item is not; an unknown frame is named "other"."""
     at = m.MissionItem.at
     doc = m.geojson_dict(m.Mission((at(0, 16, 0.0, 8.0, 30.0), at(1, 16, 1.0, 0.0, 30.0),
-                                    m.MissionItem(2, m.FRAME_LOCAL_NED, 16, x=5, y=5),
+                                    m.MissionItem(2, 1, 16, x=5, y=5),
                                     at(3, 16, 1.0, 1.0, 9.0, frame=m.FRAME_MISSION))))
     kinds = [(f["properties"]["kind"], f["geometry"]["coordinates"]) for f in doc["features"]]
     assert kinds == [("route", [[8.0, 0.0], [0.0, 1.0]]), ("home", [8.0, 0.0]), ("item", [0.0, 1.0])]
@@ -162,7 +162,7 @@ def test_plan_speed_is_the_first_horizontal_speed(speeds, expected):
 
 
 def test_waypoints_text_of_local_and_mission_frame_items():
-    text = m.waypoints_text([m.MissionItem(0, m.FRAME_LOCAL_NED, 16, x=12345, y=-6789, z=1.5),
+    text = m.waypoints_text([m.MissionItem(0, 1, 16, x=12345, y=-6789, z=1.5),
                              m.MissionItem(1, m.FRAME_MISSION, 178, param1=1.0, param2=8.0, x=3, y=4)])
     assert text.splitlines()[1:] == ["0\t0\t1\t16\t0.0\t0.0\t0.0\t0.0\t1.2345\t-0.6789\t1.5\t1",
                                      "1\t0\t2\t178\t1.0\t8.0\t0.0\t0.0\t3.0\t4.0\t0.0\t1"]

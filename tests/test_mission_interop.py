@@ -107,7 +107,7 @@ def test_float_item_scales_degrees_and_back():
         3, 4, 7, 3, -35.25, 149.125, 12.5)
     assert (msg.param1, msg.param2, msg.param3, msg.param4, msg.mission_type) == (1.0, 2.0, 3.0, 4.0, 2)
     assert protocol.item_from_message(msg) == it
-    local = m.MissionItem(0, m.FRAME_LOCAL_NED, 16, x=12345, y=-6789)  # local frames: metres x 1e4
+    local = m.MissionItem(0, 1, 16, x=12345, y=-6789)  # frame 1, MAV_FRAME_LOCAL_NED: metres x 1e4
     cap = _Capture()
     protocol.send_float_item(cap.mav, (1, 1), local)
     (msg,) = cap.decoded()
