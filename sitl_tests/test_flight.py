@@ -24,6 +24,7 @@ from gcs_planner.cost.geometry import leg_terrain_margin, path_geometry, segment
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink
 from gcs_planner.mavlink.flight_sim import FlightModel
+from gcs_planner.mavlink.link import compare_items
 from gcs_planner.mavlink.vehicle import MockVehicle
 from gcs_planner.mavlink.wire import mavlink, mavutil
 from gcs_planner.mission.build import path_to_mission
@@ -211,7 +212,8 @@ def test_nothing_arms_a_vehicle_without_arm(tmp_path):
         proc = fly("fly", str(folder), "--connect", vehicle.url, "--timeout", "1.5", "--out", str(tmp_path / "f"), *FAST)
         assert proc.returncode == 3, proc.stderr
         assert "waiting for the operator" in proc.stderr and "left as it is (disarmed" in proc.stderr
-        assert vehicle.mission() == line_mission(2)  # it did upload and verify
+        # it did upload and verify (the flying mock stores as ArduPilot does)
+        assert compare_items(line_mission(2), vehicle.mission(), autopilot="ardupilot", skip_home=False) == []
         proc = fly("monitor", "--connect", vehicle.url, "--timeout", "1.0", "--out", str(tmp_path / "m"), *FAST)
         assert proc.returncode == 0, proc.stderr
         assert "read-only" in proc.stderr
@@ -252,7 +254,8 @@ def test_fly_refuses_an_armed_vehicle_and_leaves_its_mission(tmp_path):
             operator.start_mission()
         proc = fly("fly", str(short_plan(tmp_path, legs=5)), "--connect", vehicle.url, "--arm", *FAST)
         assert proc.returncode == 3 and "the vehicle is armed (AUTO)" in proc.stderr, proc.stderr
-        assert vehicle.mission() == items and sim.armed and sim.mode == "AUTO"
+        assert compare_items(items, vehicle.mission(), autopilot="ardupilot", skip_home=False) == []
+        assert sim.armed and sim.mode == "AUTO"
         assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's
 
 

@@ -40,8 +40,8 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
-                             FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT_INT,
-                             MissionItem, int_frame)
+                             FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT,
+                             MissionItem, plain_frame)
 from .protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from .wire import mavlink
 
@@ -289,10 +289,10 @@ class FlightModel:
 
     def _item_alt(self, item: MissionItem) -> float:
         """An item's altitude in metres AMSL. Terrain frames use `ground` (home when flat)."""
-        frame = int_frame(item.frame)
-        if frame == FRAME_GLOBAL_INT:
+        frame = plain_frame(item.frame)
+        if frame == FRAME_GLOBAL:
             return item.z
-        if frame == FRAME_GLOBAL_TERRAIN_ALT_INT:
+        if frame == FRAME_GLOBAL_TERRAIN_ALT:
             return self._ground(item.lat, item.lon) + item.z
         return self._home_alt() + item.z  # FRAME_GLOBAL_RELATIVE_ALT(_INT)
 

@@ -48,8 +48,8 @@ class Verbatim:
     heartbeat_autopilot = mavlink.MAV_AUTOPILOT_GENERIC
     gives_home_position = False
 
-    def __init__(self, home: tuple[float, float, float] = CMAC_HOME) -> None:
-        self.home = home
+    def __init__(self, home: tuple[float, float, float] | None = CMAC_HOME) -> None:
+        self.home = home  # None: ArduPilot's home is where the vehicle stands, the uploaded seq 0
 
     def store(self, item: MissionItem) -> tuple[int, Any]:
         if item.frame not in GLOBAL_FRAMES | {FRAME_MISSION}:
@@ -130,7 +130,7 @@ class ArduPilot(Verbatim):
         if cmd.mission_type == MISSION_TYPE_RALLY:
             return MissionItem(seq, FRAME_GLOBAL_RELATIVE_ALT, CMD_NAV_RALLY_POINT, x=cmd.lat, y=cmd.lng,
                                z=float(cmd.rally_alt_m), mission_type=MISSION_TYPE_RALLY)
-        if seq == 0:  # read_cmd_from_storage(0) is the AHRS home, whatever was uploaded there
+        if seq == 0 and self.home is not None:  # read_cmd_from_storage(0) is the AHRS home
             lat, lon, alt = self.home
             return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(lat * 1e7), y=round(lon * 1e7),
                                z=f32(round(alt * 100) / 100.0))

@@ -207,7 +207,10 @@ class MockVehicle:
                  home: tuple[float, float, float] = CMAC_HOME) -> None:
         if autopilot not in FIRMWARES:
             raise ValueError(f"autopilot must be one of {', '.join(str(k) for k in FIRMWARES)}, got {autopilot!r}")
-        self.firmware = FIRMWARES[autopilot](home)
+        if sim is not None and autopilot is None:  # the flight model flies ArduCopter's modes: be one,
+            self.firmware = FIRMWARES["ardupilot"](None)  # standing at the uploaded home
+        else:
+            self.firmware = FIRMWARES[autopilot](home)
         self.faults = faults or Faults()
         self.rng = random.Random(self.faults.seed)
         self.capacity, self.request_int = capacity, request_int
@@ -402,7 +405,7 @@ class MockVehicle:
             if up.mission_type == MISSION_TYPE_MISSION:
                 self.current_seq = 0
                 if self.sim is not None:
-                    self.sim.mission_changed(up.items)
+                    self.sim.mission_changed(tuple(self.firmware.readback(c, seq) for seq, c in enumerate(up.items)))
         self._upload = None
         self._last_ack = (up.peer, up.mission_type, up.count)
         self._ack(up.peer, mavlink.MAV_MISSION_ACCEPTED, up.mission_type)

@@ -31,7 +31,7 @@ from ..errors import InputError
 from ..fsutil import atomic_write_text
 from ..mavlink.flight import FlightRecord
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
-                             FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT_INT, MissionItem, int_frame)
+                             FRAME_GLOBAL, FRAME_GLOBAL_TERRAIN_ALT, MissionItem, plain_frame)
 from ..world.scenario import Scenario
 
 _EARTH_RADIUS_M = 6378137.0
@@ -71,10 +71,10 @@ class Frame:
                                             self.scenario.cost.terrain_sampling)
 
     def item_amsl(self, item: MissionItem, x: float, y: float) -> float:
-        frame = int_frame(item.frame)
-        if frame == FRAME_GLOBAL_INT:
+        frame = plain_frame(item.frame)
+        if frame == FRAME_GLOBAL:
             return item.z
-        if frame == FRAME_GLOBAL_TERRAIN_ALT_INT:
+        if frame == FRAME_GLOBAL_TERRAIN_ALT:
             g = self.ground(np.array([x]), np.array([y]))
             return item.z + (float(g[0]) if g is not None else self.home_alt)
         return item.z + self.home_alt
