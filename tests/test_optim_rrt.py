@@ -100,3 +100,21 @@ def test_resample_by_arc_length_spacing():
 def test_densify_spacing():
     pts = densify(np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]]), 3.0)
     assert np.diff(pts[:, 0]).max() <= 3.0 and pts[-1, 0] == 10.0
+
+
+@pytest.mark.parametrize("planner", ["irrt", "sorrt"])
+def test_ompl_anchor_path_is_exact_valid_and_near_the_shortest(planner):
+    """The benchmark anchor (same OMPL wiring as RRT*): start to goal, every leg clear of a
+    column of radius 10 around (50, 50), no longer than going round it by hand allows."""
+    from gcs_planner.optim.ompl_plan import ompl_path
+
+    valid = lambda p: ((p[:, 0] - 50.0) ** 2 + (p[:, 1] - 50.0) ** 2) > 100.0
+    start, goal = np.array([1.0, 1.0, 1.0]), np.array([90.0, 90.0, 90.0])
+    path = ompl_path(valid, np.zeros(3), np.full(3, 100.0), start, goal, np.random.default_rng(1),
+                     planner=planner, time_s=0.3, resolution=0.5)
+    assert path is not None
+    np.testing.assert_allclose(path[0], start)
+    np.testing.assert_allclose(path[-1], goal)
+    assert valid(densify(path, 0.5)).all()
+    straight = float(np.linalg.norm(goal - start))  # 154.2, through the column
+    assert straight < float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) < 1.1 * straight

@@ -14,7 +14,7 @@ import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 
-from .rrt_init import Validity, _SegmentValidator, _seeded_setup, _state, _values
+from .rrt_init import Validity, _rrt_star, _seeded_setup, _set_up, _values, segment_validity
 
 PLANNERS = {"irrt": og.InformedRRTstar, "sorrt": og.SORRTstar, "rrtstar": og.RRTstar}
 
@@ -43,17 +43,10 @@ def ompl_path(
     lower, upper, start, goal = (np.asarray(v, dtype=float) for v in (lower, upper, start, goal))
     with _seeded_setup(rng, lower, upper) as setup:
         si = setup.getSpaceInformation()
-        si.setStateValidityChecker(lambda s: bool(is_valid(np.array([_values(s, 3)]))[0]))
-        si.setMotionValidator(_SegmentValidator(si, is_valid, resolution))
-        si.setup()
-        space = setup.getStateSpace()
-        setup.setStartAndGoalStates(_state(space, start), _state(space, goal))
+        algo = _rrt_star(setup, start, goal, segment_validity(is_valid, resolution), PLANNERS[planner])
         pdef = setup.getProblemDefinition()
         pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
-        algo = PLANNERS[planner](si)
-        setup.setPlanner(algo)
-        algo.setProblemDefinition(pdef)
-        algo.setup()
+        _set_up(setup, algo)
         algo.solve(float(time_s))
         if not pdef.hasExactSolution():
             return None

@@ -35,7 +35,7 @@ import threading
 import time
 import warnings
 from contextlib import contextmanager
-from typing import Callable, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 from ompl import base as ob
@@ -91,8 +91,9 @@ def _values(state: ob.State, dim: int) -> list[float]:
 
 
 def _rrt_star(setup: og.SimpleSetup, start: np.ndarray, goal: np.ndarray,
-              configure: Callable[[ob.SpaceInformation], None]) -> og.RRTstar:
-    """The one place OMPL is wired: validity (`configure`), start and goal, an RRT* planner.
+              configure: Callable[[ob.SpaceInformation], None], planner_class: Any = og.RRTstar) -> Any:
+    """The one place OMPL is wired: validity (`configure`), start and goal, an RRT* planner
+    (or another of OMPL's, `planner_class`, for the benchmark anchor `ompl_plan`).
 
     The caller tunes the returned planner, then calls `_set_up` and solves it directly, by
     iterations (`_solve_iterations`), so results never depend on wall time.
@@ -103,9 +104,19 @@ def _rrt_star(setup: og.SimpleSetup, start: np.ndarray, goal: np.ndarray,
     # projection must take its OMPL seed here, before the planner's, as it always has.
     setup.getSpaceInformation().setup()
     setup.setStartAndGoalStates(_state(space, start), _state(space, goal))
-    planner = og.RRTstar(setup.getSpaceInformation())
+    planner = planner_class(setup.getSpaceInformation())
     setup.setPlanner(planner)
     return planner
+
+
+def segment_validity(is_valid: Validity, resolution: float) -> Callable[[ob.SpaceInformation], None]:
+    """Install `is_valid` as the state checker and, for motions, one batched call on points
+    `resolution` apart (`_SegmentValidator`)."""
+    def configure(si: ob.SpaceInformation) -> None:
+        si.setStateValidityChecker(lambda s: bool(is_valid(np.array([_values(s, 3)]))[0]))
+        si.setMotionValidator(_SegmentValidator(si, is_valid, resolution))
+
+    return configure
 
 
 def _set_up(setup: og.SimpleSetup, planner: og.RRTstar) -> None:
@@ -231,15 +242,12 @@ def _plan_once(
     exact: tuple[PointTest, MotionTest] | None = None,
 ) -> np.ndarray | None:
     """One seeded RRT* plan; the exact solution path (k, 3) or None."""
-    def validity(si: ob.SpaceInformation) -> None:
-        if exact is None:
-            si.setStateValidityChecker(lambda s: bool(is_valid(np.array([_values(s, 3)]))[0]))
-            si.setMotionValidator(_SegmentValidator(si, is_valid, resolution))
-        else:
-            point, motion = exact
-            si.setStateValidityChecker(lambda s: bool(point(s[0], s[1], s[2])))
-            si.setMotionValidator(_ExactMotionValidator(si, motion))
+    def exact_validity(si: ob.SpaceInformation) -> None:
+        point, motion = exact
+        si.setStateValidityChecker(lambda s: bool(point(s[0], s[1], s[2])))
+        si.setMotionValidator(_ExactMotionValidator(si, motion))
 
+    validity = segment_validity(is_valid, resolution) if exact is None else exact_validity
     with _seeded_setup(rng, lower, upper) as setup:
         planner = _rrt_star(setup, start, goal, validity)
         _set_up(setup, planner)
