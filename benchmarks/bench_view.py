@@ -19,7 +19,6 @@ from __future__ import annotations
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 from gcs_planner.outputs.plan_files import write_outputs
@@ -32,20 +31,11 @@ from gcs_planner.view.plan_page import view_of_outcome, write_plan_view
 from gcs_planner.data import scenario_path
 from gcs_planner.world.loader import load_scenario
 
-from .machine import describe, repeats_and_seed_main
+from .machine import describe, median_seconds, repeats_and_seed_main
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 import browser  # noqa: E402  (tests/browser.py: the same Chromium set-up as the browser tests)
-
-
-def _median(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def report(repeats: int, seed: int) -> None:
@@ -65,7 +55,7 @@ def report(repeats: int, seed: int) -> None:
             "convergence.png": lambda: plot_convergence({outcome.algorithm: outcome.result.history}, Path(tmp) / "c.png"),
             "all outputs": lambda: write_outputs(outcome, Path(tmp) / "again", alt_frame="relative", finish="land"),
         }
-        print(f"\nwriting (median of {repeats}, s): " + ", ".join(f"{k} {_median(f, repeats):.3f}" for k, f in stages.items()))
+        print(f"\nwriting (median of {repeats} after a warm-up, s): " + ", ".join(f"{k} {median_seconds(f, repeats):.3f}" for k, f in stages.items()))
         page = out / "view.html"
         size, js = page.stat().st_size, len(plotly_js().encode())
         print(f"view.html: {size / 1e6:.2f} MB ({js / 1e6:.2f} MB plotly.js, {(size - js) / 1e6:.2f} MB page and data)")
