@@ -3,6 +3,7 @@
     python -m benchmarks.mutation            # resume (mutmut keeps results in mutants/)
     python -m benchmarks.mutation --fresh    # from scratch
     python -m benchmarks.mutation --report   # only print the score of the last run
+    python -m benchmarks.mutation --fresh 'gcs_planner.checks.path.*'   # only these mutants (fnmatch)
 
 mutmut 3 (`pip install -e '.[test,mutation]'`) mutates the modules named in pyproject.toml's
 `[tool.mutmut] only_mutate` (checks/path.py, mission/build.py, mission/files.py,
@@ -80,6 +81,7 @@ def main() -> int:
     parser.add_argument("--fresh", action="store_true", help="delete mutants/ and start over")
     parser.add_argument("--report", action="store_true", help="only print the last run's score")
     parser.add_argument("--max-children", type=int, default=2, help="parallel mutants (default 2)")
+    parser.add_argument("mutants", nargs="*", help="only these mutant names (fnmatch patterns, as `mutmut run`)")
     args = parser.parse_args()
     if shutil.which("mutmut") is None:
         print("mutmut is not installed: pip install -e '.[test,mutation]'", file=sys.stderr)
@@ -88,7 +90,7 @@ def main() -> int:
         if args.fresh:
             shutil.rmtree(ROOT / "mutants", ignore_errors=True)
         start, load = time.monotonic(), os.getloadavg()[0]
-        subprocess.run(["mutmut", "run", "--max-children", str(args.max_children)], cwd=ROOT, check=False)
+        subprocess.run(["mutmut", "run", "--max-children", str(args.max_children), *args.mutants], cwd=ROOT, check=False)
         print(f"\nmutmut run: {time.monotonic() - start:.0f} s, load average {load:.2f} at start, "
               f"{os.getloadavg()[0]:.2f} at the end, {os.cpu_count()} CPUs")
     score = report()
