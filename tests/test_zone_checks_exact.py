@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.checks.path import Violation, clearance_violations, zone_violations
+from gcs_planner.checks.path import Violation, check_path, clearance_violations, zone_violations
 from gcs_planner.mission.build import fence_items_from_scenario, polygon_fence_items
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.world.georef import GeoReference
@@ -64,6 +64,8 @@ def test_no_zones_no_violations(base):
     (_path((60, 120), (90, 120), (120, 120)), [Violation("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}")]),
     # a zero-length leg (repeated waypoint) 1 m east of the square's east edge x = 140: exactly D
     (_path((141, 120), (141, 120)), [Violation("no-fly", _leg(0), 1.0, 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
+    # a repeated waypoint, then a real leg into the square: only leg 1, measured as a leg, not as a point
+    (_path((60, 120), (60, 120), (120, 120)), [Violation("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}")]),
     # the same 1 m west of the west edge x = 100: still a point, it does not reach the square
     (_path((99, 120), (99, 120)),
      [Violation("no-fly", _leg(0), pytest.approx(1.0, abs=1e-8), 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
@@ -87,6 +89,35 @@ def test_zone_violations_name_legs_by_the_callers_labels(zones):
     assert zone_violations(zones, W, ["item 3", "item 4"]) == expected
     # and the mission gate's clearance check (threats, zones, terrain) passes them on
     assert clearance_violations(zones, W, ["item 3", "item 4"]) == expected
+
+
+def test_check_path_names_every_kind_by_the_callers_labels(zones):
+    """The mission gate's labels reach the area/altitude, angle and clearance messages alike."""
+    W = np.array([[60, 120, 150], [120, 120, 150], [130, 200, 205]], float)
+    turn = math.degrees(math.atan2(80, 10))  # leg (60, 0) then (10, 80): 82.87 deg
+    assert check_path(zones, W, ["item 2", "item 3", "item 4"]) == [
+        Violation("turn", "item 3", pytest.approx(turn), 45.0, "turn of 82.9 deg at item 3 exceeds 45 deg"),
+        Violation("altitude", "item 4", 205.0, 200.0, "height 205.0 m above terrain at item 4 is outside [100, 200] m"),
+        Violation("no-fly", "leg item 2 -> item 3", 0.0, 1.0, f"leg item 2 -> item 3 enters no-fly polygon 0 {MSG}"),
+        Violation("no-fly", "leg item 3 -> item 4", 0.0, 1.0, f"leg item 3 -> item 4 enters no-fly polygon 0 {MSG}"),
+    ]
+
+
+def test_terrain_clearance_uses_the_scenarios_sampling(make_scenario):
+    """A 100 m step at column 10 (x >= 9.5 m); a leg along x = 10.4 m (column 9.9): the nearest
+    cell is the step's (100 m), bilinear would say 90 m. With `nearest`, a leg 120 m above the
+    waypoints' ground clears 115 m; at 110 m it does not, by exactly 110 m."""
+    terrain = np.zeros((301, 301))
+    terrain[:, 10:] = 100.0
+
+    def edit(d):
+        d["terrain"]["sampling"] = "nearest"
+        d["limits"]["terrain_clearance_m"] = 115.0
+
+    s = load_scenario(make_scenario(terrain=terrain, edit=edit))
+    assert clearance_violations(s, np.array([[10.4, 50, 120], [10.4, 60, 120]])) == []
+    assert clearance_violations(s, np.array([[10.4, 50, 110], [10.4, 60, 110]])) == [
+        Violation("terrain", _leg(0), 110.0, 115.0, f"{_leg(0)} comes within 110.0 m of the terrain (clearance 115 m)")]
 
 
 FENCE_A = np.array([[0.0, 0.0], [200.0, 0.0], [200.0, 200.0], [0.0, 200.0]])  # inclusion 0
