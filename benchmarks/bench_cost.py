@@ -68,7 +68,6 @@ class OneAtATime(PathProblem):
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         X = np.asarray(X)
         flat = X.reshape(-1, X.shape[-1])
-        self.evaluations += flat.shape[0]
         out = np.array([float(self.model.evaluate(self.encoding.decode(x)).penalised) for x in flat])
         return out.reshape(X.shape[:-1])
 

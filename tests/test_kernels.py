@@ -171,3 +171,26 @@ def test_threaded_kernel_matches_numpy(make_scenario, monkeypatch):
     np.testing.assert_array_equal(fast.feasible, ref.feasible)
     for key in FIELDS:
         np.testing.assert_allclose(getattr(fast, key), getattr(ref, key), rtol=1e-12, atol=1e-9, err_msg=key)
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+@pytest.mark.parametrize(("first", "second", "counted", "excess"), [
+    (45.5, 0.0, 45.5, 0.5),    # a climb over the limit: its excess and its change count
+    (44.5, 0.0, 0.0, 0.0),     # under it: neither
+    (22.6, -22.6, 45.2, 0.0),  # two climbs over half the limit: their change counts
+    (22.4, -22.4, 0.0, 0.0),   # under half: it does not
+    (30.0, -16.0, 46.0, 0.0),  # one climb under half the limit is not enough to skip the change
+])
+def test_spso_climbs_and_changes_at_the_limits(make_scenario, kernel, first, second, counted, excess):
+    """By hand on flat terrain: climbs of `first` then `second` deg over two 50 m legs, SPSO's
+    mode. The compiled kernel skips a climb's atan2 where |dz| < tan(45 deg) * hor and a
+    change's where both climbs are under 22.5 deg; neither skip may drop an angle that counts."""
+    def edit(d):
+        d["cost"]["smoothness"] = "spso"
+
+    m = CostModel.from_scenario(load_scenario(make_scenario(edit=edit)), kernel)
+    h1 = 120.0 + 50.0 * np.tan(np.radians(first))
+    W = np.array([[10.0, 10.0, 120.0], [60.0, 10.0, h1], [110.0, 10.0, h1 + 50.0 * np.tan(np.radians(second))]])
+    c = m.evaluate(W)
+    assert float(c.F4) == pytest.approx(counted, abs=1e-9)
+    assert float(c.limit_excess) == pytest.approx(excess, abs=1e-9)

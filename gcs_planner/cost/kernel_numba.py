@@ -6,7 +6,7 @@ call, each writing a (B, L, K) or (B, L) temporary; at the population sizes the 
 half the time), and the leg terrain check materialises every sample of every leg (~2,000 per
 map-4 path). Here each path is one loop over its legs with no temporaries; threat/leg pairs
 that provably lie beyond the danger band skip the projection and the square root, and turns
-that provably stay under the limit skip the atan2 in SPSO's mode; leg samples are generated on the fly, and runs of
+and climbs that provably stay under the limit skip the atan2 in SPSO's mode; leg samples are generated on the fly, and runs of
 them that the DEM's max pyramid proves cannot come below the clearance are not sampled at all.
 Large batches are split over numba's threads.
 
@@ -199,6 +199,14 @@ def _polygon_terms(ax, ay, bx, by, edges, lo, hi, drone, ts):
     return max(drone - d, 0.0), d <= drone
 
 
+@njit(cache=True, inline="always")
+def _climb(climb, dz, hor, i, s):
+    """Climb angle (deg) of leg i over leg s's horizontal length: the cached one where s is i."""
+    if s == i and not math.isnan(climb[i]):
+        return climb[i]
+    return math.atan2(dz[i], hor[s]) * RAD2DEG
+
+
 @njit(cache=True)
 def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, ts, out):
     """All terms of path W[b] (N, 3) into out[b] (TERMS,); the arguments are `cost_terms`'s.
@@ -213,7 +221,8 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
     L = N - 1
     K = centers.shape[0]
     h_min, h_max, h_mid = band[0], band[1], band[2]
-    turn_max, climb_max, turn_w, climb_w, turn_tan = angles[0], angles[1], angles[2], angles[3], angles[4]
+    turn_max, climb_max, turn_w, climb_w = angles[0], angles[1], angles[2], angles[3]
+    turn_tan, climb_tan, half_tan = angles[4], angles[5], angles[6]
 
     z, lx, ly, dz, hor, climb = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4], scratch[5]
     for j in range(N):
@@ -231,8 +240,11 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         dz[i] = z[i + 1] - z[i]
         hor[i] = math.hypot(abx, aby)
         f1 += math.hypot(hor[i], dz[i])
-        climb[i] = math.atan2(dz[i], hor[i]) * RAD2DEG
-        excess += max(abs(climb[i]) - climb_max, 0.0)
+        if spso and abs(dz[i]) < climb_tan * hor[i]:
+            climb[i] = np.nan  # certainly under the limit: no excess; its atan2 only if a change needs it
+        else:
+            climb[i] = math.atan2(dz[i], hor[i]) * RAD2DEG
+            excess += max(abs(climb[i]) - climb_max, 0.0)
         denom = abx * abx + aby * aby
         half = 0.5 * hor[i]
         mx = ax + 0.5 * abx
@@ -299,10 +311,13 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         else:
             turn = math.atan2(abs(cross), dot) * RAD2DEG
             excess += max(turn - turn_max, 0.0)
-        # a leg's own climb angle unless a zero-length leg borrows its neighbour's horizontal length
-        climb_in = climb[j - 1] if s1 == j - 1 else math.atan2(dz[j - 1], hor[s1]) * RAD2DEG
-        climb_out = climb[j] if s2 == j else math.atan2(dz[j], hor[s2]) * RAD2DEG
-        change = abs(climb_out - climb_in)
+        if spso and abs(dz[j - 1]) < half_tan * hor[s1] and abs(dz[j]) < half_tan * hor[s2]:
+            change = 0.0  # both climbs under half the limit: their change is under it, counts nowhere
+        else:
+            # a leg's own climb angle unless a zero-length leg borrows its neighbour's horizontal length
+            climb_in = _climb(climb, dz, hor, j - 1, s1)
+            climb_out = _climb(climb, dz, hor, j, s2)
+            change = abs(climb_out - climb_in)
         if spso:
             turn = turn if turn > turn_max else 0.0
             change = change if change > climb_max else 0.0
@@ -342,8 +357,10 @@ def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance):
     beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped; no-fly
     polygon edges (E, 4), their first-edge offsets (P + 1,), D);
     band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight,
-    turn_tan), turn_tan being tan(turn_max) shrunk by 1e-9 (or -1 where turn_max is not in
-    (0, 90) deg): |cross| < turn_tan * dot proves a turn under the limit without an atan2.
+    turn_tan, climb_tan, half_tan): tan(turn_max), tan(climb_max) and tan(climb_max / 2), each
+    shrunk by 1e-9 (or -1 where the angle is not in (0, 90) deg). |cross| < turn_tan * dot
+    proves a turn under the limit, |dz| < climb_tan * hor a climb under it, and two climbs
+    under half_tan a change under it, each without an atan2 (SPSO's mode counts none of them).
     """
     out = np.empty((W.shape[0], TERMS))
     _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, out)

@@ -61,11 +61,13 @@ def resolve(choice: str) -> str:
     return "numpy"
 
 
-def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
-                     keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64))) -> np.ndarray:
-    """Per-path terms of W (B, N, 3) from the numba kernel, shape (B, kernels_numba.TERMS);
-    `keep_outs` = polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`)."""
-    kernels_numba = _numba_module()
+def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
+                 keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64))) -> tuple:
+    """Everything the numba kernel reads besides the paths, in its argument order; `keep_outs` =
+    polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`).
+
+    Built once per cost model (`CostModel`): rebuilding it per call cost ~15 us of a ~550 us
+    500-path evaluation."""
     heights = np.ascontiguousarray(terrain.heights, dtype=float)
     pyramid, offsets, widths = max_pyramid(heights)
     grid = (heights, pyramid, offsets, widths, terrain.frame == "pixel", float(terrain.cell_size_m[0]),
@@ -75,31 +77,39 @@ def numba_cost_terms(W: np.ndarray, terrain: Terrain, threats: Threats, limits: 
     threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9),
                    np.ascontiguousarray(keep_outs[0], dtype=float).reshape(-1, 4),
                    np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m))
-    args = (
-        np.ascontiguousarray(W, dtype=float),
+    return (
         grid,
         threat_data,
         np.array([limits.h_min_m, limits.h_max_m, limits.h_mid_m]),
         np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight,
-                  _turn_tan(limits.turn_max_deg)], dtype=float),
+                  _under_tan(limits.turn_max_deg), _under_tan(limits.climb_max_deg),
+                  _under_tan(limits.climb_max_deg / 2.0)], dtype=float),
         settings.smoothness == "spso",
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
     )
-    workers = threads()
+
+
+def numba_cost_terms(W: np.ndarray, inputs: tuple) -> np.ndarray:
+    """Per-path terms of W (B, N, 3) from the numba kernel, shape (B, kernels_numba.TERMS);
+    `inputs` from `numba_inputs`."""
+    kernels_numba = _numba_module()
+    args = (np.ascontiguousarray(W, dtype=float), *inputs)
     # numba's work-queue pool must not be entered from two Python threads at once (a threaded
     # Dask worker would abort): only the main thread uses it; other threads run serially.
-    if workers > 1 and W.shape[0] >= THREADED_BATCH and threading.current_thread() is threading.main_thread():
-        return kernels_numba.cost_terms_threaded(*args, workers)
+    if W.shape[0] >= THREADED_BATCH and threading.current_thread() is threading.main_thread():
+        workers = threads()
+        if workers > 1:
+            return kernels_numba.cost_terms_threaded(*args, workers)
     return kernels_numba.cost_terms(*args)
 
 
-def _turn_tan(turn_max_deg: float) -> float:
-    """tan(turn limit) shrunk by 1e-9, so |cross| < it * dot proves atan2(|cross|, dot) under the
-    limit despite rounding; -1 (never true) where the limit is outside (0, 90) deg."""
-    if not 0.0 < turn_max_deg < 90.0:
+def _under_tan(limit_deg: float) -> float:
+    """tan(limit) shrunk by 1e-9, so |opposite| < it * adjacent proves atan2(|opposite|, adjacent)
+    under the limit despite rounding; -1 (never true) where the limit is outside (0, 90) deg."""
+    if not 0.0 < limit_deg < 90.0:
         return -1.0
-    return math.tan(math.radians(turn_max_deg)) * (1.0 - 1e-9)
+    return math.tan(math.radians(limit_deg)) * (1.0 - 1e-9)
 
 
 @functools.cache

@@ -16,6 +16,7 @@ goal included — and returns every term for every path at once:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,6 +86,15 @@ class CostModel:
     def from_scenario(cls, scenario: Scenario, kernel: str = "auto") -> "CostModel":
         return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel, scenario.keep_outs)
 
+    @functools.cached_property
+    def _numba_inputs(self) -> tuple:
+        """The compiled kernel's fixed arguments, built on first use (a frozen model never changes)."""
+        return kernels.numba_inputs(self.terrain, self.threats, self.limits, self.settings, self.keep_out_edges())
+
+    def __getstate__(self) -> dict:
+        """Pickled (to campaign workers) without the kernel's arguments: the receiver rebuilds them."""
+        return {k: v for k, v in self.__dict__.items() if k != "_numba_inputs"}
+
     def keep_out_edges(self) -> tuple[np.ndarray, np.ndarray]:
         """The polygons' edges (E, 4) and first-edge offsets (P + 1,), for both kernels."""
         return polygon_edges(self.keep_outs)
@@ -94,8 +104,7 @@ class CostModel:
         W = np.asarray(W, dtype=float)
         if kernels.resolve(self.kernel) == "numba":
             lead, N = W.shape[:-2], W.shape[-2]
-            columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self.terrain, self.threats, self.limits, self.settings,
-                                               self.keep_out_edges())
+            columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self._numba_inputs)
             terms = PathTerms.from_columns(columns, lead)
         else:
             terms = self.numpy_terms(W)
