@@ -194,3 +194,26 @@ def test_spso_climbs_and_changes_at_the_limits(make_scenario, kernel, first, sec
     c = m.evaluate(W)
     assert float(c.F4) == pytest.approx(counted, abs=1e-9)
     assert float(c.limit_excess) == pytest.approx(excess, abs=1e-9)
+
+
+def test_numba_start_leaves_scipy_linalg_unimported_and_importable(tmp_path):
+    """A fresh process's first kernel call skips numba's scipy.linalg BLAS probe (0.2-0.3 s of a
+    fresh `plan`), and scipy.linalg still imports afterwards, as any later user needs."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from gcs_planner.world.loader import load_scenario\n"
+        "from gcs_planner.cost.model import CostModel\n"
+        "from gcs_planner.data import scenario_path\n"
+        "s = load_scenario(scenario_path('default'))\n"
+        "m = CostModel.from_scenario(s, 'numba')\n"
+        "W = np.stack([s.start, s.goal])[None]\n"
+        "print(float(m.evaluate(W).F1[0]) > 0, 'scipy.linalg' in sys.modules)\n"
+        "import scipy.linalg\n"
+        "print(scipy.linalg.cython_blas.__name__)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "False", "scipy.linalg.cython_blas"]

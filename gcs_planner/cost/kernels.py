@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import math
 import os
+import sys
 import threading
 import warnings
 
@@ -125,9 +126,29 @@ def _numba_module():
 
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "workqueue"
+    _import_numba_arraymath_without_blas_probe()
     from . import kernel_numba as kernels_numba
 
     return kernels_numba
+
+
+def _import_numba_arraymath_without_blas_probe() -> None:
+    """Import numba's array functions with their BLAS probe answered "no".
+
+    Why: `numba.np.arraymath` asks at import whether BLAS is there by importing scipy.linalg,
+    0.2-0.3 s of the ~0.6 s numba's first call took in a fresh `gcs-planner plan`, and scipy is
+    otherwise never imported by a plan. The kernel calls no BLAS routine (no np.dot, no linalg),
+    so scipy.linalg is marked unimportable just while that module imports, and unmarked at once:
+    it imports normally afterwards. Only done where no other Python thread exists, which could
+    otherwise be importing scipy.linalg at that moment; elsewhere numba probes as usual.
+    """
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules or threading.active_count() > 1:
+        return
+    sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # import fails: ImportError, BLAS "absent"
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        del sys.modules["scipy.linalg"]
 
 
 _PYRAMIDS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
