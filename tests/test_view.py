@@ -252,3 +252,24 @@ def test_a_bad_track_csv_is_named_by_file_column_and_row(make_scenario, tmp_path
     (tmp_path / "track.csv").write_text("t_s,lat,lon,alt_amsl_m,seq\n")
     with pytest.raises(InputError, match=r"track\.csv: agl_m: column missing"):
         read_flight(tmp_path, s)
+
+
+def test_page_json_turns_every_non_finite_number_into_null():
+    """JSON has no NaN or inf: a plain-float row, numpy scalars, tuples, a row whose sum overflows
+    and nested dicts all come out as JSON that a strict parser reads, gaps as null."""
+    from gcs_planner.view.page import to_json
+
+    value = [[1.0, float("nan"), 2.0], [1e308, 1e308], [np.float64(1.5), np.float64("inf")], (1.0, -float("inf")),
+             {"a": [3.0, 4.5]}, np.array([[0.25, np.nan]]), [], "</script>"]
+    text = to_json(value)
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in the page's JSON")) == [
+        [1.0, None, 2.0], [1e308, 1e308], [1.5, None], [1.0, None], {"a": [3.0, 4.5]}, [[0.25, None]], [], "</script>"]
+    assert "</" not in text
+
+
+def test_page_inlines_the_plotly_js_of_the_installed_plotly():
+    from plotly.offline import get_plotlyjs
+
+    from gcs_planner.view.page import plotly_js
+
+    assert plotly_js() == get_plotlyjs()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import html
+import importlib.util
 import json
 import math
 from dataclasses import dataclass, field
@@ -24,8 +25,18 @@ from ..fsutil import atomic_write_text
 
 @functools.lru_cache(maxsize=1)
 def plotly_js() -> str:
-    """plotly.js (minified, ~4.8 MB) as shipped inside the plotly wheel: no CDN, works offline."""
-    from plotly.offline import get_plotlyjs
+    """plotly.js (minified, ~4.8 MB) as shipped inside the plotly wheel: no CDN, works offline.
+
+    Read from the wheel's `package_data/plotly.min.js`, the file `plotly.offline.get_plotlyjs`
+    reads, without importing plotly's Python package (0.05 s of a fresh `plan`)."""
+    spec = importlib.util.find_spec("plotly")
+    if spec is None or not spec.submodule_search_locations:
+        raise ModuleNotFoundError("plotly is not installed; view.html needs its plotly.js")
+    for folder in spec.submodule_search_locations:
+        bundle = Path(folder) / "package_data" / "plotly.min.js"
+        if bundle.is_file():
+            return bundle.read_text(encoding="utf-8")
+    from plotly.offline import get_plotlyjs  # a plotly laid out otherwise: ask it
 
     return get_plotlyjs()
 
@@ -37,6 +48,10 @@ def _clean(value):
     if isinstance(value, dict):
         return {k: _clean(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
+        # a terrain grid's rows are plain finite floats: kept as they are, not copied one by one
+        # (the page's ~57,000 numbers took 0.07 s through the general case)
+        if value and all(type(v) is float for v in value) and math.isfinite(sum(value)):
+            return list(value)
         return [_clean(v) for v in value]
     if isinstance(value, (np.floating, float)):
         return float(value) if math.isfinite(value) else None
