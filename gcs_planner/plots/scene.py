@@ -32,12 +32,31 @@ def _abs_path(scenario: Scenario, W: np.ndarray) -> np.ndarray:
     return W[:, 2] + scenario.terrain.height(W[:, 0], W[:, 1], scenario.cost.terrain_sampling)
 
 
+_DPI = 110
+_PAD_PX = 11  # the 0.1 in that matplotlib's bbox_inches="tight" leaves around the drawing
+
+
 def _save(fig, path: str | Path) -> None:
+    """The figure as a PNG cropped to what is drawn on it.
+
+    Why not `savefig(bbox_inches="tight")`: it lays the figure out twice, and a 3-D view's
+    second pass re-projects every polygon (0.33 s against 0.19 s for map 4's view3d, measured
+    in a warm process). One render, cropped to its non-white pixels, gives the same picture.
+    """
     import io
 
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    from PIL import Image
+
+    fig.set_dpi(_DPI)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
     plt.close(fig)
+    ink = (rgba[..., :3] != 255).any(axis=-1)  # the figure's face is white
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    if rows.size:
+        rgba = rgba[max(rows[0] - _PAD_PX, 0): rows[-1] + 1 + _PAD_PX, max(cols[0] - _PAD_PX, 0): cols[-1] + 1 + _PAD_PX]
+    buf = io.BytesIO()
+    Image.fromarray(rgba).save(buf, format="png")
     atomic_write_bytes(path, buf.getvalue())
 
 
