@@ -198,12 +198,14 @@ def test_spso_climbs_and_changes_at_the_limits(make_scenario, kernel, first, sec
 
 def test_numba_start_leaves_scipy_linalg_unimported_and_importable(tmp_path):
     """A fresh process's first kernel call skips numba's scipy.linalg BLAS probe (0.2-0.3 s of a
-    fresh `plan`), and scipy.linalg still imports afterwards, as any later user needs."""
+    fresh `plan`), also with another thread running (tqdm's monitor in a plan), and scipy.linalg
+    still imports afterwards, as any later user needs."""
     import subprocess
     import sys
 
     code = (
-        "import sys, numpy as np\n"
+        "import sys, threading, time, numpy as np\n"
+        "threading.Thread(target=time.sleep, args=(30,), daemon=True).start()  # as a progress bar's monitor\n"
         "from gcs_planner.world.loader import load_scenario\n"
         "from gcs_planner.cost.model import CostModel\n"
         "from gcs_planner.data import scenario_path\n"

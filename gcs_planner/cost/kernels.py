@@ -139,16 +139,22 @@ def _import_numba_arraymath_without_blas_probe() -> None:
     0.2-0.3 s of the ~0.6 s numba's first call took in a fresh `gcs-planner plan`, and scipy is
     otherwise never imported by a plan. The kernel calls no BLAS routine (no np.dot, no linalg),
     so scipy.linalg is marked unimportable just while that module imports, and unmarked at once:
-    it imports normally afterwards. Only done where no other Python thread exists, which could
-    otherwise be importing scipy.linalg at that moment; elsewhere numba probes as usual.
+    it imports normally afterwards. The interpreter's import lock is held meanwhile, so no other
+    thread (a progress bar's monitor, a Dask worker) can start an import and see the mark.
     """
-    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules or threading.active_count() > 1:
-        return
-    sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # import fails: ImportError, BLAS "absent"
+    import _imp
+
+    _imp.acquire_lock()
     try:
-        import numba.np.arraymath  # noqa: F401
+        if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+            return
+        sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # its import fails: BLAS "absent"
+        try:
+            import numba.np.arraymath  # noqa: F401
+        finally:
+            del sys.modules["scipy.linalg"]
     finally:
-        del sys.modules["scipy.linalg"]
+        _imp.release_lock()
 
 
 _PYRAMIDS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
