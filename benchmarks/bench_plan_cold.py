@@ -31,7 +31,9 @@ SCENARIOS = {"map4": (Path("missions/paper/map4.toml"), ["--dem", str(DEM)]),  #
 def fresh_plan(tree: Path, scenario: str, algo: str | None, seed: int) -> float:
     """Wall time of one `plan` process importing gcs_planner from `tree`."""
     path, extra = SCENARIOS[scenario]
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    # bytecode cached as an installed wheel has it (pip compiles it); a shell that sets
+    # PYTHONDONTWRITEBYTECODE would otherwise recompile every module in every process (~0.1 s)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"} | {"PYTHONPATH": str(tree)}
     cmd = [sys.executable, "-m", "gcs_planner", "--quiet", "plan", str(tree / path), "--seed", str(seed), "--force", *extra]
     cmd += ["--algo", algo] if algo else []
     with tempfile.TemporaryDirectory() as out:

@@ -2,12 +2,16 @@
 
 Why: in a fresh `gcs-planner plan` of the paper's map 4, importing matplotlib and encoding the
 three PNGs took ~1.2 s of a ~3.3 s process (docs/performance.md), all after the path was
-known. Forked right after the scenario is loaded, a worker imports matplotlib and the plot
-modules and draws a throw-away PNG (fonts, Agg) while the parent plans, then forks a second
-worker that inherits that warm state; once the path is sent each draws its share (the 3-D
-view; the top view; the convergence curves and the altitude profile) on its own core; the parent writes the mission files
-meanwhile and waits for both before its output folder is committed. The pictures are those of
-`plots/` unchanged. Where fork is unavailable the pictures are drawn in-process, as before.
+known. Forked right after the scenario is loaded, a leader process imports matplotlib and the
+plot modules and draws a throw-away PNG (fonts, Agg) while the parent plans. It then starts one
+worker per share of the pictures, each inheriting that warm state, and before starting the
+worker of a view it draws the view's backdrop, the terrain and threats that do not depend on the
+path (`plots.scene.Backdrop`): on the 2-core machine that work fills the core the planner leaves
+idle, one drawing at a time, instead of following the plan. Once the path is sent each worker
+draws its share (the convergence curves; the altitude profile; the top view's paths; the 3-D
+view's paths) on its own core; the parent writes the mission files meanwhile and waits for all
+before its output folder is committed. Where fork is unavailable the pictures are drawn
+in-process, whole.
 
 Fork before anything starts threads (numba's pool, OMPL): the workers are plain Python.
 """
@@ -22,24 +26,41 @@ from typing import Any
 
 import numpy as np
 
-# the pictures each worker draws: the 3-D and top views take 0.2-0.5 s apiece, convergence and
-# the altitude profile (0.2 s and ~0.4 s in a warm process) share one (docs/performance.md)
-SHARES: tuple[tuple[str, ...], ...] = (("view3d",), ("topview",), ("convergence", "profile"))
+# the pictures each worker draws, in the order the workers start; the leader draws the last share.
+# With their backdrops drawn beforehand the views take ~0.1 s apiece once the path is known, the
+# convergence curves and the altitude profile ~0.1 s and ~0.2 s: one worker each, so the last
+# picture is done ~0.2 s after the path (docs/performance.md)
+SHARES: tuple[tuple[str, ...], ...] = (("convergence",), ("profile",), ("topview",), ("view3d",))
+VIEWS = ("view3d", "topview")  # the pictures with a path-independent backdrop
+
+
+def backdrops(scenario: Any, names: tuple[str, ...]) -> dict[str, Any]:
+    """The backdrops of the named views among `names`, drawn now; {} if drawing fails (the
+    picture is then drawn whole when the path comes, and reports its own error)."""
+    from ..plots.scene import backdrop_3d, backdrop_top
+
+    make = {"view3d": backdrop_3d, "topview": backdrop_top}
+    try:
+        return {name: make[name](scenario) for name in names if name in VIEWS}
+    except Exception:
+        return {}
 
 
 def draw(scenario: Any, names: tuple[str, ...], label: str, waypoints: np.ndarray, history: np.ndarray,
-         violations: list[Any], stage: Path) -> None:
-    """Draw the named pictures of one planned path into `stage` (plots/ does the drawing)."""
+         violations: list[Any], stage: Path, ready: dict[str, Any] | None = None) -> None:
+    """Draw the named pictures of one planned path into `stage` (plots/ does the drawing), over
+    the backdrops in `ready` where they were drawn beforehand (each is used once)."""
     from ..plots.convergence import plot_convergence
     from ..plots.profile import plot_profile
-    from ..plots.scene import plot_3d, plot_top
+    from ..plots.scene import backdrop_3d, backdrop_top, finish_3d, finish_top
 
+    ready = ready or {}
     paths = {label: waypoints}
     for name in names:
         if name == "view3d":
-            plot_3d(scenario, paths, stage / "view3d.png")
+            finish_3d(ready.pop(name, None) or backdrop_3d(scenario), scenario, paths, stage / "view3d.png")
         elif name == "topview":
-            plot_top(scenario, paths, stage / "topview.png")
+            finish_top(ready.pop(name, None) or backdrop_top(scenario), scenario, paths, stage / "topview.png")
         elif name == "convergence":
             plot_convergence({label: history}, stage / "convergence.png", title=f"{scenario.name}: convergence",
                              ylabel="best cost (penalised while infeasible)")
@@ -67,35 +88,39 @@ def _warm() -> None:
     plt.close(fig)
 
 
-def _serve(conn: Any, scenario: Any, names: tuple[str, ...]) -> None:
-    """Wait for one job, draw it, report None (done) or the traceback."""
+def _serve(conn: Any, scenario: Any, names: tuple[str, ...], ready: dict[str, Any]) -> None:
+    """Wait for one job, draw it over the `ready` backdrops, report None (done) or the traceback."""
     job = conn.recv()
     if job is None:
         return
     try:
-        draw(scenario, names, *job)
+        draw(scenario, names, *job, ready=ready)
         conn.send(None)
     except Exception:
         conn.send(traceback.format_exc())
 
 
 def _leader(conns: list[Any], scenario: Any) -> None:
-    """Warm matplotlib once, then fork one process per further share (they inherit the warm
-    state: one import for all), and serve the first share here."""
+    """Warm matplotlib once, then for each share but the last draw its backdrops and fork its
+    worker (which inherits the warm state and the backdrops: one import for all, one drawing
+    at a time), and serve the last share here."""
     try:
         _warm()
     except Exception:  # reported when the job arrives and drawing fails
         pass
     children = []
-    for conn, names in list(zip(conns, SHARES))[1:]:
+    for conn, names in list(zip(conns, SHARES))[:-1]:
+        ready = backdrops(scenario, names)
         pid = os.fork()
         if pid == 0:
             try:
-                _serve(conn, scenario, names)
+                _serve(conn, scenario, names, ready)
             finally:
                 os._exit(0)
+        for backdrop in ready.values():  # the worker has its copy
+            backdrop.close()
         children.append(pid)
-    _serve(conns[0], scenario, SHARES[0])
+    _serve(conns[-1], scenario, SHARES[-1], backdrops(scenario, SHARES[-1]))
     for pid in children:
         os.waitpid(pid, 0)
 

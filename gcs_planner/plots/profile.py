@@ -60,16 +60,18 @@ def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violatio
         c = float(p.clearance_m[i])
         bottom.plot([d[i]], [c], "v", color="#e00000" if c < p.clearance_limit_m else "#ff9800", markersize=9,
                     markeredgecolor="k")
+        right_half = d[i] > 0.5 * (float(d[0]) + float(d[-1]))  # the note reads toward the middle, inside the axes
         bottom.annotate(f"tightest {c:.1f} m (leg {int(p.leg[i])})", (d[i], c), textcoords="offset points",
-                        xytext=(6, 6), fontsize=8)
+                        xytext=(-6, 6) if right_half else (6, 6), ha="right" if right_half else "left", fontsize=8)
         bottom.set_ylim(min(0.0, float(np.min(p.clearance_m))) - 5, float(np.max(p.clearance_m)) * 1.15 + 5)
         bottom.set_ylabel("clearance (m)")
         bottom.set_xlabel(unit)
         bottom.legend(loc="upper right", fontsize=7)
         bottom.grid(alpha=0.3)
-        fig.tight_layout()
+        # fixed margins, not tight_layout(): measuring every label cost 0.08 s of a 0.28 s picture
+        fig.subplots_adjust(left=0.075, right=0.985, top=0.94, bottom=0.1, hspace=0.1)
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=100)
+        fig.savefig(buf, format="png", dpi=100, pil_kwargs={"compress_level": 3})
     finally:
         plt.close(fig)
     atomic_write_bytes(out, buf.getvalue())

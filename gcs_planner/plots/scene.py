@@ -5,8 +5,9 @@ Figures are drawn with matplotlib's Agg backend and saved as PNG; nothing here n
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
+from typing import Any, Mapping
 
 import matplotlib
 
@@ -36,8 +37,34 @@ _DPI = 110
 _PAD_PX = 11  # the 0.1 in that matplotlib's bbox_inches="tight" leaves around the drawing
 
 
-def _save(fig, path: str | Path) -> None:
-    """The figure as a PNG cropped to what is drawn on it.
+@dataclass
+class Backdrop:
+    """A view with everything but the paths drawn: its figure, axes and the rendered pixels.
+
+    Why: terrain and threats are most of a view's drawing and do not depend on the path, so a
+    plan's picture worker draws them while the path is still being planned (`picture_workers`)
+    and, once the path is known, draws only the path's artists over the saved pixels (matplotlib's
+    blitting: `restore_region` then `draw_artist`). The axes limits are fixed by the backdrop;
+    a path inside the planning area and the altitude band lies within them.
+    """
+
+    fig: Any
+    ax: Any
+    pixels: Any  # canvas.copy_from_bbox(fig.bbox)
+
+    def close(self) -> None:
+        """Free the figure (pyplot keeps every open one)."""
+        plt.close(self.fig)
+
+
+def _render(fig, ax) -> Backdrop:
+    fig.set_dpi(_DPI)
+    fig.canvas.draw()
+    return Backdrop(fig, ax, fig.canvas.copy_from_bbox(fig.bbox))
+
+
+def _finish(backdrop: Backdrop, artists: list, path: str | Path) -> None:
+    """Draw `artists` over the backdrop's pixels and write the PNG, cropped to what is drawn.
 
     Why not `savefig(bbox_inches="tight")`: it lays the figure out twice, and a 3-D view's
     second pass re-projects every polygon (0.33 s against 0.19 s for map 4's view3d, measured
@@ -47,16 +74,19 @@ def _save(fig, path: str | Path) -> None:
 
     from PIL import Image
 
-    fig.set_dpi(_DPI)
-    fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())
+    fig, ax = backdrop.fig, backdrop.ax
+    fig.canvas.restore_region(backdrop.pixels)
+    for artist in sorted(artists, key=lambda a: a.get_zorder()):  # the order a full draw uses
+        ax.draw_artist(artist)
+    rgba = np.array(fig.canvas.buffer_rgba())
     plt.close(fig)
     ink = (rgba[..., :3] != 255).any(axis=-1)  # the figure's face is white
     rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
     if rows.size:
         rgba = rgba[max(rows[0] - _PAD_PX, 0): rows[-1] + 1 + _PAD_PX, max(cols[0] - _PAD_PX, 0): cols[-1] + 1 + _PAD_PX]
     buf = io.BytesIO()
-    Image.fromarray(rgba).save(buf, format="png")
+    # opaque, so RGB; zlib level 3: 2.5x faster to encode than RGBA at level 6, and smaller (map 4's view3d)
+    Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(buf, format="png", compress_level=3)
     atomic_write_bytes(path, buf.getvalue())
 
 
@@ -64,13 +94,17 @@ def _y_axis_note(scenario: Scenario) -> str:
     return "y (row, pixel frame)" if scenario.terrain.frame == "pixel" else "y north (m)"
 
 
-def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
-    """Terrain surface, threat cylinders from the ground to above the band, and each path in AMSL.
+def _x_axis_note(scenario: Scenario) -> str:
+    return "x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)"
+
+
+def backdrop_3d(scenario: Scenario, title: str = "") -> Backdrop:
+    """The 3-D view's terrain surface and threat cylinders (ground to above the band), drawn.
 
     matplotlib's 3-D axes have no depth buffer: by its own depth sort the surface hides the route.
     So depth sorting is off (`computed_zorder=False`) and the layers are stacked by hand: a
-    translucent surface, then the cylinders, then each path with drop lines to the ground, then
-    the start and goal markers on top, so the route is always visible above the terrain.
+    translucent surface, then the cylinders here; `finish_3d` adds each path with drop lines to
+    the ground and the start and goal markers on top, so the route is always visible.
     """
     X, Y, Z = _terrain_grid(scenario, _MAX_GRID)
     fig = plt.figure(figsize=(9, 7))
@@ -83,27 +117,37 @@ def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path
     for (cx, cy), r in zip(scenario.threats.centers, scenario.threats.radii):
         T, H = np.meshgrid(theta, heights)
         ax.plot_surface(cx + r * np.cos(T), cy + r * np.sin(T), H, color="red", alpha=0.25, linewidth=0, zorder=2)
+    ax.set_xlabel(_x_axis_note(scenario))
+    ax.set_ylabel(_y_axis_note(scenario))
+    ax.set_zlabel("altitude AMSL (m)")
+    ax.set_title(title or f"{scenario.name}: 3-D view")
+    return _render(fig, ax)
+
+
+def finish_3d(backdrop: Backdrop, scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path) -> None:
+    """Each path in AMSL with drop lines to the ground, start and goal, and the legend, over the backdrop."""
+    ax = backdrop.ax
+    artists = []
     for label, W in paths.items():
         z = _abs_path(scenario, W)
         ground = z - W[:, 2]
         for x, y, z0, z1 in zip(W[:, 0], W[:, 1], ground, z):  # drop lines: where each waypoint stands over the ground
-            ax.plot([x, x], [y, y], [z0, z1], color="0.25", linewidth=0.6, zorder=3)
-        ax.plot(W[:, 0], W[:, 1], z, marker="o", markersize=3, linewidth=2.2, label=label, zorder=4)
-    s, g = scenario.start, scenario.goal
-    ax.scatter(*s[:2], _abs_path(scenario, s[None])[0], color="k", marker="^", s=60, label="start", zorder=5,
-               depthshade=False)
-    ax.scatter(*g[:2], _abs_path(scenario, g[None])[0], color="k", marker="*", s=90, label="goal", zorder=5,
-               depthshade=False)
-    ax.set_xlabel("x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)")
-    ax.set_ylabel(_y_axis_note(scenario))
-    ax.set_zlabel("altitude AMSL (m)")
-    ax.set_title(title or f"{scenario.name}: 3-D view")
-    ax.legend(loc="upper left", fontsize=8)
-    _save(fig, out)
+            artists += ax.plot([x, x], [y, y], [z0, z1], color="0.25", linewidth=0.6, zorder=3)
+        artists += ax.plot(W[:, 0], W[:, 1], z, marker="o", markersize=3, linewidth=2.2, label=label, zorder=4)
+    for point, marker, size, label in ((scenario.start, "^", 8, "start"), (scenario.goal, "*", 11, "goal")):
+        artists += ax.plot([point[0]], [point[1]], [_abs_path(scenario, point[None])[0]], color="k", marker=marker,
+                           markersize=size, linestyle="none", label=label, zorder=5)
+    artists.append(ax.legend(loc="upper left", fontsize=8))
+    _finish(backdrop, artists, out)
 
 
-def plot_top(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
-    """Top view: terrain contours, threat radius (solid) and danger band (dashed), each path."""
+def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
+    """Terrain surface, threat cylinders from the ground to above the band, and each path in AMSL (paper Fig. 10)."""
+    finish_3d(backdrop_3d(scenario, title), scenario, paths, out)
+
+
+def backdrop_top(scenario: Scenario, title: str = "") -> Backdrop:
+    """The top view's terrain contours, threat radius (solid) and danger band (dashed), no-fly zones, drawn."""
     X, Y, Z = _terrain_grid(scenario, 300)
     fig, ax = plt.subplots(figsize=(8, 7))
     filled = ax.contourf(X, Y, Z, levels=20, cmap="terrain")
@@ -118,13 +162,25 @@ def plot_top(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Pat
         ax.add_patch(plt.Polygon(ring, closed=True, color="darkred", alpha=0.45, hatch="//"))
     for ring in scenario.inclusions:
         ax.add_patch(plt.Polygon(ring, closed=True, fill=False, color="black", linestyle=":"))
-    for label, W in paths.items():
-        ax.plot(W[:, 0], W[:, 1], marker="o", markersize=3, linewidth=2, label=label)
-    ax.plot(*scenario.start[:2], "k^", markersize=9, label="start")
-    ax.plot(*scenario.goal[:2], "k*", markersize=12, label="goal")
     ax.set_aspect("equal")
-    ax.set_xlabel("x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)")
+    ax.set_xlabel(_x_axis_note(scenario))
     ax.set_ylabel(_y_axis_note(scenario))
     ax.set_title(title or f"{scenario.name}: top view")
-    ax.legend(loc="best", fontsize=8)
-    _save(fig, out)
+    return _render(fig, ax)
+
+
+def finish_top(backdrop: Backdrop, scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path) -> None:
+    """Each path, start and goal, and the legend, over the top view's backdrop."""
+    ax = backdrop.ax
+    artists = []
+    for label, W in paths.items():
+        artists += ax.plot(W[:, 0], W[:, 1], marker="o", markersize=3, linewidth=2, label=label)
+    artists += ax.plot(*scenario.start[:2], "k^", markersize=9, label="start")
+    artists += ax.plot(*scenario.goal[:2], "k*", markersize=12, label="goal")
+    artists.append(ax.legend(loc="best", fontsize=8))
+    _finish(backdrop, artists, out)
+
+
+def plot_top(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
+    """Top view over contours (paper Fig. 11): terrain, threats, no-fly zones and each path."""
+    finish_top(backdrop_top(scenario, title), scenario, paths, out)
