@@ -56,3 +56,26 @@ def test_profile_png_marks_broken_legs_in_red(make_scenario, tmp_path):
     plot_profile(s, W, tmp_path / "forced.png", violations=check_path(s, W))
     assert np.var(image.imread(tmp_path / "clean.png")[..., :3]) > 1e-3  # not blank
     assert red(tmp_path / "forced.png") > red(tmp_path / "clean.png") + 500  # leg 0 drawn red on both panels
+
+
+def test_paths_drawn_over_a_backdrop_are_what_a_full_redraw_shows():
+    """A plan's views are drawn in two steps (terrain and threats while planning, the path after);
+    the second step blits over the first's pixels. The result must be pixel for pixel what
+    matplotlib draws when it renders the whole figure again, for both views."""
+    from gcs_planner.plots.scene import backdrop_3d, backdrop_top, blit, path_artists_3d, path_artists_top
+
+    s = load_scenario(scenario_path(None))
+    W = np.linspace(s.start, s.goal, 14)
+    W[1:-1, 2] = 150.0
+    W[4:9, 1] += 400.0  # a bend, so the path's shape matters
+    for make, artists_of in ((backdrop_3d, path_artists_3d), (backdrop_top, path_artists_top)):
+        backdrop = make(s)
+        try:
+            blitted = blit(backdrop, artists_of(backdrop.ax, s, {"route": W}))
+            backdrop.fig.canvas.draw()
+            full = np.asarray(backdrop.fig.canvas.buffer_rgba())
+        finally:
+            backdrop.close()
+        assert blitted.shape == full.shape
+        assert np.var(blitted[..., :3]) > 0  # not blank
+        assert (blitted != full).any(axis=-1).sum() == 0, make.__name__

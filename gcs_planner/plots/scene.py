@@ -63,8 +63,18 @@ def _render(fig, ax) -> Backdrop:
     return Backdrop(fig, ax, fig.canvas.copy_from_bbox(fig.bbox))
 
 
-def _finish(backdrop: Backdrop, artists: list, path: str | Path) -> None:
-    """Draw `artists` over the backdrop's pixels and write the PNG, cropped to what is drawn.
+def blit(backdrop: Backdrop, artists: list) -> np.ndarray:
+    """The backdrop's pixels with `artists` drawn over them, in zorder (the order a full draw
+    uses): an (H, W, 4) RGBA copy."""
+    fig, ax = backdrop.fig, backdrop.ax
+    fig.canvas.restore_region(backdrop.pixels)
+    for artist in sorted(artists, key=lambda a: a.get_zorder()):
+        ax.draw_artist(artist)
+    return np.array(fig.canvas.buffer_rgba())
+
+
+def _write_png(rgba: np.ndarray, path: str | Path) -> None:
+    """Write the pixels as a PNG cropped to what is drawn on them.
 
     Why not `savefig(bbox_inches="tight")`: it lays the figure out twice, and a 3-D view's
     second pass re-projects every polygon (0.33 s against 0.19 s for map 4's view3d, measured
@@ -74,12 +84,6 @@ def _finish(backdrop: Backdrop, artists: list, path: str | Path) -> None:
 
     from PIL import Image
 
-    fig, ax = backdrop.fig, backdrop.ax
-    fig.canvas.restore_region(backdrop.pixels)
-    for artist in sorted(artists, key=lambda a: a.get_zorder()):  # the order a full draw uses
-        ax.draw_artist(artist)
-    rgba = np.array(fig.canvas.buffer_rgba())
-    plt.close(fig)
     ink = (rgba[..., :3] != 255).any(axis=-1)  # the figure's face is white
     rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
     if rows.size:
@@ -88,6 +92,12 @@ def _finish(backdrop: Backdrop, artists: list, path: str | Path) -> None:
     # opaque, so RGB; zlib level 3: 2.5x faster to encode than RGBA at level 6, and smaller (map 4's view3d)
     Image.fromarray(np.ascontiguousarray(rgba[..., :3])).save(buf, format="png", compress_level=3)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def _finish(backdrop: Backdrop, artists: list, path: str | Path) -> None:
+    rgba = blit(backdrop, artists)
+    backdrop.close()
+    _write_png(rgba, path)
 
 
 def _y_axis_note(scenario: Scenario) -> str:
@@ -126,7 +136,11 @@ def backdrop_3d(scenario: Scenario, title: str = "") -> Backdrop:
 
 def finish_3d(backdrop: Backdrop, scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path) -> None:
     """Each path in AMSL with drop lines to the ground, start and goal, and the legend, over the backdrop."""
-    ax = backdrop.ax
+    _finish(backdrop, path_artists_3d(backdrop.ax, scenario, paths), out)
+
+
+def path_artists_3d(ax, scenario: Scenario, paths: Mapping[str, np.ndarray]) -> list:
+    """The 3-D view's path artists, added to `ax` (not drawn)."""
     artists = []
     for label, W in paths.items():
         z = _abs_path(scenario, W)
@@ -138,7 +152,7 @@ def finish_3d(backdrop: Backdrop, scenario: Scenario, paths: Mapping[str, np.nda
         artists += ax.plot([point[0]], [point[1]], [_abs_path(scenario, point[None])[0]], color="k", marker=marker,
                            markersize=size, linestyle="none", label=label, zorder=5)
     artists.append(ax.legend(loc="upper left", fontsize=8))
-    _finish(backdrop, artists, out)
+    return artists
 
 
 def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
@@ -147,7 +161,8 @@ def plot_3d(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path
 
 
 def backdrop_top(scenario: Scenario, title: str = "") -> Backdrop:
-    """The top view's terrain contours, threat radius (solid) and danger band (dashed), no-fly zones, drawn."""
+    """The top view's terrain contours, threat radius (solid) and danger band (dashed), no-fly zones, drawn
+    (everything drawn beneath lines: the threats' numbers are text, drawn above, with the paths)."""
     X, Y, Z = _terrain_grid(scenario, 300)
     fig, ax = plt.subplots(figsize=(8, 7))
     filled = ax.contourf(X, Y, Z, levels=20, cmap="terrain")
@@ -157,7 +172,6 @@ def backdrop_top(scenario: Scenario, title: str = "") -> Backdrop:
     for k, ((cx, cy), r) in enumerate(zip(scenario.threats.centers, scenario.threats.radii)):
         ax.add_patch(plt.Circle((cx, cy), r, color="red", alpha=0.35))
         ax.add_patch(plt.Circle((cx, cy), r + lim.drone_size_m + lim.danger_distance_m, fill=False, color="red", linestyle="--"))
-        ax.annotate(str(k), (cx, cy), ha="center", va="center", fontsize=8)
     for ring in scenario.keep_outs:  # no-fly polygons: hard keep-outs
         ax.add_patch(plt.Polygon(ring, closed=True, color="darkred", alpha=0.45, hatch="//"))
     for ring in scenario.inclusions:
@@ -171,14 +185,20 @@ def backdrop_top(scenario: Scenario, title: str = "") -> Backdrop:
 
 def finish_top(backdrop: Backdrop, scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path) -> None:
     """Each path, start and goal, and the legend, over the top view's backdrop."""
-    ax = backdrop.ax
-    artists = []
+    _finish(backdrop, path_artists_top(backdrop.ax, scenario, paths), out)
+
+
+def path_artists_top(ax, scenario: Scenario, paths: Mapping[str, np.ndarray]) -> list:
+    """The top view's path artists, added to `ax` (not drawn), with the threats' numbers: text
+    is drawn above lines, so they belong with the paths, not in the backdrop beneath them."""
+    artists = [ax.annotate(str(k), (cx, cy), ha="center", va="center", fontsize=8)
+               for k, (cx, cy) in enumerate(scenario.threats.centers)]
     for label, W in paths.items():
         artists += ax.plot(W[:, 0], W[:, 1], marker="o", markersize=3, linewidth=2, label=label)
     artists += ax.plot(*scenario.start[:2], "k^", markersize=9, label="start")
     artists += ax.plot(*scenario.goal[:2], "k*", markersize=12, label="goal")
     artists.append(ax.legend(loc="best", fontsize=8))
-    _finish(backdrop, artists, out)
+    return artists
 
 
 def plot_top(scenario: Scenario, paths: Mapping[str, np.ndarray], out: str | Path, title: str = "") -> None:
