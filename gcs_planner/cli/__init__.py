@@ -81,5 +81,35 @@ def main(argv: list[str] | None = None) -> int:
     return int(code or 0)
 
 
+def run() -> None:
+    """The `gcs-planner` console script and `python -m gcs_planner`: `main`, then exit.
+
+    Why not a plain `sys.exit`: the interpreter's finalisation tears down every module and
+    object, and numba's type registries and LLVM wrappers are hundreds of thousands of them:
+    0.25-0.4 s of a fresh `plan` went in exiting after its output was written. So once the
+    verb is done, the exit handlers run as they would (temporary folders, multiprocessing's
+    joins), the output streams are flushed, and the process ends with `os._exit`, leaving the
+    memory to the operating system. Every file of ours is written and closed by then. Where a
+    non-daemon thread still runs (the normal exit would wait for it) the exit is the normal one.
+    """
+    import atexit
+    import os
+    import threading
+
+    code = main()
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except BrokenPipeError:  # the reader left (`| head`): as `main`, not an error
+            pass
+        except OSError as exc:  # a full disk under a redirected stream: Python's own exit code for it
+            os.write(2, f"gcs-planner: error: writing the output failed: {exc}\n".encode())
+            code = code or 120
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()

@@ -3,15 +3,14 @@
 Why: in a fresh `gcs-planner plan` of the paper's map 4, importing matplotlib and encoding the
 three PNGs took ~1.2 s of a ~3.3 s process (docs/performance.md), all after the path was
 known. Forked right after the scenario is loaded, a leader process imports matplotlib and the
-plot modules and draws a throw-away PNG (fonts, Agg) while the parent plans. It then starts one
-worker per share of the pictures, each inheriting that warm state, and before starting the
-worker of a view it draws the view's backdrop, the terrain and threats that do not depend on the
-path (`plots.scene.Backdrop`): on the 2-core machine that work fills the core the planner leaves
-idle, one drawing at a time, instead of following the plan. Once the path is sent each worker
-draws its share (the convergence curves; the altitude profile; the top view's paths; the 3-D
-view's paths) on its own core; the parent writes the mission files meanwhile and waits for all
-before its output folder is committed. Where fork is unavailable the pictures are drawn
-in-process, whole.
+plot modules and draws a throw-away PNG (fonts, Agg) while the parent plans, then starts one
+worker per further share of the pictures, each inheriting that warm state. A view's worker
+draws the view's backdrop at once, the terrain and threats that do not depend on the path
+(`plots.scene.Backdrop`), in the time the planner leaves the second core idle. Once the path is
+sent each worker draws its share (the convergence curves; the altitude profile; the top view's
+paths; the 3-D view's paths) on its own core; the parent writes the mission files meanwhile
+and waits for all before its output folder is committed. Where fork is unavailable the
+pictures are drawn in-process, whole.
 
 Fork before anything starts threads (numba's pool, OMPL): the workers are plain Python.
 """
@@ -88,8 +87,10 @@ def _warm() -> None:
     plt.close(fig)
 
 
-def _serve(conn: Any, scenario: Any, names: tuple[str, ...], ready: dict[str, Any]) -> None:
-    """Wait for one job, draw it over the `ready` backdrops, report None (done) or the traceback."""
+def _serve(conn: Any, scenario: Any, names: tuple[str, ...]) -> None:
+    """Draw the share's backdrops, wait for one job, draw it over them, report None (done) or
+    the traceback."""
+    ready = backdrops(scenario, names)
     job = conn.recv()
     if job is None:
         return
@@ -101,26 +102,22 @@ def _serve(conn: Any, scenario: Any, names: tuple[str, ...], ready: dict[str, An
 
 
 def _leader(conns: list[Any], scenario: Any) -> None:
-    """Warm matplotlib once, then for each share but the last draw its backdrops and fork its
-    worker (which inherits the warm state and the backdrops: one import for all, one drawing
-    at a time), and serve the last share here."""
+    """Warm matplotlib once, then fork one worker per further share (they inherit the warm
+    state: one import for all), and serve the last share here; each draws its backdrops at once."""
     try:
         _warm()
     except Exception:  # reported when the job arrives and drawing fails
         pass
     children = []
     for conn, names in list(zip(conns, SHARES))[:-1]:
-        ready = backdrops(scenario, names)
         pid = os.fork()
         if pid == 0:
             try:
-                _serve(conn, scenario, names, ready)
+                _serve(conn, scenario, names)
             finally:
                 os._exit(0)
-        for backdrop in ready.values():  # the worker has its copy
-            backdrop.close()
         children.append(pid)
-    _serve(conns[-1], scenario, SHARES[-1], backdrops(scenario, SHARES[-1]))
+    _serve(conns[-1], scenario, SHARES[-1])
     for pid in children:
         os.waitpid(pid, 0)
 
