@@ -90,14 +90,17 @@ def run() -> None:
     verb is done, the exit handlers run as they would (temporary folders, multiprocessing's
     joins), the output streams are flushed, and the process ends with `os._exit`, leaving the
     memory to the operating system. Every file of ours is written and closed by then. Where a
-    non-daemon thread still runs (the normal exit would wait for it) the exit is the normal one.
+    non-daemon thread still runs (the normal exit would wait for it), or a profiler or debugger
+    watches (`python -m cProfile -m gcs_planner` writes its report at the normal end), the exit
+    is the normal one.
     """
     import atexit
     import os
     import threading
 
     code = main()
-    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+    watched = sys.getprofile() is not None or sys.gettrace() is not None
+    if watched or any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
         sys.exit(code)
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
