@@ -267,9 +267,13 @@ def test_page_json_turns_every_non_finite_number_into_null():
     assert "</" not in text
 
 
-def test_page_inlines_the_plotly_js_of_the_installed_plotly():
-    from plotly.offline import get_plotlyjs
+def test_pages_inline_the_vendored_plotly_js_bundle(tmp_path):
+    """The page carries plotly.js's gl3d partial bundle of the stated version, whole, once; the
+    browser tests (test_view_browser.py) show that it draws every trace type the pages use."""
+    from gcs_planner.view.page import PLOTLY_JS_VERSION, Page, plotly_js
 
-    from gcs_planner.view.page import plotly_js
-
-    assert plotly_js() == get_plotlyjs()
+    js = plotly_js()
+    assert js.startswith("/**\n* plotly.js (gl3d - minified) v" + PLOTLY_JS_VERSION + "\n")
+    assert 1_000_000 < len(js) < 3_000_000
+    Page("t").write(tmp_path / "p.html")
+    assert (tmp_path / "p.html").read_text().count(js) == 1

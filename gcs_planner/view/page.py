@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import html
-import importlib.util
+import importlib.resources
 import json
 import math
 from dataclasses import dataclass, field
@@ -23,22 +23,17 @@ import numpy as np
 from ..fsutil import atomic_write_text
 
 
+PLOTLY_JS_VERSION = "4.1.1"  # of the vendored bundle (vendor/README.md says how to update it)
+
+
 @functools.lru_cache(maxsize=1)
 def plotly_js() -> str:
-    """plotly.js (minified, ~4.8 MB) as shipped inside the plotly wheel: no CDN, works offline.
+    """plotly.js's gl3d partial bundle (minified, 1.75 MB: every trace type the pages draw), as
+    vendored in `view/vendor/` (vendor/README.md): no CDN, works offline.
 
-    Read from the wheel's `package_data/plotly.min.js`, the file `plotly.offline.get_plotlyjs`
-    reads, without importing plotly's Python package (0.05 s of a fresh `plan`)."""
-    spec = importlib.util.find_spec("plotly")
-    if spec is None or not spec.submodule_search_locations:
-        raise ModuleNotFoundError("plotly is not installed; view.html needs its plotly.js")
-    for folder in spec.submodule_search_locations:
-        bundle = Path(folder) / "package_data" / "plotly.min.js"
-        if bundle.is_file():
-            return bundle.read_text(encoding="utf-8")
-    from plotly.offline import get_plotlyjs  # a plotly laid out otherwise: ask it
-
-    return get_plotlyjs()
+    Not the full 4.8 MB bundle of the `plotly` wheel: a fresh browser spent most of a first open
+    parsing and compiling it (docs/performance.md)."""
+    return (importlib.resources.files(__package__) / "vendor" / "plotly-gl3d.min.js").read_text(encoding="utf-8")
 
 
 def _clean(value):
@@ -163,12 +158,21 @@ _TEMPLATE = """<!DOCTYPE html>
 (function () {{
   var figures = {figures};
   window.gcsView = {{figures: figures, rendered: false, renderMs: null, firstMs: null}};
-  var drawn = figures.map(function (f) {{
-    return Plotly.newPlot(f.div, f.data, f.layout, f.config).then(function () {{
+  // One figure at a time, each shown before the next is started, the 2-D panels first: a 3-D
+  // scene keeps the page busy for a second or more in software WebGL, and drawn together
+  // nothing showed until every figure was done.
+  var order = figures.filter(function (f) {{ return !f.layout.scene; }})
+    .concat(figures.filter(function (f) {{ return !!f.layout.scene; }}));
+  var drawn = order.reduce(function (previous, f) {{
+    return previous.then(function () {{
+      return new Promise(function (shown) {{ setTimeout(shown, 0); }});  // let the browser paint
+    }}).then(function () {{
+      return Plotly.newPlot(f.div, f.data, f.layout, f.config);
+    }}).then(function () {{
       if (window.gcsView.firstMs === null) window.gcsView.firstMs = performance.now();
     }});
-  }});
-  Promise.all(drawn).then(function () {{
+  }}, Promise.resolve());
+  drawn.then(function () {{
     window.gcsView.renderMs = performance.now();
     window.gcsView.rendered = true;
     {script}
