@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -60,6 +61,29 @@ def throughput(scenario: Scenario, repeats: int) -> list[tuple[str, str, int, bo
                     reps = repeats if kernel == "numba" or not leg else 1
                     rows.append((kernel, name, batch, leg, batch / median_seconds(lambda: model.evaluate(W), reps)))
     return rows
+
+
+def population_500(scenario: Scenario, repeats: int) -> list[tuple[str, float]]:
+    """Paths/s of `CostModel.evaluate` (kernel, arguments, assembly) and of the kernel call alone."""
+    from gcs_planner.cost import kernels
+
+    problem = PathProblem(scenario, "numba")
+    W = problem.encoding.decode(problem.rrt_population(500, np.random.default_rng(0)))
+    model = problem.model
+    calls = {"CostModel.evaluate (what the optimisers call)": lambda: model.evaluate(W),
+             "kernels.numba_cost_terms (the compiled kernel's call)": lambda: kernels.numba_cost_terms(W, model._numba_inputs)}
+    best: dict[str, list[float]] = {k: [] for k in calls}
+    for call in calls.values():
+        call()
+    for _ in range(repeats):
+        for label, call in calls.items():  # interleaved, so a burst of load hits both alike
+            block = []
+            for _ in range(50):
+                start = time.perf_counter()
+                call()
+                block.append(time.perf_counter() - start)
+            best[label].append(min(block))
+    return [(label, W.shape[0] / statistics.median(t)) for label, t in best.items()]
 
 
 class OneAtATime(PathProblem):
@@ -124,6 +148,10 @@ def report(repeats: int, seed: int) -> None:
     print(f"{'kernel':7s} {'population':10s} {'batch':>6s} {'leg check':>9s} {'paths/s':>12s}")
     for kernel, name, batch, leg, rate in throughput(scenario, repeats):
         print(f"{kernel:7s} {name:10s} {batch:6d} {'on' if leg else 'off':>9s} {rate:12,.0f}")
+    print(f"\none 500-path RRT* population (a plan's iteration), numba, no leg check, median of {repeats} "
+          f"blocks of 50 calls, each block's fastest (the machine's noise lengthens calls, never shortens them):")
+    for label, rate in population_500(scenario, repeats):
+        print(f"  {label:58s} {rate:12,.0f} paths/s")
     print("\n(e) R*WOA on map 4, pop 500, 200 iterations, seed {}: optimisation wall time (RRT* excluded)".format(seed))
     timings = per_individual(scenario, 500, 200, seed)
     loop, ref = timings["one at a time, numpy"]
