@@ -54,23 +54,18 @@ class GeoReference:
         affine = (c + a * c0 + b * r0, a * sx, b * sy, f + d * c0 + e * r0, d * sx, e * sy)
         return cls(f"DEM CRS {terrain.crs} ({terrain.frame} frame)", terrain.crs, affine)
 
-    def _transformers(self):
-        return _transformer(self._crs, "EPSG:4326"), _transformer("EPSG:4326", self._crs)
-
     def to_wgs84(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lat, lon) in degrees of planning-frame points."""
         a, b, c, d, e, f = self._affine
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        fwd, _ = self._transformers()
-        lon, lat = fwd.transform(a + b * x + c * y, d + e * x + f * y)
+        lon, lat = _transformer(self._crs, "EPSG:4326").transform(a + b * x + c * y, d + e * x + f * y)
         return np.asarray(lat), np.asarray(lon)
 
     def from_wgs84(self, lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Planning-frame (x, y) of WGS84 points (inverse of `to_wgs84`)."""
         a, b, c, d, e, f = self._affine
-        _, inv = self._transformers()
-        X, Y = inv.transform(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
+        X, Y = _transformer("EPSG:4326", self._crs).transform(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
         det = b * f - c * e
         X = np.asarray(X) - a
         Y = np.asarray(Y) - d
