@@ -66,12 +66,15 @@ def run_plan(args: argparse.Namespace) -> int:
         raise InputError(None, "--time-budget", f"must be positive, got {args.time_budget}")
     out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
+    from ..outputs.picture_workers import PictureWorkers
+
+    # draw the pictures in forked processes while planning; forked before the imports below, which
+    # the picture processes do not need
+    workers = PictureWorkers(scenario).start()
     from ..checks.mission import check_mission
     from ..mission.build import path_to_mission
-    from ..outputs.picture_workers import PictureWorkers
     from ..outputs.plan_files import write_outputs
 
-    workers = PictureWorkers(scenario).start()  # draw the pictures in forked processes while planning
     try:
         with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
             outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
