@@ -34,3 +34,15 @@ def test_a_running_thread_is_waited_for():
     done = _run(prelude, "scenarios")
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "thread finished"
+
+
+def test_a_stream_closed_from_the_start_is_no_error():
+    """Started with stdout closed (`>&-`, some supervisors): Python has no sys.stdout at all;
+    the verb's exit code stands and no traceback appears."""
+    import os
+
+    code = f"import sys; sys.argv = ['gcs-planner', 'scenarios']\n{RUN}\n"
+    done = subprocess.run([sys.executable, "-c", code], stdout=None, stderr=subprocess.PIPE, text=True, timeout=120,
+                          preexec_fn=lambda: os.close(1))
+    assert done.returncode == 0
+    assert "Traceback" not in done.stderr, done.stderr

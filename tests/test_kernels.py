@@ -215,7 +215,10 @@ def test_numba_start_leaves_scipy_linalg_unimported_and_importable(tmp_path):
         "print(float(m.evaluate(W).F1[0]) > 0, 'scipy.linalg' in sys.modules)\n"
         "import scipy.linalg\n"
         "print(scipy.linalg.cython_blas.__name__)\n"
+        "import numba.np.arraymath, numba.np.linalg\n"  # the real probe is back: later BLAS users find it
+        "numba.np.linalg.ensure_blas(); numba.np.arraymath.ensure_blas()\n"
+        "print(numba.np.arraymath.ensure_blas is numba.np.linalg.ensure_blas)\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["True", "False", "scipy.linalg.cython_blas"]
+    assert done.stdout.split() == ["True", "False", "scipy.linalg.cython_blas", "True"]

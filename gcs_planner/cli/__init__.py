@@ -91,19 +91,21 @@ def run() -> None:
     joins), the output streams are flushed, and the process ends with `os._exit`, leaving the
     memory to the operating system. Every file of ours is written and closed by then. Where a
     non-daemon thread still runs (the normal exit would wait for it), or a profiler or debugger
-    watches (`python -m cProfile -m gcs_planner` writes its report at the normal end), the exit
-    is the normal one.
+    watches (`python -m cProfile -m gcs_planner` writes its report at the normal end; pdb, once
+    loaded, even after `continue` has dropped its trace), the exit is the normal one.
     """
     import atexit
     import os
     import threading
 
     code = main()
-    watched = sys.getprofile() is not None or sys.gettrace() is not None
+    watched = sys.getprofile() is not None or sys.gettrace() is not None or "pdb" in sys.modules
     if watched or any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
         sys.exit(code)
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
+        if stream is None:  # started with the stream closed (`>&-`): nothing to flush
+            continue
         try:
             stream.flush()
         except BrokenPipeError:  # the reader left (`| head`): as `main`, not an error

@@ -135,26 +135,29 @@ def _numba_module():
 def _import_numba_arraymath_without_blas_probe() -> None:
     """Import numba's array functions with their BLAS probe answered "no".
 
-    Why: `numba.np.arraymath` asks at import whether BLAS is there by importing scipy.linalg,
-    0.2-0.3 s of the ~0.6 s numba's first call took in a fresh `gcs-planner plan`, and scipy is
-    otherwise never imported by a plan. The kernel calls no BLAS routine (no np.dot, no linalg),
-    so scipy.linalg is marked unimportable just while that module imports, and unmarked at once:
-    it imports normally afterwards. The interpreter's import lock is held meanwhile, so no other
-    thread (a progress bar's monitor, a Dask worker) can start an import and see the mark.
+    Why: `numba.np.arraymath` asks at import whether BLAS is there (`numba.np.linalg.ensure_blas`,
+    which imports scipy.linalg): 0.2-0.3 s of the ~0.6 s numba's first call took in a fresh
+    `gcs-planner plan`, and scipy is otherwise never imported by a plan. The kernel calls no BLAS
+    routine (no np.dot, no linalg), so while that module imports, numba's probe raises
+    ImportError, as it does where scipy is absent; then the real probe is put back in both
+    modules, so anything compiled later that needs BLAS still finds it. Nothing outside numba
+    is touched: another thread importing scipy meanwhile imports it as usual.
     """
-    import _imp
+    if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
+        return
+    import numba.np.linalg as numba_linalg
 
-    _imp.acquire_lock()
+    real = numba_linalg.ensure_blas
+
+    def absent() -> None:
+        raise ImportError("BLAS probe skipped by gcs_planner.cost.kernels: the kernel uses no BLAS")
+
+    numba_linalg.ensure_blas = absent
     try:
-        if "numba.np.arraymath" in sys.modules or "scipy.linalg" in sys.modules:
-            return
-        sys.modules["scipy.linalg"] = None  # type: ignore[assignment]  # its import fails: BLAS "absent"
-        try:
-            import numba.np.arraymath  # noqa: F401
-        finally:
-            del sys.modules["scipy.linalg"]
+        import numba.np.arraymath as numba_arraymath
     finally:
-        _imp.release_lock()
+        numba_linalg.ensure_blas = real
+    numba_arraymath.ensure_blas = real
 
 
 _PYRAMIDS: dict[int, tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
