@@ -68,14 +68,41 @@ def test_paths_drawn_over_a_backdrop_are_what_a_full_redraw_shows():
     W = np.linspace(s.start, s.goal, 14)
     W[1:-1, 2] = 150.0
     W[4:9, 1] += 400.0  # a bend, so the path's shape matters
-    for make, artists_of in ((backdrop_3d, path_artists_3d), (backdrop_top, path_artists_top)):
-        backdrop = make(s)
-        try:
-            blitted = blit(backdrop, artists_of(backdrop.ax, s, {"route": W}))
-            backdrop.fig.canvas.draw()
-            full = np.asarray(backdrop.fig.canvas.buffer_rgba())
-        finally:
-            backdrop.close()
-        assert blitted.shape == full.shape
-        assert np.var(blitted[..., :3]) > 0  # not blank
-        assert (blitted != full).any(axis=-1).sum() == 0, make.__name__
+    high = W.copy()
+    high[4:9, 2] = 2000.0  # a --force'd path far above the band: beyond the 3-D box
+    outside = W.copy()
+    outside[6, 0] = s.area[1] + 5000.0  # and beyond the top view's area
+    for make, artists_of, beyond in ((backdrop_3d, path_artists_3d, high), (backdrop_top, path_artists_top, outside)):
+        for path in (W, beyond):
+            backdrop = make(s)
+            try:
+                blitted = blit(backdrop, artists_of(backdrop.ax, s, {"route": path}))
+                backdrop.fig.canvas.draw()
+                full = np.asarray(backdrop.fig.canvas.buffer_rgba())
+            finally:
+                backdrop.close()
+            assert blitted.shape == full.shape
+            assert np.var(blitted[..., :3]) > 0  # not blank
+            assert (blitted != full).any(axis=-1).sum() == 0, (make.__name__, path is beyond)
+
+
+def test_view3d_route_shows_without_threats(make_scenario, tmp_path):
+    """No threat cylinder reaches up to the band: the 3-D box must still hold a route flying in
+    it (the backdrop's limits covered the terrain only, and the route was drawn off the box)."""
+    y, x = np.mgrid[0:301, 0:301]
+
+    def edit(d):
+        d["threats"] = []
+
+    s = load_scenario(make_scenario(terrain=20.0 * np.sin(x / 40.0) + 0.0 * y, edit=edit))
+    W = np.linspace(s.start, s.goal, 8)
+    W[1:-1, 2] = 150.0
+    with matplotlib.rc_context({"axes.prop_cycle": cycler(color=["#ff00ff"])}):
+        plot_3d(s, {"route": W}, tmp_path / "view3d.png")
+    in_plot, in_legend = _magenta_pixels(tmp_path / "view3d.png")
+    assert in_legend > 0 and in_plot > 5 * in_legend, (in_plot, in_legend)
+    from gcs_planner.plots.scene import backdrop_3d
+
+    backdrop = backdrop_3d(s)  # the box holds the band over the highest terrain (20 m + h_max 200 m)
+    backdrop.close()
+    assert backdrop.limits[2][1] >= 20.0 * np.sin(x / 40.0).max() + s.limits.h_max_m - 1.0

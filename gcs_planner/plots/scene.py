@@ -51,25 +51,38 @@ class Backdrop:
     fig: Any
     ax: Any
     pixels: Any  # canvas.copy_from_bbox(fig.bbox)
+    limits: tuple  # the axes limits the pixels were drawn with
 
     def close(self) -> None:
         """Free the figure (pyplot keeps every open one)."""
         plt.close(self.fig)
 
 
+def _limits(ax) -> tuple:
+    return (ax.get_xlim(), ax.get_ylim(), ax.get_zlim()) if hasattr(ax, "get_zlim") else (ax.get_xlim(), ax.get_ylim())
+
+
 def _render(fig, ax) -> Backdrop:
     fig.set_dpi(_DPI)
     fig.canvas.draw()
-    return Backdrop(fig, ax, fig.canvas.copy_from_bbox(fig.bbox))
+    return Backdrop(fig, ax, fig.canvas.copy_from_bbox(fig.bbox), _limits(ax))
 
 
 def blit(backdrop: Backdrop, artists: list) -> np.ndarray:
-    """The backdrop's pixels with `artists` drawn over them, in zorder (the order a full draw
-    uses): an (H, W, 4) RGBA copy."""
+    """The figure with `artists` added, as a full draw shows it: an (H, W, 4) RGBA copy.
+
+    Drawn over the backdrop's pixels, in zorder (the order a full draw uses), where the axes
+    limits stay those of the backdrop; a path that reaches beyond them (a `--force`d path above
+    the band or outside the area) moves the limits, and then the whole figure is drawn again.
+    """
     fig, ax = backdrop.fig, backdrop.ax
-    fig.canvas.restore_region(backdrop.pixels)
-    for artist in sorted(artists, key=lambda a: a.get_zorder()):
-        ax.draw_artist(artist)
+    ax.autoscale_view()  # the limits a full draw would take with the artists' data
+    if _limits(ax) != backdrop.limits:
+        fig.canvas.draw()
+    else:
+        fig.canvas.restore_region(backdrop.pixels)
+        for artist in sorted(artists, key=lambda a: a.get_zorder()):
+            ax.draw_artist(artist)
     return np.array(fig.canvas.buffer_rgba())
 
 
@@ -127,6 +140,9 @@ def backdrop_3d(scenario: Scenario, title: str = "") -> Backdrop:
     for (cx, cy), r in zip(scenario.threats.centers, scenario.threats.radii):
         T, H = np.meshgrid(theta, heights)
         ax.plot_surface(cx + r * np.cos(T), cy + r * np.sin(T), H, color="red", alpha=0.25, linewidth=0, zorder=2)
+    # the altitude band above the terrain is in the box, threats or none: a path flying in it
+    # keeps the backdrop's limits, so it is drawn over the backdrop's pixels (`blit`)
+    ax.auto_scale_xyz(X[0, [0, -1]], Y[[0, -1], 0], heights, had_data=True)
     ax.set_xlabel(_x_axis_note(scenario))
     ax.set_ylabel(_y_axis_note(scenario))
     ax.set_zlabel("altitude AMSL (m)")
