@@ -28,6 +28,13 @@ def _magenta_pixels(png: Path) -> tuple[int, int]:
     return int(near.sum()) - legend, legend
 
 
+def _route_pixels_in_view3d(scenario, W: np.ndarray, png: Path) -> tuple[int, int]:
+    """plot_3d of the route W drawn magenta: (its pixels in the plot, in the legend's corner)."""
+    with matplotlib.rc_context({"axes.prop_cycle": cycler(color=["#ff00ff"])}):
+        plot_3d(scenario, {"route": W}, png)
+    return _magenta_pixels(png)
+
+
 def test_view3d_route_is_drawn_over_the_terrain(tmp_path):
     # the default scenario's straight start-goal line at 150 m: with matplotlib's own depth sort the
     # surface covered it and about as many route pixels showed in the plot as in the legend's sample
@@ -35,9 +42,7 @@ def test_view3d_route_is_drawn_over_the_terrain(tmp_path):
     s = load_scenario(scenario_path(None))
     W = np.linspace(s.start, s.goal, 14)
     W[1:-1, 2] = 150.0
-    with matplotlib.rc_context({"axes.prop_cycle": cycler(color=["#ff00ff"])}):
-        plot_3d(s, {"route": W}, tmp_path / "view3d.png")
-    in_plot, in_legend = _magenta_pixels(tmp_path / "view3d.png")
+    in_plot, in_legend = _route_pixels_in_view3d(s, W, tmp_path / "view3d.png")
     assert in_legend > 0 and in_plot > 5 * in_legend, (in_plot, in_legend)
 
 
@@ -89,20 +94,18 @@ def test_paths_drawn_over_a_backdrop_are_what_a_full_redraw_shows():
 def test_view3d_route_shows_without_threats(make_scenario, tmp_path):
     """No threat cylinder reaches up to the band: the 3-D box must still hold a route flying in
     it (the backdrop's limits covered the terrain only, and the route was drawn off the box)."""
-    y, x = np.mgrid[0:301, 0:301]
+    ridge = np.tile(20.0 * np.sin(np.arange(301) / 40.0), (301, 1))
 
     def edit(d):
         d["threats"] = []
 
-    s = load_scenario(make_scenario(terrain=20.0 * np.sin(x / 40.0) + 0.0 * y, edit=edit))
+    s = load_scenario(make_scenario(terrain=ridge, edit=edit))
     W = np.linspace(s.start, s.goal, 8)
     W[1:-1, 2] = 150.0
-    with matplotlib.rc_context({"axes.prop_cycle": cycler(color=["#ff00ff"])}):
-        plot_3d(s, {"route": W}, tmp_path / "view3d.png")
-    in_plot, in_legend = _magenta_pixels(tmp_path / "view3d.png")
+    in_plot, in_legend = _route_pixels_in_view3d(s, W, tmp_path / "view3d.png")
     assert in_legend > 0 and in_plot > 5 * in_legend, (in_plot, in_legend)
     from gcs_planner.plots.scene import backdrop_3d
 
     backdrop = backdrop_3d(s)  # the box holds the band over the highest terrain (20 m + h_max 200 m)
     backdrop.close()
-    assert backdrop.limits[2][1] >= 20.0 * np.sin(x / 40.0).max() + s.limits.h_max_m - 1.0
+    assert backdrop.limits[2][1] >= ridge.max() + s.limits.h_max_m - 1.0
