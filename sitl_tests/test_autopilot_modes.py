@@ -17,8 +17,8 @@ from gcs_planner import mission as m
 from gcs_planner.cli import main
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.link import MissionLink, compare_items
-from gcs_planner.mavlink.mock_firmware import CMAC_HOME
-from gcs_planner.mavlink.vehicle import MockVehicle
+from gcs_planner.sim.mock_firmware import CMAC_HOME
+from gcs_planner.sim.vehicle import MockVehicle
 from gcs_planner.mavlink.wire import mavlink
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.world.loader import load_scenario

@@ -13,7 +13,7 @@ import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.mavlink.link import compare_items
-from gcs_planner.mavlink.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle
 
 from .helpers import fence_circles, plan_mission
 

@@ -10,7 +10,7 @@ import pytest
 from gcs_planner import mission as m
 from gcs_planner.errors import LinkError, LinkTimeout, VehicleRejected
 from gcs_planner.mavlink.link import MissionLink, compare_items
-from gcs_planner.mavlink.vehicle import Faults, MockVehicle
+from gcs_planner.sim.vehicle import Faults, MockVehicle
 from gcs_planner.mavlink.wire import mavlink
 
 from .helpers import FAST, TRANSPORTS, plan_mission

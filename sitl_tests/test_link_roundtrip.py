@@ -13,7 +13,7 @@ import pytest
 from gcs_planner import mission as m
 from gcs_planner.errors import BadConnectionString, InputError, LinkError
 from gcs_planner.mavlink.link import MissionLink, compare_items, open_connection
-from gcs_planner.mavlink.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle
 
 from .helpers import FAST, TRANSPORTS, fence_circles, plan_mission
 

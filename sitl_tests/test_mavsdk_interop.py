@@ -15,7 +15,7 @@ import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.mavlink.link import MissionLink, compare_items
-from gcs_planner.mavlink.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle
 
 from .helpers import FAST, fence_circles, plan_mission
 

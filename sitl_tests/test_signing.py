@@ -7,7 +7,7 @@ import pytest
 from gcs_planner.errors import InputError, LinkError, SigningFailure
 from gcs_planner.mavlink.link import MissionLink
 from gcs_planner.mavlink.signing import load_signing_key
-from gcs_planner.mavlink.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle
 
 from .helpers import FAST, TRANSPORTS, plan_mission
 

@@ -17,7 +17,7 @@ from gcs_planner import mission as m
 from gcs_planner.cli import main
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.link import GCS_COMPONENT_ID, MissionLink, compare_items
-from gcs_planner.mavlink.vehicle import Faults, MockVehicle
+from gcs_planner.sim.vehicle import Faults, MockVehicle
 
 from .helpers import FAST, fence_circles, plan_mission
 from .uploader import station_mission

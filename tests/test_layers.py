@@ -28,7 +28,7 @@ def lint_imports(root: Path, *contracts: str) -> subprocess.CompletedProcess:
 def test_the_layer_contracts_hold():
     proc = lint_imports(REPO)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "4 kept, 0 broken" in proc.stdout
+    assert "5 kept, 0 broken" in proc.stdout
 
 
 @pytest.mark.parametrize("module, line, contract", [
@@ -36,6 +36,7 @@ def test_the_layer_contracts_hold():
     ("world/terrain.py", "from gcs_planner.planning import pipeline", "layers"),
     ("optim/woa.py", "from gcs_planner.world import scenario", "optim"),
     ("errors.py", "from gcs_planner.cli import main", "foundation"),
+    ("outputs/flight_report.py", "from gcs_planner.sim import vehicle", "sim"),
 ])
 def test_a_forbidden_import_breaks_a_contract(tmp_path, module, line, contract):
     shutil.copytree(REPO / "gcs_planner", tmp_path / "gcs_planner", ignore=shutil.ignore_patterns("__pycache__"))

@@ -88,7 +88,7 @@ def sim_from_args(args: argparse.Namespace) -> Any:
     """The flight model `mock-vehicle --sim` asks for, or None."""
     if not getattr(args, "sim", False):
         return None
-    from ..mavlink.flight_sim import FlightModel
+    from ..sim.flight_sim import FlightModel
 
     home = None
     if args.home:

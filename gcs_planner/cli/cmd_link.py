@@ -272,7 +272,7 @@ def cmd_clear(args: argparse.Namespace) -> int:
 
 def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     from ..mavlink.signing import load_signing_key
-    from ..mavlink.vehicle import Faults, MockVehicle
+    from ..sim.vehicle import Faults, MockVehicle
 
     key = load_signing_key(args.signing_key) if args.signing_key else None
     faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
@@ -286,7 +286,7 @@ def cmd_mock_vehicle(args: argparse.Namespace) -> int:
 
 
 def cmd_bench_link(args: argparse.Namespace) -> int:
-    from ..mavlink.linkbench import bench_upload_reliability
+    from ..sim.linkbench import bench_upload_reliability
 
     rows = [bench_upload_reliability(loss, runs=args.runs, items=args.items, dup=args.dup,
                                      item_timeout=args.item_timeout, retries=args.retries, tcp=args.tcp,

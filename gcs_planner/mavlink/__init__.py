@@ -1,1 +1,1 @@
-"""MAVLink: the ground side (`link`) and the mocked vehicle (`vehicle`)."""
+"""MAVLink: the ground side only: the link (`link`), flight commands and following (`flight`), connection strings, signing, the wire."""

@@ -35,11 +35,11 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import ConnectionFailed
 from ..mission.items import MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem
-from .endpoints import parse_endpoint
+from ..mavlink.endpoints import parse_endpoint
 from .mock_firmware import CMAC_HOME, FIRMWARES
-from .protocol import item_from_message, send_float_item, send_item
-from .signing import enable_signing
-from .wire import mavlink
+from ..mavlink.protocol import item_from_message, send_float_item, send_item
+from ..mavlink.signing import enable_signing
+from ..mavlink.wire import mavlink
 
 if TYPE_CHECKING:
     from .flight_sim import FlightModel

@@ -24,7 +24,7 @@ from ..mission.items import (CMD_DO_CHANGE_SPEED, CMD_NAV_FENCE_CIRCLE_EXCLUSION
                              FRAME_GLOBAL_RELATIVE_ALT_INT, FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT,
                              FRAME_MISSION, GLOBAL_FRAMES, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION,
                              MISSION_TYPE_RALLY, MissionItem)
-from .wire import mavlink
+from ..mavlink.wire import mavlink
 
 CMAC_HOME = (-35.3632621, 149.1652374, 584.09)  # ArduPilot SITL's default home, AMSL
 _FENCE = (CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_CIRCLE_INCLUSION,

@@ -13,7 +13,7 @@ from typing import Any, Callable, Iterable
 
 from ..errors import LinkError
 from ..mission.items import CMD_NAV_WAYPOINT, MissionItem, home_item
-from .link import MissionLink, compare_items
+from ..mavlink.link import MissionLink, compare_items
 from .vehicle import Faults, MockVehicle
 
 

@@ -42,8 +42,8 @@ from typing import Any, Callable, Sequence
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT,
                              MissionItem, plain_frame)
-from .protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
-from .wire import mavlink
+from ..mavlink.protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
+from ..mavlink.wire import mavlink
 
 MODE_NAMES = {number: name for name, number in COPTER_MODES.items()}
 FLOWN_MODES = ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND")  # the modes this model flies
