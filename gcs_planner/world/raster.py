@@ -62,8 +62,63 @@ def crs_string(crs) -> str:
     return f"EPSG:{epsg}" if epsg else crs.to_wkt()
 
 
-def _open_all(files: list[Path], crs: str | None):
-    """(heights float64 with NaN nodata, rasterio Affine of cell corners, CRS or None), tiles merged."""
+MAX_GRID_CELLS = 50_000_000  # any grid read or resampled: 400 MB as float64 (a 7,000 x 7,000 window)
+SOURCE_MARGIN_CELLS = 2 * CLIP_MARGIN_CELLS + 2  # source cells kept around a clipped area: the target's margin, bilinear's neighbour, distortion
+
+
+def check_grid_size(file: object, rows: int, cols: int, what: str) -> None:
+    """Refuse a grid whose cells would exhaust memory, before a byte of it is allocated: a 75 KB
+    sparse GeoTIFF can claim 40,000 x 40,000 cells (12 GiB as float64) in its header."""
+    if rows * cols > MAX_GRID_CELLS:
+        raise InputError(file, "terrain.file", f"{what} is {rows:,} x {cols:,} cells ({rows * cols:,}), more than the "
+                         f"{MAX_GRID_CELLS:,} a terrain grid may hold; give an [area] in lat/lon to read only its window, "
+                         "or a coarser DEM")
+
+
+def _clip_bounds(clip_wgs84: tuple[float, float, float, float], crs) -> tuple[np.ndarray, np.ndarray]:
+    """The WGS84 box's edges (densified: they curve in most CRSs) as points in `crs`."""
+    lo_lon, lo_lat, hi_lon, hi_lat = clip_wgs84
+    t = np.linspace(0.0, 1.0, 33)
+    lon = np.concatenate([lo_lon + t * (hi_lon - lo_lon), np.full(33, hi_lon), hi_lon - t * (hi_lon - lo_lon), np.full(33, lo_lon)])
+    lat = np.concatenate([np.full(33, lo_lat), lo_lat + t * (hi_lat - lo_lat), np.full(33, hi_lat), hi_lat - t * (hi_lat - lo_lat)])
+    X, Y = _transformer("EPSG:4326", crs).transform(lon, lat)
+    return np.asarray(X), np.asarray(Y)
+
+
+def _window(ds, X: np.ndarray, Y: np.ndarray):
+    """The dataset's window (whole cells, any affine, rotated too) covering the points plus a margin."""
+    from rasterio.windows import Window
+
+    cols, rows = ~ds.transform * (X, Y)
+    cols, rows = np.asarray(cols), np.asarray(rows)
+    if not (np.isfinite(cols).all() and np.isfinite(rows).all()):
+        return None
+    m = SOURCE_MARGIN_CELLS
+    c0, c1 = max(int(np.floor(cols.min())) - m, 0), min(int(np.ceil(cols.max())) + m, ds.width)
+    r0, r1 = max(int(np.floor(rows.min())) - m, 0), min(int(np.ceil(rows.max())) + m, ds.height)
+    if c1 - c0 < 2 or r1 - r0 < 2:
+        return None
+    return Window(c0, r0, c1 - c0, r1 - r0)
+
+
+def _check_band(f: Path, ds) -> None:
+    """A height band: at least one band of real numbers (a complex or 0-band raster is no DEM)."""
+    if ds.count < 1:
+        raise InputError(f, "terrain.file", "the raster has no band")
+    kind = np.dtype(ds.dtypes[0]).kind
+    if kind not in "iuf":
+        raise InputError(f, "terrain.file", f"band 1 holds {ds.dtypes[0]} values, not heights (integers or floats)")
+
+
+def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float, float, float] | None = None):
+    """(heights float64 with NaN nodata, rasterio Affine of the whole raster's cell corners, CRS or
+    None, (column, row) of the heights' first cell in the whole raster), tiles merged.
+
+    Each raster is sized from its header before a cell is read, and only the window under
+    `clip_wgs84` (plus a margin) is read when the area is given: a continent-sized mosaic
+    costs what the flight area costs. The whole raster's affine and the window's offset, not
+    the window's own affine, so that every index computed from them is bit for bit what it was
+    when the whole raster was read (the integer offset subtracts exactly)."""
     import rasterio
     from rasterio.crs import CRS
     from rasterio.errors import NotGeoreferencedWarning
@@ -77,6 +132,7 @@ def _open_all(files: list[Path], crs: str | None):
                     datasets.append(rasterio.open(f))
                 except Exception as exc:  # GDAL's own reason, on one line
                     raise InputError(f, "terrain.file", f"unreadable as a raster: {str(exc).splitlines()[0]}") from None
+                _check_band(f, datasets[-1])
             try:
                 given = CRS.from_user_input(crs) if crs else None
             except Exception as exc:
@@ -85,25 +141,62 @@ def _open_all(files: list[Path], crs: str | None):
             for f, ds in zip(files, datasets):
                 if not given and (ds.crs or None) != (ref or None):
                     raise InputError(f, "terrain.file", f"tile CRS {ds.crs} differs from {files[0].name}'s {ref}")
+            clip = _clip_bounds(clip_wgs84, ref) if clip_wgs84 is not None and ref else None
             if len(datasets) == 1:
                 ds = datasets[0]
+                window = _window(ds, *clip) if clip is not None else None
+                if clip is not None and window is None:
+                    raise InputError(files[0], "terrain.file", "the raster does not cover the [area] box")
+                rows, cols = (window.height, window.width) if window is not None else (ds.height, ds.width)
+                check_grid_size(files[0], rows, cols, "the raster's window under the area" if window else "the raster")
                 try:
-                    heights = ds.read(1, masked=True).astype(np.float64).filled(np.nan)
+                    heights = ds.read(1, window=window, masked=True).astype(np.float64).filled(np.nan)
                 except Exception as exc:  # truncated data: GDAL's reason is in the chained error
                     reason = str(exc.__cause__ or exc).splitlines()[0]
                     raise InputError(files[0], "terrain.file", f"unreadable as a raster: {reason}") from None
                 transform = ds.transform
+                offset = (int(window.col_off), int(window.row_off)) if window is not None else (0, 0)
             else:
-                from rasterio.merge import merge
-
-                if any(ds.transform.b != 0 or ds.transform.d != 0 for ds in datasets):
-                    raise InputError(files[0], "terrain.file", "rotated tiles cannot be merged; mosaic them into a VRT")
-                merged, transform = merge(datasets, dtype="float64", nodata=np.nan, masked=True)
-                heights = np.ma.filled(merged[0], np.nan).astype(np.float64)
+                heights, transform, offset = _merge(files, datasets, clip)
     finally:
         for ds in datasets:
             ds.close()
-    return heights, transform, ref or None
+    return heights, transform, ref or None, offset
+
+
+def _merge(files: list[Path], datasets: list, clip) -> tuple[np.ndarray, object, tuple[int, int]]:
+    """Tiles merged with rasterio.merge, over the area's box (whole cells of the mosaic's own
+    lattice, so no cell is resampled) only when one is given; the size of the result checked
+    before merging. Returns as `_open_all`: the whole mosaic's affine and the window's offset."""
+    from affine import Affine
+    from rasterio.errors import MergeError
+    from rasterio.merge import merge
+
+    if any(ds.transform.b != 0 or ds.transform.d != 0 for ds in datasets):
+        raise InputError(files[0], "terrain.file", "rotated tiles cannot be merged; mosaic them into a VRT")
+    # the mosaic rasterio.merge makes without bounds: the union, at the first tile's resolution
+    left, top = min(ds.bounds.left for ds in datasets), max(ds.bounds.top for ds in datasets)
+    right, bottom = max(ds.bounds.right for ds in datasets), min(ds.bounds.bottom for ds in datasets)
+    res_x, res_y = datasets[0].res
+    whole = Affine.translation(left, top) * Affine.scale(res_x, -res_y)
+    width, height = int(round((right - left) / res_x)), int(round((top - bottom) / res_y))
+    bounds, (c0, r0, cols, rows) = None, (0, 0, width, height)
+    if clip is not None:
+        X, Y = clip
+        cols_f, rows_f = (np.asarray(v) for v in ~whole * (X, Y))
+        m = SOURCE_MARGIN_CELLS
+        c0, c1 = max(int(np.floor(cols_f.min())) - m, 0), min(int(np.ceil(cols_f.max())) + m, width)
+        r0, r1 = max(int(np.floor(rows_f.min())) - m, 0), min(int(np.ceil(rows_f.max())) + m, height)
+        if c1 - c0 < 2 or r1 - r0 < 2:
+            raise InputError(files[0], "terrain.file", "the tiles do not cover the [area] box")
+        cols, rows = c1 - c0, r1 - r0
+        bounds = (left + c0 * res_x, top - r1 * res_y, left + c1 * res_x, top - r0 * res_y)
+    check_grid_size(files[0], rows, cols, f"the merge of {len(files)} tiles" + (" under the area" if bounds else ""))
+    try:
+        merged, _ = merge(datasets, bounds=bounds, dtype="float64", nodata=np.nan, masked=True)
+    except MergeError as exc:  # flipped tiles and the like: rasterio's reason, on one line
+        raise InputError(files[0], "terrain.file", f"the tiles cannot be merged: {exc}") from None
+    return np.ma.filled(merged[0], np.nan).astype(np.float64), whole, (c0, r0)
 
 
 def _centres(transform) -> Affine6:
@@ -152,10 +245,10 @@ LOCAL_FRAMES = ("auto", "aeqd")  # auto: a true-to-scale projected raster as sto
 def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str | None, cell_size_m: float | None,
               clip_wgs84: tuple[float, float, float, float] | None, local_frame: str = "auto"):
     """(heights, CRS string or None, cell-centre index -> CRS affine or None, (dx, dy) metres)."""
-    heights, transform, src_crs = _open_all(files, crs)
+    heights, transform, src_crs, offset = _open_all(files, crs, clip_wgs84 if frame == "metric" else None)
     if nodata is not None:
         heights[np.isclose(heights, nodata, rtol=1e-6, atol=0.0)] = np.nan
-    a6 = _centres(transform)
+    a6 = _centres(transform)  # of the whole raster; the heights start at `offset` in it
     if src_crs is None:  # a bare grid: the frame's metres are given, the scenario's [geo] places it
         if cell_size_m is None:
             raise InputError(files[0], "terrain.file", "the raster has no CRS: give terrain.crs, or cell_size_m and "
@@ -166,9 +259,10 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
     else:
         lon, lat = _footprint_centre(heights, a6, src_crs)
     if frame == "pixel" or (local_frame == "auto" and _true_to_scale(src_crs, transform, lon, lat)):
+        a6 = _centres(transform * transform.translation(*offset)) if offset != (0, 0) else a6  # the window's own
         cell = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
         return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1]))
-    return _reproject_local(files[0], heights, transform, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)
+    return _reproject_local(files[0], heights, offset, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)
 
 
 def _cell_metres(shape, a6: Affine6, crs, lon: float, lat: float) -> tuple[float, float]:
@@ -190,7 +284,7 @@ def _cell_metres(shape, a6: Affine6, crs, lon: float, lat: float) -> tuple[float
     return float(np.hypot(ex[1] - ex[0], ny[1] - ny[0])), float(np.hypot(ex[2] - ex[0], ny[2] - ny[0]))
 
 
-def _reproject_local(file: Path, heights, transform, a6: Affine6, src_crs, lon: float, lat: float,
+def _reproject_local(file: Path, heights, offset: tuple[int, int], a6: Affine6, src_crs, lon: float, lat: float,
                      clip_wgs84, cell_size_m):
     """Bilinear reprojection into an azimuthal-equidistant frame centred at (lat, lon), north-up."""
     from rasterio.transform import from_origin
@@ -198,42 +292,42 @@ def _reproject_local(file: Path, heights, transform, a6: Affine6, src_crs, lon: 
 
     dst = _aeqd(lat, lon)
     to_dst = _transformer(src_crs, dst)
-    dx, dy = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
-    rows, cols = heights.shape
-    # the ring of outermost cell centres, densified: inside it bilinear reads only real cells
-    cs, rs = np.arange(cols, dtype=float), np.arange(rows, dtype=float)
-    ring_c = np.concatenate([cs, np.full(rows, cols - 1.0), cs[::-1], np.zeros(rows)])
-    ring_r = np.concatenate([np.zeros(cols), rs, np.full(cols, rows - 1.0), rs[::-1]])
-    ex, ny = to_dst.transform(*_index_points(a6, ring_c, ring_r))
-    footprint = Polygon(np.column_stack([ex, ny]))
+    # a window's shape is its own; _cell_metres clips its probe cell to the whole raster it was read from
+    shape = (heights.shape[0] + offset[1], heights.shape[1] + offset[0])
+    dx, dy = _cell_metres(shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
     if clip_wgs84 is not None:
-        lo_lon, lo_lat, hi_lon, hi_lat = clip_wgs84
-        t = np.linspace(0.0, 1.0, 33)
-        blon = np.concatenate([lo_lon + t * (hi_lon - lo_lon), np.full(33, hi_lon), hi_lon - t * (hi_lon - lo_lon), np.full(33, lo_lon)])
-        blat = np.concatenate([np.full(33, lo_lat), lo_lat + t * (hi_lat - lo_lat), np.full(33, hi_lat), hi_lat - t * (hi_lat - lo_lat)])
-        bx, by = _transformer("EPSG:4326", dst).transform(blon, blat)
+        bx, by = _clip_bounds(clip_wgs84, dst)
         m = CLIP_MARGIN_CELLS
         x0, x1, y0, y1 = bx.min() - m * dx, bx.max() + m * dx, by.min() - m * dy, by.max() + m * dy
-    else:
-        x0, y0, x1, y1 = _inner_box(footprint)
+    else:  # the whole raster was read (offset 0)
+        rows, cols = heights.shape
+        # the ring of outermost cell centres, densified: inside it bilinear reads only real cells
+        cs, rs = np.arange(cols, dtype=float), np.arange(rows, dtype=float)
+        ring_c = np.concatenate([cs, np.full(rows, cols - 1.0), cs[::-1], np.zeros(rows)])
+        ring_r = np.concatenate([np.zeros(cols), rs, np.full(cols, rows - 1.0), rs[::-1]])
+        ex, ny = to_dst.transform(*_index_points(a6, ring_c, ring_r))
+        x0, y0, x1, y1 = _inner_box(Polygon(np.column_stack([ex, ny])))
     ncols, nrows = int(np.floor((x1 - x0) / dx)), int(np.floor((y1 - y0) / dy))
     if ncols < 2 or nrows < 2:
         raise InputError(file, "terrain.file", f"the raster covers less than 2x2 cells of the area ({nrows}x{ncols})")
+    check_grid_size(file, nrows, ncols, f"the area's grid at the raster's {dx:.3g} x {dy:.3g} m cells")
     dst_transform = from_origin(x0, y0 + nrows * dy, dx, dy)
-    out = _resample(heights, a6, src_crs, dst, _centres(dst_transform), (nrows, ncols))
+    out = _resample(heights, offset, a6, src_crs, dst, _centres(dst_transform), (nrows, ncols))
     return out, dst, _centres(dst_transform), (float(dx), float(dy))
 
 
 RESAMPLE_ROWS = 256  # target rows per block: bounds the temporaries for large tiles
 
 
-def _resample(heights: np.ndarray, src: Affine6, src_crs, dst_crs: str, dst: Affine6, shape) -> np.ndarray:
+def _resample(heights: np.ndarray, offset: tuple[int, int], src: Affine6, src_crs, dst_crs: str, dst: Affine6,
+              shape) -> np.ndarray:
     """Bilinear heights at every target cell centre, each centre transformed exactly by pyproj.
 
     Not `rasterio.warp.reproject`: GDAL's warper approximates the transform to 1/8 of a cell,
     which moved heights by up to 0.27 m on a smooth 150 m-amplitude test surface where this
     exact version stays at the interpolation's own 0.08 m. NaN (nodata, or outside the source)
-    propagates: a target cell is a hole when any of its four source neighbours is.
+    propagates: a target cell is a hole when any of its four source neighbours is. `src` is the
+    whole raster's affine and `offset` the (column, row) of `heights`' first cell in it (a window).
     """
     inv = _transformer(dst_crs, src_crs)
     a, b, c, d, e, f = src
@@ -244,7 +338,7 @@ def _resample(heights: np.ndarray, src: Affine6, src_crs, dst_crs: str, dst: Aff
         rr, cc = np.mgrid[r0: min(r0 + RESAMPLE_ROWS, shape[0]), 0: shape[1]].astype(float)
         X, Y = inv.transform(*_index_points(dst, cc, rr))
         X, Y = np.asarray(X) - c, np.asarray(Y) - f
-        col, row = (e * X - b * Y) / det, (a * Y - d * X) / det
+        col, row = (e * X - b * Y) / det - offset[0], (a * Y - d * X) / det - offset[1]
         inside = (col >= 0) & (col <= cols_s - 1) & (row >= 0) & (row <= rows_s - 1)
         c0 = np.clip(np.floor(col), 0, cols_s - 2).astype(np.intp)
         r0_ = np.clip(np.floor(row), 0, rows_s - 2).astype(np.intp)

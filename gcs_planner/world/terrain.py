@@ -30,6 +30,9 @@ SAMPLINGS = ("nearest", "bilinear")
 # "raster" is anything GDAL reads (GeoTIFF, SRTM .hgt, ESRI ASCII, VRT, ...); the older names
 # are kept as synonyms so that existing scenario files still load.
 FORMATS = ("raster", "geotiff", "hgt", "ascii", "vrt", "npy")
+# Heights a DEM may hold (metres AMSL): below the Mariana Trench and above Everest with room to
+# spare; a mission's altitude (terrain + at most 10 km) then keeps centimetres in float32.
+HEIGHT_RANGE_M = (-12_000.0, 12_000.0)
 
 
 @dataclass(frozen=True)
@@ -111,7 +114,9 @@ class Terrain:
         return 0.5 if self.frame == "pixel" else 0.5 * min(self.cell_size_m)
 
     def check_finite(self, x_range: tuple[float, float], y_range: tuple[float, float]) -> None:
-        """Reject NaN or nodata (stored as NaN) anywhere under the flight area."""
+        """Reject NaN or nodata (stored as NaN) anywhere under the flight area, and heights outside
+        `HEIGHT_RANGE_M`: ±1e30 made every path "break 9 hard limits" (blaming the path, not the
+        DEM), and 1e9 m lost 30 m of altitude in a mission's float32 on the wire."""
         col0, row0 = self.to_index(np.array(x_range[0]), np.array(y_range[0]))
         col1, row1 = self.to_index(np.array(x_range[1]), np.array(y_range[1]))
         rows, cols = self.shape
@@ -128,6 +133,16 @@ class Terrain:
                 "elevation",
                 f"{int(bad.sum())} nodata/NaN cells under the flight area "
                 f"(first at row {r + r_lo}, column {c + c_lo})",
+            )
+        low, high = HEIGHT_RANGE_M
+        wild = (window < low) | (window > high)
+        if wild.any():
+            r, c = np.argwhere(wild)[0]
+            raise InputError(
+                self.source, "elevation",
+                f"{int(wild.sum())} cells under the flight area hold heights outside [{low:g}, {high:g}] m AMSL "
+                f"(first at row {r + r_lo}, column {c + c_lo}: {window[r, c]:g}); a nodata value the file does not "
+                "declare? give terrain.nodata",
             )
 
 
@@ -187,9 +202,18 @@ def load_terrain(
 
 
 def _read_npy(path: Path) -> np.ndarray:
+    """The array, sized from its header (memory-mapped) before a byte of it is copied."""
+    from .raster import check_grid_size
+
     if not path.is_file():
         raise InputError(path, "terrain.file", "no such file")
     try:
-        return np.load(path, allow_pickle=False)
+        grid = np.load(path, allow_pickle=False, mmap_mode="r")
     except Exception as exc:  # a corrupt or foreign file: say so in one line
         raise InputError(path, "terrain.file", f"unreadable as npy: {exc}") from None
+    if not isinstance(grid, np.ndarray) or grid.dtype.kind not in "iuf":
+        raise InputError(path, "terrain.file", f"holds {getattr(grid, 'dtype', type(grid).__name__)} values, not heights")
+    if grid.ndim != 2 or min(grid.shape) < 2:
+        raise InputError(path, "terrain.file", f"expected a 2-D grid of at least 2x2, got shape {grid.shape}")
+    check_grid_size(path, *grid.shape, "the array")
+    return grid
