@@ -90,14 +90,9 @@ def sim_from_args(args: argparse.Namespace) -> Any:
         return None
     from ..sim.flight_sim import FlightModel
 
-    home = None
-    if args.home:
-        try:
-            home = tuple(float(v) for v in args.home.split(","))
-        except ValueError:
-            home = ()
-        if len(home) != 3:
-            raise InputError(None, "--home", f"expected LAT,LON,ALT, got {args.home!r}")
+    from ..values import wgs84_position
+
+    home = wgs84_position(args.home, "--home") if args.home else None
     ground = None
     if args.scenario:
         from ..outputs.flight_report import ground_amsl

@@ -88,7 +88,7 @@ def _relative(path: str, folder: Path) -> str:
 
 
 def run_init(args: argparse.Namespace) -> int:
-    from ..fsutil import atomic_write_text
+    from ..fsutil import atomic_write_text, scratch_beside
     from ..world.loader import load_scenario
 
     toml_string = json.dumps  # a JSON string is a valid TOML basic string
@@ -109,14 +109,11 @@ def run_init(args: argparse.Namespace) -> int:
         lat_lo=min(start[0], goal[0]) - pad, lat_hi=max(start[0], goal[0]) + pad,
         lon_lo=min(start[1], goal[1]) - pad, lon_hi=max(start[1], goal[1]) + pad,
     )
-    probe = folder / f".{out.name}.check.toml"  # same folder: relative paths resolve as they will
-    try:
-        probe.write_text(text, encoding="utf-8")
-        load_scenario(probe)
-    except InputError as exc:  # a refusal about the scenario itself names the file the user asked for
-        raise InputError(out if exc.file == str(probe) else exc.file, exc.field, exc.reason) from None
-    finally:
-        probe.unlink(missing_ok=True)
+    with scratch_beside(out, text) as probe:  # same folder: relative paths resolve as they will
+        try:
+            load_scenario(probe)
+        except InputError as exc:  # a refusal about the scenario itself names the file the user asked for
+            raise InputError(out if exc.file == str(probe) else exc.file, exc.field, exc.reason) from None
     atomic_write_text(out, text)
     print(f"wrote {out}: edit it, then `gcs-planner plan {out}`")
     return 0

@@ -97,6 +97,8 @@ def _serve(conn: Any, scenario: Any, names: tuple[str, ...]) -> None:
     try:
         draw(scenario, names, *job, ready=ready)
         conn.send(None)
+    except OSError as exc:  # a full disk, say: the parent raises it as the OSError it is, naming the file
+        conn.send((exc.errno, exc.strerror, exc.filename))
     except Exception:
         conn.send(traceback.format_exc())
 
@@ -166,6 +168,9 @@ class PictureWorkers:
             if message:
                 errors.append(message)
         self._stop()
+        for error in errors:
+            if isinstance(error, tuple):
+                raise OSError(*error)
         if errors:
             raise RuntimeError("drawing the pictures failed:\n" + "\n".join(errors))
 

@@ -1,7 +1,9 @@
 """A plan's files: path, mission files, report and pictures, staged and moved into place at once.
 
 A reader of `out/` sees either the previous plan or the whole new one, never a mixture: every
-file is written into a staging folder first (`fsutil.atomic_directory`).
+file is written into a staging folder first (`fsutil.atomic_directory`), and moved in all
+together or not at all. On any failure the picture workers are stopped before the staging
+folder is removed, so none of them writes into it afterwards (that left it behind on a full disk).
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..fsutil import atomic_directory
+from ..fsutil import atomic_directory, atomic_write_text
 from ..mission.build import ground_amsl, path_to_mission, threat_circles
 from ..mission.files import write_geojson, write_plan, write_waypoints
 from ..mission.items import Mission
@@ -36,15 +38,19 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         report["mission"]["gate"] = mission_check
     pictures = pictures or PictureWorkers(scenario)
     with atomic_directory(out) as stage:
-        pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, outcome.violations, stage)
-        save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
-                  algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
-        write_waypoints(stage / "mission.waypoints", mission)
-        write_plan(stage / "mission.plan", mission)
-        write_geojson(stage / "mission.geojson", mission, ground=ground_amsl(scenario), threats=threat_circles(scenario))
-        (stage / "report.json").write_text(json.dumps(report, indent=1) + "\n")
-        (stage / "report.md").write_text(plan_report_markdown(report))
-        # view3d, topview, convergence and profile are drawn by the workers meanwhile (picture_workers)
-        write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish, gate=mission_check))
-        pictures.wait()
+        try:
+            pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, outcome.violations, stage)
+            save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
+                      algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
+            write_waypoints(stage / "mission.waypoints", mission)
+            write_plan(stage / "mission.plan", mission)
+            write_geojson(stage / "mission.geojson", mission, ground=ground_amsl(scenario), threats=threat_circles(scenario))
+            atomic_write_text(stage / "report.json", json.dumps(report, indent=1) + "\n")
+            atomic_write_text(stage / "report.md", plan_report_markdown(report))
+            # view3d, topview, convergence and profile are drawn by the workers meanwhile (picture_workers)
+            write_plan_view(stage / "view.html", view_of_outcome(outcome, alt_frame=alt_frame, finish=finish, gate=mission_check))
+            pictures.wait()
+        except BaseException:
+            pictures.close()  # joined before the staging folder goes: no worker writes into it afterwards
+            raise
     return report
