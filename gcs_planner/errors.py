@@ -47,6 +47,27 @@ class CheckFailed(PlannerError):
     exit_code = 1
 
 
+class GoalUnreachable(CheckFailed):
+    """No route can exist: the keep-outs (threat disks of R + D, no-fly polygons grown by D) cut
+    `end` ("route.goal" or "route.start") off from the other end inside the search area (found
+    before planning, `world.reachability`). `threats` and `polygons` index the zones that close
+    the ring, `edge` whether the search box's edge or an inclusion fence closes part of it."""
+
+    def __init__(self, end: str, threats: tuple[int, ...], polygons: tuple[int, ...], edge: bool):
+        self.end, self.threats, self.polygons, self.edge = end, threats, polygons, edge
+        other = "route.start" if end == "route.goal" else "route.goal"
+        parts = []
+        if threats:
+            shown = ", ".join(str(k) for k in threats[:12]) + (f" and {len(threats) - 12} more" if len(threats) > 12 else "")
+            parts.append(f"threat{'s' if len(threats) > 1 else ''} {shown} (radius + drone size)")
+        if polygons:
+            parts.append(f"no-fly polygon{'s' if len(polygons) > 1 else ''} {', '.join(str(k) for k in polygons)} (+ drone size)")
+        if edge:
+            parts.append("the search area's edge or an inclusion fence")
+        super().__init__(f"{end} is unreachable from {other}: {' with '.join(parts) or 'the keep-outs'} close a ring "
+                         f"around it; no route exists, nothing was planned")
+
+
 class LinkError(PlannerError):
     """The MAVLink link or the vehicle failed: timeout, NACK, lost connection, bad signature."""
 

@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..optim import ALGORITHMS, Result, make_algorithm, optimize
 from .hybrid import PLAN_SEEDING
 from .problem import PathProblem
+from ..world.reachability import check_reachable
 from ..world.scenario import Scenario
 
 
@@ -62,6 +63,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     if seed < 0:
         raise InputError(None, "seed", f"must not be negative, got {seed}")
 
+    check_reachable(scenario)  # a goal ringed by keep-outs: said now, not after a search that cannot succeed
     t0 = time.perf_counter()
     problem = PathProblem(scenario, kernel)
     result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PLAN_SEEDING)

@@ -174,6 +174,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     for key, point in (("start", start), ("goal", goal)):
         _check_endpoint(path, f"route.{key}", point, area, limits, threats)
         _check_endpoint_zones(path, f"route.{key}", point, limits, keep_outs, inclusions)
+    threats, keep_outs = _reachable_zones(threats, keep_outs, area, limits, start, goal)
 
     cost_t = root.table("cost", required=False)
     weights = cost_t.vector("weights", 4, [5.0, 1.0, 10.0, 1.0])
@@ -389,6 +390,19 @@ def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple
         radii.append(r)
     c = np.array(centers).reshape(-1, 3)
     return Threats(centers=c[:, :2].copy(), z=c[:, 2].copy(), radii=np.array(radii))
+
+
+def _reachable_zones(threats: Threats, keep_outs: list[np.ndarray], area, limits: Limits, start: np.ndarray,
+                     goal: np.ndarray) -> tuple[Threats, list[np.ndarray]]:
+    """Only the zones a leg inside the area can meet, identical cylinders once, polygons simplified
+    without ever shrinking (`world.zones`): far zones cost nothing after this."""
+    from .zones import keep_outs_kept, threats_kept
+
+    keep, _, _ = threats_kept(threats.centers, threats.radii, area, limits.drone_size_m + limits.danger_distance_m)
+    if len(keep) < len(threats):
+        threats = Threats(centers=threats.centers[keep], z=threats.z[keep], radii=threats.radii[keep])
+    kept, _ = keep_outs_kept(keep_outs, area, limits.drone_size_m, start, goal)
+    return threats, kept
 
 
 INCLUSION_CIRCLE_VERTICES = 72  # an inclusion circle as a polygon: 5 deg steps, inscribed (never wider)

@@ -89,7 +89,7 @@ def _window(ds, X: np.ndarray, Y: np.ndarray):
     """The dataset's window (whole cells, any affine, rotated too) covering the points plus a margin."""
     from rasterio.windows import Window
 
-    cols, rows = ~ds.transform * (X, Y)
+    cols, rows = ~ds.transform @ (X, Y)
     cols, rows = np.asarray(cols), np.asarray(rows)
     if not (np.isfinite(cols).all() and np.isfinite(rows).all()):
         return None
@@ -178,12 +178,12 @@ def _merge(files: list[Path], datasets: list, clip) -> tuple[np.ndarray, object,
     left, top = min(ds.bounds.left for ds in datasets), max(ds.bounds.top for ds in datasets)
     right, bottom = max(ds.bounds.right for ds in datasets), min(ds.bounds.bottom for ds in datasets)
     res_x, res_y = datasets[0].res
-    whole = Affine.translation(left, top) * Affine.scale(res_x, -res_y)
+    whole = Affine.translation(left, top) @ Affine.scale(res_x, -res_y)
     width, height = int(round((right - left) / res_x)), int(round((top - bottom) / res_y))
     bounds, (c0, r0, cols, rows) = None, (0, 0, width, height)
     if clip is not None:
         X, Y = clip
-        cols_f, rows_f = (np.asarray(v) for v in ~whole * (X, Y))
+        cols_f, rows_f = (np.asarray(v) for v in ~whole @ (X, Y))
         m = SOURCE_MARGIN_CELLS
         c0, c1 = max(int(np.floor(cols_f.min())) - m, 0), min(int(np.ceil(cols_f.max())) + m, width)
         r0, r1 = max(int(np.floor(rows_f.min())) - m, 0), min(int(np.ceil(rows_f.max())) + m, height)
@@ -259,7 +259,7 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
     else:
         lon, lat = _footprint_centre(heights, a6, src_crs)
     if frame == "pixel" or (local_frame == "auto" and _true_to_scale(src_crs, transform, lon, lat)):
-        a6 = _centres(transform * transform.translation(*offset)) if offset != (0, 0) else a6  # the window's own
+        a6 = _centres(transform @ transform.translation(*offset)) if offset != (0, 0) else a6  # the window's own
         cell = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
         return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1]))
     return _reproject_local(files[0], heights, offset, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)
