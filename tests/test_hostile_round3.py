@@ -199,3 +199,370 @@ def test_zone_file_bombs_are_refused_before_parsing(tmp_path, capsys):
     assert_refused(capsys, ["plan", str(RIDGE), "--no-fly", str(huge), "--out", str(tmp_path / "o")], 2,
                    f"{huge}: no_fly", "65 MiB, more than the 64 MiB")
     assert not (tmp_path / "o").exists()
+
+
+# ----- memory and size bombs: every raster sized from its header, read through the area's window --
+CELL_DEG = 1.0 / 40_000  # a 40,000 x 40,000 grid over one degree: 2.8 m cells
+WEST, NORTH = -85.0, 37.0
+RAMP_PER_DEG = 20_000.0  # heights rise 20 m per 0.001 degree of longitude (0.5 m per cell)
+
+
+def _ramp(lon: np.ndarray) -> np.ndarray:
+    return 100.0 + RAMP_PER_DEG * (lon - WEST)
+
+
+def _sparse_tiff(path: Path, width: int, height: int, west: float, written: tuple[float, float, float, float]) -> None:
+    """A tiled sparse GeoTIFF whose header claims width x height cells; only the block under
+    `written` (lon_min, lat_min, lon_max, lat_max) holds data, the ramp in longitude."""
+    import rasterio
+    from rasterio.transform import from_origin
+    from rasterio.windows import Window
+
+    with rasterio.open(path, "w", driver="GTiff", width=width, height=height, count=1, dtype="float32",
+                       crs="EPSG:4326", transform=from_origin(west, NORTH, CELL_DEG, CELL_DEG), nodata=-9999.0,
+                       tiled=True, blockxsize=512, blockysize=512, sparse_ok=True, compress="deflate", predictor=3) as ds:
+        c0, c1 = int((written[0] - west) / CELL_DEG), int((written[2] - west) / CELL_DEG)
+        r0, r1 = int((NORTH - written[3]) / CELL_DEG), int((NORTH - written[1]) / CELL_DEG)
+        lon = west + (np.arange(c0, c1) + 0.5) * CELL_DEG
+        ds.write(np.tile(_ramp(lon), (r1 - r0, 1)).astype(np.float32)[None], window=Window(c0, r0, c1 - c0, r1 - r0))
+
+
+def _raster_scenario(tmp_path: Path, files: str, area: str) -> Path:
+    p = tmp_path / "s.toml"
+    p.write_text(f"""
+[terrain]
+file = {files}
+{area}
+[route]
+start = {{ lat = 36.503, lon = -84.597, agl = 150.0 }}
+goal = {{ lat = 36.517, lon = -84.583, agl = 150.0 }}
+[limits]
+h_min_m = 100.0
+h_max_m = 200.0
+""")
+    return p
+
+
+AREA = "[area]\nlat = [36.50, 36.52]\nlon = [-84.60, -84.58]\n"
+WRITTEN = (-84.61, 36.49, -84.57, 36.53)
+
+
+def test_a_sparse_40000_square_geotiff_is_refused_by_its_header_and_read_by_its_window(tmp_path, capsys):
+    """The 75 KB file that ran `plan` to 4 GiB: without an area it is refused naming its size
+    (before a cell is read); with a lat/lon area only the window under it is read, and the
+    heights there are the file's (a ramp in longitude, exact under bilinear resampling)."""
+    tif = tmp_path / "big.tif"
+    _sparse_tiff(tif, 40_000, 40_000, WEST, WRITTEN)
+    assert tif.stat().st_size < 2_000_000  # tiny on disk, 40,000 x 40,000 in its header
+    scenario = _raster_scenario(tmp_path, '"big.tif"', "")
+    assert_refused(capsys, ["plan", str(scenario), "--out", str(tmp_path / "o")], 2, f"{tif}: terrain.file",
+                   "the raster is 40,000 x 40,000 cells (1,600,000,000), more than the 50,000,000")
+    assert not (tmp_path / "o").exists()
+    s = load_scenario(_raster_scenario(tmp_path, '"big.tif"', AREA))
+    assert s.terrain.heights.size < 2_000_000  # the window: ~720 x 900 target cells, not 1.6e9
+    for point in (s.start, s.goal):
+        lat, lon = s.georef.to_wgs84(point[0], point[1])
+        assert float(s.terrain.height(point[0], point[1])) == pytest.approx(float(_ramp(lon)), abs=1e-3)
+
+
+def test_merged_sparse_tiles_are_sized_before_merging(tmp_path, capsys):
+    """Two 20,000 x 40,000 tiles side by side: their merge is refused by its size, unless the
+    area asks for a window of it; then the window is merged, heights as the file's."""
+    _sparse_tiff(tmp_path / "west.tif", 20_000, 40_000, WEST, WRITTEN)
+    _sparse_tiff(tmp_path / "east.tif", 20_000, 40_000, WEST + 0.5, (-84.4, 36.4, -84.39, 36.41))
+    files = '["west.tif", "east.tif"]'
+    assert_refused(capsys, ["plan", str(_raster_scenario(tmp_path, files, "")), "--out", str(tmp_path / "o")], 2,
+                   "terrain.file", "the merge of 2 tiles is 40,000 x 40,000 cells")
+    s = load_scenario(_raster_scenario(tmp_path, files, AREA))
+    lat, lon = s.georef.to_wgs84(s.start[0], s.start[1])
+    assert float(s.terrain.height(s.start[0], s.start[1])) == pytest.approx(float(_ramp(lon)), abs=1e-3)
+
+
+def test_npy_and_odd_rasters_are_sized_and_typed_from_their_header(tmp_path, make_scenario, capsys):
+    """A .npy header claiming 40,000 x 40,000 (a sparse file), a 3-D array, a complex-valued
+    GeoTIFF: exit 2 naming the file, nothing allocated."""
+    import rasterio
+    from rasterio.transform import from_origin
+
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"waypoints": [[10, 10, 150], [210, 10, 150]]}))
+    scenario = make_scenario()
+    grid = tmp_path / "flat.npy"
+    with open(grid, "wb") as fh:
+        np.lib.format.write_array_header_1_0(fh, {"descr": "<f8", "fortran_order": False, "shape": (40_000, 40_000)})
+        fh.truncate(fh.tell() + 8 * 40_000 * 40_000)  # sparse
+    assert_refused(capsys, ["evaluate", str(scenario), str(path)], 2, f"{grid}: terrain.file",
+                   "the array is 40,000 x 40,000 cells")
+    np.save(grid, np.zeros((3, 301, 301)))
+    assert_refused(capsys, ["evaluate", str(scenario), str(path)], 2, f"{grid}: terrain.file", "expected a 2-D grid")
+    tif = tmp_path / "complex.tif"
+    with rasterio.open(tif, "w", driver="GTiff", width=8, height=8, count=1, dtype="complex64", crs="EPSG:32617",
+                       transform=from_origin(500000, 4000000, 10, 10)) as ds:
+        ds.write(np.ones((1, 8, 8), dtype=np.complex64))
+    assert_refused(capsys, ["plan", str(_raster_scenario(tmp_path, '"complex.tif"', "")), "--out", str(tmp_path / "o")],
+                   2, f"{tif}: terrain.file", "band 1 holds complex64 values, not heights")
+
+
+# ----- degenerate values: every number that enters has a range, named where it is broken ---------
+@pytest.mark.parametrize("value", [1e30, -1e30, 1e9, 12_000.5, -12_000.5])
+def test_heights_beyond_the_documented_range_are_refused_naming_the_cell(make_scenario, tmp_path, capsys, value):
+    """±1e30 used to read as 'the path breaks 9 hard limits', 1e9 planned with altitudes that lose
+    30 m in float32: now exit 2 naming the DEM, the cell and the value."""
+    terrain = np.zeros((301, 301))
+    terrain[200, 37] = value  # one cell under the area: row 200, column 37
+    scenario = make_scenario(terrain=terrain)
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"waypoints": [[10, 10, 150], [210, 10, 150]]}))
+    assert_refused(capsys, ["evaluate", str(scenario), str(path)], 2, "flat.npy: elevation",
+                   "1 cells under the flight area hold heights outside [-12000, 12000] m AMSL",
+                   f"first at row 200, column 37: {value:g}")
+
+
+def test_heights_at_the_range_limits_are_flown(make_scenario, tmp_path, capsys):
+    terrain = np.zeros((301, 301))
+    terrain[200, 37], terrain[10, 10] = 12_000.0, -12_000.0
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"waypoints": [[10, 10, 150], [210, 10, 150]]}))
+    code, lines = run(capsys, "evaluate", str(make_scenario(terrain=terrain)), str(path))
+    assert code in (0, 1) and not any("error" in line for line in lines)
+
+
+@pytest.mark.parametrize("home, reason", [
+    ("nan,nan,nan", "latitude must be a finite number in [-90, 90], got nan"),
+    ("91,200,0", "latitude must be a finite number in [-90, 90], got 91.0"),
+    ("47,200,0", "longitude must be a finite number in [-180, 180], got 200.0"),
+    ("47,8,inf", "altitude must be a finite number in [-12000, 12000], got inf"),
+    ("47,8,1e9", "altitude must be a finite number in [-12000, 12000]"),
+    ("47,8", "expected LAT,LON,ALT (three numbers)"),
+    ("47,8,4x", "expected LAT,LON,ALT (three numbers)"),
+])
+def test_mock_vehicle_home_is_checked(capsys, home, reason):
+    """`--home nan,nan,nan` printed a traceback and exited 0; `91,200,0` was accepted."""
+    assert_refused(capsys, ["mock-vehicle", "--listen", "udpin:127.0.0.1:9", "--sim", "--home", home, "--duration", "1"],
+                   2, "--home:", reason)
+
+
+def test_mock_vehicle_home_nan_through_the_real_cli():
+    proc = _cli("mock-vehicle", "--listen", "udpin:127.0.0.1:9", "--sim", "--home", "nan,nan,nan", "--duration", "1")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.strip() == ("gcs-planner: error: --home: latitude must be a finite number in [-90, 90], "
+                                   "got nan in 'nan,nan,nan'")
+
+
+# ----- scale: zones far from the route cost nothing -------------------------------------------
+def test_threats_beyond_reach_of_the_area_are_pruned_and_identical_ones_kept_once():
+    """By hand: area [0, 100]^2, reach D + S = 11. A threat of R 5 at x = -15.9 is 15.9 from the box
+    (<= 16: kept), at x = -16.1 (> 16: pruned); corners measure diagonally; duplicates once."""
+    from gcs_planner.world.zones import threats_kept
+
+    centers = np.array([[-15.9, 50], [-16.1, 50], [50, 50], [50, 50], [111.0, 111.0], [111.4, 111.4], [50, 50]])
+    radii = np.array([5.0, 5.0, 3.0, 3.0, 5.0, 5.0, 4.0])
+    # (111, 111) is 11 * sqrt(2) = 15.56 from the corner (kept); (111.4, 111.4) 16.12 (pruned)
+    keep, pruned, duplicates = threats_kept(centers, radii, (0.0, 100.0, 0.0, 100.0), 11.0)
+    assert keep.tolist() == [0, 2, 4, 6] and pruned == 2 and duplicates == 1
+
+
+def test_two_thousand_identical_cylinders_and_far_ones_load_as_what_a_leg_can_meet(make_scenario):
+    far = [{"center": [150.0, 700.0, 0.0], "radius_m": 100.0}]  # 700 - 100 - (1 + 10) > 300: beyond the area
+    same = [{"center": [150.0, 250.0, 0.0], "radius_m": 10.0}] * 2000
+    s = load_scenario(make_scenario(edit=lambda d: d.update(threats=[*same, *far])))
+    assert s.threats.centers.tolist() == [[150.0, 250.0]] and s.threats.radii.tolist() == [10.0]
+
+
+def _circle_lonlat(s, centre_xy, radius: float, n: int, noise: float = 0.0) -> list[list[float]]:
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = radius + np.random.default_rng(3).uniform(-noise, noise, n)
+    lat, lon = s.georef.to_wgs84(centre_xy[0] + r * np.cos(t), centre_xy[1] + r * np.sin(t))
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat)]
+    return ring + ring[:1]
+
+
+def test_a_dense_polygon_is_simplified_without_ever_shrinking(tmp_path):
+    """A 100,000-vertex keep-out (a noisy 1.5 km circle) 6 km off the route loads as a few dozen
+    vertices whose polygon contains the original and exceeds it by at most twice the tolerance
+    (1 % of its 4.5 km distance from the start-goal line: 45 m, so 90 m)."""
+    import shapely
+    from shapely.geometry import LineString, Polygon
+
+    base = load_scenario(RIDGE)
+    a, b = base.start[:2], base.goal[:2]
+    d = (b - a) / np.linalg.norm(b - a)
+    centre = 0.5 * (a + b) + 6000.0 * np.array([d[1], -d[0]])
+    zone = tmp_path / "dense.geojson"
+    zone.write_text(json.dumps(_feature({}, {"type": "Polygon", "coordinates": [_circle_lonlat(base, centre, 1500.0, 100_000, 0.3)]})))
+    s = load_scenario(RIDGE, no_fly=(zone,))
+    original = np.column_stack(s.georef.from_wgs84(*np.array(json.loads(zone.read_text())["geometry"]["coordinates"][0])[:-1, ::-1].T))
+    kept = s.keep_outs[1]
+    assert len(kept) < 200
+    assert shapely.contains(Polygon(kept), Polygon(original))
+    tolerance = 0.01 * LineString([a, b]).distance(Polygon(original))
+    assert 40 < tolerance < 50
+    assert Polygon(kept).hausdorff_distance(Polygon(original)) <= 2 * tolerance + 1e-6
+    np.testing.assert_array_equal(s.keep_outs[0], base.keep_outs[0])  # the shipped 5-vertex polygon: as drawn
+
+
+def test_a_polygon_beyond_the_drone_size_from_the_area_is_pruned(tmp_path):
+    base = load_scenario(RIDGE)
+    x0, x1, y0, y1 = base.area
+    zone = tmp_path / "far.geojson"
+    zone.write_text(json.dumps(_feature({}, {"type": "Polygon", "coordinates": [
+        _circle_lonlat(base, (x1 + 500.0, 0.5 * (y0 + y1)), 400.0, 40)]})))  # 100 m beyond the box > D = 2
+    assert len(load_scenario(RIDGE, no_fly=(zone,)).keep_outs) == 1
+
+
+def _ring_of_threats(goal, n: int, ring_r: float, r: float) -> list[dict]:
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return [{"center": [float(goal[0] + ring_r * np.cos(a)), float(goal[1] + ring_r * np.sin(a)), 0.0], "radius_m": r}
+            for a in t]
+
+
+def test_a_goal_ringed_by_threats_is_unreachable_before_planning(make_scenario, tmp_path, capsys):
+    """12 threats on a 40 m ring around the goal: neighbours 2 * 40 * sin(15 deg) = 20.7 m apart.
+    With R = 12 (keep-outs 2 * (12 + 1) = 26 m wide) the ring is closed: exit 1 naming the goal and
+    the 12 threats, nothing planned or written. With R = 8 (18 m) a 2.7 m gap stays: reachable."""
+    def edit(r):
+        def apply(d):
+            d["route"]["goal"] = [200.0, 150.0, 150.0]
+            d["threats"] = _ring_of_threats((200.0, 150.0), 12, 40.0, r)
+        return apply
+
+    out = tmp_path / "out"
+    assert_refused(capsys, ["plan", str(make_scenario(edit=edit(12.0))), "--out", str(out)], 1,
+                   "route.goal is unreachable from route.start: threats 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11 "
+                   "(radius + drone size) close a ring around it; no route exists")
+    assert not out.exists()
+    from gcs_planner.world.reachability import check_reachable
+
+    check_reachable(load_scenario(make_scenario(edit=edit(8.0))))  # the gap: no refusal
+
+
+def test_a_start_walled_in_against_the_area_edge_by_a_polygon_is_unreachable(tmp_path):
+    """A no-fly polygon from the south edge to the north edge of the box between start and goal."""
+    from gcs_planner.planning.pipeline import plan_path
+
+    base = load_scenario(RIDGE)
+    x0, x1, y0, y1 = base.area
+    xm = 0.5 * (base.start[0] + base.goal[0])
+    wall = np.array([[xm - 50, y0 - 100], [xm + 50, y0 - 100], [xm + 50, y1 + 100], [xm - 50, y1 + 100]])
+    lat, lon = base.georef.to_wgs84(wall[:, 0], wall[:, 1])
+    zone = tmp_path / "wall.geojson"
+    ring = [[float(b), float(a)] for a, b in zip(lat, lon)]
+    zone.write_text(json.dumps(_feature({}, {"type": "Polygon", "coordinates": [ring + ring[:1]]})))
+    s = load_scenario(RIDGE, no_fly=(zone,))
+    with pytest.raises(GoalUnreachable) as err:
+        plan_path(s, pop_size=10, iters=1)
+    assert 1 in err.value.polygons and err.value.edge and err.value.end in ("route.goal", "route.start")
+    assert "(+ drone size) with the search area's edge or an inclusion fence close a ring" in str(err.value)
+
+
+# ----- output folders: whole or not at all, no collisions, no devices -------------------------
+def GEO(d: dict) -> None:
+    d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}  # missions need WGS84
+
+
+def _tree(folder: Path) -> dict[str, bytes | None]:
+    return {str(p.relative_to(folder)): (p.read_bytes() if p.is_file() else None) for p in sorted(folder.rglob("*"))}
+
+
+@pytest.fixture
+def planned(make_scenario, tmp_path, capsys) -> tuple[Path, Path]:
+    """(scenario, plan folder) of one small plan."""
+    scenario = make_scenario(edit=GEO)
+    out = tmp_path / "plan"
+    code, lines = run(capsys, "plan", str(scenario), "--pop", "10", "--iters", "2", "--out", str(out))
+    assert code == 0, lines
+    return scenario, out
+
+
+def test_a_plan_folder_is_replaced_whole_or_not_at_all(planned, capsys):
+    """An old plan whose report.md is now a folder: exit 2 naming it, and not one of the new files
+    moved in (6 were); the user's own file and the old plan untouched; no staging folder left."""
+    scenario, out = planned
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]
+    (out / "report.md").unlink()
+    (out / "report.md").mkdir()
+    (out / "report.md" / "keep.txt").write_text("mine")
+    (out / "notes.txt").write_text("mine too")
+    before = _tree(out)
+    assert_refused(capsys, ["plan", str(scenario), "--pop", "10", "--iters", "2", "--seed", "7", "--out", str(out)], 2,
+                   f"{out / 'report.md'}: a folder stands where the plan's file goes; nothing was replaced")
+    assert _tree(out) == before
+
+
+def test_a_failed_move_puts_every_old_file_back(tmp_path, monkeypatch):
+    """The commit's rollback, at the core: the third rename fails (an I/O error) after two new
+    files moved in; the old files are all back, none of the new ones stays, no staging folder."""
+    from gcs_planner import fsutil
+
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in "abc":
+        (out / f"{name}.txt").write_text(f"old {name}")
+    real, calls = os.replace, []
+
+    def flaky(src, dst):
+        calls.append(dst)
+        if len(calls) == 4:  # a.txt aside, a.txt in, b.txt aside, then b.txt in fails
+            raise OSError(5, "Input/output error", str(dst))
+        real(src, dst)
+
+    with pytest.raises(OSError, match="Input/output error"):
+        with fsutil.atomic_directory(out) as stage:
+            for name in "abc":
+                (stage / f"{name}.txt").write_text(f"new {name}")
+            monkeypatch.setattr(fsutil.os, "replace", flaky)
+    monkeypatch.setattr(fsutil.os, "replace", real)
+    assert _tree(out) == {f"{n}.txt": f"old {n}".encode() for n in "abc"}
+
+
+@pytest.fixture
+def tiny_disk(tmp_path):
+    """A 1 MiB tmpfs (a full disk for a plan: view.html alone is ~5 MB); skipped where mounting is not allowed."""
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here (not root?)")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+def test_a_full_disk_names_the_file_and_leaves_nothing(make_scenario, tiny_disk, capsys):
+    import re
+
+    out = tiny_disk / "plan"
+    code, lines = run(capsys, "plan", str(make_scenario(edit=GEO)), "--pop", "10", "--iters", "2", "--out", str(out))
+    assert code == 2 and len(lines) == 1, lines
+    assert re.fullmatch(rf"gcs-planner: error: {re.escape(str(out))}/[\w.]+: No space left on device", lines[0]), lines
+    assert list(tiny_disk.iterdir()) == []  # no staging folder, no temporary file
+
+
+def test_init_never_touches_a_file_named_like_its_probe(tmp_path, capsys):
+    """`init mine.toml` used to delete an existing `.mine.toml.check.toml` (its probe's name)."""
+    dem = Path(scenario_path("default")).parent.parent / "dem" / "jacksboro_fault.asc"
+    mine = tmp_path / ".mine.toml.check.toml"
+    mine.write_text("my notes\n")
+    code, lines = run(capsys, "init", str(tmp_path / "mine.toml"), "--start", "36.52,-84.19", "--goal", "36.59,-84.32",
+                      "--dem", str(dem))
+    assert code == 0, lines
+    assert mine.read_text() == "my notes\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".mine.toml.check.toml", "mine.toml"]
+    load_scenario(tmp_path / "mine.toml")
+
+
+def test_device_files_are_never_replaced(planned, tmp_path, capsys):
+    """`view ... --out /dev/null` and `init /dev/null --force` replaced /dev/null with a regular file
+    (we run as root); a FIFO and a link to /dev/null are refused the same way."""
+    dem = Path(scenario_path("default")).parent.parent / "dem" / "jacksboro_fault.asc"
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    link = tmp_path / "null-link"
+    link.symlink_to("/dev/null")
+    _, plan = planned
+    for target, kind in (("/dev/null", "a device"), (str(fifo), "a FIFO or socket"), (str(link), "a device")):
+        assert_refused(capsys, ["view", str(plan), "--out", target], 2, f"{target}: is {kind}, not a regular file")
+        assert_refused(capsys, ["init", target, "--force", "--start", "36.52,-84.19", "--goal", "36.59,-84.32",
+                                "--dem", str(dem)], 2, f"{target}: is {kind}, not a regular file")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode) and stat.S_ISFIFO(os.stat(fifo).st_mode) and link.is_symlink()
+    assert not [p for p in Path("/dev").iterdir() if p.name.startswith(".null.")]
