@@ -566,3 +566,100 @@ def test_device_files_are_never_replaced(planned, tmp_path, capsys):
                                 "--dem", str(dem)], 2, f"{target}: is {kind}, not a regular file")
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode) and stat.S_ISFIFO(os.stat(fifo).st_mode) and link.is_symlink()
     assert not [p for p in Path("/dev").iterdir() if p.name.startswith(".null.")]
+
+
+# ----- flight after a link loss -----------------------------------------------------------------
+def test_ctrl_c_is_a_flag_wherever_it_lands(monkeypatch):
+    """The first SIGINT sets the flag even when it lands in a finalizer, where Python swallows a
+    KeyboardInterrupt ("Exception ignored in ..."), which let `fly` run on after the vehicle
+    vanished; the second one interrupts at once."""
+    import gc
+    import signal
+
+    from gcs_planner.mavlink.flight import first_interrupt_stops
+
+    class Dies:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)
+            sum(range(1000))  # bytecode after the signal: where a KeyboardInterrupt would be raised and lost
+
+    with first_interrupt_stops() as stop:
+        assert not stop()
+        Dies()
+        gc.collect()
+        assert stop()
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            sum(range(1000))
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_the_state_after_a_link_loss_is_the_last_heard_with_its_age():
+    from gcs_planner import mission as m
+    from gcs_planner.mavlink.flight import FlightRecord, LinkGap
+
+    items = (m.home_item(47.0, 8.0, 400.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, 47.0, 8.0, 30.0),
+             m.MissionItem.at(2, m.CMD_NAV_LAND, 47.0, 8.0, 0.0))
+    record = FlightRecord(items, armed=True, mode="AUTO", seq=1, last_heard_s=100.0)
+    assert record.state(101.0) == "armed, mode AUTO, mission item 1 of 2"  # fresh: as the link says
+    assert record.state(103.5) == "armed, mode AUTO, mission item 1 of 2, as last heard 3.5 s ago"
+    record.gaps.append(LinkGap(0.0, 12.0))
+    assert record.state(101.0) == "armed, mode AUTO, mission item 1 of 2, as last heard 1.0 s ago before the link was lost"
+    assert FlightRecord(items).state(5.0) == "disarmed, mode unknown, mission item 0 of 2"  # never heard
+
+
+@pytest.mark.parametrize("after_loss_s", [0.2, 0.9, 1.6])
+def test_ctrl_c_once_after_the_vehicle_vanished_ends_fly_with_the_whole_record(tmp_path, after_loss_s):
+    """The vehicle stops mid-flight; one SIGINT at several moments of fly's reconnect cycle (link
+    timeout 0.5 s): exit 130, every record file, and the vehicle's last heard state, armed in AUTO."""
+    import signal
+    import time
+
+    from gcs_planner import mission as m
+    from gcs_planner.sim.flight_sim import FlightModel
+    from gcs_planner.sim.vehicle import MockVehicle
+
+    lat0, lon0 = 47.3977419, 8.5455938
+    items = [m.home_item(lat0, lon0, 488.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, lat0, lon0, 30.0)]
+    items += [m.MissionItem.at(1 + k, m.CMD_NAV_WAYPOINT, lat0 + k * 0.002, lon0 + k * 0.002, 30.0) for k in range(1, 6)]
+    items.append(m.MissionItem.at(7, m.CMD_NAV_LAND, lat0 + 0.01, lon0 + 0.01, 0.0))
+    folder, out = tmp_path / "plan", tmp_path / "flight"
+    m.write_plan(folder / "mission.plan", m.Mission(tuple(items)))
+    sim = FlightModel(speedup=10)
+    vehicle = MockVehicle(sim=sim).start()
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_planner", "--quiet", "fly", str(folder), "--connect", vehicle.url,
+                             "--arm", "--out", str(out), "--link-timeout", "0.5", "--item-timeout", "0.1", "--retries", "10"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 60
+        while not (sim.mission_running and sim.seq >= 2):
+            assert time.monotonic() < end and proc.poll() is None, "the flight never started"
+            time.sleep(0.02)
+        vehicle.stop()  # the vehicle vanishes
+        time.sleep(0.5 + after_loss_s)
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=60)  # a hang would be a timeout here
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        vehicle.stop()
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    assert sorted(p.name for p in out.iterdir()) == ["flight.json", "flight.md", "flight.png", "flight.tlog",
+                                                     "track.csv", "track.geojson"]
+    assert json.loads((out / "flight.json").read_text())["outcome"] == "interrupted"
+    last = stderr.strip().splitlines()[-1]
+    assert "left as it is (armed, mode AUTO, mission item " in last and " s ago before the link was lost)" in last, last
+
+
+def test_monitor_timeout_bounds_the_wait_for_a_heartbeat(tmp_path):
+    """A silent port: `monitor --timeout 2` gives up on the HEARTBEAT after its 2 s, not the link's 10 s."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    proc = _cli("monitor", "--connect", f"udpin:127.0.0.1:{port}", "--timeout", "2", "--out", str(tmp_path / "m"))
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stderr.strip().splitlines()[-1] == (f"gcs-planner: error: no HEARTBEAT from a vehicle on "
+                                                    f"udpin:127.0.0.1:{port} within 2 s")

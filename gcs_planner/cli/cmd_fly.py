@@ -151,18 +151,19 @@ def _out_dir(args: argparse.Namespace, mission_path: Path | None) -> Path:
     return out
 
 
-def _open_link(args: argparse.Namespace, tlog: Path) -> Any:
+def _open_link(args: argparse.Namespace, tlog: Path, connect_timeout: float = 10.0) -> Any:
     from ..mavlink.flight import FlightLink
     from ..mavlink.signing import load_signing_key
 
     key = load_signing_key(args.signing_key) if args.signing_key else None
     tlog.unlink(missing_ok=True)
-    return FlightLink(args.connect, tlog=tlog, signing_key=key, item_timeout=args.item_timeout, retries=args.retries)
+    return FlightLink(args.connect, tlog=tlog, signing_key=key, item_timeout=args.item_timeout, retries=args.retries,
+                      connect_timeout=connect_timeout)
 
 
 def _follow(link: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None) -> None:
     """Follow to the end with a progress bar of waypoints reached and distance to the next."""
-    from ..mavlink.flight import next_target
+    from ..mavlink.flight import first_interrupt_stops, next_target
 
     alerts = None
     if scenario is not None:
@@ -170,8 +171,9 @@ def _follow(link: Any, record: Any, scenario: Any, args: argparse.Namespace, dea
 
         alerts = FlightAlerts(scenario, record)
     nav = record.nav_seqs
-    with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar:
-        for event in link.follow(record, link_timeout=args.link_timeout, deadline=deadline):
+    # Ctrl-C ends the watch (outcome "interrupted") wherever it lands; a second one interrupts at once
+    with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar, first_interrupt_stops() as stop:
+        for event in link.follow(record, link_timeout=args.link_timeout, deadline=deadline, stop=stop):
             if event.kind == "sample":
                 if alerts is not None:
                     for line in alerts.check(event.sample):
@@ -288,11 +290,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
                  "(fly commands nothing without --arm)")
         try:
             _follow(link, record, scenario, args, deadline)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt:  # a second Ctrl-C, or one before following began
             record.outcome = "interrupted"
-        state = (f"{'armed' if link.is_armed() else 'disarmed'}, mode {link.mode()}, "
-                 f"mission item {record.seq} of {len(route) - 1}")
+        interrupted = record.outcome == "interrupted"
+        state = record.state(time.monotonic())  # as last heard, with its age after a link loss
     report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
     if interrupted or record.outcome == "timeout":
         why = "interrupted" if interrupted else f"--timeout {args.timeout:g} s passed"
@@ -304,12 +305,15 @@ def cmd_fly(args: argparse.Namespace) -> int:
 def cmd_monitor(args: argparse.Namespace) -> int:
     from ..mavlink.flight import FlightRecord
 
+    started = time.monotonic()
     folder = Path(args.plan) if args.plan else None
     if folder is not None and not folder.is_dir():
         raise InputError(folder, None, "no such plan folder")
     scenario = _scenario_of(args, _scenario_file(args, folder))
     out = _out_dir(args, None) if folder is None or args.out else _out_dir(args, folder)
-    with _open_link(args, out / "flight.tlog") as link:
+    # --timeout bounds the whole watch, the wait for a first HEARTBEAT included (it waited its own 10 s)
+    connect_s = 10.0 if args.timeout is None else min(10.0, args.timeout)
+    with _open_link(args, out / "flight.tlog", connect_s) as link:
         if folder is not None:
             items = m.read_mission(folder).items
         else:
@@ -318,9 +322,10 @@ def cmd_monitor(args: argparse.Namespace) -> int:
         _say(f"watching system {link.target_system} ({'armed' if link.is_armed() else 'disarmed'}, "
              f"mode {link.mode()}); read-only: no command is sent")
         try:
-            _follow(link, record, scenario, args, time.monotonic() + args.timeout if args.timeout else None)
-        except KeyboardInterrupt:
+            _follow(link, record, scenario, args, started + args.timeout if args.timeout else None)
+        except KeyboardInterrupt:  # a second Ctrl-C
             record.outcome = "interrupted"
+        if record.outcome == "interrupted":
             _say("stopped watching; the vehicle was not commanded")
     _finish(record, scenario, out, args, folder)
     return 0

@@ -23,9 +23,10 @@ import math
 import socket
 import struct
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from ..errors import ConnectionFailed, LinkError, VehicleRejected
 from ..mission.items import CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, MissionItem
@@ -102,6 +103,18 @@ class FlightRecord:
     was_armed: bool = False
     seq: int = 0
     mission_state: int = 0
+    last_heard_s: float | None = None  # monotonic time of the vehicle's last message (follow)
+
+    def state(self, now: float) -> str:
+        """The vehicle as last heard: armed or not, mode, mission item, and, when that is stale (the
+        link lost, or nothing for STALE_STATE_S), how long ago. Not the link's view: after a link
+        loss the reopened connection knows nothing, and said "disarmed, mode unknown" of a vehicle
+        whose last telemetry was armed in AUTO (issue 21)."""
+        text = f"{'armed' if self.armed else 'disarmed'}, mode {self.mode or 'unknown'}, mission item {self.seq} of {len(self.items) - 1}"
+        lost = bool(self.gaps) and self.gaps[-1].restored_wall is None
+        if self.last_heard_s is not None and (lost or now - self.last_heard_s > STALE_STATE_S):
+            text += f", as last heard {now - self.last_heard_s:.1f} s ago" + (" before the link was lost" if lost else "")
+        return text
 
     @property
     def nav_seqs(self) -> list[int]:
@@ -117,7 +130,38 @@ class FlightRecord:
         return [seq for seq in self.nav_seqs if seq in self.reached]
 
 
+STALE_STATE_S = 2.0  # two missed 1 Hz HEARTBEATs: the state shown is then given with its age
 RECEIVE_BUFFER_BYTES = 4 << 20
+
+
+@contextmanager
+def first_interrupt_stops() -> Iterator[Callable[[], bool]]:
+    """Ctrl-C as a flag that `follow` polls, not an exception raised wherever the signal lands.
+
+    Why: a KeyboardInterrupt can land where Python swallows it (in a finalizer: "Exception
+    ignored in ..."), and `follow` then ran on after the vehicle vanished, reconnecting forever
+    (issue 21: 1 run in 7). The first SIGINT sets the flag and puts the previous handler back,
+    so a second Ctrl-C interrupts at once. Outside the main thread (no signals there) the flag
+    is never set.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    flag = threading.Event()
+    previous = signal.getsignal(signal.SIGINT)
+
+    def first(signum: int, frame: Any) -> None:
+        flag.set()
+        signal.signal(signal.SIGINT, previous)
+
+    signal.signal(signal.SIGINT, first)
+    try:
+        yield flag.is_set
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _enlarge_receive_buffer(conn: Any) -> None:
@@ -260,16 +304,22 @@ class FlightLink(MissionLink):
             enable_signing(self._conn.mav, self._signing_key)
 
     def follow(self, record: FlightRecord, *, link_timeout: float = 3.0,
-               deadline: float | None = None) -> Iterator[Event]:
+               deadline: float | None = None, stop: Callable[[], bool] | None = None) -> Iterator[Event]:
         """Events of the flight until it ends (disarmed after flying, or a mission completed in the
-        air), or `deadline` (monotonic) passes. Sends nothing but GCS HEARTBEATs."""
+        air), `deadline` (monotonic) passes, or `stop()` says so (outcome "interrupted": see
+        `first_interrupt_stops`). Sends nothing but GCS HEARTBEATs."""
         last_heard = time.monotonic()
         next_beat = next_reopen = 0.0
         gap: LinkGap | None = None
         if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
+            record.last_heard_s = last_heard
             yield from self._absorb(record, hb)
         while True:
             now = time.monotonic()
+            if stop is not None and stop():
+                record.outcome = "interrupted"
+                yield Event("done", "interrupted")
+                return
             if deadline is not None and now >= deadline:
                 record.outcome = "timeout"
                 yield Event("done", "timeout")
@@ -298,7 +348,7 @@ class FlightLink(MissionLink):
                         pass
                     next_reopen = now + link_timeout
                 continue
-            last_heard = now
+            last_heard = record.last_heard_s = now
             events = list(self._absorb(record, msg))
             if gap is not None and record.samples and msg.get_type() == "GLOBAL_POSITION_INT":
                 gap.restored_wall, gap.first_t_s = time.time(), record.t_s
