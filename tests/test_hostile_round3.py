@@ -201,6 +201,77 @@ def test_zone_file_bombs_are_refused_before_parsing(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
+JUNK = ["false", "", 0, -1, 1e400, float("nan"), 10**400, True, None, [], {}, [1, 2], {"a": 1}, "36.5", [[0, 0]]]
+
+
+def _mutations(doc, rng: np.random.Generator, count: int):
+    """`count` copies of `doc`, each with one value somewhere in its tree replaced by junk (seeded)."""
+    def places(node, path=()):
+        yield path
+        children = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+        for key, child in children:
+            yield from places(child, (*path, key))
+
+    spots = list(places(doc))[1:]
+    for _ in range(count):
+        copy = json.loads(json.dumps(doc))
+        *parent, last = spots[rng.integers(len(spots))]
+        holder = copy
+        for key in parent:
+            holder = holder[key]
+        holder[last] = JUNK[rng.integers(len(JUNK))]
+        yield copy
+
+
+def test_zone_files_fuzzed_give_zones_or_one_input_error(tmp_path):
+    """600 seeded one-value mutations of a valid GeoJSON and a valid .plan fence: each either
+    loads or is one InputError naming the file; never another exception (a traceback)."""
+    from gcs_planner.world.nofly import read_zones
+
+    rng = np.random.default_rng(21)
+    valid = {".geojson": _collection(_feature({"inclusion": False, "name": "a"}),
+                                     _feature({"radius_m": 50}, {"type": "Point", "coordinates": [-84.29, 36.55]}),
+                                     _feature({}, {"type": "MultiPolygon", "coordinates": [[SQUARE]]})),
+             ".plan": _plan_fence([{"polygon": SQUARE_LATLON, "inclusion": False, "version": 1}], [CIRCLE])}
+    refused = 0
+    for suffix, doc in valid.items():
+        for k, mutated in enumerate(_mutations(doc, rng, 300)):
+            path = tmp_path / f"m{k}{suffix}"
+            path.write_text(json.dumps(mutated))
+            try:
+                zones = read_zones(path)
+            except InputError as exc:
+                assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+                refused += 1
+            else:
+                assert all(z.kind in ("circle", "polygon") and isinstance(z.inclusion, bool) for z in zones)
+    assert refused > 300  # most junk is refused; what loads is typed
+
+
+def test_scenarios_fuzzed_load_or_give_one_input_error(make_scenario, tmp_path):
+    """300 seeded one-value mutations of a scenario (junk where numbers, lists and tables go): each
+    loads or is one InputError, never another exception."""
+    import tomllib
+
+    from conftest import BASE, to_toml
+
+    rng = np.random.default_rng(3)
+    base = json.loads(json.dumps({**BASE, "vehicle": {"cruise_m_s": 5.0}}))
+    make_scenario()  # writes flat.npy
+    for k, mutated in enumerate(_mutations(base, rng, 300)):
+        path = tmp_path / f"m{k}.toml"
+        try:
+            text = to_toml(mutated)
+            tomllib.loads(text)
+        except (tomllib.TOMLDecodeError, TypeError, ValueError):
+            continue  # not writable as TOML (None, NaN keys): not a scenario a user can give
+        path.write_text(text)
+        try:
+            load_scenario(path)
+        except InputError as exc:
+            assert "\n" not in str(exc)
+
+
 # ----- memory and size bombs: every raster sized from its header, read through the area's window --
 CELL_DEG = 1.0 / 40_000  # a 40,000 x 40,000 grid over one degree: 2.8 m cells
 WEST, NORTH = -85.0, 37.0
@@ -304,7 +375,7 @@ def test_npy_and_odd_rasters_are_sized_and_typed_from_their_header(tmp_path, mak
 
 
 # ----- degenerate values: every number that enters has a range, named where it is broken ---------
-@pytest.mark.parametrize("value", [1e30, -1e30, 1e9, 12_000.5, -12_000.5])
+@pytest.mark.parametrize("value", [1e30, -1e30, 1e9, 12_000.5, -12_000.5, float("inf"), float("-inf")])
 def test_heights_beyond_the_documented_range_are_refused_naming_the_cell(make_scenario, tmp_path, capsys, value):
     """±1e30 used to read as 'the path breaks 9 hard limits', 1e9 planned with altitudes that lose
     30 m in float32: now exit 2 naming the DEM, the cell and the value."""

@@ -32,6 +32,7 @@ MAX_INTERIOR_WAYPOINTS = 1000  # a mission of 1004 items already exceeds most au
 MAX_POPULATION = 1_000_000  # the memory estimate (checks.budget) usually refuses far less
 MAX_ITERATIONS = 1_000_000
 MAX_SEED = 2**32 - 1  # OMPL's and numpy's seeds are 32-bit here
+MAX_SPEED_M_S = 1000.0  # [vehicle] speeds: a DO_CHANGE_SPEED's float32 param, three times a jet's approach speed
 
 
 # ----- typed access with errors that name the field ---------------------------------------
@@ -226,7 +227,8 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
 def _load_vehicle(root: _Table) -> VehicleSettings:
     """[vehicle] cruise_m_s, climb_m_s: optional speeds, each a DO_CHANGE_SPEED in the mission."""
     t = root.table("vehicle", required=False)
-    speeds = {key: t.number(key, positive=True) if t.has(key) else None for key in ("cruise_m_s", "climb_m_s")}
+    speeds = {key: t.number(key, positive=True, maximum=MAX_SPEED_M_S) if t.has(key) else None
+              for key in ("cruise_m_s", "climb_m_s")}
     t.done()
     return VehicleSettings(**speeds)
 
@@ -380,7 +382,10 @@ def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple
                 raise InputError(root.file, f"threats[{i}].lat", "latitude/longitude needs a DEM with a CRS or a [geo] origin")
             lat, lon = _lat_lon(t)
             x, y = georef.from_wgs84(np.array(lat), np.array(lon))
-            centers.append(np.array([float(x), float(y), t.number("alt_m", 0.0)]))
+            alt = t.number("alt_m", 0.0)
+            if abs(alt) > MAX_COORDINATE_M:
+                raise InputError(root.file, f"threats[{i}].alt_m", f"must be within ±{MAX_COORDINATE_M:g}, got {alt}")
+            centers.append(np.array([float(x), float(y), alt]))
         else:
             centers.append(t.vector("center", 3))
         radii.append(t.number("radius_m", positive=True, maximum=MAX_DISTANCE_M))

@@ -125,7 +125,7 @@ class Terrain:
         r_lo = int(np.clip(np.floor(min(row0, row1)), 0, rows - 1))
         r_hi = int(np.clip(np.ceil(max(row0, row1)), 0, rows - 1))
         window = self.heights[r_lo : r_hi + 1, c_lo : c_hi + 1]
-        bad = ~np.isfinite(window)
+        bad = np.isnan(window)  # ±inf is no nodata: the range below names it
         if bad.any():
             r, c = np.argwhere(bad)[0]
             raise InputError(
@@ -135,7 +135,7 @@ class Terrain:
                 f"(first at row {r + r_lo}, column {c + c_lo})",
             )
         low, high = HEIGHT_RANGE_M
-        wild = (window < low) | (window > high)
+        wild = ~((window >= low) & (window <= high))
         if wild.any():
             r, c = np.argwhere(wild)[0]
             raise InputError(
