@@ -66,9 +66,6 @@ def _one_line_warning(message, category, filename, lineno, line=None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import warnings
-
-    warnings.formatwarning = _one_line_warning
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -105,7 +102,9 @@ def run() -> None:
     import atexit
     import os
     import threading
+    import warnings
 
+    warnings.formatwarning = _one_line_warning  # the process's own: in-process callers of main keep theirs
     code = main()
     watched = sys.getprofile() is not None or sys.gettrace() is not None or "pdb" in sys.modules
     if watched or any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
