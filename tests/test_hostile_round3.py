@@ -374,6 +374,34 @@ def test_npy_and_odd_rasters_are_sized_and_typed_from_their_header(tmp_path, mak
                    2, f"{tif}: terrain.file", "band 1 holds complex64 values, not heights")
 
 
+GEOTRANSFORMS = {  # (a, b, c, d, e, f), CRS, area given?, the refusal
+    "zero cell": ((0, 0, -84.61, 0, 0, 36.53), "EPSG:4326", False, "is degenerate (a zero, infinite or NaN cell"),
+    "1e300-degree cell": ((1e300, 0, -84.61, 0, -1e300, 36.53), "EPSG:4326", True, "is degenerate"),
+    "NaN origin": ((0.001, 0, float("nan"), 0, -0.001, 36.53), "EPSG:4326", True, "is degenerate"),
+    "degrees off the globe": ((10.0, 0, -84.61, 0, -10.0, 36.53), "EPSG:4326", False, "is not on the globe (degrees)"),
+    "1e150 m cells": ((1e150, 0, 500000, 0, -1e150, 4000000), "EPSG:32617", False, "is not on the globe"),
+    "1 mm cells": ((1e-3, 0, 500000, 0, -1e-3, 4000000), "EPSG:32617", False,
+                   "cells of 0.001 x 0.001 m are outside [0.01, 1e+06] m"),
+    "an origin 1e12 m east": ((30, 0, 1e12, 0, -30, 4000000), "EPSG:32617", False, "is not on the globe"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(GEOTRANSFORMS))
+def test_degenerate_geotransforms_are_refused_from_the_header(tmp_path, capsys, case):
+    """A zero, NaN or absurd cell size or origin in a raster's header: exit 2 naming the file
+    (they were ZeroDivisionError, TransformNotInvertibleError or PROJ's CRSError tracebacks)."""
+    import rasterio
+    from affine import Affine
+
+    coefficients, crs, with_area, reason = GEOTRANSFORMS[case]
+    with rasterio.open(tmp_path / "r.tif", "w", driver="GTiff", width=40, height=40, count=1, dtype="float32",
+                       crs=crs, transform=Affine(*coefficients)) as ds:
+        ds.write(np.full((1, 40, 40), 300, np.float32))
+    scenario = _raster_scenario(tmp_path, '"r.tif"', AREA if with_area else "")
+    assert_refused(capsys, ["plan", str(scenario), "--out", str(tmp_path / "o")], 2, f"{tmp_path / 'r.tif'}: terrain.file",
+                   reason)
+
+
 # ----- degenerate values: every number that enters has a range, named where it is broken ---------
 @pytest.mark.parametrize("value", [1e30, -1e30, 1e9, 12_000.5, -12_000.5, float("inf"), float("-inf")])
 def test_heights_beyond_the_documented_range_are_refused_naming_the_cell(make_scenario, tmp_path, capsys, value):

@@ -19,7 +19,7 @@ from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
 from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings)
-from .raster import LOCAL_FRAMES
+from .raster import CELL_RANGE_M, LOCAL_FRAMES
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
 
@@ -256,6 +256,8 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
             raise InputError(path, field_name, f"no such DEM file {f}")
     frame = t.string("frame", "metric", choices=FRAMES)
     cell = t.number("cell_size_m", positive=True, maximum=MAX_DISTANCE_M) if t.has("cell_size_m") else None
+    if cell is not None and cell < CELL_RANGE_M[0]:
+        raise InputError(path, "terrain.cell_size_m", f"must be at least {CELL_RANGE_M[0]:g} m, got {cell}")
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
     local = t.string("local_frame", "auto", choices=LOCAL_FRAMES)

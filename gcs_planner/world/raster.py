@@ -101,13 +101,38 @@ def _window(ds, X: np.ndarray, Y: np.ndarray):
     return Window(c0, r0, c1 - c0, r1 - r0)
 
 
-def _check_band(f: Path, ds) -> None:
-    """A height band: at least one band of real numbers (a complex or 0-band raster is no DEM)."""
+CELL_RANGE_M = (0.01, 1e6)  # a cell's ground size: finer than any survey, coarser than nothing useful
+
+
+def _check_header(f: Path, ds) -> None:
+    """What the header claims, checked before it is used: a band of real numbers (a complex or
+    0-band raster is no DEM) and a georeference that is one (finite, invertible, and for degrees
+    on the globe): a zero or 1e300-degree cell used to end in a ZeroDivisionError or a PROJ error."""
     if ds.count < 1:
         raise InputError(f, "terrain.file", "the raster has no band")
     kind = np.dtype(ds.dtypes[0]).kind
     if kind not in "iuf":
         raise InputError(f, "terrain.file", f"band 1 holds {ds.dtypes[0]} values, not heights (integers or floats)")
+    t = ds.transform
+    coefficients = (t.a, t.b, t.c, t.d, t.e, t.f)
+    det = t.a * t.e - t.b * t.d
+    if not all(np.isfinite(coefficients)) or not np.isfinite(det) or det == 0:
+        raise InputError(f, "terrain.file", f"the raster's geotransform {tuple(float(v) for v in coefficients)} is "
+                         "degenerate (a zero, infinite or NaN cell size or origin)")
+    if ds.crs is not None and ds.crs.is_geographic:
+        left, bottom, right, top = ds.bounds
+        if not (-540 <= min(left, right) and max(left, right) <= 540 and -90.001 <= min(bottom, top)
+                and max(bottom, top) <= 90.001):
+            raise InputError(f, "terrain.file", f"the raster's footprint {tuple(float(v) for v in ds.bounds)} "
+                             "is not on the globe (degrees)")
+
+
+def check_cell_size(file: object, dx: float, dy: float) -> None:
+    """A cell's ground size within CELL_RANGE_M: legs are sampled every half cell, so a
+    nanometre cell would make every check a memory bomb."""
+    low, high = CELL_RANGE_M
+    if not (low <= dx <= high and low <= dy <= high):
+        raise InputError(file, "terrain.file", f"cells of {dx:.3g} x {dy:.3g} m are outside [{low:g}, {high:g}] m")
 
 
 def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float, float, float] | None = None):
@@ -132,7 +157,7 @@ def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float
                     datasets.append(rasterio.open(f))
                 except Exception as exc:  # GDAL's own reason, on one line
                     raise InputError(f, "terrain.file", f"unreadable as a raster: {str(exc).splitlines()[0]}") from None
-                _check_band(f, datasets[-1])
+                _check_header(f, datasets[-1])
             try:
                 given = CRS.from_user_input(crs) if crs else None
             except Exception as exc:
@@ -232,10 +257,13 @@ def _true_to_scale(crs, transform, lon: float, lat: float) -> bool:
     return max(abs(f.meridional_scale - 1.0), abs(f.parallel_scale - 1.0)) <= NATIVE_SCALE_TOL
 
 
-def _footprint_centre(heights, a6: Affine6, crs) -> tuple[float, float]:
+def _footprint_centre(heights, a6: Affine6, crs, file: object = None) -> tuple[float, float]:
     rows, cols = heights.shape
     x, y = _index_points(a6, np.array((cols - 1) / 2), np.array((rows - 1) / 2))
     lon, lat = _transformer(crs, "EPSG:4326").transform(x, y)
+    if not (np.isfinite(lon) and np.isfinite(lat) and abs(lat) <= 90 and abs(lon) <= 540):
+        raise InputError(file, "terrain.file", f"the raster's centre ({float(x):g}, {float(y):g}) in its CRS is not "
+                         "on the globe (a georeference off the CRS's area of use)")
     return float(lon), float(lat)
 
 
@@ -257,10 +285,12 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
     if clip_wgs84 is not None:
         lon, lat = 0.5 * (clip_wgs84[0] + clip_wgs84[2]), 0.5 * (clip_wgs84[1] + clip_wgs84[3])
     else:
-        lon, lat = _footprint_centre(heights, a6, src_crs)
+        lon, lat = _footprint_centre(heights, a6, src_crs, files[0])
     if frame == "pixel" or (local_frame == "auto" and _true_to_scale(src_crs, transform, lon, lat)):
         a6 = _centres(transform @ transform.translation(*offset)) if offset != (0, 0) else a6  # the window's own
         cell = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
+        if frame == "metric":  # the pixel frame counts pixels, whatever their ground size
+            check_cell_size(files[0], *cell)
         return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1]))
     return _reproject_local(files[0], heights, offset, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)
 
@@ -295,6 +325,7 @@ def _reproject_local(file: Path, heights, offset: tuple[int, int], a6: Affine6, 
     # a window's shape is its own; _cell_metres clips its probe cell to the whole raster it was read from
     shape = (heights.shape[0] + offset[1], heights.shape[1] + offset[0])
     dx, dy = _cell_metres(shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
+    check_cell_size(file, dx, dy)
     if clip_wgs84 is not None:
         bx, by = _clip_bounds(clip_wgs84, dst)
         m = CLIP_MARGIN_CELLS
