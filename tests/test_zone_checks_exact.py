@@ -12,11 +12,20 @@ import math
 import numpy as np
 import pytest
 
-from gcs_planner.checks.path import Violation, check_path, clearance_violations, zone_violations
+from gcs_planner.checks.path import check_path, clearance_violations, zone_violations
 from gcs_planner.mission.build import fence_items_from_scenario, polygon_fence_items
 from gcs_planner.mission.items import MissionItem
 from gcs_planner.world.georef import GeoReference
 from gcs_planner.world.loader import load_scenario
+
+
+def shown(violations):
+    """Each violation as the CLI and report.json show it: kind, where, value, limit, sentence."""
+    return [(v.kind, v.where, v.value, v.limit, v.message) for v in violations]
+
+
+def V(kind, where, value, limit, message):
+    return (kind, where, value, limit, message)
 
 SQUARE = np.array([[100.0, 100.0], [140.0, 100.0], [140.0, 140.0], [100.0, 140.0]])  # no-fly 0
 TRIANGLE = np.array([[200.0, 200.0], [240.0, 200.0], [220.0, 240.0]])  # no-fly 1
@@ -46,60 +55,60 @@ def zones(base):
 
 
 def test_no_zones_no_violations(base):
-    assert zone_violations(base, _path((110, 110), (130, 130))) == []
+    assert shown(zone_violations(base, _path((110, 110), (130, 130)))) == []
 
 
 @pytest.mark.parametrize("W, expected", [
     # inside the square: distance 0, "enters"
-    (_path((110, 110), (130, 130)), [Violation("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}")]),
+    (_path((110, 110), (130, 130)), [V("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}")]),
     # across it from outside to outside, along y = 120 (only x changes)
-    (_path((90, 120), (150, 120)), [Violation("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}")]),
+    (_path((90, 120), (150, 120)), [V("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}")]),
     # 1 m above the top edge y = 140: exactly D is a violation (the planner's d <= D)
-    (_path((90, 141), (150, 141)), [Violation("no-fly", _leg(0), 1.0, 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
+    (_path((90, 141), (150, 141)), [V("no-fly", _leg(0), 1.0, 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
     # D - 1 mm: a violation; D + 1 mm: none
     (_path((90, 140.999), (150, 140.999)),
-     [Violation("no-fly", _leg(0), pytest.approx(0.999, abs=1e-9), 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
+     [V("no-fly", _leg(0), pytest.approx(0.999, abs=1e-9), 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
     (_path((90, 141.001), (150, 141.001)), []),
     # only leg 1 enters; leg 0 ends 10 m west of the square
-    (_path((60, 120), (90, 120), (120, 120)), [Violation("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}")]),
+    (_path((60, 120), (90, 120), (120, 120)), [V("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}")]),
     # a zero-length leg (repeated waypoint) 1 m east of the square's east edge x = 140: exactly D
-    (_path((141, 120), (141, 120)), [Violation("no-fly", _leg(0), 1.0, 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
+    (_path((141, 120), (141, 120)), [V("no-fly", _leg(0), 1.0, 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
     # a repeated waypoint, then a real leg into the square: only leg 1, measured as a leg, not as a point
-    (_path((60, 120), (60, 120), (120, 120)), [Violation("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}")]),
+    (_path((60, 120), (60, 120), (120, 120)), [V("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}")]),
     # the same 1 m west of the west edge x = 100: still a point, it does not reach the square
     (_path((99, 120), (99, 120)),
-     [Violation("no-fly", _leg(0), pytest.approx(1.0, abs=1e-8), 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
+     [V("no-fly", _leg(0), pytest.approx(1.0, abs=1e-8), 1.0, f"{_leg(0)} passes 1.0 m from no-fly polygon 0 {MSG}")]),
     # leg 0 inside the square; leg 1 leaves it and ends inside the triangle: polygon by polygon
     (_path((110, 110), (130, 130), (220, 210)), [
-        Violation("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}"),
-        Violation("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}"),
-        Violation("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 1 {MSG}")]),
+        V("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}"),
+        V("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 0 {MSG}"),
+        V("no-fly", _leg(1), 0.0, 1.0, f"{_leg(1)} enters no-fly polygon 1 {MSG}")]),
     # 5 m south of the triangle's base y = 200
     (_path((190, 195), (250, 195)), []),
     (_path((190, 199.5), (250, 199.5)),
-     [Violation("no-fly", _leg(0), pytest.approx(0.5), 1.0, f"{_leg(0)} passes 0.5 m from no-fly polygon 1 {MSG}")]),
+     [V("no-fly", _leg(0), pytest.approx(0.5), 1.0, f"{_leg(0)} passes 0.5 m from no-fly polygon 1 {MSG}")]),
 ])
 def test_keep_out_violations_by_hand(zones, W, expected):
-    assert zone_violations(zones, W) == expected
+    assert shown(zone_violations(zones, W)) == expected
 
 
 def test_zone_violations_name_legs_by_the_callers_labels(zones):
     W = _path((60, 120), (120, 120))
-    expected = [Violation("no-fly", "leg item 3 -> item 4", 0.0, 1.0, f"leg item 3 -> item 4 enters no-fly polygon 0 {MSG}")]
-    assert zone_violations(zones, W, ["item 3", "item 4"]) == expected
+    expected = [V("no-fly", "leg item 3 -> item 4", 0.0, 1.0, f"leg item 3 -> item 4 enters no-fly polygon 0 {MSG}")]
+    assert shown(zone_violations(zones, W, ["item 3", "item 4"])) == expected
     # and the mission gate's clearance check (threats, zones, terrain) passes them on
-    assert clearance_violations(zones, W, ["item 3", "item 4"]) == expected
+    assert shown(clearance_violations(zones, W, ["item 3", "item 4"])) == expected
 
 
 def test_check_path_names_every_kind_by_the_callers_labels(zones):
     """The mission gate's labels reach the area/altitude, angle and clearance messages alike."""
     W = np.array([[60, 120, 150], [120, 120, 150], [130, 200, 205]], float)
     turn = math.degrees(math.atan2(80, 10))  # leg (60, 0) then (10, 80): 82.87 deg
-    assert check_path(zones, W, ["item 2", "item 3", "item 4"]) == [
-        Violation("turn", "item 3", pytest.approx(turn), 45.0, "turn of 82.9 deg at item 3 exceeds 45 deg"),
-        Violation("altitude", "item 4", 205.0, 200.0, "height 205.0 m above terrain at item 4 is outside [100, 200] m"),
-        Violation("no-fly", "leg item 2 -> item 3", 0.0, 1.0, f"leg item 2 -> item 3 enters no-fly polygon 0 {MSG}"),
-        Violation("no-fly", "leg item 3 -> item 4", 0.0, 1.0, f"leg item 3 -> item 4 enters no-fly polygon 0 {MSG}"),
+    assert shown(check_path(zones, W, ["item 2", "item 3", "item 4"])) == [
+        V("turn", "item 3", pytest.approx(turn), 45.0, "turn of 82.9 deg at item 3 exceeds 45 deg"),
+        V("altitude", "item 4", 205.0, 200.0, "height 205.0 m above terrain at item 4 is outside [100, 200] m"),
+        V("no-fly", "leg item 2 -> item 3", 0.0, 1.0, f"leg item 2 -> item 3 enters no-fly polygon 0 {MSG}"),
+        V("no-fly", "leg item 3 -> item 4", 0.0, 1.0, f"leg item 3 -> item 4 enters no-fly polygon 0 {MSG}"),
     ]
 
 
@@ -115,9 +124,9 @@ def test_terrain_clearance_uses_the_scenarios_sampling(make_scenario):
         d["limits"]["terrain_clearance_m"] = 115.0
 
     s = load_scenario(make_scenario(terrain=terrain, edit=edit))
-    assert clearance_violations(s, np.array([[10.4, 50, 120], [10.4, 60, 120]])) == []
-    assert clearance_violations(s, np.array([[10.4, 50, 110], [10.4, 60, 110]])) == [
-        Violation("terrain", _leg(0), 110.0, 115.0, f"{_leg(0)} comes within 110.0 m of the terrain (clearance 115 m)")]
+    assert shown(clearance_violations(s, np.array([[10.4, 50, 120], [10.4, 60, 120]]))) == []
+    assert shown(clearance_violations(s, np.array([[10.4, 50, 110], [10.4, 60, 110]]))) == [
+        V("terrain", _leg(0), 110.0, 115.0, f"{_leg(0)} comes within 110.0 m of the terrain (clearance 115 m)")]
 
 
 FENCE_A = np.array([[0.0, 0.0], [200.0, 0.0], [200.0, 200.0], [0.0, 200.0]])  # inclusion 0
@@ -128,19 +137,19 @@ def test_inclusion_fences_by_hand(base):
     s = dataclasses.replace(base, inclusions=(FENCE_A, FENCE_B))
     # along y = 50: leg 0 (40 -> 150) is outside B for x < 100 (60 m), leg 1 (150 -> 230) outside A for x > 200 (30 m)
     W = _path((40, 50), (150, 50), (230, 50))
-    assert zone_violations(s, W) == [
-        Violation("fence", _leg(1), pytest.approx(30.0), 0.0, f"{_leg(1)} leaves inclusion fence 0"),
-        Violation("fence", _leg(0), pytest.approx(60.0), 0.0, f"{_leg(0)} leaves inclusion fence 1"),
+    assert shown(zone_violations(s, W)) == [
+        V("fence", _leg(1), pytest.approx(30.0), 0.0, f"{_leg(1)} leaves inclusion fence 0"),
+        V("fence", _leg(0), pytest.approx(60.0), 0.0, f"{_leg(0)} leaves inclusion fence 1"),
     ]
-    assert zone_violations(s, _path((120, 20), (180, 80))) == []  # inside both
+    assert shown(zone_violations(s, _path((120, 20), (180, 80)))) == []  # inside both
 
 
 def test_keep_outs_come_before_fences(base):
     s = dataclasses.replace(base, keep_outs=(SQUARE,), inclusions=(FENCE_B,))
     W = _path((120, 50), (120, 120))  # inside B up to y = 100, then 20 m outside it and into the square
-    assert zone_violations(s, W) == [
-        Violation("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}"),
-        Violation("fence", _leg(0), pytest.approx(20.0), 0.0, f"{_leg(0)} leaves inclusion fence 0"),
+    assert shown(zone_violations(s, W)) == [
+        V("no-fly", _leg(0), 0.0, 1.0, f"{_leg(0)} enters no-fly polygon 0 {MSG}"),
+        V("fence", _leg(0), pytest.approx(20.0), 0.0, f"{_leg(0)} leaves inclusion fence 0"),
     ]
 
 

@@ -1,18 +1,15 @@
-"""Where violations sit on a path: the waypoint and leg indices they name, for drawing them red.
+"""Where violations sit on a path: the waypoint and leg indices they refer to, for drawing them red.
 
-A `Violation` locates itself in words ("waypoint 3", "leg 4 (waypoints 4-5)") because that is
-what an operator reads; the view and the profile picture need the indices back. One parser,
-here beside the checks that write those words.
+A `Violation`'s reference is structured (`checks.violation.Ref`), so the view and the profile
+picture read the indices straight from it; only references into a planned path count (a mission
+route's points are not the path's).
 """
 
 from __future__ import annotations
 
-import re
 from typing import Iterable
 
-from .path import Violation
-
-_WHERE = re.compile(r"(waypoint|leg) (\d+)")
+from .violation import Scope, Violation
 
 
 def violated_indices(violations: Iterable[Violation]) -> tuple[set[int], set[int]]:
@@ -20,7 +17,6 @@ def violated_indices(violations: Iterable[Violation]) -> tuple[set[int], set[int
     points: set[int] = set()
     legs: set[int] = set()
     for v in violations:
-        m = _WHERE.match(v.where)
-        if m:
-            (points if m.group(1) == "waypoint" else legs).add(int(m.group(2)))
+        if v.at.scope is Scope.PATH:
+            (points if v.at.leg is None else legs).add(v.at.waypoint if v.at.leg is None else v.at.leg)
     return points, legs

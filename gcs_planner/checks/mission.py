@@ -11,15 +11,19 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    finite altitudes; params finite, except NaN in param4 of NAV_WAYPOINT, LOITER_UNLIM,
    LAND and TAKEOFF, as ArduPilot's `AP_Mission::sanity_check_params` allows; fence circle
    radii finite and positive, polygons of at least 3 vertices; rally points on Earth.
-2. **Hard limits** (`Violation`s; the caller refuses with exit 1 unless forced): the route is
-   rebuilt as the vehicle flies it and every leg is checked:
+2. **Hard limits** (`Violation`s; the caller refuses with exit 1 unless forced): the route as
+   the vehicle flies it (`mission.route`, the model the simulator flies and the flight report
+   reads) and every leg of it is checked:
 
    - *takeoff*: a vertical climb at home to the takeoff altitude (Copter ignores the item's
      lat/lon); reported, not held to the climb limit (a multicopter takes off vertically);
    - *cruise*: from the top of the takeoff through every positioned item (lat/lon 0/0 means
-     "here", as ArduPilot reads it); climb/descent angle of every leg and the turn at every
-     point between two legs, against the scenario's limits (45 degrees without a scenario);
-     a NAV_LAND's approach (flown at the current altitude to its lat/lon) is a cruise leg;
+     "here" and altitude 0 "at the current altitude", as ArduPilot reads them; LOITER_UNLIM
+     ends the route); climb/descent angle of every leg and the turn at every point between two
+     legs, against the scenario's limits (45 degrees without a scenario); a NAV_LAND's approach
+     (flown at the current altitude to its lat/lon) is a cruise leg;
+   - *circle*: a LOITER_TURNS circle (radius param3, CIRCLE_RADIUS 10 m when 0) is checked for
+     threat and terrain clearance all round; its turns are not held to the turn limit;
    - *landing*: the vertical descent of NAV_LAND; reported, not angle-checked;
    - *RTL*: NAV_RETURN_TO_LAUNCH climbs (vertically) to the RTL altitude if below it, flies
      straight home at max(current altitude, RTL altitude above home), and lands. The RTL
@@ -30,8 +34,9 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    With a scenario (`upload --fence/--scenario`, `plan`, `check`), positions go through the
    scenario's georeference and every cruise point is also held to the area, the altitude
    band, threat and terrain clearance (`checks.path`), with the DEM resolving relative and
-   terrain-frame altitudes. Without one, altitudes are resolved against home alone
-   (terrain-frame altitudes are then taken as heights above home, and say so).
+   terrain-frame altitudes. Without one, positions are metres in a local frame about home and
+   altitudes are resolved against home alone (terrain-frame altitudes are then taken as heights
+   above home, and say so).
 
 Item 0 is home (QGC WPL and ArduPilot's convention); relative altitudes are above it.
 Nothing is flown after the first NAV_LAND or NAV_RETURN_TO_LAUNCH.
@@ -40,47 +45,31 @@ Nothing is flown after the first NAV_LAND or NAV_RETURN_TO_LAUNCH.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
 
 from ..cost.geometry import absolute_path_geometry
 from ..errors import InputError
-from ..mission.build import georeference
 from ..mission.items import (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
-                             CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
-                             FENCE_CIRCLES, FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT,
-                             FRAME_GLOBAL_TERRAIN_ALT_INT, GLOBAL_FRAMES, Mission, MissionItem)
-from ..world.georef import GeoReference
+                             CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
+                             FENCE_CIRCLES, GLOBAL_FRAMES, AltFrame, Mission, MissionItem)
+from ..mission.route import DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Leg, Route, RouteFrame, build_route
 from ..world.scenario import Scenario
 from .path import Violation, angle_violations, check_path, clearance_violations
 
-CMD_NAV_LOITER_UNLIM, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_TIME = 17, 18, 19
-POSITIONED = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_TIME,
-                        CMD_NAV_LAND, CMD_NAV_TAKEOFF})
+__all__ = ["DEFAULT_RTL_ALT_M", "MissionCheck", "check_mission", "check_well_formed"]
+
 NAN_PARAM4_ALLOWED = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LAND, CMD_NAV_TAKEOFF})
 DEFAULT_TURN_MAX_DEG = 45.0  # the project's limits when no scenario is given
 DEFAULT_CLIMB_MAX_DEG = 45.0
-DEFAULT_RTL_ALT_M = 15.0  # ArduPilot Copter RTL_ALT default (1500 cm above home)
-_AMSL_FRAMES = (FRAME_GLOBAL, FRAME_GLOBAL_INT)
-_TERRAIN_FRAMES = (FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT)
-_SAME_POINT_M = 0.5  # a NAV_LAND this close to the current position descends where it is
-
-
-@dataclass(frozen=True)
-class Leg:
-    """One stretch of the flight, for the report: what the vehicle does between two points."""
-
-    kind: str  # "takeoff", "cruise", "landing", "rtl"
-    where: str  # "item 1", "item 4 -> item 5", "item 17 -> home"
-    horizontal_m: float
-    climb_m: float  # altitude change, negative for a descent
-    angle_deg: float | None  # climb angle of a cruise leg; None for a vertical one
 
 
 @dataclass(frozen=True)
 class MissionCheck:
+    """The gate's verdict: the route's legs (for the report), the limits broken, what was assumed."""
+
     legs: list[Leg]
     violations: list[Violation]
     assumptions: list[str] = field(default_factory=list)
@@ -90,7 +79,9 @@ class MissionCheck:
         return not self.violations
 
     def to_dict(self) -> dict:
-        return {"passed": self.passed, "legs": [asdict(leg) for leg in self.legs],
+        return {"passed": self.passed,
+                "legs": [{"kind": str(leg.kind), "where": leg.where, "horizontal_m": leg.horizontal_m,
+                          "climb_m": leg.climb_m, "angle_deg": leg.angle_deg} for leg in self.legs],
                 "violations": [v.to_dict() for v in self.violations], "assumptions": self.assumptions}
 
 
@@ -126,7 +117,7 @@ def _route_problems(items: Sequence[MissionItem]) -> list[str]:
     out = []
     for it in items:
         where = f"item {it.seq}"
-        if it.command in POSITIONED or it.seq == 0:
+        if it.command in POSITIONED_COMMANDS or it.seq == 0:
             out += [f"{where}: {p}" for p in _position_problems(it)]
         elif not math.isfinite(it.z):
             out.append(f"{where}: param7/altitude {it.z} is not finite")
@@ -153,109 +144,44 @@ def _fence_problems(fence: Sequence[MissionItem]) -> list[str]:
 # ----------------------------------------------------------------------------- the flown route
 
 
-@dataclass
-class _Route:
-    """The route as flown, built item by item in the planning frame with AMSL altitudes."""
-
-    ref: GeoReference
-    scenario: Scenario | None
-    home_xy: np.ndarray
-    home_amsl: float
-    xy: list[np.ndarray] = field(default_factory=list)  # cruise points
-    z: list[float] = field(default_factory=list)
-    labels: list[str] = field(default_factory=list)
-    legs: list[Leg] = field(default_factory=list)
-    rtl: tuple[np.ndarray, float, str] | None = None  # start xy, altitude AMSL, label
-
-    def ground(self, xy: np.ndarray) -> float:
-        if self.scenario is None:
-            return self.home_amsl
-        return float(self.scenario.terrain.height(xy[0:1], xy[1:2], self.scenario.cost.terrain_sampling)[0])
-
-    def position(self, it: MissionItem) -> np.ndarray:
-        if it.x == 0 and it.y == 0 and self.xy:  # ArduPilot: lat/lon 0 means the current position
-            return self.xy[-1]
-        x, y = self.ref.from_wgs84(np.array([it.lat]), np.array([it.lon]))
-        return np.array([float(x[0]), float(y[0])])
-
-    def altitude(self, it: MissionItem, xy: np.ndarray) -> float:
-        if it.frame in _AMSL_FRAMES:
-            return it.z
-        if it.frame in _TERRAIN_FRAMES:
-            return it.z + self.ground(xy)
-        return it.z + self.home_amsl
-
-    def add(self, xy: np.ndarray, z: float, label: str) -> None:
-        if self.xy:
-            d = float(np.hypot(*(xy - self.xy[-1])))
-            dz = z - self.z[-1]
-            self.legs.append(Leg("cruise", f"{self.labels[-1]} -> {label}", d, dz, math.degrees(math.atan2(dz, d))))
-        self.xy.append(xy)
-        self.z.append(z)
-        self.labels.append(label)
-
-
-def _build_route(items: Sequence[MissionItem], ref: GeoReference, scenario: Scenario | None,
-                 rtl_alt_m: float) -> _Route:
-    home = items[0]
-    home_xy = np.array([float(v[0]) for v in ref.from_wgs84(np.array([home.lat]), np.array([home.lon]))])
-    route = _Route(ref, scenario, home_xy, 0.0)
-    route.home_amsl = home.z if home.frame in _AMSL_FRAMES else route.ground(home_xy)
-    route.add(home_xy, route.home_amsl, "home")
-    for it in items[1:]:
-        label = f"item {it.seq}"
-        if it.command == CMD_NAV_TAKEOFF:
-            z = route.altitude(it, route.xy[-1])
-            route.legs.append(Leg("takeoff", label, 0.0, z - route.z[-1], None))
-            route.xy[-1], route.z[-1], route.labels[-1] = route.xy[-1], z, f"{label} (takeoff)"
-        elif it.command == CMD_NAV_LAND:
-            xy = route.position(it)
-            if float(np.hypot(*(xy - route.xy[-1]))) > _SAME_POINT_M:
-                route.add(xy, route.z[-1], f"{label} (land approach)")
-            ground = route.ground(xy)
-            route.legs.append(Leg("landing", label, 0.0, ground - route.z[-1], None))
-            break
-        elif it.command == CMD_NAV_RETURN_TO_LAUNCH:
-            z = max(route.z[-1], route.home_amsl + rtl_alt_m)
-            here = route.xy[-1]
-            route.rtl = (here, z, f"RTL (item {it.seq}) from {route.labels[-1]}")
-            route.legs.append(Leg("rtl", f"{route.labels[-1]} -> home (item {it.seq})", float(np.hypot(*(home_xy - here))),
-                                  z - route.z[-1], None))
-            route.legs.append(Leg("landing", f"home (item {it.seq})", 0.0, route.home_amsl - z, None))
-            break
-        elif it.command in POSITIONED:
-            xy = route.position(it)
-            route.add(xy, route.altitude(it, xy), label)
-    return route
-
-
 def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt_m: float = DEFAULT_RTL_ALT_M,
                   source: object = None) -> MissionCheck:
     """Check a mission before it is written or sent; InputError if malformed, else the legs and violations."""
     check_well_formed(mission, source)
     items = mission.items
     assumptions = []
-    ref = georeference(scenario) if scenario is not None else GeoReference.from_origin(items[0].lat, items[0].lon)
-    route = _build_route(items, ref, scenario, rtl_alt_m)
-    if route.rtl is not None:
+    route = build_route(items, RouteFrame.of(scenario, items[0].lat, items[0].lon), rtl_alt_m=rtl_alt_m)
+    if route.rtl_return is not None:
         assumptions.append(f"the RTL return flies at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
-    if scenario is None and any(it.frame in _TERRAIN_FRAMES for it in items):
+    if scenario is None and any(AltFrame.of_mav(it.frame) is AltFrame.TERRAIN for it in items):
         assumptions.append("terrain-frame altitudes are heights above home (no DEM given: pass a scenario to check them over terrain)")
+    return MissionCheck(list(route.legs), _route_violations(route, scenario), assumptions)
 
-    xy = np.array(route.xy)
-    z = np.array(route.z)
+
+def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation]:
+    """The path checks on the route's cruise points; with a scenario, clearance on the RTL return and round every circle."""
     if scenario is None:
-        geo = absolute_path_geometry(xy, z)
-        violations = angle_violations(geo, DEFAULT_TURN_MAX_DEG, DEFAULT_CLIMB_MAX_DEG, route.labels)
-    else:
-        ground = scenario.terrain.height(xy[:, 0], xy[:, 1], scenario.cost.terrain_sampling)
-        W = np.column_stack([xy, z - ground])
-        # without a takeoff the route starts at home on the ground, which is no cruise point
-        cruise = slice(1, None) if route.labels[0] == "home" and len(W) > 2 else slice(None)
-        violations = check_path(scenario, W[cruise], route.labels[cruise])
-        if route.rtl is not None:
-            start, alt, label = route.rtl
-            ends = np.array([start, route.home_xy])
-            h = alt - scenario.terrain.height(ends[:, 0], ends[:, 1], scenario.cost.terrain_sampling)
-            violations += clearance_violations(scenario, np.column_stack([ends, h]), [label, "home"])
-    return MissionCheck(route.legs, violations, assumptions)
+        points = route.cruise
+        geo = absolute_path_geometry(np.array([[p.x, p.y] for p in points]), np.array([p.z for p in points]))
+        return angle_violations(geo, DEFAULT_TURN_MAX_DEG, DEFAULT_CLIMB_MAX_DEG, [p.label for p in points],
+                                [p.seq for p in points])
+    points = route.checked_points()
+    violations = check_path(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in points]),
+                            [p.label for p in points], [p.seq for p in points])
+    if route.rtl_return is not None:
+        start, home = route.rtl_return
+        violations += clearance_violations(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in (start, home)]),
+                                           [start.label, "home"], [start.seq, start.seq])
+    for c in route.circles:
+        ring = c.ring()
+        name = f"circle of item {c.centre.seq}"
+        violations += clearance_violations(scenario, _above_terrain(scenario, ring), [name] * len(ring),
+                                           [c.centre.seq] * len(ring))
+    return violations
+
+
+def _above_terrain(scenario: Scenario, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:
+    """(x, y, AMSL) points as the path checks take them: (x, y, height above the DEM)."""
+    P = np.asarray(points, dtype=float)
+    ground = scenario.terrain.height(P[:, 0], P[:, 1], scenario.cost.terrain_sampling)
+    return np.column_stack([P[:, :2], P[:, 2] - ground])

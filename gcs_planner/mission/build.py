@@ -15,20 +15,29 @@ from the checked start; the waypoint brings it there before leg 0, which is what
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
-from ..errors import InputError
 from ..world.georef import GeoReference
 from ..world.scenario import Scenario
 from .items import (CMD_DO_CHANGE_SPEED, CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION,
                     CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH,
-                    CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT,
-                    FRAME_GLOBAL_TERRAIN_ALT, FRAME_MISSION, MISSION_TYPE_FENCE, SPEED_TYPE_CLIMB,
-                    SPEED_TYPE_GROUND, YAW_UNCHANGED, Mission, MissionItem, home_item)
+                    CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL, FRAME_MISSION, MISSION_TYPE_FENCE,
+                    SPEED_TYPE_CLIMB, SPEED_TYPE_GROUND, YAW_UNCHANGED, AltFrame, Mission, MissionItem, home_item,
+                    parse_choice)
+from .route import georeference, ground_amsl  # noqa: F401  (ground_amsl: re-exported for the plan's GeoJSON)
 
-ALT_FRAMES = {"amsl": FRAME_GLOBAL, "relative": FRAME_GLOBAL_RELATIVE_ALT, "terrain": FRAME_GLOBAL_TERRAIN_ALT}
-FINISHES = ("land", "rtl")
+
+class Finish(StrEnum):
+    """How a planned mission ends at the goal."""
+
+    LAND = "land"  # NAV_LAND at the goal
+    RTL = "rtl"  # NAV_RETURN_TO_LAUNCH
+
+
+ALT_FRAMES = tuple(AltFrame)  # the choices, in the order the CLI lists them
+FINISHES = tuple(Finish)
 _NAV_PARAMS = (0.0, 0.0, 0.0, YAW_UNCHANGED)  # no hold time, default radius, keep the yaw mode
 
 
@@ -42,38 +51,28 @@ class ThreatCircle:
     keep_out_m: float
 
 
-def georeference(scenario: Scenario) -> GeoReference:
-    if scenario.georef is None:
-        raise InputError(
-            scenario.source, "geo",
-            "the scenario has no georeference: add [geo] origin_lat/origin_lon or use a DEM with a CRS",
-        )
-    return scenario.georef
-
-
-def path_to_mission(scenario: Scenario, W: np.ndarray, *, alt_frame: str = "relative", finish: str = "land",
-                    with_fence: bool = True) -> Mission:
+def path_to_mission(scenario: Scenario, W: np.ndarray, *, alt_frame: AltFrame | str = AltFrame.RELATIVE,
+                    finish: Finish | str = Finish.LAND, with_fence: bool = True) -> Mission:
     """Mission items for path W (N, 3) of (x, y, h).
 
     Altitudes per `alt_frame`: "amsl" = terrain + h; "relative" = terrain + h - home, home
     being the ground under the start; "terrain" = h itself (the vehicle then follows its own
     terrain data, which may differ from this DEM). The landing item is the ground under the
-    goal in the same frame: goal ground AMSL, goal ground - home, or 0 above terrain.
+    goal in the same frame: goal ground AMSL, goal ground - home, or 0 above terrain. Both
+    choices take the enum or its name (InputError naming the field for any other value).
     """
-    if alt_frame not in ALT_FRAMES:
-        raise InputError(None, "alt_frame", f"unknown value {alt_frame!r}; expected one of {', '.join(ALT_FRAMES)}")
-    if finish not in FINISHES:
-        raise InputError(None, "finish", f"unknown value {finish!r}; expected one of {', '.join(FINISHES)}")
+    alt_frame = AltFrame.parse(alt_frame, "alt_frame")
+    finish = parse_choice(Finish, finish, "finish")
     ref = georeference(scenario)
     W = np.asarray(W, dtype=float)
     ground = scenario.terrain.height(W[:, 0], W[:, 1], scenario.cost.terrain_sampling)
     lat, lon = ref.to_wgs84(W[:, 0], W[:, 1])
     home_alt = float(ground[0])
-    datum = {"amsl": 0.0, "relative": home_alt, "terrain": None}[alt_frame]
+    datum = {AltFrame.AMSL: 0.0, AltFrame.RELATIVE: home_alt, AltFrame.TERRAIN: None}[alt_frame]
     # AMSL minus the frame's datum; above terrain, the datum is the ground under each point
     alt = W[:, 2] if datum is None else ground + W[:, 2] - datum
     land_alt = 0.0 if datum is None else float(ground[-1]) - datum
-    frame = ALT_FRAMES[alt_frame]
+    frame = alt_frame.mav_frame
 
     items = [home_item(float(lat[0]), float(lon[0]), home_alt)]
     items.append(MissionItem.at(1, CMD_NAV_TAKEOFF, float(lat[0]), float(lon[0]), float(alt[0]), frame=frame,
@@ -82,7 +81,7 @@ def path_to_mission(scenario: Scenario, W: np.ndarray, *, alt_frame: str = "rela
     for la, lo, a in zip(lat, lon, alt):
         items.append(MissionItem.at(len(items), CMD_NAV_WAYPOINT, float(la), float(lo), float(a), frame=frame,
                                     params=_NAV_PARAMS))
-    if finish == "land":
+    if finish is Finish.LAND:
         items.append(MissionItem.at(len(items), CMD_NAV_LAND, float(lat[-1]), float(lon[-1]), land_alt, frame=frame,
                                     params=_NAV_PARAMS))
     else:
@@ -145,14 +144,3 @@ def polygon_fence_items(scenario: Scenario, ref: GeoReference) -> list[MissionIt
                                             frame=FRAME_GLOBAL, params=(float(len(ring)),),
                                             mission_type=MISSION_TYPE_FENCE))
     return items
-
-
-def ground_amsl(scenario: Scenario):
-    """(lat, lon) -> DEM height AMSL there, for writing terrain-frame items as AMSL (GeoJSON)."""
-    ref = georeference(scenario)
-
-    def at(lat: float, lon: float) -> float:
-        x, y = ref.from_wgs84(np.array([lat]), np.array([lon]))
-        return float(scenario.terrain.height(x, y, scenario.cost.terrain_sampling)[0])
-
-    return at

@@ -22,8 +22,8 @@ from .items import (CMD_DO_CHANGE_SPEED, CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV
                     CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
                     CMD_NAV_RALLY_POINT, CMD_NAV_WAYPOINT, FENCE_CIRCLES, FENCE_POLYGONS, FRAME_GLOBAL,
                     FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_TERRAIN_ALT, GLOBAL_FRAMES, MISSION_TYPE_FENCE,
-                    MISSION_TYPE_RALLY, SPEED_TYPE_CLIMB, Mission, MissionItem, coordinate_scale, home_item,
-                    plain_frame)
+                    MISSION_TYPE_RALLY, SPEED_TYPE_CLIMB, AltFrame, Mission, MissionItem, coordinate_scale,
+                    home_item, plain_frame)
 
 __all__ = [
     "waypoints_text",
@@ -253,7 +253,6 @@ def parse_plan(text: str, source: str | os.PathLike = "<text>") -> Mission:
 
 _GEOD = Geod(ellps="WGS84")
 CIRCLE_VERTICES = 72  # a 5-degree step: smooth at any zoom GIS users draw a fence at
-_FRAME_NAMES = {FRAME_GLOBAL: "amsl", FRAME_GLOBAL_RELATIVE_ALT: "relative", FRAME_GLOBAL_TERRAIN_ALT: "terrain"}
 Ground = Callable[[float, float], float]  # (lat, lon) -> terrain height AMSL
 
 
@@ -281,14 +280,11 @@ def geodesic_circle(lat: float, lon: float, radius_m: float, vertices: int = CIR
 
 def _amsl(it: MissionItem, home_amsl: float | None, ground: Ground | None) -> float | None:
     """The item's altitude in metres AMSL, or None where the mission alone cannot tell."""
-    frame = plain_frame(it.frame)
-    if frame == FRAME_GLOBAL:
-        return it.z
-    if frame == FRAME_GLOBAL_RELATIVE_ALT:
-        return None if home_amsl is None else it.z + home_amsl
-    if frame == FRAME_GLOBAL_TERRAIN_ALT and ground is not None:
-        return it.z + ground(_deg(it.x), _deg(it.y))
-    return None
+    frame = AltFrame.of_mav(it.frame)
+    if frame is None or (frame is AltFrame.RELATIVE and home_amsl is None) or (frame is AltFrame.TERRAIN and ground is None):
+        return None
+    return frame.to_amsl(it.z, home_amsl=home_amsl if home_amsl is not None else 0.0,
+                         ground_amsl=ground(_deg(it.x), _deg(it.y)) if frame is AltFrame.TERRAIN else 0.0)
 
 
 def _position(it: MissionItem, amsl: float | None) -> list[float]:
@@ -305,7 +301,7 @@ def _point(it: MissionItem, kind: str, amsl: float | None) -> dict[str, Any]:
     return {"type": "Feature", "geometry": {"type": "Point", "coordinates": _position(it, amsl)},
             "properties": {"kind": kind, "seq": it.seq, "command": it.command, "frame": frame,
                            "params": _json_params(it), "altitude_m": it.z,
-                           "altitude_frame": _FRAME_NAMES.get(frame, "other"), "altitude_amsl_m": amsl}}
+                           "altitude_frame": str(AltFrame.of_mav(frame) or "other"), "altitude_amsl_m": amsl}}
 
 
 def _polygon(ring: list[list[float]], properties: dict[str, Any]) -> dict[str, Any]:

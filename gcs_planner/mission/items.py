@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Iterable, Sequence
+
+from ..errors import InputError
 
 
 __all__ = [
@@ -27,6 +30,7 @@ __all__ = [
     "FRAME_GLOBAL_TERRAIN_ALT",
     "FRAME_GLOBAL_TERRAIN_ALT_INT",
     "GLOBAL_FRAMES",
+    "AltFrame",
     "POSITION_FREE_COMMANDS",
     "YAW_UNCHANGED",
     "MISSION_TYPE_MISSION",
@@ -35,6 +39,9 @@ __all__ = [
     "MISSION_TYPE_ALL",
     "MISSION_TYPE_NAMES",
     "CMD_NAV_WAYPOINT",
+    "CMD_NAV_LOITER_UNLIM",
+    "CMD_NAV_LOITER_TURNS",
+    "CMD_NAV_LOITER_TIME",
     "CMD_NAV_RETURN_TO_LAUNCH",
     "CMD_NAV_LAND",
     "CMD_NAV_TAKEOFF",
@@ -48,6 +55,7 @@ __all__ = [
     "CMD_NAV_RALLY_POINT",
     "FENCE_CIRCLES",
     "FENCE_POLYGONS",
+    "parse_choice",
     "plain_frame",
     "coordinate_scale",
     "MissionItem",
@@ -69,6 +77,8 @@ FRAME_GLOBAL_TERRAIN_ALT_INT = 11
 _PLAIN_OF_FRAME = {FRAME_GLOBAL_INT: FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT_INT: FRAME_GLOBAL_RELATIVE_ALT,
                    FRAME_GLOBAL_TERRAIN_ALT_INT: FRAME_GLOBAL_TERRAIN_ALT}
 GLOBAL_FRAMES = frozenset(_PLAIN_OF_FRAME) | frozenset(_PLAIN_OF_FRAME.values())
+_MAV_FRAME_OF = {"amsl": FRAME_GLOBAL, "relative": FRAME_GLOBAL_RELATIVE_ALT, "terrain": FRAME_GLOBAL_TERRAIN_ALT}
+_ALT_FRAME_OF = {frame: name for name, frame in _MAV_FRAME_OF.items()}
 
 # MAV_MISSION_TYPE values.
 MISSION_TYPE_MISSION = 0
@@ -80,6 +90,9 @@ MISSION_TYPE_NAMES = {MISSION_TYPE_MISSION: "mission", MISSION_TYPE_FENCE: "fenc
 
 # MAV_CMD values used by the planner and the fence.
 CMD_NAV_WAYPOINT = 16
+CMD_NAV_LOITER_UNLIM = 17
+CMD_NAV_LOITER_TURNS = 18
+CMD_NAV_LOITER_TIME = 19
 CMD_NAV_RETURN_TO_LAUNCH = 20
 CMD_NAV_LAND = 21
 CMD_NAV_TAKEOFF = 22
@@ -100,6 +113,44 @@ SPEED_TYPE_CLIMB = 2
 # param4 of NAV_WAYPOINT / TAKEOFF / LAND: NaN keeps the vehicle's yaw mode (a 0 would point
 # a PX4 multicopter north at every waypoint); QGC writes it as null in `.plan`.
 YAW_UNCHANGED = math.nan
+
+
+class AltFrame(StrEnum):
+    """What a global item's altitude is measured from; the value is the name the CLI and files use."""
+
+    AMSL = "amsl"
+    RELATIVE = "relative"  # above home
+    TERRAIN = "terrain"  # above the ground under the item
+
+    @property
+    def mav_frame(self) -> int:
+        """The MAV_FRAME we write for it (the plain spelling, not the deprecated *_INT one)."""
+        return _MAV_FRAME_OF[self]
+
+    @classmethod
+    def of_mav(cls, frame: int) -> AltFrame | None:
+        """The altitude frame of a MAV_FRAME in either spelling; None for a frame without one."""
+        name = _ALT_FRAME_OF.get(plain_frame(frame))
+        return None if name is None else cls(name)
+
+    @classmethod
+    def parse(cls, value: str | AltFrame, field: str = "alt_frame") -> AltFrame:
+        """The member named `value`; InputError naming `field` and the choices otherwise."""
+        return parse_choice(cls, value, field)
+
+    def to_amsl(self, z: float, *, home_amsl: float, ground_amsl: float) -> float:
+        """Metres AMSL of an altitude `z` in this frame, home and the ground under the item being known."""
+        if self is AltFrame.AMSL:
+            return z
+        return z + (home_amsl if self is AltFrame.RELATIVE else ground_amsl)
+
+
+def parse_choice(enum: type, value: object, field: str):
+    """`enum(value)`, or InputError naming `field`, the value and the choices, in declaration order."""
+    try:
+        return enum(value)
+    except ValueError:
+        raise InputError(None, field, f"unknown value {value!r}; expected one of {', '.join(enum)}") from None
 
 
 def plain_frame(frame: int) -> int:
