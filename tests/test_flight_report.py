@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
+from pyproj import Geod
 
 from gcs_planner import mission as m
 from gcs_planner.data import scenario_path
@@ -13,12 +12,16 @@ from gcs_planner.outputs.flight_alerts import FlightAlerts
 from gcs_planner.outputs.flight_report import flight_report
 from gcs_planner.world.loader import load_scenario
 
-R = 6378137.0
+GEOD = Geod(ellps="WGS84")
 LAT0, LON0, HOME = 47.0, 8.0, 500.0
 
 
 def to_latlon(east: float, north: float) -> tuple[float, float]:
-    return LAT0 + math.degrees(north / R), LON0 + math.degrees(east / (R * math.cos(math.radians(LAT0))))
+    """`north` metres up the meridian from home along the WGS84 ellipsoid, then `east` metres due east
+    (pyproj's geodesic: the local frame about home keeps both distances to well under a millimetre)."""
+    lon, lat, _ = GEOD.fwd(LON0, LAT0, 0.0, north)
+    lon, lat, _ = GEOD.fwd(lon, lat, 90.0, east)
+    return lat, lon
 
 
 def straight_flight(offset_east_m: float) -> FlightRecord:

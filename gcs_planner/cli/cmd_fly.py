@@ -218,13 +218,12 @@ def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace, pla
     """Report, track, picture, the plan's view.html with the flown track; prints the summary; returns the report."""
     import numpy as np
 
-    from ..outputs.flight_report import Frame, planned_points, flight_report, write_flight_files
+    from ..outputs.flight_report import flight_frame, planned_points, flight_report, write_flight_files
     from ..plots.flight import plot_flight
 
     report = flight_report(record, scenario)
     names = write_flight_files(out, record, scenario, report)
-    home_alt = record.home[2] if record.home else (record.items[0].z if record.items else 0.0)
-    frame = Frame(scenario, record.items, home_alt)
+    frame = flight_frame(record, scenario)
     planned = np.array(list(planned_points(record, frame).values())) if record.nav_seqs else np.zeros((0, 3))
     S = record.samples
     if S:

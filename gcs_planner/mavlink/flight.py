@@ -28,13 +28,12 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from ..errors import ConnectionFailed, LinkError, VehicleRejected
-from ..mission.items import CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, MissionItem
+from ..mission.items import CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, MissionItem
+from ..mission.route import Route, RouteFrame, build_route, flown_items
 from .link import MissionLink, open_connection
 from .protocol import COPTER_MODES, distance_ne
 from .signing import enable_signing
 from .wire import mavlink, mavutil
-
-NAV_COMMANDS = (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
 
 
 @dataclass(frozen=True)
@@ -102,12 +101,29 @@ class FlightRecord:
     was_armed: bool = False
     seq: int = 0
     mission_state: int = 0
+    _route: tuple | None = field(default=None, repr=False, compare=False)  # (frame, home, Route), the last built
+
+    @property
+    def first_seq(self) -> int:
+        return 1 if self.home_at_seq0 else 0
 
     @property
     def nav_seqs(self) -> list[int]:
-        """Seqs the vehicle navigates to, in order (ArduPilot's home, seq 0, is not one)."""
-        first = 1 if self.home_at_seq0 else 0
-        return [it.seq for it in self.items if it.seq >= first and it.command in NAV_COMMANDS]
+        """Seqs the vehicle navigates to, in order, as `mission.route` flies them (ArduPilot's
+        home, seq 0, is not one; nothing after a NAV_LAND, RTL or LOITER_UNLIM is)."""
+        return [it.seq for it in flown_items(self.items, self.first_seq)]
+
+    def route(self, frame: RouteFrame | None = None) -> Route:
+        """The route these items make (`mission.route`), about the vehicle's home once HOME_POSITION
+        said it (else item 0), in `frame` (default: the local frame about home, no terrain)."""
+        home = self.home
+        if home is None:
+            home = (self.items[0].lat, self.items[0].lon, self.items[0].z) if self.items else (0.0, 0.0, 0.0)
+        if self._route is None or self._route[0] is not frame or self._route[1] != home:
+            route = build_route(self.items, frame or RouteFrame.local(home[0], home[1]), home=home,
+                                first_seq=self.first_seq)
+            self._route = (frame, home, route)
+        return self._route[2]
 
     @property
     def t_s(self) -> float | None:
@@ -374,12 +390,13 @@ class FlightLink(MissionLink):
 
 
 def next_target(record: FlightRecord) -> tuple[int, float | None]:
-    """The item being flown to and the horizontal distance to it from the last sample."""
+    """The item being flown to and the horizontal distance to where it takes the vehicle (the
+    route's point for it: "here" for lat/lon 0/0, home for RTL) from the last sample."""
     seq = record.seq
     if not record.samples or not 0 < seq < len(record.items):
         return seq, None
-    item, s = record.items[seq], record.samples[-1]
-    if item.x == 0 and item.y == 0:
+    target, s = record.route().target(seq), record.samples[-1]
+    if target is None:
         return seq, None
-    return seq, math.hypot(*distance_ne(s.lat, s.lon, item.lat, item.lon))
+    return seq, math.hypot(*distance_ne(s.lat, s.lon, target.lat, target.lon))
 

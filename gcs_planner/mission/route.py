@@ -11,9 +11,9 @@ yields typed legs. How each command is flown is ArduCopter's (`ModeAuto`, `AP_Mi
 - NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LOITER_TURNS and NAV_LOITER_UNLIM fly straight to the
   item's position (`loc_from_cmd`: lat/lon 0/0 means the current position, altitude 0 the
   current altitude); a waypoint then holds param1 seconds, LOITER_TIME holds param1 seconds,
-  LOITER_TURNS circles param1 turns of radius param3 (Copter's CIRCLE_RADIUS, 10 m, when 0)
-  about it, entering and leaving the circle at its edge nearest the vehicle, and LOITER_UNLIM
-  holds there for good: nothing after it is flown;
+  LOITER_TURNS circles param1 whole turns of radius |param3| (Copter's CIRCLE_RADIUS, 10 m,
+  when 0; counter-clockwise when param3 < 0) about it, entering and leaving the circle at its
+  edge nearest the vehicle, and LOITER_UNLIM holds there for good: nothing after it is flown;
 - NAV_LAND flies at the current altitude to its position (none when lat/lon is 0/0, or within
   `SAME_POINT_M`), then descends to the ground;
 - NAV_RETURN_TO_LAUNCH climbs vertically to the RTL altitude if below it, flies straight home
@@ -40,7 +40,7 @@ from ..world.scenario import Scenario
 from .items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                     CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, AltFrame, MissionItem)
 
-__all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "DEFAULT_RTL_ALT_M", "DEFAULT_CIRCLE_RADIUS_M", "LegKind",
+__all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "FLY_TO_COMMANDS", "flown_items", "DEFAULT_RTL_ALT_M", "DEFAULT_CIRCLE_RADIUS_M", "LegKind",
            "Stop", "RouteFrame", "RoutePoint", "Leg", "Circle", "Route", "build_route", "rtl_altitude",
            "georeference", "ground_amsl"]
 
@@ -48,7 +48,8 @@ __all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "DEFAULT_RTL_ALT_M", "DEFAUL
 FLOWN_COMMANDS = frozenset({CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LOITER_TURNS,
                             CMD_NAV_LOITER_TIME, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH})
 POSITIONED_COMMANDS = FLOWN_COMMANDS - {CMD_NAV_RETURN_TO_LAUNCH}  # commands whose lat/lon/alt mean a place
-_FLY_TO = (CMD_NAV_WAYPOINT, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM)
+FLY_TO_COMMANDS = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM})
+_ENDS_ROUTE = (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_LOITER_UNLIM)  # nothing is flown after these
 _HOLDS_PARAM1 = (CMD_NAV_WAYPOINT, CMD_NAV_LOITER_TIME)  # param1 is a hold time in seconds
 DEFAULT_RTL_ALT_M = 15.0  # ArduPilot Copter RTL_ALT default (1500 cm above home)
 DEFAULT_CIRCLE_RADIUS_M = 10.0  # ArduPilot Copter CIRCLE_RADIUS default, used when param3 is 0
@@ -176,12 +177,21 @@ class Circle:
     centre: RoutePoint
     edge: RoutePoint
     radius_m: float
-    turns: float
+    turns: int
+    clockwise: bool = True
+
+    @classmethod
+    def of_item(cls, it: MissionItem) -> tuple[float, int, bool]:
+        """(radius m, whole turns, clockwise) as ArduPilot stores a LOITER_TURNS: param1 turns as a
+        byte, |param3| as whole metres (tens above 255), CIRCLE_RADIUS when 0; param3 < 0 is counter-clockwise."""
+        r = abs(it.param3)
+        radius = float(int(r)) if r <= 255 else float(int(r / 10) * 10)
+        return (radius if radius > 0 else DEFAULT_CIRCLE_RADIUS_M), min(max(int(it.param1), 0), 255), it.param3 >= 0
 
     def ring(self, vertices: int = 72) -> np.ndarray:
-        """(vertices + 1, 3) points x, y, AMSL round the circle, from the edge back to it."""
+        """(vertices + 1, 3) points x, y, AMSL once round the circle, in its direction, from the edge back to it."""
         a0 = math.atan2(self.edge.y - self.centre.y, self.edge.x - self.centre.x)
-        a = a0 + np.linspace(0.0, 2.0 * math.pi, vertices + 1)
+        a = a0 + np.linspace(0.0, -2.0 * math.pi if self.clockwise else 2.0 * math.pi, vertices + 1)
         return np.column_stack([self.centre.x + self.radius_m * np.cos(a), self.centre.y + self.radius_m * np.sin(a),
                                 np.full(vertices + 1, self.centre.z)])
 
@@ -251,6 +261,18 @@ class Route:
         return self.cruise
 
 
+def flown_items(items: Sequence[MissionItem], first_seq: int = 1) -> list[MissionItem]:
+    """The navigation items of `items[first_seq:]` the vehicle flies, in order, up to the first
+    that ends the route (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_LOITER_UNLIM)."""
+    out = []
+    for it in items[first_seq:]:
+        if it.command in FLOWN_COMMANDS:
+            out.append(it)
+            if it.command in _ENDS_ROUTE:
+                break
+    return out
+
+
 def rtl_altitude(current_amsl: float, home_amsl: float, rtl_alt_m: float) -> float:
     """The altitude RTL returns at: the current one, or RTL_ALT above home if that is higher."""
     return max(current_amsl, home_amsl + rtl_alt_m)
@@ -305,7 +327,7 @@ class _Builder:
 
     def circle(self, it: MissionItem) -> None:
         centre = self.point(it, Stop.ITEM, f"item {it.seq}")
-        radius = it.param3 if it.param3 > 0 else DEFAULT_CIRCLE_RADIUS_M
+        radius, turns, clockwise = Circle.of_item(it)
         dx, dy = self.here.x - centre.x, self.here.y - centre.y
         d = math.hypot(dx, dy)
         ux, uy = (dx / d, dy / d) if d > 0 else (1.0, 0.0)  # the edge nearest the vehicle (east of a centre it is on)
@@ -315,7 +337,7 @@ class _Builder:
                           f"item {it.seq} (circle edge)")
         self.fly_to(edge, it.seq)
         self.legs.append(Leg(LegKind.CIRCLE, it.seq, edge, edge, f"item {it.seq}",
-                             Circle(centre, edge, radius, max(it.param1, 0.0))))
+                             Circle(centre, edge, radius, turns, clockwise)))
 
     def land(self, it: MissionItem) -> None:
         p = self.point(it, Stop.LAND_APPROACH, f"item {it.seq} (land approach)", keep_altitude=True)
@@ -346,7 +368,7 @@ def build_route(items: Sequence[MissionItem], frame: RouteFrame, *, rtl_alt_m: f
     when it is known (HOME_POSITION), else item 0 (AMSL if its frame is, else the ground there).
     The vehicle starts at `start` (lat, lon, AMSL), by default on the ground at home.
     """
-    if home is None:
+    if home is None:  # item 0 is home (QGC WPL and ArduPilot's convention)
         item0 = items[0]
         hx, hy = frame.xy(item0.lat, item0.lon)
         g = frame.ground(hx, hy)
@@ -360,19 +382,15 @@ def build_route(items: Sequence[MissionItem], frame: RouteFrame, *, rtl_alt_m: f
         sx, sy = frame.xy(start[0], start[1])
         begin = RoutePoint(float(sx[0]), float(sy[0]), float(start[2]), start[0], start[1], Stop.HOME, label="start")
     b = _Builder(frame, home_point, begin)
-    for it in items[first_seq:]:
+    for it in flown_items(items, first_seq):
         if it.command == CMD_NAV_TAKEOFF:
             b.takeoff(it)
         elif it.command == CMD_NAV_LOITER_TURNS:
             b.circle(it)
-        elif it.command in _FLY_TO:
+        elif it.command in FLY_TO_COMMANDS:
             b.fly_to(b.point(it, Stop.ITEM, f"item {it.seq}"), it.seq)
-            if it.command == CMD_NAV_LOITER_UNLIM:
-                break
         elif it.command == CMD_NAV_LAND:
             b.land(it)
-            break
-        elif it.command == CMD_NAV_RETURN_TO_LAUNCH:
+        else:
             b.rtl(it, rtl_alt_m)
-            break
     return Route(home_point, tuple(b.legs), tuple(b.cruise), b.rtl_return, rtl_alt_m)

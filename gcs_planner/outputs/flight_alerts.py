@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..checks.violation import (Ref, Scope, Violation, band_violations, keep_out_radii, no_fly_violations,
+                                terrain_violations, threat_violations)
 from ..mavlink.flight import FlightRecord, Sample
 from ..mission.items import CMD_NAV_WAYPOINT
 from ..world.scenario import Scenario
-from .flight_report import Frame, zone_distance
+from .flight_report import cruise_waypoints, flight_frame, zone_distance
+
+_HERE = Ref(Scope.SAMPLE)
 
 
 class FlightAlerts:
@@ -25,9 +29,9 @@ class FlightAlerts:
     def __init__(self, scenario: Scenario, record: FlightRecord) -> None:
         self.scenario = scenario
         self.record = record
-        self.frame = Frame(scenario, record.items, record.items[0].z if record.items else 0.0)
-        self.keep_out = scenario.threats.radii + scenario.limits.drone_size_m
-        wps = [s for s in record.nav_seqs if record.items[s].command == CMD_NAV_WAYPOINT]
+        self.frame = flight_frame(record, scenario)
+        self.keep_out = keep_out_radii(scenario.threats.radii, scenario.limits.drone_size_m)
+        wps = cruise_waypoints(record)
         self._first_wp, self._last_wp = (wps[0], wps[-1]) if wps else (None, None)
         self._active: set[str] = set()
         self._seen: set[int] = set()
@@ -37,28 +41,40 @@ class FlightAlerts:
         return (self._first_wp is not None and self._first_wp in r and self._last_wp not in r
                 and s.armed)
 
+    def broken(self, s: Sample) -> list[Violation]:
+        """The limits this sample breaks now: keep-outs and no-fly polygons always, the terrain
+        clearance in the cruise."""
+        lim = self.scenario.limits
+        x, y = self.frame.xy(s.lat, s.lon)
+        d = np.hypot(self.scenario.threats.centers[:, 0] - x[0], self.scenario.threats.centers[:, 1] - y[0])
+        found = threat_violations(d[None, :], self.keep_out, lambda _: _HERE)
+        if self.scenario.keep_outs:
+            dz = np.array([zone_distance(ring, np.array([[x[0], y[0]]])) for ring in self.scenario.keep_outs])
+            found += no_fly_violations(dz[:, None], (dz == 0)[:, None], lim.drone_size_m, lambda _: _HERE)
+        if self._cruising(s):
+            found += terrain_violations(np.array([self._agl(s, x, y)]), lim.terrain_clearance_m, lambda _: _HERE)
+        return found
+
+    def _agl(self, s: Sample, x: np.ndarray, y: np.ndarray) -> float:
+        return float(s.alt_m - self.frame.ground(x, y)[0])
+
     def check(self, s: Sample) -> list[str]:
         lim = self.scenario.limits
-        x, y = self.frame.xy(np.array([s.lat]), np.array([s.lon]))
-        agl = float(s.alt_m - self.frame.ground(x, y)[0])
-        d = np.hypot(self.scenario.threats.centers[:, 0] - x[0], self.scenario.threats.centers[:, 1] - y[0])
-        now: dict[str, str] = {}
-        for k in np.flatnonzero(d <= self.keep_out):
-            now[f"threat {k}"] = (f"inside threat {k}'s keep-out: {d[k]:.0f} m from its centre, keep-out "
-                                  f"{self.keep_out[k]:g} m")
-        for k, ring in enumerate(self.scenario.keep_outs):
-            dz = zone_distance(ring, np.array([[x[0], y[0]]]))
-            if dz <= lim.drone_size_m:
-                now[f"no-fly {k}"] = (f"inside no-fly polygon {k}" if dz == 0 else
-                                      f"{dz:.1f} m from no-fly polygon {k}, within the drone size {lim.drone_size_m:g} m")
-        if self._cruising(s) and agl < lim.terrain_clearance_m:
-            now["terrain"] = f"below the terrain clearance: {agl:.1f} m above the DEM, limit {lim.terrain_clearance_m:g} m"
+        now = {_key(v): v.message for v in self.broken(s)}
         lines = [f"ALERT t={s.t_s:.1f} s: {text}" for key, text in now.items() if key not in self._active]
-        for seq in sorted(set(self.record.reached) - self._seen):  # the band is a waypoint limit, as planned
+        fresh = sorted(set(self.record.reached) - self._seen)
+        if fresh:
+            agl = self._agl(s, *self.frame.xy(s.lat, s.lon))
+        for seq in fresh:  # the band is a waypoint limit, as planned
             self._seen.add(seq)
-            if self.record.items[seq].command == CMD_NAV_WAYPOINT and not lim.h_min_m <= agl <= lim.h_max_m:
-                lines.append(f"ALERT t={s.t_s:.1f} s: reached item {seq} {agl:.1f} m above terrain, outside the "
-                             f"altitude band [{lim.h_min_m:g}, {lim.h_max_m:g}] m")
+            if self.record.items[seq].command == CMD_NAV_WAYPOINT:
+                lines += [f"ALERT t={s.t_s:.1f} s: {v.message}" for v in band_violations(
+                    [agl], lim.h_min_m, lim.h_max_m, lambda _, seq=seq: Ref(Scope.SAMPLE, seq=seq))]
         lines += [f"clear t={s.t_s:.1f} s: {key} no longer broken" for key in sorted(self._active - set(now))]
         self._active = set(now)
         return lines
+
+
+def _key(v: Violation) -> str:
+    """What an alert is about, to say it once: "threat 2", "no-fly 0", "terrain"."""
+    return str(v.kind) if v.subject is None else f"{v.kind} {v.subject}"

@@ -8,10 +8,14 @@ the height above the DEM under each sample, cross-track error is the 3-D distanc
 sample from the planned leg. Segments that span a link gap are not used for distances: the
 report says which legs had one.
 
-Legs are mission legs: from the item reached before to the item reached now (the takeoff
+What was planned is the route as flown (`mission.route`, the model the mission gate checked
+and the simulator flies): where each item leaves the vehicle, and its legs for the planned time
+and distance. Without a scenario, positions are metres in the local frame about home the gate
+uses. Legs are mission legs: from the item reached before to the item reached now (the takeoff
 climb, then waypoint to waypoint); a landing or RTL leg has no cross-track error (the vehicle
 flies level, then descends). "Cruise" is from reaching the first waypoint to reaching the
-last: there the altitude band and terrain clearance apply, as in the plan's checks.
+last: there the altitude band and terrain clearance apply, as in the plan's checks, with the
+checks' own rules (`checks.violation`).
 """
 
 from __future__ import annotations
@@ -22,20 +26,22 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
+from ..checks.violation import (Ref, Scope, Violation, band_violations, keep_out_radii, no_fly_violations,
+                                terrain_violations, threat_violations)
 from ..cost.geometry import leg_terrain_margin, segment_distances
-from ..errors import InputError
 from ..fsutil import atomic_write_text
 from ..mavlink.flight import FlightRecord
-from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
-                             FRAME_GLOBAL, FRAME_GLOBAL_TERRAIN_ALT, MissionItem, plain_frame)
+from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
+                             CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT)
+from ..mission.route import FLY_TO_COMMANDS, LegKind, RouteFrame, ground_amsl  # noqa: F401  (ground_amsl: for `fly`'s simulator)
 from ..world.scenario import Scenario
 
-_EARTH_RADIUS_M = 6378137.0
-NAMES = {CMD_NAV_TAKEOFF: "takeoff", CMD_NAV_WAYPOINT: "waypoint", CMD_NAV_LAND: "land", CMD_NAV_RETURN_TO_LAUNCH: "RTL"}
+NAMES = {CMD_NAV_TAKEOFF: "takeoff", CMD_NAV_WAYPOINT: "waypoint", CMD_NAV_LAND: "land", CMD_NAV_RETURN_TO_LAUNCH: "RTL",
+         CMD_NAV_LOITER_UNLIM: "loiter", CMD_NAV_LOITER_TURNS: "loiter turns", CMD_NAV_LOITER_TIME: "loiter time"}
 
 
 @dataclass(frozen=True)
@@ -47,68 +53,27 @@ class Speeds:
     descent_mps: float = 1.5
 
 
-class Frame:
-    """WGS84 -> the scenario's planning frame and terrain; without a scenario, metres east/north
-    of the mission's home (equirectangular) and no terrain."""
-
-    def __init__(self, scenario: Scenario | None, items: Sequence[MissionItem], home_alt: float) -> None:
-        self.scenario = scenario
-        self.home_alt = home_alt
-        self._origin = (items[0].lat, items[0].lon) if items else (0.0, 0.0)
-
-    def xy(self, lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        lat, lon = np.asarray(lat, dtype=float), np.asarray(lon, dtype=float)
-        if self.scenario is not None and self.scenario.georef is not None:
-            return self.scenario.georef.from_wgs84(lat, lon)
-        lat0, lon0 = self._origin
-        return (np.radians(lon - lon0) * _EARTH_RADIUS_M * math.cos(math.radians(lat0)),
-                np.radians(lat - lat0) * _EARTH_RADIUS_M)
-
-    def ground(self, x: np.ndarray, y: np.ndarray) -> np.ndarray | None:
-        if self.scenario is None:
-            return None
-        return self.scenario.terrain.height(np.asarray(x, dtype=float), np.asarray(y, dtype=float),
-                                            self.scenario.cost.terrain_sampling)
-
-    def item_amsl(self, item: MissionItem, x: float, y: float) -> float:
-        frame = plain_frame(item.frame)
-        if frame == FRAME_GLOBAL:
-            return item.z
-        if frame == FRAME_GLOBAL_TERRAIN_ALT:
-            g = self.ground(np.array([x]), np.array([y]))
-            return item.z + (float(g[0]) if g is not None else self.home_alt)
-        return item.z + self.home_alt
+def flight_frame(record: FlightRecord, scenario: Scenario | None) -> RouteFrame:
+    """Where the flight is measured: the scenario's planning frame and DEM, else the local frame
+    about the vehicle's home (HOME_POSITION, else the mission's item 0) without terrain."""
+    if record.home is not None:
+        lat, lon = record.home[:2]
+    else:
+        lat, lon = (record.items[0].lat, record.items[0].lon) if record.items else (0.0, 0.0)
+    return RouteFrame.of(scenario, lat, lon)
 
 
-def ground_amsl(scenario: Scenario) -> Callable[[float, float], float]:
-    """ground(lat, lon) -> metres AMSL of the scenario's DEM: the terrain under a simulated vehicle."""
-    if scenario.georef is None:
-        raise InputError(scenario.source, "geo", "the scenario has no georeference")
-    frame = Frame(scenario, (), 0.0)
-
-    def ground(lat: float, lon: float) -> float:
-        return float(frame.ground(*frame.xy(np.array([lat]), np.array([lon])))[0])
-
-    return ground
+def cruise_waypoints(record: FlightRecord) -> list[int]:
+    """The NAV_WAYPOINTs flown: the cruise is from reaching the first to reaching the last."""
+    return [seq for seq in record.nav_seqs if record.items[seq].command == CMD_NAV_WAYPOINT]
 
 
-def planned_points(record: FlightRecord, frame: Frame) -> dict[int, tuple[float, float, float]]:
-    """(x, y, AMSL) of each navigation item; a landing point on the ground, RTL at home."""
-    out = {}
-    hx, hy = frame.xy(record.items[0].lat, record.items[0].lon)
-    for seq in record.nav_seqs:
-        item = record.items[seq]
-        if item.command == CMD_NAV_RETURN_TO_LAUNCH or (item.x == 0 and item.y == 0):
-            x, y = float(hx), float(hy)
-        else:
-            x, y = (float(v) for v in frame.xy(item.lat, item.lon))
-        if item.command == CMD_NAV_LAND or item.command == CMD_NAV_RETURN_TO_LAUNCH:
-            g = frame.ground(np.array([x]), np.array([y]))
-            z = float(g[0]) if g is not None else frame.home_alt
-        else:
-            z = frame.item_amsl(item, x, y)
-        out[seq] = (x, y, z)
-    return out
+def planned_points(record: FlightRecord, frame: RouteFrame) -> dict[int, tuple[float, float, float]]:
+    """(x, y, AMSL) where each navigation item leaves the vehicle on the route as flown
+    (`mission.route`): a landing on the ground, RTL on the ground at home."""
+    route = record.route(frame)
+    points = {seq: route.target(seq) for seq in record.nav_seqs}
+    return {seq: (p.x, p.y, p.z) for seq, p in points.items() if p is not None}
 
 
 def zone_distance(ring: np.ndarray, xy: np.ndarray, broken: np.ndarray | None = None) -> float:
@@ -210,7 +175,7 @@ def _waypoints_and_legs(record: FlightRecord, track: _Track, planned: dict[int, 
         around = track.window(prev_t, t_next if t_next is not None else (track.t[-1] if len(track) else None))
         around = around if len(around) else np.arange(len(track))
         miss = None
-        if len(track) and item.command in (CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT):
+        if len(track) and (item.command == CMD_NAV_TAKEOFF or item.command in FLY_TO_COMMANDS):
             miss = float(np.linalg.norm(P[around] - target, axis=1).min())
         elif len(track) and r is not None:  # landing / RTL: horizontal distance of where it came down
             miss = float(np.hypot(*(P[-1, :2] - target[:2])))
@@ -219,7 +184,7 @@ def _waypoints_and_legs(record: FlightRecord, track: _Track, planned: dict[int, 
                           "miss_m": _num(miss)})
         leg: dict[str, Any] = {"from_seq": prev_seq, "to_seq": seq, "command": NAMES[item.command]}
         idx = track.window(prev_t, times.get(seq))
-        between = item.command == CMD_NAV_WAYPOINT and prev_seq in planned  # a leg the plan has
+        between = item.command in FLY_TO_COMMANDS and prev_seq in planned  # a straight leg the plan has
         if r is not None and len(idx):
             if item.command == CMD_NAV_TAKEOFF or between:
                 # the takeoff is a vertical climb from where the vehicle stood
@@ -254,66 +219,66 @@ def _waypoints_and_legs(record: FlightRecord, track: _Track, planned: dict[int, 
 
 
 def _cruise_clearance(record: FlightRecord, track: _Track, times: dict[int, float | None],
-                      scenario: Scenario | None) -> tuple[dict[str, Any], list[str]]:
+                      scenario: Scenario | None) -> tuple[dict[str, Any], list[Violation]]:
     """The whole flight's least clearance against the plan's limits, from the first waypoint
-    reached to the last; the limits broken, one sentence each."""
+    reached to the last, and the limits broken (the checks' own rules, `checks.violation`)."""
     clearance: dict[str, Any] = {}
-    violations: list[str] = []
-    wps = [seq for seq in record.nav_seqs if record.items[seq].command == CMD_NAV_WAYPOINT]
+    violations: list[Violation] = []
+    wps = cruise_waypoints(record)
     if scenario is None or not len(track) or not wps or times.get(wps[0]) is None:
         return clearance, violations
     lim, t = scenario.limits, track.t
     cruise = track.window(times[wps[0]], times.get(wps[-1]) if times.get(wps[-1]) is not None else t[-1])
     if not len(cruise):
         return clearance, violations
-    keep_out = scenario.threats.radii + lim.drone_size_m
+    flown = Ref(Scope.FLIGHT)
+    keep_out = keep_out_radii(scenario.threats.radii, lim.drone_size_m)
     dmin = track.threat_min(cruise)
     margin = dmin - keep_out
     k = int(np.argmin(margin))
     clearance["threat"] = {"least_margin_m": _num(float(margin[k]), 1), "threat": k,
                            "distance_m": _num(float(dmin[k]), 1), "keep_out_m": _num(float(keep_out[k]), 1),
                            "danger_distance_m": lim.danger_distance_m}
-    for j in np.flatnonzero(margin <= 0):
-        violations.append(f"entered threat {j}'s keep-out: {dmin[j]:.1f} m from its centre, keep-out {keep_out[j]:g} m")
+    violations += threat_violations(dmin[None, :], keep_out, lambda _: flown)
     zmin = track.zone_min(cruise)
     if zmin is not None:
         j = int(np.argmin(zmin))
         clearance["no_fly"] = {"least_margin_m": _num(float(zmin[j] - lim.drone_size_m), 1), "zone": j,
                                "distance_m": _num(float(zmin[j]), 1), "drone_size_m": lim.drone_size_m}
-        for j in np.flatnonzero(zmin <= lim.drone_size_m):
-            how = "entered" if zmin[j] == 0 else f"came within {zmin[j]:.1f} m of"
-            violations.append(f"{how} no-fly polygon {j} (must stay more than drone size {lim.drone_size_m:g} m away)")
+        violations += no_fly_violations(zmin[:, None], (zmin == 0)[:, None], lim.drone_size_m, lambda _: flown)
     agl = track.agl[cruise]
     lo = float(agl.min())
     clearance["terrain"] = {"least_m": _num(lo, 1), "limit_m": lim.terrain_clearance_m}
-    if lo < lim.terrain_clearance_m:
-        violations.append(f"came within {lo:.1f} m of the terrain (clearance {lim.terrain_clearance_m:g} m)")
+    violations += terrain_violations(np.array([lo]), lim.terrain_clearance_m, lambda _: flown)
     # the band is the plan's waypoint constraint (F3 and its check): the height where each was reached
     at_wp = {seq: float(track.agl[np.argmin(np.abs(t - times[seq]))]) for seq in wps if times.get(seq) is not None}
     clearance["altitude_band"] = {"min_m": _num(min(at_wp.values()), 1), "max_m": _num(max(at_wp.values()), 1),
                                   "band_m": [lim.h_min_m, lim.h_max_m],
                                   "between_waypoints_m": [_num(lo, 1), _num(float(agl.max()), 1)]}
-    for seq, h in at_wp.items():
-        if not lim.h_min_m <= h <= lim.h_max_m:
-            violations.append(f"reached item {seq} {h:.1f} m above terrain, outside the band "
-                              f"[{lim.h_min_m:g}, {lim.h_max_m:g}] m")
+    seqs = list(at_wp)
+    violations += band_violations([at_wp[seq] for seq in seqs], lim.h_min_m, lim.h_max_m,
+                                  lambda j: Ref(Scope.FLIGHT, seq=seqs[j]))
     return clearance, violations
 
 
-def _time_and_distance(record: FlightRecord, track: _Track, planned: dict[int, tuple[float, float, float]],
-                       home_alt: float, speeds: Speeds) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Flown (while armed) against planned: the route from the ground at home through every
-    navigation item, its time estimated at `speeds` along straight lines."""
+def _time_and_distance(record: FlightRecord, track: _Track, frame: RouteFrame,
+                       speeds: Speeds) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Flown (while armed) against planned: the route as flown (`mission.route`) from the ground
+    at home, its time estimated at `speeds` along its legs, holds included (an RTL climbs, then returns)."""
     flown = np.flatnonzero(track.armed) if track.armed.any() else np.arange(len(track))
     distance = float(np.linalg.norm(np.diff(track.P[flown], axis=0), axis=1).sum()) if len(flown) > 1 else 0.0
     duration = float(track.t[flown[-1]] - track.t[flown[0]]) if len(flown) > 1 else 0.0
-    nav = record.nav_seqs
-    route = [np.array([planned[nav[0]][0], planned[nav[0]][1], home_alt])] + [np.array(planned[s]) for s in nav] if nav else []
     plan_dist = plan_time = 0.0
-    for a, b in zip(route[:-1], route[1:]):
-        hor, dz = math.hypot(*(b[:2] - a[:2])), float(b[2] - a[2])
-        plan_dist += math.hypot(hor, dz)
-        plan_time += max(hor / speeds.cruise_mps, dz / speeds.climb_mps if dz > 0 else -dz / speeds.descent_mps)
+    for leg in record.route(frame).legs:
+        hor, dz = leg.horizontal_m, leg.climb_m
+        vertical_s = dz / speeds.climb_mps if dz > 0 else -dz / speeds.descent_mps
+        if leg.kind is LegKind.RTL:  # straight up (or level), then home
+            plan_dist += abs(dz) + hor
+            plan_time += vertical_s + hor / speeds.cruise_mps
+        else:
+            plan_dist += math.hypot(hor, dz)
+            plan_time += max(hor / speeds.cruise_mps, vertical_s)
+        plan_time += leg.end.hold_s if leg.kind is not LegKind.CIRCLE else 0.0
     time_ = {"flown_s": _num(duration, 1), "planned_s": _num(plan_time, 1),
              "planned_at": {"cruise_mps": speeds.cruise_mps, "climb_mps": speeds.climb_mps, "descent_mps": speeds.descent_mps}}
     return time_, {"flown_m": _num(distance, 1), "planned_m": _num(plan_dist, 1)}
@@ -321,14 +286,13 @@ def _time_and_distance(record: FlightRecord, track: _Track, planned: dict[int, t
 
 def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, speeds: Speeds = Speeds()) -> dict[str, Any]:
     """The report as one JSON-able dict (flight.json); `flight_markdown` renders it."""
-    home_alt = record.home[2] if record.home is not None else (record.items[0].z if record.items else 0.0)
-    frame = Frame(scenario, record.items, home_alt)
+    frame = flight_frame(record, scenario)
     track = _Track(record, frame, scenario)
     planned = planned_points(record, frame)
     times = _reach_times(record, track.P, track.t, planned)
     waypoints, legs = _waypoints_and_legs(record, track, planned, times, scenario)
     clearance, violations = _cruise_clearance(record, track, times, scenario)
-    time_, distance = _time_and_distance(record, track, planned, home_alt, speeds)
+    time_, distance = _time_and_distance(record, track, frame, speeds)
     nav, reached = record.nav_seqs, record.reached_in_order()
     return {
         "outcome": record.outcome,
@@ -342,7 +306,7 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
         "time": time_,
         "distance": distance,
         "clearance": clearance,
-        "violations": violations,
+        "violations": [v.message for v in violations],
         "waypoints": waypoints,
         "legs": legs,
         "scenario": str(scenario.source) if scenario is not None else None,
@@ -411,7 +375,7 @@ def track_rows(record: FlightRecord, scenario: Scenario | None) -> list[dict[str
     S = record.samples
     if not S:
         return []
-    frame = Frame(scenario, record.items, 0.0)
+    frame = flight_frame(record, scenario)
     x, y = frame.xy(np.array([s.lat for s in S]), np.array([s.lon for s in S]))
     ground = frame.ground(x, y)
     return [{"t_s": round(s.t_s, 3), "lat": f"{s.lat:.7f}", "lon": f"{s.lon:.7f}", "alt_amsl_m": round(s.alt_m, 3),

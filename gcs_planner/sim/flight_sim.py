@@ -18,10 +18,14 @@ What a rehearsal needs from ArduPilot, and where it came from (ArduCopter 4.x so
   refused in the air unless forced (param2 21196);
 - on the ground in AUTO the mission waits for MAV_CMD_MISSION_START (ArduPilot's
   `auto_armed`), so the ground sequence is GUIDED, arm, AUTO, MISSION_START (DESIGN.md §4);
-- NAV_TAKEOFF climbs vertically; NAV_WAYPOINT holds param1 seconds; NAV_LAND flies to its
-  position, descends and disarms on touchdown; NAV_RETURN_TO_LAUNCH (and RTL mode) climbs to
-  RTL_ALT 15 m if lower, returns, lands and disarms; a mission that ends in the air loiters
-  in AUTO at its last waypoint (`ModeAuto::exit_mission`);
+- every navigation command is flown as `mission.route` models it, the route the mission gate
+  checked and the flight report compares with (built from where the vehicle is when an item
+  starts, so lat/lon 0/0 and altitude 0 mean "here"): NAV_TAKEOFF climbs vertically;
+  NAV_WAYPOINT and NAV_LOITER_TIME fly to their point and hold param1 seconds; NAV_LOITER_TURNS
+  flies to its circle's edge and round it; NAV_LOITER_UNLIM holds at its point for good;
+  NAV_LAND flies to its position, descends and disarms on touchdown; NAV_RETURN_TO_LAUNCH (and
+  RTL mode) climbs to RTL_ALT 15 m if lower, returns, lands and disarms; a mission that ends in
+  the air loiters in AUTO at its last waypoint (`ModeAuto::exit_mission`);
 - telemetry in simulated time, so `speedup` scales it as SITL's SIM_SPEEDUP does:
   GLOBAL_POSITION_INT, MISSION_CURRENT, SYS_STATUS, HOME_POSITION at `rates_hz`, and
   MISSION_ITEM_REACHED, STATUSTEXT and a HEARTBEAT when something happens. SIM_SPEEDUP is a
@@ -39,9 +43,10 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
-from ..mission.items import (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
-                             FRAME_GLOBAL, FRAME_GLOBAL_INT, FRAME_GLOBAL_TERRAIN_ALT,
-                             MissionItem, plain_frame)
+from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
+                             CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_INT,
+                             MissionItem)
+from ..mission.route import Circle, LegKind, Route, RouteFrame, build_route, flown_items, rtl_altitude
 from ..mavlink.protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from ..mavlink.wire import mavlink
 
@@ -49,7 +54,9 @@ MODE_NAMES = {number: name for name, number in COPTER_MODES.items()}
 FLOWN_MODES = ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND")  # the modes this model flies
 NOT_ARMABLE = ("AUTO", "RTL", "LAND")  # Copter's allows_arming() is false here by default
 FORCE_MAGIC = (2989.0, 21196.0)  # param2 values that skip arming checks / force a disarm
-NAV_COMMANDS = (CMD_NAV_WAYPOINT, CMD_NAV_TAKEOFF, CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
+# what AP_Mission's Mission_Command::type() calls each command in "Mission: 4 WP"
+MISSION_TEXT = {CMD_NAV_TAKEOFF: "Takeoff", CMD_NAV_WAYPOINT: "WP", CMD_NAV_LAND: "Land", CMD_NAV_RETURN_TO_LAUNCH: "RTL",
+                CMD_NAV_LOITER_UNLIM: "LoitUnlim", CMD_NAV_LOITER_TURNS: "LoitTurns", CMD_NAV_LOITER_TIME: "LoitTime"}
 _MSG_ID_SET_MODE = mavlink.MAVLINK_MSG_ID_SET_MODE  # ArduPilot acknowledges the SET_MODE *message* with its id
 
 
@@ -101,8 +108,12 @@ class FlightModel:
         self.time_s = 0.0  # simulated seconds since boot
         self.armed_time_s = 0.0
         self._target: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
-        self._phase = ""  # what the current target means: takeoff, waypoint, land-approach, land, rtl-*
+        self._phase = ""  # what the current target means: takeoff, waypoint, circle, land-approach, land, rtl-*
         self._hold_until: float | None = None
+        self._hold_s = 0.0  # how long the current fly-to item holds at its point (inf: LOITER_UNLIM)
+        self._circle: list[tuple[float, float, float]] = []  # the LOITER_TURNS ring still to fly (lat, lon, alt)
+        self._frame: RouteFrame | None = None  # the local frame about home the route is built in
+        self._frame_at: tuple[float, float] | None = None  # the home it is about
         self._wall: float | None = None
         self._next_due: dict[str, float] = {}
         self.mav: Any = None
@@ -209,8 +220,8 @@ class FlightModel:
             if not self._has_mission():
                 self.text(mavlink.MAV_SEVERITY_WARNING, "Mode change to AUTO failed: init failed")
                 return False
-            first_nav = next((it for it in self.items[1:] if it.command in NAV_COMMANDS), None)
-            if self.armed and self.landed and (first_nav is None or first_nav.command != CMD_NAV_TAKEOFF):
+            flown = flown_items(self.items)
+            if self.armed and self.landed and (not flown or flown[0].command != CMD_NAV_TAKEOFF):
                 self.text(mavlink.MAV_SEVERITY_CRITICAL, "Auto: Missing Takeoff Cmd")
                 return False
         if name == self.mode:
@@ -287,46 +298,50 @@ class FlightModel:
         self.mission_complete = False
         self._start_item(max(self.seq, 1))
 
-    def _item_alt(self, item: MissionItem) -> float:
-        """An item's altitude in metres AMSL. Terrain frames use `ground` (home when flat)."""
-        frame = plain_frame(item.frame)
-        if frame == FRAME_GLOBAL:
-            return item.z
-        if frame == FRAME_GLOBAL_TERRAIN_ALT:
-            return self._ground(item.lat, item.lon) + item.z
-        return self._home_alt() + item.z  # FRAME_GLOBAL_RELATIVE_ALT(_INT)
-
     def _home_alt(self) -> float:
         return self.home[2] if self.home is not None else 0.0
 
-    def _item_position(self, item: MissionItem) -> tuple[float, float]:
-        if item.x == 0 and item.y == 0:  # ArduPilot: no position means "here"
-            return self.lat, self.lon
-        return item.lat, item.lon
+    def _route_from(self, seq: int) -> Route:
+        """The route from item `seq` on, as `mission.route` flies it, from where the vehicle is now
+        (so lat/lon 0/0 and altitude 0 mean here, as ArduPilot reads them)."""
+        if self._frame is None or self._frame_at != self.home[:2]:
+            self._frame = RouteFrame.local(self.home[0], self.home[1], ground_at=self.ground_fn)
+            self._frame_at = self.home[:2]
+        return build_route(self.items, self._frame, rtl_alt_m=self.p.rtl_alt_m, home=self.home, first_seq=seq,
+                           start=(self.lat, self.lon, self.alt))
 
     def _start_item(self, seq: int) -> None:
-        """Start navigating to mission item `seq` (skipping commands this model does not fly)."""
-        while seq < len(self.items) and self.items[seq].command not in NAV_COMMANDS:
-            seq += 1
-        if seq >= len(self.items):
+        """Start flying mission item `seq`, or the next one the route flies (other commands are skipped)."""
+        route = self._route_from(seq) if self.home is not None else None
+        if route is None or not route.flown_seqs:
             return self._mission_end()
-        self.seq = seq
-        item = self.items[seq]
+        self.seq = seq = route.flown_seqs[0]
+        item, legs = self.items[seq], route.legs_of(seq)
         self._hold_until = None
+        self._circle = []
         self.mav.mission_current_send(seq, len(self.items), mavlink.MISSION_STATE_ACTIVE, 0)
         if item.command == CMD_NAV_TAKEOFF:
             self.landed = False
-            self._set_target(self.lat, self.lon, max(self._item_alt(item), self.alt), "takeoff")
-            self.text(mavlink.MAV_SEVERITY_INFO, f"Mission: {seq} Takeoff")
-        elif item.command == CMD_NAV_WAYPOINT:
-            self._set_target(*self._item_position(item), self._item_alt(item), "waypoint")
-            self.text(mavlink.MAV_SEVERITY_INFO, f"Mission: {seq} WP")
+            self._set_target(self.lat, self.lon, legs[0].end.z, "takeoff")
         elif item.command == CMD_NAV_LAND:
-            self._start_land(*self._item_position(item))
-            self.text(mavlink.MAV_SEVERITY_INFO, f"Mission: {seq} Land")
-        else:
+            self._start_land(legs[-1].end.lat, legs[-1].end.lon)
+        elif item.command == CMD_NAV_RETURN_TO_LAUNCH:
             self._start_rtl()
-            self.text(mavlink.MAV_SEVERITY_INFO, f"Mission: {seq} RTL")
+        else:  # a fly-to item: straight to its point (a circle's edge), then hold, circle or loiter for good
+            end = legs[0].end
+            self._hold_s = math.inf if item.command == CMD_NAV_LOITER_UNLIM else end.hold_s
+            circle = legs[-1].circle
+            if circle is not None:
+                self._circle = self._ring(circle)
+            self._set_target(end.lat, end.lon, end.z, "waypoint")
+        self.text(mavlink.MAV_SEVERITY_INFO, f"Mission: {seq} {MISSION_TEXT[item.command]}")
+
+    def _ring(self, circle: Circle) -> list[tuple[float, float, float]]:
+        """The circle's ring as targets, `turns` times round."""
+        ring = circle.ring()
+        lat, lon = self._frame.ref.to_wgs84(ring[:, 0], ring[:, 1])
+        once = [(float(a), float(o), float(z)) for a, o, z in zip(lat[1:], lon[1:], ring[1:, 2])]
+        return once * circle.turns
 
     def _mission_end(self) -> None:
         self.mission_complete = True
@@ -364,8 +379,7 @@ class FlightModel:
         if self.landed or self.home is None:
             self._target = None
             return
-        alt = max(self.alt, self._home_alt() + self.p.rtl_alt_m)
-        self._set_target(self.lat, self.lon, alt, "rtl-climb")
+        self._set_target(self.lat, self.lon, rtl_altitude(self.alt, self._home_alt(), self.p.rtl_alt_m), "rtl-climb")
 
     def _ground(self, lat: float, lon: float) -> float:
         return self.ground_fn(lat, lon) if self.ground_fn is not None else self._home_alt()
@@ -444,10 +458,16 @@ class FlightModel:
             self._set_target(self.home[0], self.home[1], alt, "rtl-return")
         elif phase == "rtl-return":
             self._set_target(self.home[0], self.home[1], alt, "land")
+        elif phase == "circle":
+            if self._circle:
+                self._set_target(*self._circle.pop(0), "circle")
+            else:
+                self._item_done()
+        elif phase == "waypoint" and self._circle:  # at the circle's edge: round it
+            self._set_target(*self._circle.pop(0), "circle")
         elif phase in ("takeoff", "waypoint") and self.mode == "AUTO" and self.mission_running:
-            hold = self.items[self.seq].param1 if phase == "waypoint" else 0.0
             if self._hold_until is None:
-                self._hold_until = self.time_s + max(hold, 0.0)
+                self._hold_until = self.time_s + (self._hold_s if phase == "waypoint" else 0.0)
             if self.time_s >= self._hold_until:
                 self._item_done()
 
@@ -458,7 +478,7 @@ class FlightModel:
         self.text(mavlink.MAV_SEVERITY_INFO, "Land complete")
         if self.mode == "AUTO" and self.mission_running:
             self.mav.mission_item_reached_send(self.seq)
-            self._start_item(self.seq + 1)  # ends the mission, which disarms on the ground
+            self._mission_end()  # a landing ends the route; the mission ends and disarms on the ground
         if self.armed:
             self._disarm_now()
 
