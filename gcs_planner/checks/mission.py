@@ -45,7 +45,7 @@ Nothing is flown after the first NAV_LAND or NAV_RETURN_TO_LAUNCH.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -55,9 +55,10 @@ from ..errors import InputError
 from ..mission.items import (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
                              CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FENCE_CIRCLES, GLOBAL_FRAMES, AltFrame, Mission, MissionItem)
-from ..mission.route import DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Leg, Route, RouteFrame, build_route
+from ..mission.route import DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, Route, RouteFrame, build_route
 from ..world.scenario import Scenario
 from .path import Violation, angle_violations, check_path, clearance_violations
+from .violation import Kind, Ref, Scope
 
 __all__ = ["DEFAULT_RTL_ALT_M", "MissionCheck", "check_mission", "check_well_formed"]
 
@@ -173,11 +174,19 @@ def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation
         violations += clearance_violations(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in (start, home)]),
                                            [start.label, "home"], [start.seq, start.seq])
     for c in route.circles:
-        ring = c.ring()
-        name = f"circle of item {c.centre.seq}"
-        violations += clearance_violations(scenario, _above_terrain(scenario, ring), [name] * len(ring),
-                                           [c.centre.seq] * len(ring))
+        violations += _round_circle(clearance_violations(scenario, _above_terrain(scenario, c.ring())), c)
     return violations
+
+
+def _round_circle(found: list[Violation], circle: Circle) -> list[Violation]:
+    """The worst violation of each limit and subject round a circle, referred to the circle itself."""
+    at = Ref(Scope.ROUTE, seq=circle.centre.seq, names=(f"circle of item {circle.centre.seq}",))
+    worst: dict[tuple, Violation] = {}
+    for v in found:  # a distance is worst least, the length outside an inclusion fence largest
+        key = (v.kind, v.subject)
+        if key not in worst or (v.value > worst[key].value if v.kind is Kind.FENCE else v.value < worst[key].value):
+            worst[key] = v
+    return [replace(v, at=at) for v in worst.values()]
 
 
 def _above_terrain(scenario: Scenario, points: Sequence[Sequence[float]] | np.ndarray) -> np.ndarray:

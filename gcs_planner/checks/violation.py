@@ -56,8 +56,8 @@ class Ref:
         """The reference in words: "waypoint 3", "leg 4 (waypoints 4-5)", "item 5", "leg item 2 -> item 3"."""
         if self.scope is Scope.PATH:
             return f"waypoint {self.waypoint}" if self.leg is None else f"leg {self.leg} (waypoints {self.leg}-{self.leg + 1})"
-        if self.scope is Scope.ROUTE:
-            return self.names[0] if self.leg is None else f"leg {self.names[0]} -> {self.names[1]}"
+        if self.scope is Scope.ROUTE:  # a point, a leg between two, or a stretch with one name (a circle)
+            return f"leg {self.names[0]} -> {self.names[1]}" if len(self.names) == 2 else self.names[0]
         if self.scope is Scope.FLIGHT:
             return "the flown cruise" if self.seq is None else f"item {self.seq}"
         return "the vehicle's position" if self.seq is None else f"item {self.seq}"

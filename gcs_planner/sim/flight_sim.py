@@ -46,7 +46,7 @@ from typing import Any, Callable, Sequence
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                              CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_INT,
                              MissionItem)
-from ..mission.route import Circle, LegKind, Route, RouteFrame, build_route, flown_items, rtl_altitude
+from ..mission.route import Circle, Route, RouteFrame, build_route, flown_items, rtl_altitude
 from ..mavlink.protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from ..mavlink.wire import mavlink
 

@@ -1,0 +1,256 @@
+"""Oracle tests for the route as flown (`mission.route`): every leg worked out by hand on a ramp
+DEM (ground = 0.5 x + 0.25 y + 400 m AMSL, 1 m cells, bilinear sampling of a plane exact), from
+ArduCopter's reading of each command (ModeAuto: takeoff climbs where it stands, lat/lon 0/0 is
+"here", altitude 0 keeps the current one, LOITER_TIME holds param1 s, LAND flies level then
+descends, RTL climbs to max(current, home + RTL_ALT) and returns).
+
+The same route is what the gate checks, what the flight report compares with and what the
+simulator flies: the last tests fly it in the flight model and hold the vehicle to these legs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gcs_planner import mission as m
+from gcs_planner.checks.mission import check_mission
+from gcs_planner.mission.route import LegKind, RouteFrame, Stop, build_route
+from gcs_planner.world.loader import load_scenario
+
+A, B, C = 0.5, 0.25, 400.0
+HOME = A * 10 + B * 10 + C  # 407.5: home on the ground at (10, 10)
+
+
+def ramp() -> np.ndarray:
+    r, c = np.mgrid[0:301, 0:301].astype(float)
+    return A * (c + 0.5) + B * (300.5 - r) + C
+
+
+@pytest.fixture
+def ramp_scenario(make_scenario):
+    def edit(d):
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+        d["threats"] = [{"center": [290.0, 20.0, 0.0], "radius_m": 5.0}]
+        d["limits"].update(h_min_m=10.0, h_max_m=300.0, terrain_clearance_m=5.0, turn_max_deg=90.0, climb_max_deg=90.0)
+
+    return load_scenario(make_scenario(terrain=ramp(), edit=edit))
+
+
+def _items(scenario, finish: str = "land") -> tuple[m.MissionItem, ...]:
+    """The mission, placed at planning-frame points (x, y) through the scenario's georeference."""
+
+    def at(seq, command, x, y, z, frame=m.FRAME_GLOBAL_RELATIVE_ALT, params=()):
+        lat, lon = scenario.georef.to_wgs84(np.array([float(x)]), np.array([float(y)]))
+        return m.MissionItem.at(seq, command, float(lat[0]), float(lon[0]), z, frame=frame, params=params)
+
+    items = [at(0, m.CMD_NAV_WAYPOINT, 10, 10, HOME, frame=m.FRAME_GLOBAL),
+             at(1, m.CMD_NAV_TAKEOFF, 50, 50, 30.0),  # Copter ignores the takeoff's lat/lon
+             m.MissionItem(seq=2, frame=m.FRAME_MISSION, command=m.CMD_DO_CHANGE_SPEED, param1=1.0, param2=8.0),
+             at(3, m.CMD_NAV_WAYPOINT, 10, 110, 40.0),  # relative: 407.5 + 40
+             at(4, m.CMD_NAV_WAYPOINT, 110, 110, 50.0, frame=m.FRAME_GLOBAL_TERRAIN_ALT),  # 482.5 + 50
+             at(5, m.CMD_NAV_WAYPOINT, 110, 210, 550.0, frame=m.FRAME_GLOBAL),
+             m.MissionItem(seq=6, frame=m.FRAME_GLOBAL_RELATIVE_ALT, command=m.CMD_NAV_LOITER_TIME, param1=20.0,
+                           z=250.0),  # lat/lon 0/0: here, at 407.5 + 250
+             at(7, m.CMD_NAV_WAYPOINT, 210, 210, 0.0)]  # altitude 0: the current altitude, 657.5
+    if finish == "land":
+        items += [at(8, m.CMD_NAV_LAND, 210, 110, 0.0), at(9, m.CMD_NAV_WAYPOINT, 10, 10, 100.0)]
+    else:
+        items += [m.MissionItem(seq=8, frame=m.FRAME_MISSION, command=m.CMD_NAV_RETURN_TO_LAUNCH),
+                  at(9, m.CMD_NAV_WAYPOINT, 10, 10, 100.0)]
+    return tuple(items)
+
+
+# kind, seq, where, horizontal, climb, end (x, y, AMSL) -- by hand from the ramp
+LAND_LEGS = [
+    (LegKind.TAKEOFF, 1, "item 1", 0.0, 30.0, (10, 10, 437.5)),
+    (LegKind.CRUISE, 3, "item 1 (takeoff) -> item 3", 100.0, 10.0, (10, 110, 447.5)),
+    (LegKind.CRUISE, 4, "item 3 -> item 4", 100.0, 85.0, (110, 110, 532.5)),
+    (LegKind.CRUISE, 5, "item 4 -> item 5", 100.0, 17.5, (110, 210, 550.0)),
+    (LegKind.CRUISE, 6, "item 5 -> item 6", 0.0, 107.5, (110, 210, 657.5)),
+    (LegKind.CRUISE, 7, "item 6 -> item 7", 100.0, 0.0, (210, 210, 657.5)),
+    (LegKind.CRUISE, 8, "item 7 -> item 8 (land approach)", 100.0, 0.0, (210, 110, 657.5)),
+    (LegKind.LANDING, 8, "item 8", 0.0, -125.0, (210, 110, 532.5)),  # ground 105 + 27.5 + 400
+]
+
+
+def _legs(route):
+    return [(leg.kind, leg.seq, leg.where, leg.horizontal_m, leg.climb_m, (leg.end.x, leg.end.y, leg.end.z))
+            for leg in route.legs]
+
+
+def _approx(legs):
+    """The hand values to the int32 lat/lon of the items (1e-7 degrees, about a centimetre)."""
+    return [(k, s, w, pytest.approx(h, abs=0.02), pytest.approx(c, abs=0.02), pytest.approx(e, abs=0.02))
+            for k, s, w, h, c, e in legs]
+
+
+def test_every_leg_of_a_mission_in_every_frame_by_hand(ramp_scenario):
+    route = build_route(_items(ramp_scenario), RouteFrame.for_scenario(ramp_scenario))
+    assert _legs(route) == _approx(LAND_LEGS)
+    assert route.flown_seqs == (1, 3, 4, 5, 6, 7, 8)  # item 9, after the landing, is never flown
+    assert [p.hold_s for p in route.cruise] == [0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0]
+    assert [p.stop for p in route.cruise] == [Stop.TAKEOFF, *[Stop.ITEM] * 5, Stop.LAND_APPROACH]
+    assert route.target(8).z == pytest.approx(532.5) and route.target(9) is None
+    # the angle of a cruise leg, nothing for the vertical ones
+    assert route.legs[2].angle_deg == pytest.approx(math.degrees(math.atan2(85.0, 100.0)), abs=0.01)
+    assert route.legs[0].angle_deg is None and route.legs[-1].angle_deg is None
+
+
+@pytest.mark.parametrize("rtl_alt, z", [(15.0, 657.5), (300.0, 707.5)])  # max(657.5, 407.5 + RTL_ALT)
+def test_rtl_returns_at_the_higher_of_here_and_rtl_alt(ramp_scenario, rtl_alt, z):
+    route = build_route(_items(ramp_scenario, "rtl"), RouteFrame.for_scenario(ramp_scenario), rtl_alt_m=rtl_alt)
+    home_distance = math.hypot(200.0, 200.0)
+    assert _legs(route)[6:] == _approx([
+        (LegKind.RTL, 8, "item 7 -> home (item 8)", home_distance, z - 657.5, (10, 10, z)),
+        (LegKind.LANDING, 8, "home (item 8)", 0.0, HOME - z, (10, 10, HOME)),
+    ])
+    start, home = route.rtl_return
+    assert (start.x, start.y, start.z) == pytest.approx((210, 210, z), abs=0.02) and home.z == z
+    assert start.label == "RTL (item 8) from item 7"
+
+
+def test_without_a_scenario_terrain_altitudes_are_above_home_in_the_local_frame(ramp_scenario):
+    """No DEM: the local frame about home (the same one the gate, the report and the simulator
+    use); distances as on the planning frame to a centimetre, terrain-frame item 4 at home + 50."""
+    items = _items(ramp_scenario)
+    route = build_route(items, RouteFrame.local(items[0].lat, items[0].lon))
+    got = _legs(route)
+    assert [g[:3] for g in got] == [leg[:3] for leg in LAND_LEGS]
+    assert [g[3] for g in got] == pytest.approx([leg[3] for leg in LAND_LEGS], abs=0.02)
+    climbs = [g[4] for g in got]
+    # item 4 at 407.5 + 50 (not 532.5): +10 from item 3; item 5 climbs 92.5 to 550; landing to home's 407.5
+    assert climbs == pytest.approx([30.0, 10.0, 10.0, 92.5, 107.5, 0.0, 0.0, 407.5 - 657.5], abs=0.02)
+
+
+def test_the_gate_checks_this_route(ramp_scenario):
+    """check_mission reports the route's legs as they are, and, against a turn limit set below
+    90 degrees, the right-angle turns at items 3 (north, then east), 4 (east, north), 7 (east,
+    south) and at both ends of the climb in place from item 5 to 6 (north, then east)."""
+    mission = m.Mission(_items(ramp_scenario))
+    check = check_mission(mission, scenario=ramp_scenario)
+    assert [(str(leg.kind), leg.where) for leg in check.legs] == [(str(k), w) for k, _, w, *_ in LAND_LEGS]
+    assert check.violations == []
+    strict = replace(ramp_scenario, limits=replace(ramp_scenario.limits, turn_max_deg=80.0))
+    tight = check_mission(mission, scenario=strict)
+    turns = [(v.where, round(v.value, 1), v.at.seq) for v in tight.violations if v.kind == "turn"]
+    assert turns == [("item 3", 90.0, 3), ("item 4", 90.0, 4), ("item 5", 90.0, 5), ("item 6", 90.0, 6),
+                     ("item 7", 90.0, 7)]
+
+
+def _circle_mission(scenario) -> tuple[m.MissionItem, ...]:
+    """Takeoff at (100, 100) to 100 m, LOITER_TURNS of 2 turns, radius 20 m, about (200, 100), land there."""
+    def at(seq, command, x, y, z, params=()):
+        lat, lon = scenario.georef.to_wgs84(np.array([float(x)]), np.array([float(y)]))
+        return m.MissionItem.at(seq, command, float(lat[0]), float(lon[0]), z, params=params)
+
+    items = (at(0, m.CMD_NAV_WAYPOINT, 100, 100, 0.0), at(1, m.CMD_NAV_TAKEOFF, 100, 100, 100.0),
+             at(2, m.CMD_NAV_WAYPOINT, 100, 100, 100.0),
+             at(3, m.CMD_NAV_LOITER_TURNS, 200, 100, 100.0, params=(2.0, 0.0, 20.0)),
+             at(4, m.CMD_NAV_LAND, 200, 100, 0.0))
+    return (m.home_item(items[0].lat, items[0].lon, A * 100 + B * 100 + C), *items[1:])
+
+
+def test_a_circle_is_flown_from_its_nearest_edge_and_checked_all_round(ramp_scenario):
+    """LOITER_TURNS of radius 20 m about (200, 100), 2 turns, entered from (100, 100): the edge is
+    (180, 100); 2 x 2 pi x 20 m round. A threat at (200, 75) with keep-out 6 m (R 5 + D 1): 5 m from
+    the ring's nearest point (200, 80), 25 m from the centre: only the circle breaks it."""
+    items = _circle_mission(ramp_scenario)
+    s = ramp_scenario
+    route = build_route(items, RouteFrame.for_scenario(s))
+    circle = route.circles[0]
+    assert (circle.edge.x, circle.edge.y) == pytest.approx((180.0, 100.0), abs=0.02)
+    assert (circle.radius_m, circle.turns, circle.clockwise) == (20.0, 2, True)
+    assert route.legs_of(3)[1].horizontal_m == pytest.approx(2 * 2 * math.pi * 20.0)
+    threatened = replace(s, threats=replace(s.threats, centers=np.array([[200.0, 75.0]]), z=np.zeros(1), radii=np.array([5.0])))
+    v = check_mission(m.Mission(items), scenario=threatened).violations
+    assert [(x.kind, x.where, x.subject, x.at.seq) for x in v] == [("threat", "circle of item 3", 0, 3)]
+    assert v[0].value == pytest.approx(5.0, abs=0.05)
+    assert v[0].message == "circle of item 3 passes 5.0 m from threat 0's centre, within radius + drone size 6 m"
+
+
+class _Telemetry:
+    """The flight model's MAVLink encoder, keeping only when and where each item was reached."""
+
+    def __init__(self) -> None:
+        self.model = None
+        self.reached: list[tuple[int, float, float, float, float]] = []  # seq, t, lat, lon, alt
+        self.track: list[tuple[float, float, float]] = []  # every GLOBAL_POSITION_INT: t, lat, lon
+
+    def global_position_int_send(self, t_ms, lat, lon, *rest) -> None:
+        self.track.append((t_ms / 1000.0, lat / 1e7, lon / 1e7))
+
+    def mission_item_reached_send(self, seq: int) -> None:
+        f = self.model
+        self.reached.append((seq, f.time_s, f.lat, f.lon, f.alt))
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: None
+
+
+def _fly(scenario, items) -> _Telemetry:
+    """Fly `items` to the end in the simulator's flight model over the ramp (simulated time only)."""
+    from gcs_planner.mission.route import ground_amsl
+    from gcs_planner.sim.flight_sim import FlightModel
+
+    model = FlightModel(speedup=100.0, home=(items[0].lat, items[0].lon, items[0].z), ground=ground_amsl(scenario))
+    telemetry = _Telemetry()
+    telemetry.model = model
+    model.attach(telemetry, lambda: None)
+    model.mission_changed(items)
+    assert model.set_mode("GUIDED") and model._arm(False) == 0 and model._mission_start(0, 0) == 0
+    wall = 0.0
+    while (model.armed or not telemetry.reached) and model.time_s < 2000.0:
+        wall += 0.25
+        model.update(wall)
+    assert not model.armed, "the flight did not end"
+    return telemetry
+
+
+def test_the_simulator_flies_the_same_route(ramp_scenario):
+    """Every item is reached where the route puts it (within WPNAV_RADIUS 2 m and the velocity lag),
+    item 6 (lat/lon 0/0) above item 5 and item 7 (altitude 0) at item 6's altitude; item 9, after
+    the landing, never; the touchdown on the ramp's ground at (210, 110)."""
+    items = _items(ramp_scenario)
+    flown = _fly(ramp_scenario, items)
+    assert [r[0] for r in flown.reached] == [1, 3, 4, 5, 6, 7, 8]
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    for seq, _, lat, lon, alt in flown.reached:
+        x, y = ramp_scenario.georef.from_wgs84(np.array([lat]), np.array([lon]))
+        target = route.target(seq)
+        assert math.dist((float(x[0]), float(y[0]), alt), (target.x, target.y, target.z)) < 3.0, seq
+    assert flown.reached[-1][4] == pytest.approx(532.5, abs=0.05)
+
+
+def test_the_simulator_holds_loiter_time_for_its_param1(ramp_scenario):
+    """The same mission with LOITER_TIME param1 = 0 reaches item 6 20 s sooner, everything else equal."""
+    items = _items(ramp_scenario)
+    no_hold = tuple(replace(it, param1=0.0) if it.command == m.CMD_NAV_LOITER_TIME else it for it in items)
+    held, quick = (dict((r[0], r[1]) for r in _fly(ramp_scenario, i).reached) for i in (items, no_hold))
+    assert held[5] == quick[5]
+    assert held[6] - quick[6] == pytest.approx(20.0, abs=0.06)  # one 0.05 s integration step
+
+
+def test_the_simulator_flies_loiter_turns_round_the_circle(ramp_scenario):
+    """Reached at the edge (180, 100) after going round: the track passes the circle's far side
+    (220, 100) and its north and south points, and two turns of 251 m take at least 25 s at 10 m/s."""
+    flown = _fly(ramp_scenario, _circle_mission(ramp_scenario))
+    reached = {r[0]: r for r in flown.reached}
+    assert list(reached) == [1, 2, 3, 4]
+    t0, t1 = reached[2][1], reached[3][1]
+    lat, lon = np.array([p[1] for p in flown.track]), np.array([p[2] for p in flown.track])
+    x, y = ramp_scenario.georef.from_wgs84(lat, lon)
+    t = np.array([p[0] for p in flown.track])
+    during = (t >= t0) & (t <= t1)
+    for px, py in ((220.0, 100.0), (200.0, 120.0), (200.0, 80.0)):
+        assert np.hypot(x[during] - px, y[during] - py).min() < 3.0, (px, py)
+    on = np.flatnonzero(during & (np.hypot(x - 180.0, y - 100.0) < 2.5))[0]  # at the edge: on the ring from here
+    off_ring = np.abs(np.hypot(x[on:][during[on:]] - 200.0, y[on:][during[on:]] - 100.0) - 20.0)
+    assert off_ring.max() < 5.0  # the velocity lag cuts the right-angle turn onto the ring by about 4 m
+    assert np.median(off_ring) < 0.5
+    ex, ey = ramp_scenario.georef.from_wgs84(np.array([reached[3][2]]), np.array([reached[3][3]]))
+    assert math.hypot(ex[0] - 180.0, ey[0] - 100.0) < 3.0
+    assert t1 - t0 >= 2 * 2 * math.pi * 20.0 / 10.0
