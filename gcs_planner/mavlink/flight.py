@@ -24,6 +24,7 @@ import socket
 import struct
 import time
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -34,6 +35,30 @@ from .link import MissionLink, open_connection
 from .protocol import COPTER_MODES, distance_ne
 from .signing import enable_signing
 from .wire import mavlink, mavutil
+
+
+class Outcome(StrEnum):
+    """How a followed flight ended (flight.json's `outcome`)."""
+
+    WATCHING = "watching"  # not ended yet
+    LANDED = "landed"  # disarmed after flying
+    COMPLETE = "complete"  # a mission ending in the air completed (the vehicle loiters)
+    TIMEOUT = "timeout"  # the caller's deadline passed
+    INTERRUPTED = "interrupted"  # the caller stopped watching (Ctrl-C)
+
+
+class EventKind(StrEnum):
+    """What `follow` saw happen."""
+
+    SAMPLE = "sample"
+    REACHED = "reached"
+    MODE = "mode"
+    ARMED = "armed"
+    DISARMED = "disarmed"
+    TEXT = "text"
+    LINK_LOST = "link-lost"
+    LINK_RESTORED = "link-restored"
+    DONE = "done"
 
 
 @dataclass(frozen=True)
@@ -74,10 +99,9 @@ class LinkGap:
 
 @dataclass
 class Event:
-    """What `follow` yields. kind: sample, reached, mode, armed, disarmed, text, link-lost,
-    link-restored, done."""
+    """What `follow` yields."""
 
-    kind: str
+    kind: EventKind
     text: str = ""
     sample: Sample | None = None
 
@@ -95,7 +119,7 @@ class FlightRecord:
     modes: list[tuple[float | None, str]] = field(default_factory=list)
     home: tuple[float, float, float] | None = None  # lat, lon, alt AMSL from HOME_POSITION
     battery_v: float | None = None
-    outcome: str = "watching"  # landed, complete, timeout, interrupted, watching
+    outcome: Outcome = Outcome.WATCHING
     mode: str = ""
     armed: bool = False
     was_armed: bool = False
@@ -115,14 +139,15 @@ class FlightRecord:
 
     def route(self, frame: RouteFrame | None = None) -> Route:
         """The route these items make (`mission.route`), about the vehicle's home once HOME_POSITION
-        said it (else item 0), in `frame` (default: the local frame about home, no terrain)."""
+        said it (else item 0, as the gate takes it), in `frame` (default: the local frame about
+        home, no terrain)."""
         home = self.home
-        if home is None:
-            home = (self.items[0].lat, self.items[0].lon, self.items[0].z) if self.items else (0.0, 0.0, 0.0)
         if self._route is None or self._route[0] is not frame or self._route[1] != home:
-            route = build_route(self.items, frame or RouteFrame.local(home[0], home[1]), home=home,
-                                first_seq=self.first_seq)
-            self._route = (frame, home, route)
+            if not self.items and home is None:
+                home = (0.0, 0.0, 0.0)
+            lat, lon = home[:2] if home is not None else (self.items[0].lat, self.items[0].lon)
+            route = build_route(self.items, frame or RouteFrame.local(lat, lon), home=home, first_seq=self.first_seq)
+            self._route = (frame, self.home, route)
         return self._route[2]
 
     @property
@@ -287,8 +312,8 @@ class FlightLink(MissionLink):
         while True:
             now = time.monotonic()
             if deadline is not None and now >= deadline:
-                record.outcome = "timeout"
-                yield Event("done", "timeout")
+                record.outcome = Outcome.TIMEOUT
+                yield Event(EventKind.DONE, Outcome.TIMEOUT)
                 return
             if now >= next_beat:
                 try:
@@ -305,7 +330,7 @@ class FlightLink(MissionLink):
                     gap = LinkGap(time.time(), record.t_s)
                     record.gaps.append(gap)
                     next_reopen = now
-                    yield Event("link-lost", f"link lost: nothing from the vehicle for {link_timeout:g} s "
+                    yield Event(EventKind.LINK_LOST, f"link lost: nothing from the vehicle for {link_timeout:g} s "
                                              f"(last heard at t={record.t_s or 0:.1f} s); reconnecting")
                 if gap is not None and now >= next_reopen:
                     try:
@@ -318,12 +343,12 @@ class FlightLink(MissionLink):
             events = list(self._absorb(record, msg))
             if gap is not None and record.samples and msg.get_type() == "GLOBAL_POSITION_INT":
                 gap.restored_wall, gap.first_t_s = time.time(), record.t_s
-                yield Event("link-restored", f"link restored after {gap.seconds:.1f} s; vehicle time "
+                yield Event(EventKind.LINK_RESTORED, f"link restored after {gap.seconds:.1f} s; vehicle time "
                                              f"{gap.last_t_s or 0:.1f} -> {gap.first_t_s:.1f} s")
                 gap = None
             yield from events
-            if record.outcome in ("landed", "complete"):
-                yield Event("done", record.outcome)
+            if record.outcome in (Outcome.LANDED, Outcome.COMPLETE):
+                yield Event(EventKind.DONE, record.outcome)
                 return
 
     def _absorb(self, record: FlightRecord, msg: Any) -> Iterator[Event]:
@@ -337,16 +362,16 @@ class FlightLink(MissionLink):
             if mode != record.mode:
                 record.mode = mode
                 record.modes.append((record.t_s, mode))
-                yield Event("mode", f"mode {mode}")
+                yield Event(EventKind.MODE, f"mode {mode}")
             if armed != record.armed:
                 record.armed = armed
                 if armed:
                     record.was_armed = True
-                    yield Event("armed", "armed")
+                    yield Event(EventKind.ARMED, "armed")
                 else:
-                    yield Event("disarmed", "disarmed")
+                    yield Event(EventKind.DISARMED, "disarmed")
                     if record.was_armed:
-                        record.outcome = "landed"
+                        record.outcome = Outcome.LANDED
         elif kind == "GLOBAL_POSITION_INT":
             s = Sample(msg.time_boot_ms / 1000.0, msg.lat / 1e7, msg.lon / 1e7, msg.alt / 1000.0,
                        msg.relative_alt / 1000.0, msg.vx / 100.0, msg.vy / 100.0, msg.vz / 100.0,
@@ -354,16 +379,16 @@ class FlightLink(MissionLink):
             if record.samples and s.t_s <= record.samples[-1].t_s:
                 return  # a duplicate or a reordered packet
             record.samples.append(s)
-            yield Event("sample", sample=s)
+            yield Event(EventKind.SAMPLE, sample=s)
         elif kind == "MISSION_ITEM_REACHED":
             if msg.seq not in record.reached:
                 record.reached[msg.seq] = Reached(msg.seq, record.t_s)
-                yield Event("reached", f"reached item {msg.seq}")
+                yield Event(EventKind.REACHED, f"reached item {msg.seq}")
         elif kind == "MISSION_CURRENT":
             yield from self._current(record, msg)
         elif kind == "STATUSTEXT":
             record.texts.append((record.t_s, msg.severity, msg.text))
-            yield Event("text", msg.text)
+            yield Event(EventKind.TEXT, msg.text)
         elif kind == "HOME_POSITION":
             record.home = (msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
         elif kind == "SYS_STATUS" and msg.voltage_battery != 65535:
@@ -381,12 +406,12 @@ class FlightLink(MissionLink):
             for seq in record.nav_seqs:
                 if min(previous, msg.seq) <= seq < last and seq not in record.reached:
                     record.reached[seq] = Reached(seq, None, inferred=True)
-                    yield Event("reached", f"reached item {seq} (inferred from MISSION_CURRENT)")
+                    yield Event(EventKind.REACHED, f"reached item {seq} (inferred from MISSION_CURRENT)")
         nav = record.nav_seqs
         if (record.mission_state == mavlink.MISSION_STATE_COMPLETE and record.armed and nav
                 and record.items[nav[-1]].command not in (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH)
                 and nav[-1] in record.reached):
-            record.outcome = "complete"
+            record.outcome = Outcome.COMPLETE
 
 
 def next_target(record: FlightRecord) -> tuple[int, float | None]:

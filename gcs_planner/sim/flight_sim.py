@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, Callable, Sequence
 
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
@@ -58,6 +59,19 @@ FORCE_MAGIC = (2989.0, 21196.0)  # param2 values that skip arming checks / force
 MISSION_TEXT = {CMD_NAV_TAKEOFF: "Takeoff", CMD_NAV_WAYPOINT: "WP", CMD_NAV_LAND: "Land", CMD_NAV_RETURN_TO_LAUNCH: "RTL",
                 CMD_NAV_LOITER_UNLIM: "LoitUnlim", CMD_NAV_LOITER_TURNS: "LoitTurns", CMD_NAV_LOITER_TIME: "LoitTime"}
 _MSG_ID_SET_MODE = mavlink.MAVLINK_MSG_ID_SET_MODE  # ArduPilot acknowledges the SET_MODE *message* with its id
+
+
+class _Phase(StrEnum):
+    """What the current target means."""
+
+    TAKEOFF = "takeoff"  # the top of a takeoff climb
+    WAYPOINT = "waypoint"  # a fly-to item's point (a circle's edge)
+    CIRCLE = "circle"  # the next point round a LOITER_TURNS circle
+    LAND_APPROACH = "land-approach"  # above the landing point
+    LAND = "land"  # descending there
+    RTL_CLIMB = "rtl-climb"
+    RTL_RETURN = "rtl-return"
+    HOLD = "hold"  # where the vehicle is
 
 
 @dataclass
@@ -108,7 +122,7 @@ class FlightModel:
         self.time_s = 0.0  # simulated seconds since boot
         self.armed_time_s = 0.0
         self._target: tuple[float, float, float] | None = None  # lat, lon, alt AMSL
-        self._phase = ""  # what the current target means: takeoff, waypoint, circle, land-approach, land, rtl-*
+        self._phase = _Phase.HOLD  # what the current target means
         self._hold_until: float | None = None
         self._hold_s = 0.0  # how long the current fly-to item holds at its point (inf: LOITER_UNLIM)
         self._circle: list[tuple[float, float, float]] = []  # the LOITER_TURNS ring still to fly (lat, lon, alt)
@@ -322,7 +336,7 @@ class FlightModel:
         self.mav.mission_current_send(seq, len(self.items), mavlink.MISSION_STATE_ACTIVE, 0)
         if item.command == CMD_NAV_TAKEOFF:
             self.landed = False
-            self._set_target(self.lat, self.lon, legs[0].end.z, "takeoff")
+            self._set_target(self.lat, self.lon, legs[0].end.z, _Phase.TAKEOFF)
         elif item.command == CMD_NAV_LAND:
             self._start_land(legs[-1].end.lat, legs[-1].end.lon)
         elif item.command == CMD_NAV_RETURN_TO_LAUNCH:
@@ -333,7 +347,7 @@ class FlightModel:
             circle = legs[-1].circle
             if circle is not None:
                 self._circle = self._ring(circle)
-            self._set_target(end.lat, end.lon, end.z, "waypoint")
+            self._set_target(end.lat, end.lon, end.z, _Phase.WAYPOINT)
         self.text(mavlink.MAV_SEVERITY_INFO, f"Mission: {seq} {MISSION_TEXT[item.command]}")
 
     def _ring(self, circle: Circle) -> list[tuple[float, float, float]]:
@@ -359,7 +373,7 @@ class FlightModel:
         self.text(mavlink.MAV_SEVERITY_INFO, f"Reached command #{self.seq}")
         self._start_item(self.seq + 1)
 
-    def _set_target(self, lat: float, lon: float, alt: float, phase: str) -> None:
+    def _set_target(self, lat: float, lon: float, alt: float, phase: _Phase) -> None:
         self._target = (lat, lon, alt)
         self._phase = phase
 
@@ -367,19 +381,19 @@ class FlightModel:
         if self.landed:
             self._target = None
         else:
-            self._set_target(self.lat, self.lon, self.alt, "hold")
+            self._set_target(self.lat, self.lon, self.alt, _Phase.HOLD)
 
     def _start_land(self, lat: float, lon: float) -> None:
         if self.landed:
             self._target = None
             return
-        self._set_target(lat, lon, self.alt, "land-approach")
+        self._set_target(lat, lon, self.alt, _Phase.LAND_APPROACH)
 
     def _start_rtl(self) -> None:
         if self.landed or self.home is None:
             self._target = None
             return
-        self._set_target(self.lat, self.lon, rtl_altitude(self.alt, self._home_alt(), self.p.rtl_alt_m), "rtl-climb")
+        self._set_target(self.lat, self.lon, rtl_altitude(self.alt, self._home_alt(), self.p.rtl_alt_m), _Phase.RTL_CLIMB)
 
     def _ground(self, lat: float, lon: float) -> float:
         return self.ground_fn(lat, lon) if self.ground_fn is not None else self._home_alt()
@@ -407,7 +421,7 @@ class FlightModel:
         lat, lon, alt = self._target
         north, east = distance_ne(self.lat, self.lon, lat, lon)
         up = alt - self.alt
-        if self._phase == "land":  # hold over the landing point, descend at the landing rate
+        if self._phase == _Phase.LAND:  # hold over the landing point, descend at the landing rate
             ground = self._ground(self.lat, self.lon)
             cmd = self._limited(north, east, 0.0, self.p.cruise_mps)
             cmd[2] = -(self.p.land_mps if self.alt - ground < self.p.land_slow_below_m else self.p.descent_mps)
@@ -444,7 +458,7 @@ class FlightModel:
         north, east = distance_ne(self.lat, self.lon, lat, lon)
         dist = math.sqrt(north * north + east * east + (alt - self.alt) ** 2)
         phase = self._phase
-        if phase == "land":
+        if phase == _Phase.LAND:
             ground = self._ground(self.lat, self.lon)
             if self.alt <= ground:
                 self.alt = ground
@@ -452,22 +466,22 @@ class FlightModel:
             return
         if dist > self.p.radius_m:
             return
-        if phase == "land-approach":
-            self._set_target(lat, lon, alt, "land")
-        elif phase == "rtl-climb":
-            self._set_target(self.home[0], self.home[1], alt, "rtl-return")
-        elif phase == "rtl-return":
-            self._set_target(self.home[0], self.home[1], alt, "land")
-        elif phase == "circle":
+        if phase == _Phase.LAND_APPROACH:
+            self._set_target(lat, lon, alt, _Phase.LAND)
+        elif phase == _Phase.RTL_CLIMB:
+            self._set_target(self.home[0], self.home[1], alt, _Phase.RTL_RETURN)
+        elif phase == _Phase.RTL_RETURN:
+            self._set_target(self.home[0], self.home[1], alt, _Phase.LAND)
+        elif phase == _Phase.CIRCLE:
             if self._circle:
-                self._set_target(*self._circle.pop(0), "circle")
+                self._set_target(*self._circle.pop(0), _Phase.CIRCLE)
             else:
                 self._item_done()
-        elif phase == "waypoint" and self._circle:  # at the circle's edge: round it
-            self._set_target(*self._circle.pop(0), "circle")
-        elif phase in ("takeoff", "waypoint") and self.mode == "AUTO" and self.mission_running:
+        elif phase == _Phase.WAYPOINT and self._circle:  # at the circle's edge: round it
+            self._set_target(*self._circle.pop(0), _Phase.CIRCLE)
+        elif phase in (_Phase.TAKEOFF, _Phase.WAYPOINT) and self.mode == "AUTO" and self.mission_running:
             if self._hold_until is None:
-                self._hold_until = self.time_s + (self._hold_s if phase == "waypoint" else 0.0)
+                self._hold_until = self.time_s + (self._hold_s if phase == _Phase.WAYPOINT else 0.0)
             if self.time_s >= self._hold_until:
                 self._item_done()
 
