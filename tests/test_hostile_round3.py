@@ -391,7 +391,7 @@ def test_degenerate_geotransforms_are_refused_from_the_header(tmp_path, capsys, 
     """A zero, NaN or absurd cell size or origin in a raster's header: exit 2 naming the file
     (they were ZeroDivisionError, TransformNotInvertibleError or PROJ's CRSError tracebacks)."""
     import rasterio
-    from affine import Affine
+    from rasterio.transform import Affine
 
     coefficients, crs, with_area, reason = GEOTRANSFORMS[case]
     with rasterio.open(tmp_path / "r.tif", "w", driver="GTiff", width=40, height=40, count=1, dtype="float32",
@@ -479,7 +479,7 @@ def _circle_lonlat(s, centre_xy, radius: float, n: int, noise: float = 0.0) -> l
 def test_a_dense_polygon_is_simplified_without_ever_shrinking(tmp_path):
     """A 100,000-vertex keep-out (a noisy 1.5 km circle) 6 km off the route loads as a few dozen
     vertices whose polygon contains the original and exceeds it by at most twice the tolerance
-    (1 % of its 4.5 km distance from the start-goal line: 45 m, so 90 m)."""
+    (1 % of its 4.5 km distance from the start-goal line: 45 m, so 91 m: t + t / cos(pi/16))."""
     import shapely
     from shapely.geometry import LineString, Polygon
 
@@ -496,7 +496,7 @@ def test_a_dense_polygon_is_simplified_without_ever_shrinking(tmp_path):
     assert shapely.contains(Polygon(kept), Polygon(original))
     tolerance = 0.01 * LineString([a, b]).distance(Polygon(original))
     assert 40 < tolerance < 50
-    assert Polygon(kept).hausdorff_distance(Polygon(original)) <= 2 * tolerance + 1e-6
+    assert Polygon(kept).hausdorff_distance(Polygon(original)) <= (1 + 1 / np.cos(np.pi / 16)) * tolerance
     np.testing.assert_array_equal(s.keep_outs[0], base.keep_outs[0])  # the shipped 5-vertex polygon: as drawn
 
 

@@ -408,8 +408,7 @@ def _reachable_zones(threats: Threats, keep_outs: list[np.ndarray], area, limits
     keep, _, _ = threats_kept(threats.centers, threats.radii, area, limits.drone_size_m + limits.danger_distance_m)
     if len(keep) < len(threats):
         threats = Threats(centers=threats.centers[keep], z=threats.z[keep], radii=threats.radii[keep])
-    kept, _ = keep_outs_kept(keep_outs, area, limits.drone_size_m, start, goal)
-    return threats, kept
+    return threats, keep_outs_kept(keep_outs, area, limits.drone_size_m, start, goal)
 
 
 INCLUSION_CIRCLE_VERTICES = 72  # an inclusion circle as a polygon: 5 deg steps, inscribed (never wider)

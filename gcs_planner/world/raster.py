@@ -193,7 +193,7 @@ def _merge(files: list[Path], datasets: list, clip) -> tuple[np.ndarray, object,
     """Tiles merged with rasterio.merge, over the area's box (whole cells of the mosaic's own
     lattice, so no cell is resampled) only when one is given; the size of the result checked
     before merging. Returns as `_open_all`: the whole mosaic's affine and the window's offset."""
-    from affine import Affine
+    from rasterio.transform import Affine
     from rasterio.errors import MergeError
     from rasterio.merge import merge
 

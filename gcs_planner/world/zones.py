@@ -20,23 +20,10 @@ none of which lets a leg closer to any zone than the original allowed:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-SIMPLIFY_MIN_TOLERANCE_M = 1.0  # below any GNSS fix's error; a keep-out grows by at most twice this
+SIMPLIFY_MIN_TOLERANCE_M = 1.0  # below any GNSS fix's error; a keep-out grows by at most ~twice this
 SIMPLIFY_DISTANCE_FRACTION = 0.01  # farther zones: 1 % of their distance from the start-goal line
-
-
-@dataclass(frozen=True)
-class ZoneReduction:
-    """What the reductions removed, for the scenario's description and the benchmarks."""
-
-    threats_pruned: int = 0
-    threats_duplicate: int = 0
-    polygons_pruned: int = 0
-    vertices_before: int = 0
-    vertices_after: int = 0
 
 
 def _box_distance(px: np.ndarray, py: np.ndarray, area: tuple[float, float, float, float]) -> np.ndarray:
@@ -61,7 +48,7 @@ def threats_kept(centers: np.ndarray, radii: np.ndarray, area: tuple[float, floa
 
 
 def keep_outs_kept(rings: list[np.ndarray], area: tuple[float, float, float, float], drone_m: float,
-                   start: np.ndarray, goal: np.ndarray) -> tuple[list[np.ndarray], ZoneReduction]:
+                   start: np.ndarray, goal: np.ndarray) -> list[np.ndarray]:
     """The polygons a leg in `area` can come within D of, each simplified (never shrunk)."""
     import shapely
     from shapely.geometry import LineString, Polygon, box
@@ -69,32 +56,31 @@ def keep_outs_kept(rings: list[np.ndarray], area: tuple[float, float, float, flo
     x0, x1, y0, y1 = area
     search = box(x0, y0, x1, y1)
     line = LineString([tuple(start[:2]), tuple(goal[:2])])
-    kept, pruned, before, after = [], 0, 0, 0
+    kept = []
     for ring in rings:
         poly = Polygon(ring)
         if search.distance(poly) > drone_m:
-            pruned += 1
             continue
         tolerance = max(SIMPLIFY_MIN_TOLERANCE_M, SIMPLIFY_DISTANCE_FRACTION * line.distance(poly))
-        out = _simplified(poly, ring, tolerance, shapely)
-        before, after = before + len(ring), after + len(out)
-        kept.append(out)
-    return kept, ZoneReduction(polygons_pruned=pruned, vertices_before=before, vertices_after=after)
+        kept.append(_simplified(poly, ring, tolerance, shapely))
+    return kept
 
 
 def _simplified(poly, ring: np.ndarray, tolerance: float, shapely) -> np.ndarray:
     """`ring` simplified within `tolerance` and grown by it, when that drops vertices and the
-    result contains the original polygon and is a simple ring; else `ring` itself."""
+    result contains the original polygon and is a simple ring; else `ring` itself.
+
+    Grown with round joins whose arcs (16-gons) circumscribe the true circle of radius
+    `tolerance` (radius t / cos(pi/16)): the result holds every point within t of the simplified
+    ring, so all of the original, and lies within 1.02 t of the simplified ring (a mitre join
+    could reach out four times as far at a sharp corner)."""
     simple = poly.simplify(tolerance, preserve_topology=True)
     if len(simple.exterior.coords) - 1 >= len(ring):
         return ring
-    grown = simple.buffer(tolerance, join_style="mitre", mitre_limit=4.0)
-    if grown.geom_type != "Polygon" or grown.interiors or not grown.is_valid or len(grown.exterior.coords) - 1 >= len(ring):
+    grown = simple.buffer(tolerance / np.cos(np.pi / 16), join_style="round", quad_segs=4)
+    if (grown.geom_type != "Polygon" or len(grown.interiors) or not grown.is_valid
+            or len(grown.exterior.coords) - 1 >= len(ring) or not shapely.contains(grown, poly)):
         return ring
-    if not shapely.contains(grown, poly):
-        grown = simple.buffer(2 * tolerance, join_style="round", quad_segs=4)  # a bevelled corner cut in: rounder, wider
-        if grown.geom_type != "Polygon" or not shapely.contains(grown, poly) or len(grown.exterior.coords) - 1 >= len(ring):
-            return ring
     out = np.asarray(grown.exterior.coords)[:-1].copy()
     out.setflags(write=False)
     return out
