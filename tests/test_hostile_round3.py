@@ -478,7 +478,7 @@ def _circle_lonlat(s, centre_xy, radius: float, n: int, noise: float = 0.0) -> l
 
 def test_a_dense_polygon_is_simplified_without_ever_shrinking(tmp_path):
     """A 100,000-vertex keep-out (a noisy 1.5 km circle) 6 km off the route loads as a few dozen
-    vertices whose polygon contains the original and exceeds it by at most twice the tolerance
+    vertices whose polygon contains the original and exceeds it by at most 2.02 times the tolerance
     (1 % of its 4.5 km distance from the start-goal line: 45 m, so 91 m: t + t / cos(pi/16))."""
     import shapely
     from shapely.geometry import LineString, Polygon
@@ -762,3 +762,19 @@ def test_monitor_timeout_bounds_the_wait_for_a_heartbeat(tmp_path):
     assert proc.returncode == 3, proc.stderr
     assert proc.stderr.strip().splitlines()[-1] == (f"gcs-planner: error: no HEARTBEAT from a vehicle on "
                                                     f"udpin:127.0.0.1:{port} within 2 s")
+
+
+def test_a_python_warning_is_one_line_of_ours(tmp_path):
+    """A UserWarning raised while a verb runs ("RRT* hit its wall-time cap") printed its source file,
+    line and code on stderr; the process now prints one line."""
+    code = ("import sys, warnings; sys.argv = ['gcs-planner', 'scenarios']\n"
+            "import gcs_planner.data as data\n"
+            "listed = data.shipped_scenarios\n"
+            "def warned():\n"
+            "    warnings.warn('RRT* hit its wall-time cap: this path is not reproducible')\n"
+            "    return listed()\n"
+            "data.shipped_scenarios = warned\n"
+            "from gcs_planner.cli import run; run()\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == ["gcs-planner: warning: RRT* hit its wall-time cap: this path is not reproducible"]
