@@ -254,3 +254,48 @@ def test_the_simulator_flies_loiter_turns_round_the_circle(ramp_scenario):
     ex, ey = ramp_scenario.georef.from_wgs84(np.array([reached[3][2]]), np.array([reached[3][3]]))
     assert math.hypot(ex[0] - 180.0, ey[0] - 100.0) < 3.0
     assert t1 - t0 >= 2 * 2 * math.pi * 20.0 / 10.0
+
+
+@pytest.mark.parametrize("param1, param3, expected", [
+    (2.0, 20.0, (20.0, 2, True)),  # clockwise for a positive radius
+    (2.7, -20.6, (20.0, 2, False)),  # whole turns and whole metres, as AP_Mission stores them; ccw
+    (1.0, 0.0, (10.0, 1, True)),  # no radius: Copter's CIRCLE_RADIUS
+    (300.0, 1234.0, (1230.0, 255, True)),  # over 255 m in tens of metres; turns a byte
+])
+def test_a_loiter_turns_radius_and_turns_as_ardupilot_stores_them(param1, param3, expected):
+    from gcs_planner.mission.route import Circle
+
+    item = m.MissionItem.at(3, m.CMD_NAV_LOITER_TURNS, 47.0, 8.0, 50.0, params=(param1, 0.0, param3))
+    assert Circle.of_item(item) == expected
+
+
+def test_loiter_unlim_ends_the_route_and_the_simulator_holds_there(ramp_scenario):
+    """Items after a LOITER_UNLIM are never flown: the route ends at it, and the simulated vehicle
+    reaches nothing after item 6 (it loiters, armed, at item 6's point)."""
+    items = tuple(replace(it, command=m.CMD_NAV_LOITER_UNLIM, param1=0.0) if it.seq == 6 else it
+                  for it in _items(ramp_scenario))
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    assert route.flown_seqs == (1, 3, 4, 5, 6)
+    assert (route.target(6).x, route.target(6).y, route.target(6).z) == pytest.approx((110, 210, 657.5), abs=0.02)
+    from gcs_planner.mission.route import ground_amsl
+    from gcs_planner.sim.flight_sim import FlightModel
+
+    model = FlightModel(speedup=100.0, home=(items[0].lat, items[0].lon, items[0].z), ground=ground_amsl(ramp_scenario))
+    telemetry = _Telemetry()
+    telemetry.model = model
+    model.attach(telemetry, lambda: None)
+    model.mission_changed(items)
+    assert model.set_mode("GUIDED") and model._arm(False) == 0 and model._mission_start(0, 0) == 0
+    for k in range(1, 200):  # 50 s of wall time at 100 x: far longer than the flight to item 6
+        model.update(0.25 * k)
+    assert [r[0] for r in telemetry.reached] == [1, 3, 4, 5] and model.seq == 6 and model.armed
+    x, y = ramp_scenario.georef.from_wgs84(np.array([model.lat]), np.array([model.lon]))
+    assert math.dist((float(x[0]), float(y[0]), model.alt), (110, 210, 657.5)) < 1.0
+
+
+def test_a_takeoff_below_the_vehicle_leaves_it_where_it_is(ramp_scenario):
+    """A second NAV_TAKEOFF to 20 m relative (427.5 AMSL) after item 5 at 550: no descent, a climb of 0."""
+    items = _items(ramp_scenario)[:6] + (m.MissionItem.at(6, m.CMD_NAV_TAKEOFF, 0.0, 0.0, 20.0),)
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    assert route.legs[-1].kind is LegKind.TAKEOFF and route.legs[-1].climb_m == 0.0
+    assert route.cruise[-1].z == pytest.approx(550.0)

@@ -315,18 +315,21 @@ class FlightModel:
     def _home_alt(self) -> float:
         return self.home[2] if self.home is not None else 0.0
 
-    def _route_from(self, seq: int) -> Route:
-        """The route from item `seq` on, as `mission.route` flies it, from where the vehicle is now
-        (so lat/lon 0/0 and altitude 0 mean here, as ArduPilot reads them)."""
+    def _route_from(self, seq: int, after_reaching: bool) -> Route:
+        """The route from item `seq` on, as `mission.route` flies it, from where the vehicle is: the
+        destination it has just reached, else its position (ArduCopter's default location, so
+        lat/lon 0/0 and altitude 0 mean here)."""
         if self._frame is None or self._frame_at != self.home[:2]:
             self._frame = RouteFrame.local(self.home[0], self.home[1], ground_at=self.ground_fn)
             self._frame_at = self.home[:2]
+        reached = after_reaching and self._target is not None and self._phase is _Phase.WAYPOINT
         return build_route(self.items, self._frame, rtl_alt_m=self.p.rtl_alt_m, home=self.home, first_seq=seq,
-                           start=(self.lat, self.lon, self.alt))
+                           start=self._target if reached else (self.lat, self.lon, self.alt))
 
-    def _start_item(self, seq: int) -> None:
-        """Start flying mission item `seq`, or the next one the route flies (other commands are skipped)."""
-        route = self._route_from(seq) if self.home is not None else None
+    def _start_item(self, seq: int, after_reaching: bool = False) -> None:
+        """Start flying mission item `seq`, or the next one the route flies (other commands are
+        skipped); `after_reaching` the destination of the item before."""
+        route = self._route_from(seq, after_reaching) if self.home is not None else None
         if route is None or not route.flown_seqs:
             return self._mission_end()
         self.seq = seq = route.flown_seqs[0]
@@ -371,7 +374,7 @@ class FlightModel:
         """The current mission item is complete: report it and go on."""
         self.mav.mission_item_reached_send(self.seq)
         self.text(mavlink.MAV_SEVERITY_INFO, f"Reached command #{self.seq}")
-        self._start_item(self.seq + 1)
+        self._start_item(self.seq + 1, after_reaching=True)
 
     def _set_target(self, lat: float, lon: float, alt: float, phase: _Phase) -> None:
         self._target = (lat, lon, alt)
