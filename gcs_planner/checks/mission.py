@@ -39,7 +39,7 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    above home, and say so).
 
 Item 0 is home (QGC WPL and ArduPilot's convention); relative altitudes are above it.
-Nothing is flown after the first NAV_LAND or NAV_RETURN_TO_LAUNCH.
+Nothing is flown after the first NAV_LAND, NAV_RETURN_TO_LAUNCH or NAV_LOITER_UNLIM.
 """
 
 from __future__ import annotations
