@@ -281,9 +281,11 @@ def rtl_altitude(current_amsl: float, home_amsl: float, rtl_alt_m: float) -> flo
 class _Builder:
     """The route, item by item: the current point, the legs so far."""
 
-    def __init__(self, frame: RouteFrame, home: RoutePoint, start: RoutePoint) -> None:
+    def __init__(self, frame: RouteFrame, home: RoutePoint, start: RoutePoint,
+                 positions: dict[int, tuple[float, float]]) -> None:
         self.frame = frame
         self.home = home
+        self.positions = positions  # seq -> (x, y) of every flown item, converted at once
         self.cruise = [start]
         self.legs: list[Leg] = []
         self.rtl_return: tuple[RoutePoint, RoutePoint] | None = None
@@ -308,8 +310,7 @@ class _Builder:
         if it.x == 0 and it.y == 0:
             x, y, lat, lon = here.x, here.y, here.lat, here.lon
         else:
-            px, py = self.frame.xy(it.lat, it.lon)
-            x, y, lat, lon = float(px[0]), float(py[0]), it.lat, it.lon
+            (x, y), lat, lon = self.positions[it.seq], it.lat, it.lon
         z = here.z if keep_altitude or it.z == 0 else self.amsl(it, x, y)
         hold = max(it.param1, 0.0) if it.command in _HOLDS_PARAM1 else 0.0
         return RoutePoint(x, y, z, lat, lon, stop, it.seq, hold, label)
@@ -368,21 +369,20 @@ def build_route(items: Sequence[MissionItem], frame: RouteFrame, *, rtl_alt_m: f
     when it is known (HOME_POSITION), else item 0 (AMSL if its frame is, else the ground there).
     The vehicle starts at `start` (lat, lon, AMSL), by default on the ground at home.
     """
-    if home is None:  # item 0 is home (QGC WPL and ArduPilot's convention)
+    flown = flown_items(items, first_seq)
+    home_at = (home[0], home[1]) if home is not None else (items[0].lat, items[0].lon)  # item 0 is home by convention
+    start_at = (start[0], start[1]) if start is not None else home_at
+    xs, ys = frame.xy([home_at[0], start_at[0], *(it.lat for it in flown)], [home_at[1], start_at[1], *(it.lon for it in flown)])
+    if home is None:  # item 0's altitude if AMSL, else the ground there
         item0 = items[0]
-        hx, hy = frame.xy(item0.lat, item0.lon)
-        g = frame.ground(hx, hy)
+        g = frame.ground(xs[:1], ys[:1])
         alt = item0.z if AltFrame.of_mav(item0.frame) is AltFrame.AMSL else (0.0 if g is None else float(g[0]))
         home = (item0.lat, item0.lon, alt)
-    hx, hy = frame.xy(home[0], home[1])
-    home_point = RoutePoint(float(hx[0]), float(hy[0]), float(home[2]), home[0], home[1], Stop.HOME)
-    if start is None:
-        begin = home_point
-    else:
-        sx, sy = frame.xy(start[0], start[1])
-        begin = RoutePoint(float(sx[0]), float(sy[0]), float(start[2]), start[0], start[1], Stop.HOME, label="start")
-    b = _Builder(frame, home_point, begin)
-    for it in flown_items(items, first_seq):
+    home_point = RoutePoint(float(xs[0]), float(ys[0]), float(home[2]), home[0], home[1], Stop.HOME)
+    begin = home_point if start is None else RoutePoint(float(xs[1]), float(ys[1]), float(start[2]), start[0], start[1],
+                                                        Stop.HOME, label="start")
+    b = _Builder(frame, home_point, begin, {it.seq: (float(x), float(y)) for it, x, y in zip(flown, xs[2:], ys[2:])})
+    for it in flown:
         if it.command == CMD_NAV_TAKEOFF:
             b.takeoff(it)
         elif it.command == CMD_NAV_LOITER_TURNS:
