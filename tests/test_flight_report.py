@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 from pyproj import Geod
+import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.data import scenario_path
-from gcs_planner.mavlink.flight import FlightRecord, LinkGap, Reached, Sample
+from gcs_planner.mavlink.flight import FlightRecord, LinkGap, Reached, Sample, next_target
 from gcs_planner.outputs.flight_alerts import FlightAlerts
-from gcs_planner.outputs.flight_report import flight_report
+from gcs_planner.outputs.flight_report import flight_frame, flight_report, planned_points
 from gcs_planner.world.loader import load_scenario
 
 GEOD = Geod(ellps="WGS84")
@@ -48,6 +49,36 @@ def test_cross_track_time_and_distance_of_a_known_flight():
     assert r["distance"]["planned_m"] == 1100.0 and r["time"]["planned_s"] == 153.3
     assert r["waypoints_reached"] == "3/3" and r["all_reached_in_order"]
     assert next(w for w in r["waypoints"] if w["seq"] == 2)["miss_m"] == 3.0
+
+
+def test_planned_is_the_route_as_flown_rtl_home_and_here():
+    """The vehicle's home (HOME_POSITION) 500 m east of item 0, at 520 m AMSL; takeoff to 50 m
+    relative, 1000 m north of home, a waypoint at lat/lon 0/0 (here) 30 m higher, then RTL
+    (RTL_ALT 15 m < 80 m: no climb). By hand, in the local frame about that home: the takeoff
+    at home 570 m, the waypoints at (0, 1000), RTL on the ground at home; planned 50 m up (20 s),
+    1000 m (100 s), 30 m up (12 s), 1000 m back (100 s) and 80 m down (53.3 s)."""
+    home = to_latlon(500.0, 0.0)
+
+    def north_of_home(d: float) -> tuple[float, float]:  # due north along the ellipsoid: (0, d) about home
+        lon, lat, _ = GEOD.fwd(home[1], home[0], 0.0, d)
+        return lat, lon
+
+    north = north_of_home(1000.0)
+    items = (m.home_item(LAT0, LON0, HOME), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, *home, 50.0),
+             m.MissionItem.at(2, m.CMD_NAV_WAYPOINT, *north, 50.0),
+             m.MissionItem(seq=3, frame=m.FRAME_GLOBAL_RELATIVE_ALT, command=m.CMD_NAV_WAYPOINT, z=80.0),
+             m.MissionItem(seq=4, frame=m.FRAME_MISSION, command=m.CMD_NAV_RETURN_TO_LAUNCH))
+    rec = FlightRecord(items, home=(*home, 520.0))
+    planned = planned_points(rec, flight_frame(rec, None))
+    assert list(planned) == [1, 2, 3, 4]
+    for seq, xyz in {1: (0.0, 0.0, 570.0), 2: (0.0, 1000.0, 570.0), 3: (0.0, 1000.0, 600.0), 4: (0.0, 0.0, 520.0)}.items():
+        assert planned[seq] == pytest.approx(xyz, abs=0.01), seq
+    r = flight_report(rec)
+    assert r["distance"]["planned_m"] == 2160.0 and r["time"]["planned_s"] == 285.3
+    # fly's progress: the distance to item 3 (lat/lon 0/0) is the distance to where item 2 left the vehicle
+    rec.samples.append(Sample(0.0, *north_of_home(400.0), 580.0, 60.0, 0.0, 0.0, 0.0, 3, "AUTO", True))
+    rec.seq = 3
+    assert next_target(rec) == (3, pytest.approx(600.0, abs=1.0))  # protocol.distance_ne: a sphere, 0.13 % here
 
 
 def test_a_link_gap_is_reported_and_its_segment_not_used():
