@@ -40,9 +40,9 @@ from ..world.scenario import Scenario
 from .items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                     CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, AltFrame, MissionItem)
 
-__all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "FLY_TO_COMMANDS", "flown_items", "DEFAULT_RTL_ALT_M", "DEFAULT_CIRCLE_RADIUS_M", "LegKind",
-           "Stop", "RouteFrame", "RoutePoint", "Leg", "Circle", "Route", "build_route", "rtl_altitude",
-           "georeference", "ground_amsl"]
+__all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "FLY_TO_COMMANDS", "DEFAULT_RTL_ALT_M", "DEFAULT_CIRCLE_RADIUS_M",
+           "LegKind", "Stop", "RouteFrame", "RoutePoint", "Leg", "Circle", "Route", "build_route", "flown_items",
+           "rtl_altitude", "georeference", "ground_amsl"]
 
 # The navigation commands the model flies; every one of them is flown as the module docstring says.
 FLOWN_COMMANDS = frozenset({CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LOITER_TURNS,

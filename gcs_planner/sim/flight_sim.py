@@ -47,7 +47,7 @@ from typing import Any, Callable, Sequence
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                              CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, FRAME_GLOBAL_INT,
                              MissionItem)
-from ..mission.route import Circle, Route, RouteFrame, build_route, flown_items, rtl_altitude
+from ..mission.route import DEFAULT_RTL_ALT_M, Circle, Route, RouteFrame, build_route, flown_items, rtl_altitude
 from ..mavlink.protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from ..mavlink.wire import mavlink
 
@@ -87,7 +87,7 @@ class SimParams:
     lag_s: float = 1.0  # first-order response of velocity to its command
     approach_gain: float = 0.5  # commanded speed <= gain x distance near a target (1/s)
     radius_m: float = 2.0  # WPNAV_RADIUS
-    rtl_alt_m: float = 15.0  # RTL_ALT
+    rtl_alt_m: float = DEFAULT_RTL_ALT_M  # RTL_ALT
     require_takeoff_item: bool = True  # ARMING_MIS_ITEMS takeoff bit
     step_s: float = 0.05  # integration step, simulated
     max_lag_s: float = 0.25  # wall time the model catches up at most per call (SITL falls behind too)
