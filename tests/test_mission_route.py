@@ -110,7 +110,8 @@ def test_rtl_returns_at_the_higher_of_here_and_rtl_alt(ramp_scenario, rtl_alt, z
     ])
     start, home = route.rtl_return
     assert (start.x, start.y, start.z) == pytest.approx((210, 210, z), abs=0.02) and home.z == z
-    assert start.label == "RTL (item 8) from item 7"
+    assert start.label == "RTL (item 8) from item 7" and (start.stop, home.stop) == (Stop.RTL, Stop.RTL)
+    assert (route.legs[-1].end.stop, route.legs[-1].end.seq, route.target(8)) == (Stop.GROUND, 8, route.legs[-1].end)
 
 
 def test_without_a_scenario_terrain_altitudes_are_above_home_in_the_local_frame(ramp_scenario):
@@ -165,6 +166,20 @@ def test_a_circle_is_flown_from_its_nearest_edge_and_checked_all_round(ramp_scen
     assert (circle.edge.x, circle.edge.y) == pytest.approx((180.0, 100.0), abs=0.02)
     assert (circle.radius_m, circle.turns, circle.clockwise) == (20.0, 2, True)
     assert route.legs_of(3)[1].horizontal_m == pytest.approx(2 * 2 * math.pi * 20.0)
+    to_edge, round_it = route.legs_of(3)
+    assert (to_edge.kind, to_edge.where, to_edge.horizontal_m) == (LegKind.CRUISE, "item 2 -> item 3 (circle edge)",
+                                                                   pytest.approx(80.0, abs=0.02))
+    assert (round_it.kind, round_it.where, round_it.start, round_it.end) == (LegKind.CIRCLE, "item 3", circle.edge, circle.edge)
+    assert (circle.edge.stop, circle.edge.seq, circle.edge.hold_s, circle.edge.z) == (Stop.CIRCLE_EDGE, 3, 0.0, 475.0 + 100.0)
+    ex, ey = s.georef.from_wgs84(np.array([circle.edge.lat]), np.array([circle.edge.lon]))  # its WGS84 is the same point
+    assert (float(ex[0]), float(ey[0])) == pytest.approx((180.0, 100.0), abs=0.02)
+    assert (circle.centre.x, circle.centre.y, circle.centre.stop) == (pytest.approx(200.0, abs=0.02), pytest.approx(100.0, abs=0.02), Stop.ITEM)
+    # round the ring: 73 points from the edge back to it, clockwise (west, north, east, south), at the centre's altitude
+    ring = circle.ring()
+    assert ring.shape == (73, 3) and ring[0] == pytest.approx(ring[-1]) and np.all(ring[:, 2] == circle.centre.z)
+    assert ring[[0, 18, 36, 54], :2] == pytest.approx(np.array([[180, 100], [200, 120], [220, 100], [200, 80]]), abs=0.03)
+    ccw = replace(circle, clockwise=False).ring(vertices=4)
+    assert ccw[:, :2] == pytest.approx(np.array([[180, 100], [200, 80], [220, 100], [200, 120], [180, 100]]), abs=0.03)
     threatened = replace(s, threats=replace(s.threats, centers=np.array([[200.0, 75.0]]), z=np.zeros(1), radii=np.array([5.0])))
     v = check_mission(m.Mission(items), scenario=threatened).violations
     assert [(x.kind, x.where, x.subject, x.at.seq) for x in v] == [("threat", "circle of item 3", 0, 3)]
@@ -203,7 +218,7 @@ def _fly(scenario, items) -> _Telemetry:
     model.mission_changed(items)
     assert model.set_mode("GUIDED") and model._arm(False) == 0 and model._mission_start(0, 0) == 0
     wall = 0.0
-    while (model.armed or not telemetry.reached) and model.time_s < 2000.0:
+    while (model.armed or not telemetry.reached) and model.time_s < 1000.0:  # the flights here take 300-400 s
         wall += 0.25
         model.update(wall)
     assert not model.armed, "the flight did not end"
@@ -258,7 +273,7 @@ def test_the_simulator_flies_loiter_turns_round_the_circle(ramp_scenario):
 
 @pytest.mark.parametrize("param1, param3, expected", [
     (2.0, 20.0, (20.0, 2, True)),  # clockwise for a positive radius
-    (2.7, -20.6, (20.0, 2, False)),  # whole turns and whole metres, as AP_Mission stores them; ccw
+    (2.7, -25.6, (25.0, 2, False)),  # whole turns and whole metres, as AP_Mission stores them; ccw
     (1.0, 0.0, (10.0, 1, True)),  # no radius: Copter's CIRCLE_RADIUS
     (300.0, 1234.0, (1230.0, 255, True)),  # over 255 m in tens of metres; turns a byte
 ])
@@ -299,3 +314,22 @@ def test_a_takeoff_below_the_vehicle_leaves_it_where_it_is(ramp_scenario):
     route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
     assert route.legs[-1].kind is LegKind.TAKEOFF and route.legs[-1].climb_m == 0.0
     assert route.cruise[-1].z == pytest.approx(550.0)
+
+
+@pytest.mark.parametrize("came_from, edge", [
+    ((230.0, 140.0), (212.0, 116.0)),  # 50 m away along (0.6, 0.8): the edge 20 m from the centre that way
+    ((200.0, 100.0), (220.0, 100.0)),  # at the centre: east, Copter's choice of no direction
+])
+def test_a_circle_is_entered_at_the_edge_nearest_the_vehicle(ramp_scenario, came_from, edge):
+    items = list(_circle_mission(ramp_scenario))
+    lat, lon = ramp_scenario.georef.to_wgs84(np.array([came_from[0]]), np.array([came_from[1]]))
+    items[2] = m.MissionItem.at(2, m.CMD_NAV_WAYPOINT, float(lat[0]), float(lon[0]), 100.0)
+    circle = build_route(items, RouteFrame.for_scenario(ramp_scenario)).circles[0]
+    assert (circle.edge.x, circle.edge.y) == pytest.approx(edge, abs=0.03)
+
+
+def test_a_frame_without_a_dem_knows_no_ground():
+    frame = RouteFrame.local(47.0, 8.0)
+    assert frame.ground_at(47.001, 8.001) is None and frame.ground(0.0, 0.0) is None
+    flat = RouteFrame.local(47.0, 8.0, ground_at=lambda lat, lon: 321.0)
+    assert flat.ground_at(47.001, 8.001) == 321.0 and list(flat.ground([0.0, 10.0], [0.0, 10.0])) == [321.0, 321.0]

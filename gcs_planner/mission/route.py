@@ -115,10 +115,6 @@ class RouteFrame:
         """The scenario's frame if there is one, else the local frame about home."""
         return cls.for_scenario(scenario) if scenario is not None else cls.local(home_lat, home_lon)
 
-    @property
-    def knows_ground(self) -> bool:
-        return self.scenario is not None or self.ground_at_fn is not None
-
     def xy(self, lat, lon) -> tuple[np.ndarray, np.ndarray]:
         """Planar metres of WGS84 degrees (arrays of any shape, scalars as 1-element arrays)."""
         return self.ref.from_wgs84(np.atleast_1d(np.asarray(lat, dtype=float)),
