@@ -13,7 +13,7 @@ import json
 import pkgutil
 import sys
 
-from .. import __version__
+from ..version import __version__
 from ..errors import InputError, PlannerError
 from .options import OneLineParser
 

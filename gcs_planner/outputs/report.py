@@ -6,7 +6,7 @@ import platform
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from ..checks.profile import tightest_clearance
 from ..planning.pipeline import PlanOutcome
 from ..values import finite_or_none as _num

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from ..checks.locate import violated_indices
 from ..checks.path import Violation, check_path
 from ..checks.profile import altitude_profile

@@ -129,6 +129,13 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
         raise InputError(path, None, f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise InputError(path, None, "not a UTF-8 text file") from None
+    return scenario_from_data(data, path, dem=dem, no_fly=no_fly)
+
+
+def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
+                       no_fly: tuple[str | Path, ...] = ()) -> Scenario:
+    """Validate a scenario's parsed tables (what the TOML file holds, or `Scenario.from_dict`'s
+    dict) into a `Scenario`; `path` is named in errors, its folder resolves relative file names."""
     root = _Table(path, "", data)
     name = root.string("name", path.stem)
     root.string("description", "")
@@ -137,7 +144,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     clip = _wgs84_box(area_t)
     terrain_t = root.table("terrain")
     terrain = _load_terrain(path, terrain_t, dem, clip)
-    sampling = terrain_t.string("sampling", "bilinear", choices=SAMPLINGS)
+    sampling = terrain_t.string("sampling", CostSettings.terrain_sampling, choices=SAMPLINGS)
     terrain_t.done()
 
     georef = _load_georef(path, root, terrain, terrain_t)
@@ -147,11 +154,11 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     limits = Limits(
         h_min_m=limits_t.number("h_min_m", non_negative=True, maximum=MAX_HEIGHT_M),
         h_max_m=limits_t.number("h_max_m", positive=True, maximum=MAX_HEIGHT_M),
-        turn_max_deg=limits_t.number("turn_max_deg", 45.0, positive=True, maximum=90.0),
-        climb_max_deg=limits_t.number("climb_max_deg", 45.0, positive=True, maximum=90.0),
-        terrain_clearance_m=limits_t.number("terrain_clearance_m", 0.0, non_negative=True, maximum=MAX_HEIGHT_M),
-        drone_size_m=limits_t.number("drone_size_m", 1.0, non_negative=True, maximum=MAX_DISTANCE_M),
-        danger_distance_m=limits_t.number("danger_distance_m", 10.0, non_negative=True, maximum=MAX_DISTANCE_M),
+        turn_max_deg=limits_t.number("turn_max_deg", Limits.turn_max_deg, positive=True, maximum=90.0),
+        climb_max_deg=limits_t.number("climb_max_deg", Limits.climb_max_deg, positive=True, maximum=90.0),
+        terrain_clearance_m=limits_t.number("terrain_clearance_m", Limits.terrain_clearance_m, non_negative=True, maximum=MAX_HEIGHT_M),
+        drone_size_m=limits_t.number("drone_size_m", Limits.drone_size_m, non_negative=True, maximum=MAX_DISTANCE_M),
+        danger_distance_m=limits_t.number("danger_distance_m", Limits.danger_distance_m, non_negative=True, maximum=MAX_DISTANCE_M),
     )
     limits_t.done()
     if limits.h_min_m >= limits.h_max_m:
@@ -166,7 +173,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     route_t = root.table("route")
     start = _point(route_t, "start", georef, terrain)
     goal = _point(route_t, "goal", georef, terrain)
-    n_waypoints = route_t.integer("interior_waypoints", 10, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
+    n_waypoints = route_t.integer("interior_waypoints", Scenario.n_waypoints, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
     route_t.done()
     if np.array_equal(start[:2], goal[:2]):
         raise InputError(path, "route.goal", f"is directly above or at route.start {start[:2].tolist()}: "
@@ -176,27 +183,27 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
         _check_endpoint_zones(path, f"route.{key}", point, limits, keep_outs, inclusions)
 
     cost_t = root.table("cost", required=False)
-    weights = cost_t.vector("weights", 4, [5.0, 1.0, 10.0, 1.0])
+    weights = cost_t.vector("weights", 4, list(CostSettings.weights))
     if (weights < 0).any() or (weights > MAX_WEIGHT).any():
         raise InputError(path, "cost.weights", f"must be within [0, {MAX_WEIGHT:g}], got {weights.tolist()}")
     cost = CostSettings(
         weights=tuple(float(w) for w in weights),  # type: ignore[arg-type]
-        turn_weight=cost_t.number("turn_weight", 1.0, non_negative=True, maximum=MAX_WEIGHT),
-        climb_weight=cost_t.number("climb_weight", 1.0, non_negative=True, maximum=MAX_WEIGHT),
-        smoothness=cost_t.string("smoothness", "spso", choices=SMOOTHNESS_MODES),
+        turn_weight=cost_t.number("turn_weight", CostSettings.turn_weight, non_negative=True, maximum=MAX_WEIGHT),
+        climb_weight=cost_t.number("climb_weight", CostSettings.climb_weight, non_negative=True, maximum=MAX_WEIGHT),
+        smoothness=cost_t.string("smoothness", CostSettings.smoothness, choices=SMOOTHNESS_MODES),
         terrain_sampling=sampling,
-        leg_terrain_check=cost_t.boolean("leg_terrain_check", True),
-        limits_in_objective=cost_t.boolean("limits_in_objective", True),
+        leg_terrain_check=cost_t.boolean("leg_terrain_check", CostSettings.leg_terrain_check),
+        limits_in_objective=cost_t.boolean("limits_in_objective", CostSettings.limits_in_objective),
     )
     cost_t.done()
 
     opt_t = root.table("optimizer", required=False)
     optimizer = OptimizerSettings(
-        algorithm=opt_t.string("algorithm", "hybrid"),
-        population=opt_t.integer("population", 500, minimum=2, maximum=MAX_POPULATION),
-        iterations=opt_t.integer("iterations", 200, minimum=1, maximum=MAX_ITERATIONS),
-        seed=opt_t.integer("seed", 1, minimum=0, maximum=MAX_SEED),
-        encoding=opt_t.string("encoding", "line-offset", choices=ENCODINGS),
+        algorithm=opt_t.string("algorithm", OptimizerSettings.algorithm),
+        population=opt_t.integer("population", OptimizerSettings.population, minimum=2, maximum=MAX_POPULATION),
+        iterations=opt_t.integer("iterations", OptimizerSettings.iterations, minimum=1, maximum=MAX_ITERATIONS),
+        seed=opt_t.integer("seed", OptimizerSettings.seed, minimum=0, maximum=MAX_SEED),
+        encoding=opt_t.string("encoding", OptimizerSettings.encoding, choices=ENCODINGS),
         params=dict(opt_t.table("params", required=False).data),
     )
     opt_t.done()

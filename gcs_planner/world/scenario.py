@@ -2,14 +2,17 @@
 
 These frozen types are the vocabulary every layer shares; they hold no parsing, so cost,
 checks and plots depend on *what* a scenario is, not on how a TOML file becomes one (that is
-`world.loader`).
+`world.loader`). Their defaults are the scenario file's defaults (docs/scenario.md): the
+loader takes every omitted key's value from here, so a `Limits(h_min_m=60, h_max_m=200)` and a
+file with only those two keys in `[limits]` are the same limits. `Scenario.from_dict` builds a
+validated scenario from the tables a TOML file would hold, for code and notebooks.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -24,9 +27,9 @@ ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.p
 class Threats:
     """Vertical threat cylinders, infinitely tall; `z` is kept for display only."""
 
-    centers: np.ndarray  # (K, 2) x, y
-    z: np.ndarray  # (K,)
-    radii: np.ndarray  # (K,)
+    centers: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # (K, 2) x, y
+    z: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (K,)
+    radii: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (K,)
 
     def __len__(self) -> int:
         return int(self.radii.shape[0])
@@ -36,11 +39,11 @@ class Threats:
 class Limits:
     h_min_m: float
     h_max_m: float
-    turn_max_deg: float
-    climb_max_deg: float
-    terrain_clearance_m: float  # minimum height above terrain along every leg
-    drone_size_m: float  # D
-    danger_distance_m: float  # S
+    turn_max_deg: float = 45.0
+    climb_max_deg: float = 45.0
+    terrain_clearance_m: float = 0.0  # minimum height above terrain along every leg
+    drone_size_m: float = 1.0  # D
+    danger_distance_m: float = 10.0  # S
 
     @property
     def h_mid_m(self) -> float:
@@ -49,22 +52,22 @@ class Limits:
 
 @dataclass(frozen=True)
 class CostSettings:
-    weights: tuple[float, float, float, float]  # b1..b4
-    turn_weight: float  # a1
-    climb_weight: float  # a2
-    smoothness: str  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
-    terrain_sampling: str  # "nearest" (SPSO) or "bilinear"
-    leg_terrain_check: bool  # penalise legs that dip below the terrain clearance
-    limits_in_objective: bool  # the optimiser treats over-limit turns/climbs as infeasible
+    weights: tuple[float, float, float, float] = (5.0, 1.0, 10.0, 1.0)  # b1..b4
+    turn_weight: float = 1.0  # a1
+    climb_weight: float = 1.0  # a2
+    smoothness: str = "spso"  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
+    terrain_sampling: str = "bilinear"  # "nearest" (SPSO) or "bilinear"
+    leg_terrain_check: bool = True  # penalise legs that dip below the terrain clearance
+    limits_in_objective: bool = True  # the optimiser treats over-limit turns/climbs as infeasible
 
 
 @dataclass(frozen=True)
 class OptimizerSettings:
-    algorithm: str
-    population: int
-    iterations: int
-    seed: int
-    encoding: str  # "line-offset" or "absolute" (see encoding.py)
+    algorithm: str = "hybrid"
+    population: int = 500
+    iterations: int = 200
+    seed: int = 1
+    encoding: str = "line-offset"  # "line-offset" or "absolute" (see encoding.py)
     params: dict[str, Any] = field(default_factory=dict)
 
 
@@ -86,13 +89,47 @@ class Scenario:
     area: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max of the search
     start: np.ndarray  # (3,) x, y, h (height above terrain)
     goal: np.ndarray  # (3,)
-    n_waypoints: int  # interior waypoints
     limits: Limits
-    threats: Threats
-    cost: CostSettings
-    optimizer: OptimizerSettings
+    n_waypoints: int = 10  # interior waypoints
+    threats: Threats = field(default_factory=Threats)
+    cost: CostSettings = field(default_factory=CostSettings)
+    optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
     # polygon zones in the planning frame, (M, 2) vertex rings (not repeated): exclusions are hard
     # keep-outs (no leg within D of one); a leg must stay inside every inclusion
     keep_outs: tuple[np.ndarray, ...] = ()
     inclusions: tuple[np.ndarray, ...] = ()
     vehicle: VehicleSettings = field(default_factory=VehicleSettings)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, base_dir: str | Path = ".", dem: str | Path | None = None,
+                  no_fly: tuple[str | Path, ...] = ()) -> Scenario:
+        """A scenario from the tables a scenario file holds, validated as the file would be.
+
+        `data` has the TOML's shape (docs/scenario.md): `terrain`, `route` and `limits` are
+        required, everything else has the file's defaults; tuples stand for lists. Relative
+        file names (the DEM, no-fly files) resolve against `base_dir`; errors name the field
+        as `<dict>: limits.h_max_m: ...`. `dem` and `no_fly` are `load_scenario`'s.
+
+        >>> from gcs_planner.data import shipped_dem
+        >>> s = Scenario.from_dict({
+        ...     "terrain": {"file": str(shipped_dem())},
+        ...     "route": {"start": {"lat": 36.5183, "lon": -84.1903, "agl": 100.0},
+        ...               "goal": {"lat": 36.5904, "lon": -84.3244, "agl": 100.0}},
+        ...     "limits": {"h_min_m": 60.0, "h_max_m": 200.0}})
+        >>> s.limits == Limits(h_min_m=60.0, h_max_m=200.0), s.n_waypoints, s.optimizer.algorithm
+        (True, 10, 'hybrid')
+        """
+        from .loader import scenario_from_data  # the loader imports these types: import it when called
+
+        return scenario_from_data(_as_toml_tables(data), Path(base_dir) / "<dict>", dem=dem, no_fly=no_fly)
+
+
+def _as_toml_tables(value: Any) -> Any:
+    """`data` as tomllib would have returned it: tuples as lists, paths as strings, mappings as dicts."""
+    if isinstance(value, Mapping):
+        return {str(k): _as_toml_tables(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_as_toml_tables(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    return value
