@@ -1,3 +1,71 @@
-"""gcs-planner: R*WOA UAV path planning over DEM terrain, exported and uploaded as MAVLink missions."""
+"""gcs-planner: UAV path planning over DEM terrain, checked against hard limits, written and
+uploaded as MAVLink missions.
 
-__version__ = "0.1.0"
+The public API (docs/api.md) is this package's namespace: `gcs_planner.plan`,
+`gcs_planner.connect`, ... (`__all__`). It is loaded on first use, so `import gcs_planner`, and
+the command line that imports only what a verb needs, stay fast.
+
+>>> import gcs_planner
+>>> from gcs_planner.api.planner import plan
+>>> "plan" in gcs_planner.__all__ and gcs_planner.plan is plan
+True
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from .version import __version__
+
+if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
+    from .api.checking import PathCheck, check_mission, check_path
+    from .api.gate import HardLimitsBroken
+    from .api.planner import PlanOptions, PlanResult, plan, write_plan
+    from .api.scenarios import load_scenario
+    from .api.vehicle import Upload, Vehicle, connect, fence_of, flight_record, gate_upload
+    from .checks.mission import MissionCheck
+    from .checks.path import Violation
+    from .errors import CheckFailed, InputError, LinkError, PlannerError, VerificationFailed
+    from .mavlink.autopilots import Autopilot
+    from .mavlink.download import Download
+    from .mavlink.flight import FlightRecord
+    from .mavlink.upload import MissionType, UploadResult
+    from .mission.files import read_mission, write_mission
+    from .mission.items import Mission, MissionItem
+    from .world.scenario import Scenario
+
+# the public names and the module of gcs_planner.api each lives in: one list, loaded on first use
+_HOME = {
+    # scenarios
+    "Scenario": "world.scenario", "load_scenario": "api.scenarios",
+    # planning and the plan folder
+    "PlanOptions": "api.planner", "PlanResult": "api.planner", "plan": "api.planner", "write_plan": "api.planner",
+    # checks
+    "PathCheck": "api.checking", "check_path": "api.checking", "check_mission": "api.checking",
+    "MissionCheck": "checks.mission", "Violation": "checks.path",
+    # missions
+    "Mission": "mission.items", "MissionItem": "mission.items", "read_mission": "mission.files",
+    "write_mission": "mission.files", "fence_of": "api.vehicle",
+    # vehicles
+    "connect": "api.vehicle", "Vehicle": "api.vehicle", "Upload": "api.vehicle", "gate_upload": "api.vehicle",
+    "flight_record": "api.vehicle", "UploadResult": "mavlink.upload", "MissionType": "mavlink.upload",
+    "Download": "mavlink.download", "Autopilot": "mavlink.autopilots", "FlightRecord": "mavlink.flight",
+    # errors
+    "PlannerError": "errors", "InputError": "errors", "CheckFailed": "errors", "LinkError": "errors",
+    "VerificationFailed": "errors", "HardLimitsBroken": "api.gate",
+}
+__all__ = list(_HOME)
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module when first asked for (PEP 562)."""
+    if name not in _HOME:
+        raise AttributeError(f"module 'gcs_planner' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_HOME[name]}"), name)
+    globals()[name] = value  # asked once
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

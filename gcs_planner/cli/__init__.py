@@ -19,15 +19,20 @@ from .options import OneLineParser
 
 # Core errors name the parameter; the user typed a flag. Fields not listed keep their name
 # (scenario fields are dotted, `limits.h_min_m`, and never collide with these).
-FLAG_OF_PARAMETER = {"seed": "--seed", "time_budget_s": "--time-budget", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
+FLAG_OF_PARAMETER = {"seed": "--seed", "population": "--pop", "time_budget_s": "--time-budget", "connection": "--connect", "alt_frame": "--alt-frame", "finish": "--finish",
                      "dem": "--dem", "listen": "--listen", "baud": "--baud", "source_system": "--source-system",
                      "source_component": "--source-component"}
 
 
 def user_message(exc: PlannerError) -> str:
-    """The one line the user sees: an InputError's parameter named by the flag they typed."""
+    """The one line the user sees: an InputError's parameter named by the flag they typed, a
+    refusal's override by `--force`."""
+    from ..api.gate import HardLimitsBroken
+
     if isinstance(exc, InputError) and exc.field in FLAG_OF_PARAMETER:
         return str(InputError(exc.file, FLAG_OF_PARAMETER[exc.field], exc.reason))
+    if isinstance(exc, HardLimitsBroken):
+        return exc.message("--force")
     return str(exc)
 
 

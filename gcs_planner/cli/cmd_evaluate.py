@@ -6,13 +6,10 @@ import argparse
 import json
 from pathlib import Path
 
-from ..checks.mission import DEFAULT_RTL_ALT_M, check_mission
-from ..checks.path import Violation, check_path
-from ..cost.model import CostModel
-from ..data import scenario_path
-from ..mission.pathfile import load_path
-from ..values import finite_or_none
-from ..world.loader import load_scenario
+from ..api.checking import check_mission, check_path
+from ..api.scenarios import load_scenario
+from ..checks.mission import DEFAULT_RTL_ALT_M
+from ..checks.path import Violation
 from . import options
 from .environment import kernel_from_environment
 from .cmd_plan import NO_FLY_HELP
@@ -37,16 +34,9 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
 
 
 def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
-    scenario = load_scenario(scenario_path(args.scenario), dem=args.dem, no_fly=tuple(args.no_fly))
-    W = load_path(args.path)
-    c = CostModel.from_scenario(scenario, kernel_from_environment()).evaluate(W)
-    violations = check_path(scenario, W)
-    body = {key: finite_or_none(getattr(c, key)) for key in ("F1", "F2", "F3", "F4", "total")}
-    # off the DEM the terrain is unknown, so no clearance there is proven: not feasible, whatever
-    # the cost model extrapolated
-    body["feasible"] = bool(c.feasible) and not any(v.kind == "area" for v in violations)
-    body["violations"] = [v.to_dict() for v in violations]
-    return body, violations
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly))
+    result = check_path(scenario, Path(args.path), kernel=kernel_from_environment())
+    return result.to_dict(), result.violations
 
 
 def _print_text(body: dict) -> None:
@@ -74,10 +64,8 @@ def _is_mission(path: str) -> bool:
 
 def _check_mission_file(args: argparse.Namespace) -> int:
     """The mission gate on a mission file, as `upload` runs it before sending (exit 1 or 2)."""
-    from ..mission.files import read_mission
-
-    result = check_mission(read_mission(args.path), scenario=load_scenario(args.scenario, dem=args.dem),
-                           rtl_alt_m=args.rtl_alt, source=args.path)
+    result = check_mission(args.path, scenario=load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly)),
+                           rtl_alt_m=args.rtl_alt)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:

@@ -7,8 +7,6 @@ mission from their own ground station. Either way it follows the flight to the e
 read-only link: it sends no command, only a GCS heartbeat (and, without `--plan`, reads the
 mission back). Both alert on stderr when a limit of the plan is broken, and write the track,
 the .tlog and the report into the output folder.
-
-Also here: the `--sim` options of `mock-vehicle` (a flight model in the mocked vehicle).
 """
 
 from __future__ import annotations
@@ -26,8 +24,10 @@ from ..data import scenario_path
 from ..errors import InputError, LinkError
 from ..progress import progress
 from . import options
+from .cmd_link import connect_to, gate, load_checked_scenario, send
+from .cmd_mock import SPEEDUP
 
-SPEEDUP = options.bounded_float(0.0, 1000.0, low_open=True)  # SITL's SIM_SPEEDUP range is similar
+NO_SCENARIO = "no scenario (give --scenario, or a plan folder with path.json): no threat or terrain clearance in the report"
 DEFAULT_LINK_TIMEOUT_S = 3.0  # silence after which the link counts as lost (QGC says "communication lost" at ~3-5 s)
 
 
@@ -75,38 +75,6 @@ def _watch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print flight.json on stdout")
 
 
-def add_sim_options(p: argparse.ArgumentParser) -> None:
-    """`mock-vehicle --sim`: the mocked vehicle flies its mission."""
-    p.add_argument("--sim", action="store_true", help="fly the mission (arm, modes, AUTO) as a simulated ArduCopter")
-    p.add_argument("--speedup", type=SPEEDUP, default=1.0, metavar="N", help="with --sim: simulated time runs N x wall time")
-    p.add_argument("--home", metavar="LAT,LON,ALT", help="with --sim: start here (default: the first uploaded mission's home)")
-    p.add_argument("--scenario", metavar="FILE", help="with --sim: the ground under the vehicle is this scenario's DEM "
-                   "(a file, or a shipped scenario by name: default)")
-
-
-def sim_from_args(args: argparse.Namespace) -> Any:
-    """The flight model `mock-vehicle --sim` asks for, or None."""
-    if not getattr(args, "sim", False):
-        return None
-    from ..sim.flight_sim import FlightModel
-
-    home = None
-    if args.home:
-        try:
-            home = tuple(float(v) for v in args.home.split(","))
-        except ValueError:
-            home = ()
-        if len(home) != 3:
-            raise InputError(None, "--home", f"expected LAT,LON,ALT, got {args.home!r}")
-    ground = None
-    if args.scenario:
-        from ..outputs.flight_report import ground_amsl
-        from ..world.loader import load_scenario
-
-        ground = ground_amsl(load_scenario(scenario_path(args.scenario)))
-    return FlightModel(speedup=args.speedup, home=home, ground=ground)
-
-
 # ---------------------------------------------------------------------------- shared
 
 
@@ -134,11 +102,9 @@ def _scenario_file(args: argparse.Namespace, folder: Path | None) -> Path | None
 def _scenario_of(args: argparse.Namespace, path: Path | None) -> Any:
     """The scenario flown against, or None (no clearance in the report, said once)."""
     if path is None:
-        _say("no scenario (give --scenario, or a plan folder with path.json): no threat or terrain clearance in the report")
+        _say(NO_SCENARIO)
         return None
-    from ..world.loader import load_scenario
-
-    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly))
+    return load_checked_scenario(args, path)
 
 
 def _out_dir(args: argparse.Namespace, mission_path: Path | None) -> Path:
@@ -157,15 +123,11 @@ def _out_dir(args: argparse.Namespace, mission_path: Path | None) -> Path:
 
 
 def _open_link(args: argparse.Namespace, tlog: Path) -> Any:
-    from ..mavlink.flight import FlightLink
-    from ..mavlink.signing import load_signing_key
-
-    key = load_signing_key(args.signing_key) if args.signing_key else None
     tlog.unlink(missing_ok=True)
-    return FlightLink(args.connect, tlog=tlog, signing_key=key, item_timeout=args.item_timeout, retries=args.retries)
+    return connect_to(args, tlog=tlog)
 
 
-def _follow(link: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None) -> None:
+def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None) -> None:
     """Follow to the end with a progress bar of waypoints reached and distance to the next."""
     from ..mavlink.flight import next_target
 
@@ -176,7 +138,7 @@ def _follow(link: Any, record: Any, scenario: Any, args: argparse.Namespace, dea
         alerts = FlightAlerts(scenario, record)
     nav = record.nav_seqs
     with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar:
-        for event in link.follow(record, link_timeout=args.link_timeout, deadline=deadline):
+        for event in vehicle.follow(record, link_timeout_s=args.link_timeout, deadline=deadline):
             if event.kind == "sample":
                 if alerts is not None:
                     for line in alerts.check(event.sample):
@@ -261,42 +223,44 @@ def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace, pla
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
-    from ..mavlink.flight import FlightRecord
-    from .cmd_link import upload_lists_of, upload_to
+    from ..api.vehicle import flight_record
 
     mission_path = Path(args.mission)
     path = _scenario_file(args, mission_path if mission_path.is_dir() else mission_path.parent)
-    args.scenario = str(path) if path is not None else None  # upload's mission gate checks against it too
-    lists = upload_lists_of(args)  # bad input and a mission breaking a limit end here, before any link
-    scenario = _scenario_of(args, path)
+    mission = m.read_mission(args.mission)
+    scenario = load_checked_scenario(args, path) if path is not None else None
+    # the gate checks against the scenario flown over (else --fence's); bad input and a mission
+    # breaking a limit end here, before any link
+    upload = gate(args, mission, scenario if path is not None else load_checked_scenario(args, args.fence))
+    if scenario is None:
+        _say(NO_SCENARIO)
     out = _out_dir(args, mission_path)
-    route = m.renumber(lists[m.MISSION_TYPE_MISSION], m.MISSION_TYPE_MISSION)
-    record = FlightRecord(route, home_at_seq0=not args.skip_home)
     interrupted = False
-    with _open_link(args, out / "flight.tlog") as link:
-        if link.is_armed():
-            raise LinkError(f"the vehicle is armed ({link.mode()}): fly uploads only to a disarmed vehicle; "
+    with _open_link(args, out / "flight.tlog") as vehicle:
+        if vehicle.is_armed():
+            raise LinkError(f"the vehicle is armed ({vehicle.mode()}): fly uploads only to a disarmed vehicle; "
                             "watch it with `gcs-planner monitor`")
         if args.sim_speedup:
-            if link.set_sim_speedup(args.sim_speedup):
+            if vehicle.set_sim_speedup(args.sim_speedup):
                 _say(f"SIM_SPEEDUP set to {args.sim_speedup:g}")
             else:
                 _say("the vehicle has no SIM_SPEEDUP parameter (not a simulator?): flying in its own time")
-        upload_to(link, lists, argparse.Namespace(**{**vars(args), "timeout": None, "verify": True}))
-        _say(f"uploaded and verified {len(route)} mission items to system {link.target_system}")
+        record = flight_record(send(vehicle, upload, verify=True, quiet=args.quiet))
+        route = record.items
+        _say(f"uploaded and verified {len(route)} mission items to system {vehicle.target_system}")
         deadline = time.monotonic() + args.timeout if args.timeout else None
         if args.arm:
-            link.start_mission()
+            vehicle.start_mission()
             _say("GUIDED, armed, AUTO, mission started")
         else:
             _say("waiting for the operator to arm and start the mission from their ground station "
                  "(fly commands nothing without --arm)")
         try:
-            _follow(link, record, scenario, args, deadline)
+            _follow(vehicle, record, scenario, args, deadline)
         except KeyboardInterrupt:
             interrupted = True
             record.outcome = "interrupted"
-        state = (f"{'armed' if link.is_armed() else 'disarmed'}, mode {link.mode()}, "
+        state = (f"{'armed' if vehicle.is_armed() else 'disarmed'}, mode {vehicle.mode()}, "
                  f"mission item {record.seq} of {len(route) - 1}")
     report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
     if interrupted or record.outcome == "timeout":
@@ -307,23 +271,23 @@ def cmd_fly(args: argparse.Namespace) -> int:
 
 
 def cmd_monitor(args: argparse.Namespace) -> int:
-    from ..mavlink.flight import FlightRecord
+    from ..api.vehicle import FlightRecord
 
     folder = Path(args.plan) if args.plan else None
     if folder is not None and not folder.is_dir():
         raise InputError(folder, None, "no such plan folder")
     scenario = _scenario_of(args, _scenario_file(args, folder))
     out = _out_dir(args, None) if folder is None or args.out else _out_dir(args, folder)
-    with _open_link(args, out / "flight.tlog") as link:
+    with _open_link(args, out / "flight.tlog") as vehicle:
         if folder is not None:
             items = m.read_mission(folder).items
         else:
-            items = tuple(link.download())  # a read: the mission protocol's download commands nothing
+            items = vehicle.read_list()  # a read: the mission protocol's download commands nothing
         record = FlightRecord(m.renumber(items, m.MISSION_TYPE_MISSION))
-        _say(f"watching system {link.target_system} ({'armed' if link.is_armed() else 'disarmed'}, "
-             f"mode {link.mode()}); read-only: no command is sent")
+        _say(f"watching system {vehicle.target_system} ({'armed' if vehicle.is_armed() else 'disarmed'}, "
+             f"mode {vehicle.mode()}); read-only: no command is sent")
         try:
-            _follow(link, record, scenario, args, time.monotonic() + args.timeout if args.timeout else None)
+            _follow(vehicle, record, scenario, args, time.monotonic() + args.timeout if args.timeout else None)
         except KeyboardInterrupt:
             record.outcome = "interrupted"
             _say("stopped watching; the vehicle was not commanded")

@@ -1,7 +1,8 @@
-"""Verbs that talk MAVLink: upload, download, clear, mock-vehicle, and `bench link`.
+"""Verbs that talk MAVLink: upload, download, clear, and `bench link`.
 
-Thin wiring of `gcs_planner.mavlink`: file errors exit 2, link and vehicle failures exit 3,
-both as one line (see `gcs_planner.cli.main`).
+Flags to `gcs_planner.connect` and `Vehicle` calls, results to text: file errors exit 2, link and
+vehicle failures exit 3, both as one line (see `gcs_planner.cli.main`). `connect_to`, `gate` and
+`send` are shared with `fly`.
 """
 
 from __future__ import annotations
@@ -9,20 +10,18 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 from .. import mission as m
-from ..errors import InputError, LinkError, VerificationFailed
 from ..checks.mission import DEFAULT_RTL_ALT_M
+from ..errors import InputError, LinkError
+from ..mavlink.upload import MissionType
 from ..progress import progress
 from . import options
-from .cmd_fly import add_sim_options, sim_from_args
 
 MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
-_TYPES = {"mission": m.MISSION_TYPE_MISSION, "fence": m.MISSION_TYPE_FENCE,
-          "rally": m.MISSION_TYPE_RALLY, "all": m.MISSION_TYPE_ALL}
 
 
 def register(subparsers: Any, bench_subparsers: Any) -> None:
@@ -51,21 +50,9 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
     p.set_defaults(func=cmd_download)
 
     p = subparsers.add_parser("clear", help="clear the vehicle's mission, fence, rally points or all")
-    p.add_argument("--type", choices=list(_TYPES), default="mission")
+    p.add_argument("--type", choices=[t.label for t in MissionType], default=MissionType.MISSION.label)
     _link_options(p)
     p.set_defaults(func=cmd_clear)
-
-    p = subparsers.add_parser("mock-vehicle", help="run the mocked MAVLink vehicle (for QGC, MAVProxy, tests)")
-    p.add_argument("--listen", default="udpin:127.0.0.1:14551", metavar="URL",
-                   help="udpin:HOST:PORT, tcpin:HOST:PORT, or udpout:HOST:PORT to reach a listening GCS")
-    p.add_argument("--autopilot", choices=["ardupilot", "px4"],
-                   help="store and read back items as this firmware does (default: every field verbatim)")
-    _fault_options(p)
-    p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
-    p.add_argument("--duration", type=options.duration_s, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
-    p.add_argument("--json", action="store_true", help="print the URL as JSON")
-    add_sim_options(p)
-    p.set_defaults(func=cmd_mock_vehicle)
 
     p = bench_subparsers.add_parser("link", help="upload reliability against the mocked vehicle under packet loss")
     p.add_argument("--runs", type=options.bounded_int(1, 10_000), default=10, help="uploads per loss rate, 1-10000 (default 10)")
@@ -96,192 +83,90 @@ def _link_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable result (and errors) on stdout")
 
 
-def _fault_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--loss", type=options.rate, default=0.0, help="packet loss rate in [0, 1], each direction")
-    p.add_argument("--dup", type=options.rate, default=0.0, help="packet duplication rate in [0, 1], each direction")
-    p.add_argument("--delay", type=options.delay_s, default=0.0, metavar="S", help="delay of every outgoing packet, [0, 60]")
-    p.add_argument("--seed", type=options.seed, default=0, help="seed of the fault RNG")
+def connect_to(args: argparse.Namespace, *, timeout: float | None = None, tlog: Path | None = None) -> Any:
+    """`gcs_planner.connect` with the verb's link flags (`fly` and `monitor` have no --timeout,
+    --baud or source ids: the API's defaults)."""
+    from ..api.vehicle import connect
 
-
-def _open(args: argparse.Namespace) -> Any:
-    from ..mavlink.link import MissionLink
-    from ..mavlink.signing import load_signing_key
-
-    key = load_signing_key(args.signing_key) if args.signing_key else None
-    return MissionLink(args.connect, signing_key=key, item_timeout=args.item_timeout, retries=args.retries,
-                       connect_timeout=args.timeout if args.timeout is not None else 10.0, baud=args.baud,
-                       source_system=args.source_system, source_component=args.source_component)
+    ids = {key: getattr(args, key) for key in ("baud", "source_system", "source_component") if hasattr(args, key)}
+    return connect(args.connect, signing_key=args.signing_key, timeout_s=timeout, item_timeout_s=args.item_timeout,
+                   retries=args.retries, tlog=tlog, **ids)
 
 
 def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
     print(json.dumps(data) if args.json else text)
 
 
-def _scenario_of(args: argparse.Namespace) -> Any:
-    """The scenario the mission is checked against (and the fence built from): --scenario, else --fence."""
-    path = args.scenario or args.fence
+def load_checked_scenario(args: argparse.Namespace, path: str | Path | None) -> Any:
+    """The scenario a mission is checked against (and the fence built from), or None."""
     if not path:
         return None
-    from ..world.loader import load_scenario
+    from ..api.scenarios import load_scenario
 
-    from ..data import scenario_path
-
-    return load_scenario(scenario_path(path), dem=args.dem, no_fly=tuple(args.no_fly))
+    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly))
 
 
-def _gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> None:
-    """The mission gate before a byte goes on the wire: malformed is exit 2 always, a broken
-    hard limit exit 1 unless --force (then a warning on stderr)."""
-    from ..checks.mission import check_mission
-    from ..errors import CheckFailed
+def gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> Any:
+    """`upload`'s and `fly`'s mission gate (`gcs_planner.gate_upload`) with their flags, before any
+    link: what it let through despite broken limits (--force) is warned about, what it assumed noted."""
+    from ..api.gate import listing
+    from ..api.vehicle import fence_of, gate_upload
 
-    result = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt, source=args.mission)
-    if result.violations:
-        listing = "; ".join(v.message for v in result.violations)
-        if not args.force:
-            raise CheckFailed(f"{args.mission}: mission breaks {len(result.violations)} hard limit(s), nothing sent "
-                              f"(--force sends it anyway): {listing}")
-        print(f"gcs-planner: warning: uploading a mission that breaks {len(result.violations)} hard limit(s) (--force): "
-              f"{listing}", file=sys.stderr)
-    for note in result.assumptions:  # what the gate could not know, said once it let the mission through
+    upload = gate_upload(mission, scenario=scenario, fence=fence_of(scenario) if args.fence else None,
+                         skip_home=args.skip_home, rtl_alt_m=args.rtl_alt, force=args.force, source=args.mission)
+    violations = upload.check.violations
+    if violations:
+        print(f"gcs-planner: warning: uploading a mission that breaks {len(violations)} hard limit(s) (--force): "
+              f"{listing(violations)}", file=sys.stderr)
+    for note in upload.check.assumptions:  # what the gate could not know, said once it let the mission through
         print(f"gcs-planner: note: the mission check assumed {note}", file=sys.stderr)
+    return upload
 
 
-def _upload_with_progress(link: Any, items: tuple[m.MissionItem, ...], mission_type: int,
-                          timeout: float | None, quiet: bool) -> None:
-    with progress(total=len(items), desc=f"upload {m.MISSION_TYPE_NAMES[mission_type]}", quiet=quiet) as bar:
-        link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
-
-
-def _restore(link: Any, previous: dict[int, tuple[m.MissionItem, ...]], done: list[int], failed: int,
-             timeout: float | None) -> str:
-    """After list `failed` could not be sent: put back the lists already replaced, so the vehicle
-    holds its previous mission and fence as a pair again; a sentence saying what it now holds."""
-    name = m.MISSION_TYPE_NAMES
-    replaced = ", ".join(name[t] for t in done)
+def send(vehicle: Any, upload: Any, *, verify: bool, quiet: bool) -> Any:
+    """`Vehicle.upload`, with what a failure left on the vehicle (the restore) said as a warning."""
     try:
-        for mission_type in done:
-            link.upload(previous[mission_type], mission_type, timeout=timeout)
+        return vehicle.upload(upload, verify=verify, quiet=quiet)
     except (LinkError, KeyboardInterrupt) as exc:
-        why = str(exc) or "interrupted"
-        return (f"the vehicle holds the new {replaced} with its previous {name[failed]}: restoring the previous "
-                f"{replaced} failed too ({why})")
-    return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
-
-
-def upload_lists_of(args: argparse.Namespace) -> dict[int, tuple[m.MissionItem, ...]]:
-    """The lists `upload` (and `fly`) send, through the mission gate: the mission (without home
-    with --skip-home), the fence (the scenario's with --fence, else the file's), rally points."""
-    mission = m.read_mission(args.mission)
-    scenario = _scenario_of(args)
-    fence = mission.fence
-    if args.fence:
-        from ..mission.build import fence_items_from_scenario
-
-        fence = tuple(fence_items_from_scenario(scenario))
-    _gate(args, m.Mission(mission.items, fence, mission.rally), scenario)
-    route = mission.items[1:] if args.skip_home else mission.items
-    lists = {m.MISSION_TYPE_MISSION: route, m.MISSION_TYPE_FENCE: fence, m.MISSION_TYPE_RALLY: mission.rally}
-    return {t: items for t, items in lists.items() if items or t == m.MISSION_TYPE_MISSION}
-
-
-def upload_to(link: Any, lists: dict[int, tuple[m.MissionItem, ...]],
-              args: argparse.Namespace) -> tuple[dict[int, tuple[m.MissionItem, ...]], bool]:
-    """Upload every list on an open link and, with `args.verify`, read each back (VerificationFailed);
-    a failure between lists puts the vehicle's previous lists back. Mission seq 0 (home) goes up
-    only to an autopilot that keeps home there (ArduPilot; the HEARTBEAT says), unless
-    `args.skip_home` says either way. Returns the lists sent and whether home was among them."""
-    home_sent = not args.skip_home
-    if args.skip_home is None and not link.wants_home_item:  # PX4 would fly seq 0 as a waypoint
-        lists, home_sent = {**lists, m.MISSION_TYPE_MISSION: lists[m.MISSION_TYPE_MISSION][1:]}, False
-    differences = {}
-    # several lists are a pair the vehicle flies together, but each upload is atomic on its
-    # own: read what it holds first (a link that cannot do that fails here, before anything
-    # is sent), so an interruption half-way can put the old pair back
-    previous = {t: tuple(link.download(t, timeout=args.timeout)) for t in lists} if len(lists) > 1 else {}
-    done: list[int] = []
-    for mission_type, items in lists.items():
-        try:
-            _upload_with_progress(link, items, mission_type, args.timeout, args.quiet)
-        except (LinkError, KeyboardInterrupt):  # Ctrl-C between the lists leaves a mixed pair too
-            if done:
-                print(f"gcs-planner: warning: the {m.MISSION_TYPE_NAMES[mission_type]} upload failed after the "
-                      f"{', '.join(m.MISSION_TYPE_NAMES[t] for t in done)}; "
-                      f"{_restore(link, previous, done, mission_type, args.timeout)}", file=sys.stderr)
-            raise
-        done.append(mission_type)
-        if args.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
-            diffs = link.verify(items, mission_type, timeout=args.timeout, skip_home=home_sent)
-            if diffs:
-                differences[m.MISSION_TYPE_NAMES[mission_type]] = diffs
-    if differences:
-        first_type, diffs = next(iter(differences.items()))
-        total = sum(len(d) for d in differences.values())
-        raise VerificationFailed(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
-    return lists, home_sent
+        for note in getattr(exc, "__notes__", ()):
+            print(f"gcs-planner: warning: {note}", file=sys.stderr)
+        raise
 
 
 def cmd_upload(args: argparse.Namespace) -> int:
-    lists = upload_lists_of(args)
-    with _open(args) as link:
-        lists, home_sent = upload_to(link, lists, args)
-        target = (link.target_system, link.target_component)
-    counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
-    summary = ", ".join(f"{n} {name} items" for name, n in counts.items())
-    _report(args, f"uploaded {summary} to system {target[0]} component {target[1]}" + (" (verified)" if args.verify else ""),
-            {"uploaded": counts, "target_system": target[0], "target_component": target[1], "verified": args.verify,
-             "home_sent": home_sent})
+    mission = m.read_mission(args.mission)  # before the scenario: a bad mission file is the first thing said
+    upload = gate(args, mission, load_checked_scenario(args, args.scenario or args.fence))
+    with connect_to(args, timeout=args.timeout) as vehicle:
+        sent = send(vehicle, upload, verify=args.verify, quiet=args.quiet)
+    summary = ", ".join(f"{n} {name} items" for name, n in sent.counts.items())
+    _report(args, f"uploaded {summary} to system {sent.target_system} component {sent.target_component}"
+            + (" (verified)" if args.verify else ""),
+            {"uploaded": sent.counts, "target_system": sent.target_system, "target_component": sent.target_component,
+             "verified": args.verify, "home_sent": sent.home_sent})
     return 0
 
 
 def cmd_download(args: argparse.Namespace) -> int:
+    from ..api.vehicle import MissionType
+
     suffix = args.out.rsplit(".", 1)[-1].lower()
     if f".{suffix}" not in (".waypoints", ".plan", ".geojson"):
         raise InputError(args.out, None, "unknown mission format (use .waypoints, .plan or .geojson)")
-    wanted = [m.MISSION_TYPE_MISSION] if suffix == "waypoints" else [m.MISSION_TYPE_MISSION, m.MISSION_TYPE_FENCE, m.MISSION_TYPE_RALLY]
-    with _open(args) as link:
-        lists = {}
-        for mission_type in wanted:
-            with progress(desc=f"download {m.MISSION_TYPE_NAMES[mission_type]}", quiet=args.quiet) as bar:
-                def step(seq: int, count: int, bar: Any = bar) -> None:
-                    bar.total = count
-                    bar.update(1)
-                lists[mission_type] = tuple(link.download(mission_type, timeout=args.timeout, on_item=step))
-        route = lists[m.MISSION_TYPE_MISSION]
-        if not link.wants_home_item:  # PX4: every item is flown; home comes from HOME_POSITION
-            home = link.home_position(timeout=args.timeout)
-            if home is None:
-                print("gcs-planner: note: the vehicle sent no HOME_POSITION; home written as 0, 0, 0 m",
-                      file=sys.stderr)
-                home = m.home_item(0.0, 0.0, 0.0)
-            route = (home, *(replace(it, seq=it.seq + 1) for it in route))
-    mission = m.Mission(route, lists.get(m.MISSION_TYPE_FENCE, ()), lists.get(m.MISSION_TYPE_RALLY, ()))
-    m.write_mission(args.out, mission)
-    counts = {m.MISSION_TYPE_NAMES[t]: len(items) for t, items in lists.items()}
-    _report(args, f"wrote {args.out}: " + ", ".join(f"{n} {name} items" for name, n in counts.items()),
-            {"out": args.out, "downloaded": counts})
+    wanted = [MissionType.MISSION] if suffix == "waypoints" else [MissionType.MISSION, MissionType.FENCE, MissionType.RALLY]
+    with connect_to(args, timeout=args.timeout) as vehicle:
+        got = vehicle.download(wanted, quiet=args.quiet)
+    if not got.home_known:
+        print("gcs-planner: note: the vehicle sent no HOME_POSITION; home written as 0, 0, 0 m", file=sys.stderr)
+    m.write_mission(args.out, got.mission)
+    _report(args, f"wrote {args.out}: " + ", ".join(f"{n} {name} items" for name, n in got.counts.items()),
+            {"out": args.out, "downloaded": got.counts})
     return 0
 
 
 def cmd_clear(args: argparse.Namespace) -> int:
-    with _open(args) as link:
-        link.clear(_TYPES[args.type], timeout=args.timeout)
+    with connect_to(args, timeout=args.timeout) as vehicle:
+        vehicle.clear(MissionType.parse(args.type))
     _report(args, f"cleared {args.type}", {"cleared": args.type})
-    return 0
-
-
-def cmd_mock_vehicle(args: argparse.Namespace) -> int:
-    from ..mavlink.signing import load_signing_key
-    from ..sim.vehicle import Faults, MockVehicle
-
-    key = load_signing_key(args.signing_key) if args.signing_key else None
-    faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
-                    delay_s=args.delay, seed=args.seed)
-    with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration,
-                     sim=sim_from_args(args), autopilot=args.autopilot) as vehicle:
-        _report(args, f"mock vehicle listening; connect with --connect {vehicle.url}", {"url": vehicle.url})
-        sys.stdout.flush()  # a script reading the URL from a pipe must get it now
-        vehicle.wait()
     return 0
 
 

@@ -6,9 +6,9 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..errors import CheckFailed, InputError
-from ..fsutil import atomic_directory, check_output_folder
+from ..fsutil import check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES
 from ..optim import PAPER_ALGORITHMS
 from .environment import kernel_from_environment
@@ -16,6 +16,9 @@ from ..progress import progress
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..world.loader import MAX_ITERATIONS, MAX_POPULATION
 from . import options
+
+if TYPE_CHECKING:
+    from ..api.planner import PlanOptions
 
 
 NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (repeatable)"
@@ -49,61 +52,44 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.set_defaults(func=run_plan)
 
 
+def plan_options(args: argparse.Namespace) -> "PlanOptions":
+    """The verb's flags as the API's options (the cost kernel from the environment)."""
+    from ..api.planner import PlanOptions
+
+    return PlanOptions(algorithm=args.algo, population=args.pop, iterations=args.iters, seed=args.seed,
+                       time_budget_s=args.time_budget, alt_frame=args.alt_frame, finish=args.finish,
+                       rtl_alt_m=args.rtl_alt, force=args.force, kernel=kernel_from_environment())
+
+
 def run_plan(args: argparse.Namespace) -> int:
-    from ..planning.pipeline import plan_path  # heavy imports (OMPL, matplotlib) only when planning
-    from ..world.loader import load_scenario
+    from ..api.planner import check_plan_options, plan, write_plan
+    from ..api.scenarios import load_scenario
 
-    from ..checks.budget import check_population_fits  # before any allocation: refused with the figure
-    from ..data import scenario_path as resolve
-
-    scenario_path = resolve(args.scenario)
-    scenario = load_scenario(scenario_path, dem=args.dem, no_fly=tuple(args.no_fly))
-    if args.pop is not None:
-        check_population_fits(scenario, args.pop, field="--pop")
-    else:
-        check_population_fits(scenario, scenario.optimizer.population, file=scenario_path)
-    if args.time_budget is not None and not args.time_budget > 0:
-        raise InputError(None, "--time-budget", f"must be positive, got {args.time_budget}")
-    out = check_output_folder(args.out or Path("out") / scenario_path.stem)  # fail before planning, not after
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly))
+    options = plan_options(args)
+    check_plan_options(scenario, options)  # before any allocation: refused with the figure
+    out = check_output_folder(args.out or Path("out") / scenario.source.stem)  # fail before planning, not after
     iters = args.iters or scenario.optimizer.iterations
     from ..outputs.picture_workers import PictureWorkers
 
-    # draw the pictures in forked processes while planning; forked before the imports below, which
-    # the picture processes do not need
+    # draw the pictures in forked processes while planning; forked before the imports `plan`
+    # makes, which the picture processes do not need
     workers = PictureWorkers(scenario).start()
-    from ..checks.mission import check_mission
-    from ..mission.build import path_to_mission
-    from ..outputs.plan_files import write_outputs
-
     try:
         with progress(total=iters, desc=f"plan {scenario.name}", quiet=args.quiet) as bar:
-            outcome = plan_path(scenario, algorithm=args.algo, pop_size=args.pop, iters=args.iters, seed=args.seed,
-                                callback=lambda t, best: bar.update(1) if t else None, kernel=kernel_from_environment(),
-                                time_budget_s=args.time_budget)
-        if outcome.violations and not args.force:
-            listing = "; ".join(v.message for v in outcome.violations)
-            raise CheckFailed(f"planned path breaks {len(outcome.violations)} hard limit(s), no files written "
-                              f"(--force writes them anyway): {listing}")
-        # the mission gate: every leg the vehicle will fly, the RTL return and takeoff/landing included
-        mission = path_to_mission(scenario, outcome.waypoints, alt_frame=args.alt_frame, finish=args.finish)
-        gate = check_mission(mission, scenario=scenario, rtl_alt_m=args.rtl_alt)
-        if gate.violations and not args.force:
-            listing = "; ".join(v.message for v in gate.violations)
-            raise CheckFailed(f"the mission breaks {len(gate.violations)} hard limit(s), no files written "
-                              f"(--force writes them anyway): {listing}")
-        report = write_outputs(outcome, out, alt_frame=args.alt_frame, finish=args.finish, mission=mission,
-                               mission_check=gate.to_dict(), pictures=workers)
+            result = plan(scenario, options, callback=lambda t, best: bar.update(1) if t else None)
+        report = write_plan(result, out, pictures=workers)
     finally:
         workers.close()
     if args.json:
         print(json.dumps(report, indent=1))
     else:
-        c = outcome.cost
-        broken = len(outcome.violations) + len(gate.violations)
+        c = result.cost
+        broken = len(result.all_violations)
         state = "passes every hard limit" if not broken else f"BREAKS {broken} hard limit(s) (--force)"
-        print(f"{scenario.name}: {outcome.algorithm} seed {outcome.seed}: total {float(c.total):.2f} "
+        print(f"{scenario.name}: {result.outcome.algorithm} seed {result.outcome.seed}: total {float(c.total):.2f} "
               f"(F1 {float(c.F1):.1f}, F2 {float(c.F2):.1f}, F3 {float(c.F3):.1f}, F4 {float(c.F4):.1f}); "
-              f"path {state}; {outcome.timings_s['total']:.2f} s", file=sys.stdout)
+              f"path {state}; {result.outcome.timings_s['total']:.2f} s", file=sys.stdout)
         print(f"wrote {out}/ (mission.waypoints, mission.plan, mission.geojson, path.json, report.md, report.json, "
               f"view3d.png, profile.png, topview.png, convergence.png, view.html)")
-    return 1 if outcome.violations or gate.violations else 0
+    return 0 if result.passed else 1

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from enum import StrEnum
 
 import numpy as np
 
@@ -30,13 +31,19 @@ from ..mission.items import (CMD_DO_CHANGE_SPEED, CMD_NAV_FENCE_CIRCLE_EXCLUSION
                              CMD_NAV_WAYPOINT, FENCE_POLYGONS, FRAME_GLOBAL, GLOBAL_FRAMES, MissionItem)
 from .wire import mavlink
 
-ARDUPILOT = "ardupilot"
-PX4 = "px4"
-GENERIC = "generic"  # any other autopilot: assumed to store items as sent
-AUTOPILOTS = (ARDUPILOT, PX4, GENERIC)
+class Autopilot(StrEnum):
+    """The firmware a HEARTBEAT names; str-valued, so "ardupilot" and Autopilot.ARDUPILOT are equal."""
+
+    ARDUPILOT = "ardupilot"
+    PX4 = "px4"
+    GENERIC = "generic"  # any other autopilot: assumed to store items as sent
 
 
-def autopilot_of(heartbeat_autopilot: int) -> str:
+ARDUPILOT, PX4, GENERIC = Autopilot.ARDUPILOT, Autopilot.PX4, Autopilot.GENERIC
+AUTOPILOTS = tuple(Autopilot)
+
+
+def autopilot_of(heartbeat_autopilot: int) -> Autopilot:
     """ARDUPILOT, PX4 or GENERIC for a HEARTBEAT's MAV_AUTOPILOT value."""
     return {mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA: ARDUPILOT, mavlink.MAV_AUTOPILOT_PX4: PX4}.get(
         heartbeat_autopilot, GENERIC)

@@ -1,0 +1,90 @@
+"""Check a path or a mission against the hard limits, as `gcs-planner evaluate`/`check` do.
+
+`check_path` scores a path (F1-F4, total) and lists its broken hard limits; `check_mission` is
+the mission gate `plan` and every upload run: the mission as the vehicle will fly it, leg by
+leg, the RTL return included.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..checks.mission import DEFAULT_RTL_ALT_M, MissionCheck
+from ..checks.mission import check_mission as _gate
+from ..checks.path import Violation
+from ..checks.path import check_path as _path_limits
+from ..cost.model import CostBreakdown, CostModel
+from ..mission.files import read_mission
+from ..mission.items import Mission
+from ..mission.pathfile import load_path
+from ..values import finite_or_none
+from ..world.scenario import Scenario
+
+COST_TERMS = ("F1", "F2", "F3", "F4", "total")
+
+
+@dataclass(frozen=True)
+class PathCheck:
+    """A path's cost breakdown and its broken hard limits.
+
+    `feasible` is the cost model's finite total and the path on the DEM: off the DEM the
+    terrain is unknown, so no clearance there is proven, whatever the model extrapolated.
+    """
+
+    cost: CostBreakdown
+    violations: list[Violation]
+
+    @property
+    def feasible(self) -> bool:
+        return bool(self.cost.feasible) and not any(v.kind == "area" for v in self.violations)
+
+    @property
+    def passed(self) -> bool:
+        """True when no hard limit is broken."""
+        return not self.violations
+
+    def to_dict(self) -> dict:
+        """As `gcs-planner evaluate --json` prints it: F1-F4, total (None for inf), feasible, violations."""
+        body = {key: finite_or_none(getattr(self.cost, key)) for key in COST_TERMS}
+        body["feasible"] = self.feasible
+        body["violations"] = [v.to_dict() for v in self.violations]
+        return body
+
+
+def check_path(scenario: Scenario, path: np.ndarray | str | Path, *, kernel: str = "auto") -> PathCheck:
+    """Score `path` ((N, 3) waypoints x, y, h, start and goal included; or a path JSON file) and
+    check its hard limits: turn, climb, altitude band, threat, terrain and no-fly clearance.
+
+    >>> import numpy as np
+    >>> from gcs_planner import load_scenario
+    >>> s = load_scenario()
+    >>> straight = np.linspace(s.start, s.goal, s.n_waypoints + 2)  # through the threats, at 100 m
+    >>> check = check_path(s, straight)
+    >>> check.passed, sorted({v.kind for v in check.violations})
+    (False, ['threat'])
+    """
+    W = load_path(path) if isinstance(path, (str, Path)) else np.asarray(path, dtype=float)
+    cost = CostModel.from_scenario(scenario, kernel).evaluate(W)
+    return PathCheck(cost, _path_limits(scenario, W))
+
+
+def check_mission(mission: Mission | str | Path, *, scenario: Scenario | None = None,
+                  rtl_alt_m: float = DEFAULT_RTL_ALT_M) -> MissionCheck:
+    """The mission gate: `mission` (a `Mission`, or a .waypoints/.plan file or plan folder) as the
+    vehicle will fly it. A malformed mission is an `InputError`; broken hard limits are the
+    result's `violations`. With a scenario, positions, terrain and threats are the scenario's;
+    without one, altitudes resolve against home and only turn and climb are checked.
+
+    >>> from gcs_planner import load_scenario, plan, PlanOptions
+    >>> s = load_scenario()
+    >>> result = plan(s, PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True))
+    >>> gate = check_mission(result.mission, scenario=s)
+    >>> [leg.kind for leg in gate.legs][:2], gate.legs[-1].kind
+    (['takeoff', 'cruise'], 'landing')
+    """
+    source = mission if isinstance(mission, (str, Path)) else None
+    items = read_mission(mission) if source is not None else mission
+    return _gate(items, scenario=scenario, rtl_alt_m=rtl_alt_m, source=source)

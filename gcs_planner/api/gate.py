@@ -1,0 +1,43 @@
+"""Refuse unless forced, written once: what `plan`, `check`'s callers and every upload do with a
+path or mission that breaks a hard limit.
+
+A broken hard limit stops the write or the send (`HardLimitsBroken`, a `CheckFailed`: exit 1),
+naming every violation; the caller may insist (`force=True`, the CLI's `--force`), and then
+gets the violations back to warn with. The sentence names the override the way its reader
+spells it: `force=True` in Python, `--force` on the command line (`message`).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from ..checks.path import Violation
+from ..errors import CheckFailed
+
+
+class HardLimitsBroken(CheckFailed):
+    """A path or mission broke hard limits and was not forced: nothing was written or sent."""
+
+    def __init__(self, subject: str, consequence: str, action: str, violations: Sequence[Violation]):
+        self.subject = subject  # "planned path", "the mission", "missions/x.plan: mission"
+        self.consequence = consequence  # "no files written", "nothing sent"
+        self.action = action  # what forcing does: "writes them anyway", "sends it anyway"
+        self.violations = tuple(violations)
+        super().__init__(self.message("force=True"))
+
+    def message(self, override: str) -> str:
+        """The sentence, with the override spelled `override` ("force=True", "--force")."""
+        return (f"{self.subject} breaks {len(self.violations)} hard limit(s), {self.consequence} "
+                f"({override} {self.action}): {listing(self.violations)}")
+
+
+def listing(violations: Sequence[Violation]) -> str:
+    """Every violation's sentence, in order, joined by "; "."""
+    return "; ".join(v.message for v in violations)
+
+
+def refuse_unless_forced(violations: Sequence[Violation], *, force: bool, subject: str, consequence: str,
+                         action: str) -> None:
+    """HardLimitsBroken when there are violations and `force` is false; otherwise nothing."""
+    if violations and not force:
+        raise HardLimitsBroken(subject, consequence, action, violations)

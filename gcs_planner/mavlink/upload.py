@@ -1,0 +1,146 @@
+"""The one upload routine: a mission, its fence and rally points sent as a pair, the vehicle's
+previous pair put back when a later list fails.
+
+Each list's transfer is atomic on the vehicle, but a mission and its fence are flown together:
+a vehicle holding the new mission with the old fence (or the reverse) is the one outcome an
+upload must never leave. So with more than one list, what the vehicle holds is read first (a
+link that cannot do that fails here, before anything is sent), and if a list fails after others
+were replaced, those are uploaded again from the copy. Home (mission seq 0) goes up only to an
+autopilot that keeps it there (ArduPilot, from the HEARTBEAT; PX4 would fly it), unless the
+caller says either way. `gcs-planner upload` and `fly`, and `gcs_planner.connect(...).upload`,
+all send through `upload_lists`; the mission gate runs before it, one layer up (the API), since
+the link knows mission items, not hard limits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any, Mapping, Sequence
+
+from ..errors import InputError, LinkError, VerificationFailed
+from ..mission.items import (MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
+                             MISSION_TYPE_RALLY, Mission, MissionItem)
+from ..progress import progress
+
+Lists = Mapping[int, tuple[MissionItem, ...]]  # MAV_MISSION_TYPE -> the items of that list, in upload order
+
+
+class MissionType(IntEnum):
+    """MAV_MISSION_TYPE: which list of the vehicle an operation addresses; its `label` is the name
+    the CLI and the messages use (`clear --type fence`)."""
+
+    MISSION = MISSION_TYPE_MISSION
+    FENCE = MISSION_TYPE_FENCE
+    RALLY = MISSION_TYPE_RALLY
+    ALL = MISSION_TYPE_ALL
+
+    @property
+    def label(self) -> str:
+        return MISSION_TYPE_NAMES[self.value]
+
+    @classmethod
+    def parse(cls, name: str | int | MissionType) -> MissionType:
+        """A member from its label ("fence") or value; InputError naming `mission_type` otherwise."""
+        for member in cls:
+            if name == member.label or (isinstance(name, int) and not isinstance(name, bool) and name == member.value):
+                return member
+        raise InputError(None, "mission_type", f"unknown value {name!r}; expected one of "
+                         f"{', '.join(m.label for m in cls)}")
+
+
+@dataclass(frozen=True)
+class UploadOptions:
+    """How the lists go up. `skip_home`: True never sends mission seq 0, False always does, None
+    (default) asks the HEARTBEAT (sent to ArduPilot, which overwrites it; not to PX4). `verify`
+    reads every list back right after its ACK and compares it with what that autopilot stores
+    (`VerificationFailed` otherwise). `timeout_s`: each operation's deadline (None: scales with
+    the list). `quiet`: no progress bars (they show only on a terminal anyway)."""
+
+    verify: bool = False
+    skip_home: bool | None = None
+    timeout_s: float | None = None
+    quiet: bool = True
+
+
+@dataclass(frozen=True)
+class UploadResult:
+    """What went up: the lists as sent (home left out where it was), whether home was among them,
+    whether they were read back, and the vehicle they went to."""
+
+    lists: Lists
+    home_sent: bool
+    verified: bool
+    target_system: int
+    target_component: int
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Items sent per list, by name: {"mission": 17, "fence": 4}."""
+        return {MISSION_TYPE_NAMES[t]: len(items) for t, items in self.lists.items()}
+
+
+def mission_lists(mission: Mission, *, fence: Sequence[MissionItem] | None = None,
+                  skip_home: bool | None = None) -> dict[int, tuple[MissionItem, ...]]:
+    """The lists an upload of `mission` sends: the mission (without seq 0 when `skip_home` is
+    True), the fence (`fence` replaces the mission's own, e.g. a scenario's threats), the rally
+    points; an empty fence or rally list is not sent (the vehicle's own stays)."""
+    route = mission.items[1:] if skip_home else mission.items
+    fence_items = mission.fence if fence is None else tuple(fence)
+    lists = {MISSION_TYPE_MISSION: tuple(route), MISSION_TYPE_FENCE: fence_items, MISSION_TYPE_RALLY: mission.rally}
+    return {t: items for t, items in lists.items() if items or t == MISSION_TYPE_MISSION}
+
+
+def _upload_with_progress(link: Any, items: tuple[MissionItem, ...], mission_type: int,
+                          timeout: float | None, quiet: bool) -> None:
+    with progress(total=len(items), desc=f"upload {MISSION_TYPE_NAMES[mission_type]}", quiet=quiet) as bar:
+        link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
+
+
+def _restore(link: Any, previous: Lists, done: list[int], failed: int, timeout: float | None) -> str:
+    """After list `failed` could not be sent: put back the lists already replaced, so the vehicle
+    holds its previous mission and fence as a pair again; a sentence saying what it now holds."""
+    name = MISSION_TYPE_NAMES
+    replaced = ", ".join(name[t] for t in done)
+    try:
+        for mission_type in done:
+            link.upload(previous[mission_type], mission_type, timeout=timeout)
+    except (LinkError, KeyboardInterrupt) as exc:
+        why = str(exc) or "interrupted"
+        return (f"the vehicle holds the new {replaced} with its previous {name[failed]}: restoring the previous "
+                f"{replaced} failed too ({why})")
+    return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
+
+
+def upload_lists(link: Any, lists: Lists, options: UploadOptions = UploadOptions()) -> UploadResult:
+    """Upload every list on an open `MissionLink` and, with `options.verify`, read each back.
+
+    A failure (a `LinkError`, or Ctrl-C) after one list was replaced puts the vehicle's previous
+    lists back and is re-raised with a note (`exc.__notes__`) saying what the vehicle now holds.
+    """
+    home_sent = not options.skip_home
+    if options.skip_home is None and not link.wants_home_item:  # PX4 would fly seq 0 as a waypoint
+        lists, home_sent = {**lists, MISSION_TYPE_MISSION: lists[MISSION_TYPE_MISSION][1:]}, False
+    timeout = options.timeout_s
+    differences = {}
+    previous = {t: tuple(link.download(t, timeout=timeout)) for t in lists} if len(lists) > 1 else {}
+    done: list[int] = []
+    for mission_type, items in lists.items():
+        try:
+            _upload_with_progress(link, items, mission_type, timeout, options.quiet)
+        except (LinkError, KeyboardInterrupt) as exc:  # Ctrl-C between the lists leaves a mixed pair too
+            if done:
+                exc.add_note(f"the {MISSION_TYPE_NAMES[mission_type]} upload failed after the "
+                             f"{', '.join(MISSION_TYPE_NAMES[t] for t in done)}; "
+                             f"{_restore(link, previous, done, mission_type, timeout)}")
+            raise
+        done.append(mission_type)
+        if options.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
+            diffs = link.verify(items, mission_type, timeout=timeout, skip_home=home_sent)
+            if diffs:
+                differences[MISSION_TYPE_NAMES[mission_type]] = diffs
+    if differences:
+        first_type, diffs = next(iter(differences.items()))
+        total = sum(len(d) for d in differences.values())
+        raise VerificationFailed(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
+    return UploadResult(dict(lists), home_sent, options.verify, link.target_system, link.target_component)
