@@ -28,7 +28,7 @@ def lint_imports(root: Path, *contracts: str) -> subprocess.CompletedProcess:
 def test_the_layer_contracts_hold():
     proc = lint_imports(REPO)
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "5 kept, 0 broken" in proc.stdout
+    assert "7 kept, 0 broken" in proc.stdout
 
 
 @pytest.mark.parametrize("module, line, contract", [
@@ -37,6 +37,9 @@ def test_the_layer_contracts_hold():
     ("optim/woa.py", "from gcs_planner.world import scenario", "optim"),
     ("errors.py", "from gcs_planner.cli import main", "foundation"),
     ("outputs/flight_report.py", "from gcs_planner.sim import vehicle", "sim"),
+    ("fsutil.py", "from gcs_planner.api import gate", "api"),
+    ("outputs/report.py", "import gcs_planner", "api"),  # the namespace re-exports the API: the same import
+    ("api/planner.py", "from gcs_planner.cli import options", "cli"),
 ])
 def test_a_forbidden_import_breaks_a_contract(tmp_path, module, line, contract):
     shutil.copytree(REPO / "gcs_planner", tmp_path / "gcs_planner", ignore=shutil.ignore_patterns("__pycache__"))
