@@ -61,10 +61,10 @@ def check_path(scenario: Scenario, path: np.ndarray | str | Path, *, kernel: str
     >>> import numpy as np
     >>> from gcs_planner import load_scenario
     >>> s = load_scenario()
-    >>> straight = np.linspace(s.start, s.goal, s.n_waypoints + 2)  # through the threats, at 100 m
+    >>> straight = np.linspace(s.start, s.goal, s.n_waypoints + 2)  # 100 m up, through threats and ridges
     >>> check = check_path(s, straight)
     >>> check.passed, sorted({v.kind for v in check.violations})
-    (False, ['threat'])
+    (False, ['terrain', 'threat'])
     """
     W = load_path(path) if isinstance(path, (str, Path)) else np.asarray(path, dtype=float)
     cost = CostModel.from_scenario(scenario, kernel).evaluate(W)

@@ -38,6 +38,17 @@ def listing(violations: Sequence[Violation]) -> str:
 
 def refuse_unless_forced(violations: Sequence[Violation], *, force: bool, subject: str, consequence: str,
                          action: str) -> None:
-    """HardLimitsBroken when there are violations and `force` is false; otherwise nothing."""
+    """HardLimitsBroken when there are violations and `force` is false; otherwise nothing.
+
+    >>> from gcs_planner.checks.path import Violation
+    >>> turn = Violation("turn", "waypoint 3", 61.0, 45.0, "turn of 61.0 deg at waypoint 3 exceeds 45 deg")
+    >>> refuse_unless_forced([turn], force=True, subject="the mission", consequence="nothing sent",
+    ...                      action="sends it anyway")
+    >>> refuse_unless_forced([turn], force=False, subject="the mission", consequence="nothing sent",
+    ...                      action="sends it anyway")
+    Traceback (most recent call last):
+    ...
+    gcs_planner.api.gate.HardLimitsBroken: the mission breaks 1 hard limit(s), nothing sent (force=True sends it anyway): turn of 61.0 deg at waypoint 3 exceeds 45 deg
+    """
     if violations and not force:
         raise HardLimitsBroken(subject, consequence, action, violations)

@@ -138,6 +138,14 @@ def write_plan(result: PlanResult, out: str | Path, *, pictures: PictureWorkers 
     Refuses (`HardLimitsBroken`, nothing written) a path or mission that breaks a hard limit,
     unless the plan was made with `force=True`. `pictures`: started `PictureWorkers` that drew
     while planning (default: drawn here).
+
+    >>> import tempfile
+    >>> from gcs_planner import load_scenario, read_mission
+    >>> result = plan(load_scenario(), PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True))
+    >>> out = Path(tempfile.mkdtemp()) / "plan"
+    >>> report = write_plan(result, out)
+    >>> read_mission(out).items == result.mission.items, report["seed"]
+    (True, 7)
     """
     force = result.options.force
     refuse_unless_forced(result.violations, force=force, subject="planned path", consequence="no files written",

@@ -176,7 +176,26 @@ def connect(url: str, *, signing_key: bytes | str | Path | None = None, timeout_
     (None: scales with the list). `item_timeout_s` and `retries`: the mission protocol's
     retransmissions. `tlog`: record everything received to this .tlog file.
 
-    >>> from gcs_planner import connect
+    A mocked vehicle (`gcs-planner mock-vehicle`) stores and returns items as ArduPilot does:
+
+    >>> import gcs_planner as gp
+    >>> from gcs_planner.sim.vehicle import MockVehicle
+    >>> scenario = gp.load_scenario()
+    >>> result = gp.plan(scenario, gp.PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True))
+    >>> with MockVehicle(autopilot="ardupilot") as mock, connect(mock.url) as vehicle:
+    ...     sent = vehicle.upload(result.mission, scenario=scenario, force=True, verify=True)
+    ...     held = vehicle.download()
+    ...     vehicle.clear(gp.MissionType.ALL)
+    ...     after = vehicle.download()
+    >>> vehicle.autopilot, sent.verified, sent.home_sent  # ArduPilot keeps home at seq 0: sent
+    (<Autopilot.ARDUPILOT: 'ardupilot'>, True, True)
+    >>> sent.counts, held.counts  # home, takeoff, 14 waypoints, land; the scenario's 4 threats
+    ({'mission': 17, 'fence': 4}, {'mission': 17, 'fence': 4, 'rally': 0})
+    >>> after.counts
+    {'mission': 0, 'fence': 0, 'rally': 0}
+
+    A MAVSDK or QGroundControl URL is refused with pymavlink's spelling:
+
     >>> connect("udpin://0.0.0.0:14550")
     Traceback (most recent call last):
     ...
