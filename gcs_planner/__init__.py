@@ -20,6 +20,7 @@ from .version import __version__
 
 if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
     from .api.checking import PathCheck, check_mission, check_path
+    from .api.flight import FlightFiles, scenario_of_plan, write_flight
     from .api.gate import HardLimitsBroken
     from .api.planner import PlanOptions, PlanResult, plan, write_plan
     from .api.scenarios import load_scenario
@@ -49,7 +50,8 @@ _HOME = {
     "write_mission": "mission.files", "fence_of": "api.vehicle",
     # vehicles
     "connect": "api.vehicle", "Vehicle": "api.vehicle", "Upload": "api.vehicle", "gate_upload": "api.vehicle",
-    "flight_record": "api.vehicle", "UploadResult": "mavlink.upload", "MissionType": "mavlink.upload",
+    "flight_record": "api.vehicle", "write_flight": "api.flight", "FlightFiles": "api.flight",
+    "scenario_of_plan": "api.flight", "UploadResult": "mavlink.upload", "MissionType": "mavlink.upload",
     "Download": "mavlink.download", "Autopilot": "mavlink.autopilots", "FlightRecord": "mavlink.flight",
     # errors
     "PlannerError": "errors", "InputError": "errors", "CheckFailed": "errors", "LinkError": "errors",

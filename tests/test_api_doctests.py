@@ -8,7 +8,7 @@ import importlib
 import pytest
 
 MODULES = ["gcs_planner", "gcs_planner.api.scenarios", "gcs_planner.api.planner", "gcs_planner.api.checking",
-           "gcs_planner.api.gate", "gcs_planner.api.vehicle", "gcs_planner.world.scenario"]
+           "gcs_planner.api.gate", "gcs_planner.api.vehicle", "gcs_planner.api.flight", "gcs_planner.world.scenario"]
 pytestmark = pytest.mark.timeout(300)
 
 

@@ -86,17 +86,11 @@ def _say(text: str) -> None:
 
 def _scenario_file(args: argparse.Namespace, folder: Path | None) -> Path | None:
     """--scenario (a file or a shipped name), else the scenario named in the plan folder's path.json."""
+    from ..api.flight import scenario_of_plan
+
     if args.scenario:
         return scenario_path(args.scenario)
-    if folder is not None and (folder / "path.json").is_file():
-        try:
-            named = json.loads((folder / "path.json").read_text()).get("scenario")
-        except (json.JSONDecodeError, AttributeError):
-            named = None
-        for candidate in (Path(named), folder / named) if isinstance(named, str) else ():
-            if candidate.is_file():
-                return candidate
-    return None
+    return scenario_of_plan(folder) if folder is not None else None
 
 
 def _scenario_of(args: argparse.Namespace, path: Path | None) -> Any:
@@ -153,52 +147,16 @@ def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, 
                 _say(f"vehicle: {event.text}")
 
 
-def _update_plan_view(folder: Path | None, out: Path, args: argparse.Namespace) -> Path | None:
-    """Rewrite the plan folder's view.html (rebuilt from path.json) with this flight drawn over the
-    plan; the page, or None when the folder is no plan folder or the page cannot be rebuilt (said why:
-    the flight record is what matters, so this never fails the flight)."""
-    if folder is None or not (folder / "path.json").is_file():
-        return None
-    from ..view.flight_trace import read_flight
-    from ..view.plan_dir import view_of_plan_dir
-    from ..view.plan_page import write_plan_view
-    from .environment import kernel_from_environment
-
-    try:
-        named = _scenario_file(args, folder)
-        view = view_of_plan_dir(folder, str(named) if named else None, args.dem, kernel_from_environment(),
-                                tuple(args.no_fly))
-        view.flights = [read_flight(out, view.scenario)]
-    except InputError as exc:
-        _say(f"{folder / 'view.html'} not updated with the flight: {exc}")
-        return None
-    write_plan_view(folder / "view.html", view)
-    return folder / "view.html"
-
-
 def _finish(record: Any, scenario: Any, out: Path, args: argparse.Namespace, plan: Path | None = None) -> dict:
     """Report, track, picture, the plan's view.html with the flown track; prints the summary; returns the report."""
-    import numpy as np
+    from ..api.flight import write_flight
+    from .environment import kernel_from_environment
 
-    from ..outputs.flight_report import Frame, planned_points, flight_report, write_flight_files
-    from ..plots.flight import plot_flight
-
-    report = flight_report(record, scenario)
-    names = write_flight_files(out, record, scenario, report)
-    home_alt = record.home[2] if record.home else (record.items[0].z if record.items else 0.0)
-    frame = Frame(scenario, record.items, home_alt)
-    planned = np.array(list(planned_points(record, frame).values())) if record.nav_seqs else np.zeros((0, 3))
-    S = record.samples
-    if S:
-        x, y = frame.xy(np.array([s.lat for s in S]), np.array([s.lon for s in S]))
-        flown = np.column_stack([x, y, [s.alt_m for s in S]])
-    else:
-        flown = np.zeros((0, 3))
-    if len(planned):
-        plot_flight(scenario, planned, flown, out / "flight.png")
-        names.append("flight.png")
-    names.append("flight.tlog")
-    page = _update_plan_view(plan, out, args)
+    written = write_flight(record, scenario, out, plan_dir=plan, scenario_file=scenario_path(args.scenario) if args.scenario
+                           else None, dem=args.dem, no_fly=tuple(args.no_fly), kernel=kernel_from_environment())
+    if written.view_skipped:
+        _say(written.view_skipped)
+    report, names, page = written.report, written.files, written.view
     if args.json:
         print(json.dumps(report, indent=1))
     else:
