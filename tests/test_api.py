@@ -204,3 +204,26 @@ def test_mission_types_by_name():
     assert gp.MissionType.parse(255) is gp.MissionType.ALL and gp.MissionType.ALL.label == "all"
     with pytest.raises(gp.InputError, match="mission_type: unknown value 'fences'; expected one of mission, fence, rally, all"):
         gp.MissionType.parse("fences")
+
+
+def test_check_of_a_mission_takes_a_shipped_name_and_the_no_fly_zones(tiny_plan, tmp_path, capsys):
+    """`check SCENARIO MISSION` reads SCENARIO as `plan` does (a shipped name too) and adds --no-fly."""
+    import json
+
+    from gcs_planner.cli import main
+
+    mission = replace(tiny_plan.mission, fence=())
+    m.write_plan(tmp_path / "m.plan", mission)
+    mid = mission.items[len(mission.items) // 2]
+    lat, lon = mid.lat, mid.lon
+    square = [[lon - 0.002, lat - 0.002], [lon + 0.002, lat - 0.002], [lon + 0.002, lat + 0.002],
+              [lon - 0.002, lat + 0.002], [lon - 0.002, lat - 0.002]]
+    zone = {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {},
+                                                       "geometry": {"type": "Polygon", "coordinates": [square]}}]}
+    (tmp_path / "zone.geojson").write_text(json.dumps(zone))
+    capsys.readouterr()
+    plain = main(["check", "default", str(tmp_path / "m.plan"), "--json"])
+    kinds = {v["kind"] for v in json.loads(capsys.readouterr().out)["violations"]}
+    zoned = main(["check", "default", str(tmp_path / "m.plan"), "--json", "--no-fly", str(tmp_path / "zone.geojson")])
+    zoned_kinds = {v["kind"] for v in json.loads(capsys.readouterr().out)["violations"]}
+    assert "no-fly" not in kinds and "no-fly" in zoned_kinds and zoned == 1, (plain, kinds, zoned_kinds)
