@@ -10,7 +10,6 @@ from typing import Any
 
 from ..data import scenario_path
 from ..errors import InputError
-from ..mavlink.autopilots import Autopilot
 from . import options
 
 SPEEDUP = options.bounded_float(0.0, 1000.0, low_open=True)  # SITL's SIM_SPEEDUP range is similar
@@ -20,7 +19,7 @@ def register(sub: Any, bench_sub: Any) -> None:
     p = sub.add_parser("mock-vehicle", help="run the mocked MAVLink vehicle (for QGC, MAVProxy, tests)")
     p.add_argument("--listen", default="udpin:127.0.0.1:14551", metavar="URL",
                    help="udpin:HOST:PORT, tcpin:HOST:PORT, or udpout:HOST:PORT to reach a listening GCS")
-    p.add_argument("--autopilot", choices=[Autopilot.ARDUPILOT.value, Autopilot.PX4.value],
+    p.add_argument("--autopilot", choices=["ardupilot", "px4"],  # Autopilot's values (mavlink.autopilots loads pymavlink)
                    help="store and read back items as this firmware does (default: every field verbatim)")
     _fault_options(p)
     p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
@@ -70,6 +69,7 @@ def _sim_from_args(args: argparse.Namespace) -> Any:
 
 
 def cmd_mock_vehicle(args: argparse.Namespace) -> int:
+    from ..mavlink.autopilots import Autopilot
     from ..mavlink.signing import load_signing_key
     from ..sim.vehicle import Faults, MockVehicle
 
