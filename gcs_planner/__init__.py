@@ -26,14 +26,15 @@ if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
     from .api.scenarios import load_scenario
     from .api.vehicle import Upload, Vehicle, connect, fence_of, flight_record, gate_upload
     from .checks.mission import MissionCheck
-    from .checks.path import Violation
+    from .checks.violation import Violation
     from .errors import CheckFailed, InputError, LinkError, PlannerError, VerificationFailed
     from .mavlink.autopilots import Autopilot
     from .mavlink.download import Download
     from .mavlink.flight import FlightRecord
     from .mavlink.upload import MissionType, UploadResult
     from .mission.files import read_mission, write_mission
-    from .mission.items import Mission, MissionItem
+    from .mission.build import Finish
+    from .mission.items import AltFrame, Mission, MissionItem
     from .world.scenario import Scenario
 
 # the public names and the module of gcs_planner.api each lives in: one list, loaded on first use
@@ -44,10 +45,10 @@ _HOME = {
     "PlanOptions": "api.planner", "PlanResult": "api.planner", "plan": "api.planner", "write_plan": "api.planner",
     # checks
     "PathCheck": "api.checking", "check_path": "api.checking", "check_mission": "api.checking",
-    "MissionCheck": "checks.mission", "Violation": "checks.path",
+    "MissionCheck": "checks.mission", "Violation": "checks.violation",
     # missions
     "Mission": "mission.items", "MissionItem": "mission.items", "read_mission": "mission.files",
-    "write_mission": "mission.files", "fence_of": "api.vehicle",
+    "write_mission": "mission.files", "fence_of": "api.vehicle", "AltFrame": "mission.items", "Finish": "mission.build",
     # vehicles
     "connect": "api.vehicle", "Vehicle": "api.vehicle", "Upload": "api.vehicle", "gate_upload": "api.vehicle",
     "flight_record": "api.vehicle", "write_flight": "api.flight", "FlightFiles": "api.flight",

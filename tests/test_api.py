@@ -14,7 +14,7 @@ import pytest
 
 import gcs_planner as gp
 from gcs_planner import mission as m
-from gcs_planner.checks.path import Violation
+from gcs_planner.checks.violation import Kind, Ref, Scope, Violation
 from gcs_planner.cli import user_message
 from gcs_planner.data import scenario_path, shipped_dem
 from gcs_planner.errors import VehicleRejected
@@ -118,7 +118,7 @@ def test_an_unforced_broken_path_gets_no_mission(default, monkeypatch):
     import gcs_planner.planning.pipeline as pipeline
 
     real = pipeline.plan_path
-    broken = Violation("turn", "waypoint 3", 61.0, 45.0, "turn of 61.0 deg at waypoint 3 exceeds 45 deg")
+    broken = Violation(Kind.TURN, Ref(Scope.PATH, waypoint=3), 61.0, 45.0)
     monkeypatch.setattr(pipeline, "plan_path", lambda *a, **kw: replace(real(*a, **kw), violations=[broken]))
     result = gp.plan(default, TINY)
     assert result.mission is None and result.mission_check is None and not result.passed
@@ -127,7 +127,7 @@ def test_an_unforced_broken_path_gets_no_mission(default, monkeypatch):
 
 
 def test_write_plan_refuses_a_broken_plan_and_writes_nothing(tiny_plan, tmp_path):
-    turn = Violation("turn", "waypoint 3", 61.0, 45.0, "turn of 61.0 deg at waypoint 3 exceeds 45 deg")
+    turn = Violation(Kind.TURN, Ref(Scope.PATH, waypoint=3), 61.0, 45.0)
     cases = [(replace(tiny_plan, violations=[turn], options=TINY), "planned path breaks 1 hard limit(s), no files written"),
              (replace(tiny_plan, violations=[], options=TINY,
                       mission_check=replace(tiny_plan.mission_check, violations=[turn, turn])),

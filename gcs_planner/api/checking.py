@@ -14,8 +14,8 @@ import numpy as np
 
 from ..checks.mission import DEFAULT_RTL_ALT_M, MissionCheck
 from ..checks.mission import check_mission as _gate
-from ..checks.path import Violation
 from ..checks.path import check_path as _path_limits
+from ..checks.violation import Violation
 from ..cost.model import CostBreakdown, CostModel
 from ..mission.files import read_mission
 from ..mission.items import Mission

@@ -81,14 +81,13 @@ def write_flight(record: FlightRecord, scenario: Scenario | None, out: str | Pat
     >>> written.files, written.report["outcome"], written.report["waypoints_reached"]
     (['track.csv', 'track.geojson', 'flight.json', 'flight.md', 'flight.png', 'flight.tlog'], 'watching', '0/16')
     """
-    from ..outputs.flight_report import Frame, flight_report, planned_points, write_flight_files
+    from ..outputs.flight_report import flight_frame, flight_report, planned_points, write_flight_files
     from ..plots.flight import plot_flight
 
     out = Path(out)
     report = flight_report(record, scenario)
     names = write_flight_files(out, record, scenario, report)
-    home_alt = record.home[2] if record.home else (record.items[0].z if record.items else 0.0)
-    frame = Frame(scenario, record.items, home_alt)
+    frame = flight_frame(record, scenario)
     planned = np.array(list(planned_points(record, frame).values())) if record.nav_seqs else np.zeros((0, 3))
     S = record.samples
     if S:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from ..checks.path import Violation
+from ..checks.violation import Violation
 from ..errors import CheckFailed
 
 
@@ -40,8 +40,8 @@ def refuse_unless_forced(violations: Sequence[Violation], *, force: bool, subjec
                          action: str) -> None:
     """HardLimitsBroken when there are violations and `force` is false; otherwise nothing.
 
-    >>> from gcs_planner.checks.path import Violation
-    >>> turn = Violation("turn", "waypoint 3", 61.0, 45.0, "turn of 61.0 deg at waypoint 3 exceeds 45 deg")
+    >>> from gcs_planner.checks.violation import Kind, Ref, Scope, Violation
+    >>> turn = Violation(Kind.TURN, Ref(Scope.PATH, waypoint=3), 61.0, 45.0)
     >>> refuse_unless_forced([turn], force=True, subject="the mission", consequence="nothing sent",
     ...                      action="sends it anyway")
     >>> refuse_unless_forced([turn], force=False, subject="the mission", consequence="nothing sent",

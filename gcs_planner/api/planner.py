@@ -23,12 +23,14 @@ import numpy as np
 from ..checks.budget import check_population_fits
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..errors import InputError
+from ..mission.build import Finish
+from ..mission.items import AltFrame
 from ..world.scenario import Scenario
 from .gate import refuse_unless_forced
 
 if TYPE_CHECKING:
     from ..checks.mission import MissionCheck
-    from ..checks.path import Violation
+    from ..checks.violation import Violation
     from ..cost.model import CostBreakdown
     from ..mission.items import Mission
     from ..outputs.picture_workers import PictureWorkers
@@ -44,7 +46,8 @@ class PlanOptions:
     time instead. `alt_frame` (relative, amsl, terrain) and `finish` (land, rtl) shape the
     mission; `rtl_alt_m` is the vehicle's RTL altitude the gate checks an RTL return at.
     `force` builds and writes the mission even when the path breaks a hard limit. `kernel`: the
-    cost kernel (auto, numpy, numba).
+    cost kernel (auto, numpy, numba). The choices are enums; their names as strings work too
+    (`alt_frame="amsl"`), parsed here once (InputError naming the field otherwise).
     """
 
     algorithm: str | None = None
@@ -52,11 +55,15 @@ class PlanOptions:
     iterations: int | None = None
     seed: int | None = None
     time_budget_s: float | None = None
-    alt_frame: str = "relative"
-    finish: str = "land"
+    alt_frame: AltFrame = AltFrame.RELATIVE
+    finish: Finish = Finish.LAND
     rtl_alt_m: float = DEFAULT_RTL_ALT_M
     force: bool = False
     kernel: str = "auto"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "alt_frame", AltFrame.parse(self.alt_frame))
+        object.__setattr__(self, "finish", Finish.parse(self.finish))
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..fsutil import check_output_folder
-from ..mission.build import ALT_FRAMES, FINISHES
+from ..mission.build import ALT_FRAMES, FINISHES, Finish
+from ..mission.items import AltFrame
 from ..optim import PAPER_ALGORITHMS
 from .environment import kernel_from_environment
 from ..progress import progress
@@ -41,9 +42,9 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.add_argument("--dem", help="replace the scenario's terrain file")
     p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
     p.add_argument("--out", help="output folder (default: out/<scenario name>)")
-    p.add_argument("--alt-frame", choices=tuple(ALT_FRAMES), default="relative",
+    p.add_argument("--alt-frame", choices=[f.value for f in ALT_FRAMES], default=AltFrame.RELATIVE.value,
                    help="mission altitudes: AMSL, relative to home (default), or above terrain")
-    p.add_argument("--finish", choices=FINISHES, default="land", help="land at the goal (default) or return to launch")
+    p.add_argument("--finish", choices=[f.value for f in FINISHES], default=Finish.LAND.value, help="land at the goal (default) or return to launch")
     p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
                    help=f"with --finish rtl: the vehicle's RTL altitude above home for checking the return leg "
                         f"(default {DEFAULT_RTL_ALT_M:g}, ArduPilot's RTL_ALT)")
@@ -57,7 +58,7 @@ def plan_options(args: argparse.Namespace) -> "PlanOptions":
     from ..api.planner import PlanOptions
 
     return PlanOptions(algorithm=args.algo, population=args.pop, iterations=args.iters, seed=args.seed,
-                       time_budget_s=args.time_budget, alt_frame=args.alt_frame, finish=args.finish,
+                       time_budget_s=args.time_budget, alt_frame=AltFrame(args.alt_frame), finish=Finish(args.finish),
                        rtl_alt_m=args.rtl_alt, force=args.force, kernel=kernel_from_environment())
 
 
