@@ -63,7 +63,7 @@ def check_path(scenario: Scenario, path: np.ndarray | str | Path, *, kernel: str
     >>> s = load_scenario()
     >>> straight = np.linspace(s.start, s.goal, s.n_waypoints + 2)  # 100 m up, through threats and ridges
     >>> check = check_path(s, straight)
-    >>> check.passed, sorted({v.kind for v in check.violations})
+    >>> check.passed, sorted({str(v.kind) for v in check.violations})
     (False, ['terrain', 'threat'])
     """
     W = load_path(path) if isinstance(path, (str, Path)) else np.asarray(path, dtype=float)
@@ -82,7 +82,7 @@ def check_mission(mission: Mission | str | Path, *, scenario: Scenario | None = 
     >>> s = load_scenario()
     >>> result = plan(s, PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True))
     >>> gate = check_mission(result.mission, scenario=s)
-    >>> [leg.kind for leg in gate.legs][:2], gate.legs[-1].kind
+    >>> [str(leg.kind) for leg in gate.legs][:2], str(gate.legs[-1].kind)
     (['takeoff', 'cruise'], 'landing')
     """
     source = mission if isinstance(mission, (str, Path)) else None

@@ -78,7 +78,7 @@ def write_flight(record: FlightRecord, scenario: Scenario | None, out: str | Pat
     >>> scenario = gp.load_scenario()
     >>> result = gp.plan(scenario, gp.PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True))
     >>> written = write_flight(gp.FlightRecord(result.mission.items), scenario, tempfile.mkdtemp())
-    >>> written.files, written.report["outcome"], written.report["waypoints_reached"]
+    >>> written.files, str(written.report["outcome"]), written.report["waypoints_reached"]
     (['track.csv', 'track.geojson', 'flight.json', 'flight.md', 'flight.png', 'flight.tlog'], 'watching', '0/16')
     """
     from ..outputs.flight_report import flight_frame, flight_report, planned_points, write_flight_files

@@ -24,7 +24,7 @@ from ..checks.budget import check_population_fits
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..errors import InputError
 from ..mission.build import Finish
-from ..mission.items import AltFrame
+from ..mission.items import AltFrame, parse_choice
 from ..world.scenario import Scenario
 from .gate import refuse_unless_forced
 
@@ -62,8 +62,8 @@ class PlanOptions:
     kernel: str = "auto"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "alt_frame", AltFrame.parse(self.alt_frame))
-        object.__setattr__(self, "finish", Finish.parse(self.finish))
+        object.__setattr__(self, "alt_frame", parse_choice(AltFrame, self.alt_frame, "alt_frame"))
+        object.__setattr__(self, "finish", parse_choice(Finish, self.finish, "finish"))
 
 
 @dataclass(frozen=True)
