@@ -176,7 +176,8 @@ def test_upload_verify_and_home_per_autopilot():
         assert [it.command for it in mock.mission()] == [it.command for it in mission.items[1:]]
         record = gp.flight_record(sent)
         assert not record.home_at_seq0 and record.items[0].command == m.CMD_NAV_TAKEOFF and record.items[0].seq == 0
-        assert vehicle.verify(m.Mission(mission.items[1:])) == []
+        assert vehicle.verify(mission) == [] and vehicle.verify(mission, gp.MissionType.FENCE) == []
+        assert vehicle.verify(m.Mission(route(5)))[0] == "vehicle holds 6 items, 7 were sent"
     with MockVehicle(autopilot="ardupilot") as mock, gp.connect(mock.url, item_timeout_s=0.2) as vehicle:
         sent = vehicle.upload(mission, verify=True)  # ArduPilot keeps home at seq 0 (and overwrites it): sent
         assert sent.home_sent and len(mock.mission()) == 7 and gp.flight_record(sent).home_at_seq0

@@ -116,9 +116,12 @@ class Vehicle:
         return upload_lists(self.link, mission.lists, options)
 
     def verify(self, mission: Mission, mission_type: MissionType = MissionType.MISSION) -> list[str]:
-        """What differs between the vehicle's list and `mission`'s, as this autopilot stores it; []
-        when it holds the mission. Home (seq 0) is skipped where the vehicle keeps its own."""
-        items = mission.items if mission_type == MissionType.MISSION else mission.of_type(mission_type)
+        """What differs between the vehicle's list and `mission`'s (home at seq 0, as planned and as
+        `upload` takes it), as this autopilot stores it; [] when it holds the mission. Home is
+        not compared: ArduPilot keeps its own there, PX4 was never sent one."""
+        items = mission.of_type(mission_type)
+        if mission_type == MissionType.MISSION and not self.link.wants_home_item:
+            items = items[1:]
         return self.link.verify(items, mission_type, timeout=self.timeout_s, skip_home=self.link.wants_home_item)
 
     def download(self, lists: Sequence[MissionType] = ALL_LISTS, *, quiet: bool = True) -> Download:
