@@ -147,8 +147,6 @@ def cmd_upload(args: argparse.Namespace) -> int:
 
 
 def cmd_download(args: argparse.Namespace) -> int:
-    from ..api.vehicle import MissionType
-
     suffix = args.out.rsplit(".", 1)[-1].lower()
     if f".{suffix}" not in (".waypoints", ".plan", ".geojson"):
         raise InputError(args.out, None, "unknown mission format (use .waypoints, .plan or .geojson)")
