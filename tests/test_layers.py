@@ -49,3 +49,32 @@ def test_a_forbidden_import_breaks_a_contract(tmp_path, module, line, contract):
     assert lint_imports(tmp_path).returncode != 0
     only = lint_imports(tmp_path, contract)  # and it is this contract that breaks
     assert only.returncode != 0 and "0 kept, 1 broken" in only.stdout, only.stdout
+
+
+def test_the_cli_modules_import_no_circle():
+    """No verb module of the CLI imports another that imports it back (fly and upload once did):
+    shared flag helpers live in one module the others import."""
+    grimp = pytest.importorskip("grimp")
+    graph = grimp.build_graph("gcs_planner")
+    cli = sorted(m for m in graph.modules if m.startswith("gcs_planner.cli."))
+    circles = [(a, b) for i, a in enumerate(cli) for b in cli[i + 1:]
+               if graph.find_shortest_chain(importer=a, imported=b) and graph.find_shortest_chain(importer=b, imported=a)]
+    assert circles == []
+
+
+def test_only_the_cli_knows_argparse():
+    """The core never knows the command line: no module outside gcs_planner/cli imports argparse
+    (so none takes or builds a Namespace)."""
+    import ast
+
+    package = REPO / "gcs_planner"
+    knowing = []
+    for path in sorted(package.rglob("*.py")):
+        if path.is_relative_to(package / "cli"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else (
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if any(n.split(".")[0] == "argparse" for n in names):
+                knowing.append(str(path.relative_to(REPO)))
+    assert knowing == []
