@@ -115,10 +115,13 @@ def plan(scenario: Scenario, options: PlanOptions = PlanOptions(), *,
     population). Reproducible: the same scenario, options and seed give the same path.
 
     >>> from gcs_planner import load_scenario
-    >>> result = plan(load_scenario(), PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7))
-    >>> result.path.shape, result.outcome.seed
+    >>> options = PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True)
+    >>> result = plan(load_scenario(), options)
+    >>> result.path.shape, result.outcome.seed  # start, 12 interior waypoints, goal
     ((14, 3), 7)
-    >>> result.passed == (not result.violations and not result.mission_check.violations)
+    >>> len(result.mission.items), str(result.options.alt_frame)  # home, takeoff, 14 waypoints, land
+    (17, 'relative')
+    >>> result.passed == (not result.all_violations)
     True
     """
     from ..planning.pipeline import plan_path
