@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Iterator, Sequence
 
 from ..checks.mission import DEFAULT_RTL_ALT_M, MissionCheck, check_mission
+from ..errors import LinkError
 from ..mavlink.autopilots import Autopilot
 from ..mavlink.download import ALL_LISTS, Download, download_mission
 from ..mavlink.flight import Event, FlightLink, FlightRecord
@@ -145,6 +146,13 @@ class Vehicle:
     def mode(self) -> str:
         """The flight mode its last HEARTBEAT names ("unknown" before one)."""
         return self.link.mode()
+
+    def require_disarmed(self) -> None:
+        """LinkError unless the vehicle is disarmed: a flight is uploaded and started only on the
+        ground (a vehicle already flying is watched, `gcs-planner monitor`, never re-tasked)."""
+        if self.is_armed():
+            raise LinkError(f"the vehicle is armed ({self.mode()}): fly uploads only to a disarmed vehicle; "
+                            "watch it with `gcs-planner monitor`")
 
     def set_sim_speedup(self, speedup: float) -> bool:
         """Set a simulator's SIM_SPEEDUP; False when the vehicle has none (not a simulator)."""

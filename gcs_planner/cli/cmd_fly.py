@@ -21,7 +21,7 @@ from typing import Any
 from .. import mission as m
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..data import scenario_path
-from ..errors import InputError, LinkError
+from ..errors import InputError
 from ..progress import progress
 from . import options
 from .cmd_link import connect_to, gate, load_checked_scenario, send
@@ -195,9 +195,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     out = _out_dir(args, mission_path)
     interrupted = False
     with _open_link(args, out / "flight.tlog") as vehicle:
-        if vehicle.is_armed():
-            raise LinkError(f"the vehicle is armed ({vehicle.mode()}): fly uploads only to a disarmed vehicle; "
-                            "watch it with `gcs-planner monitor`")
+        vehicle.require_disarmed()
         if args.sim_speedup:
             if vehicle.set_sim_speedup(args.sim_speedup):
                 _say(f"SIM_SPEEDUP set to {args.sim_speedup:g}")
