@@ -176,15 +176,16 @@ def flight_record(sent: UploadResult) -> FlightRecord:
 
 
 def connect(url: str, *, signing_key: bytes | str | Path | None = None, timeout_s: float | None = None,
-            item_timeout_s: float = DEFAULT_ITEM_TIMEOUT_S, retries: int = DEFAULT_RETRIES, baud: int | None = None,
-            source_system: int = GCS_SYSTEM_ID, source_component: int = GCS_COMPONENT_ID,
-            tlog: str | Path | None = None) -> Vehicle:
-    """Open a link to a vehicle and wait for its HEARTBEAT (`timeout_s`, default 10 s).
+            heartbeat_timeout_s: float | None = None, item_timeout_s: float = DEFAULT_ITEM_TIMEOUT_S,
+            retries: int = DEFAULT_RETRIES, baud: int | None = None, source_system: int = GCS_SYSTEM_ID,
+            source_component: int = GCS_COMPONENT_ID, tlog: str | Path | None = None) -> Vehicle:
+    """Open a link to a vehicle and wait for its HEARTBEAT.
 
     `url` is a pymavlink connection string: `udpout:HOST:PORT` (a vehicle listening on UDP),
     `udpin:0.0.0.0:14550` (wait for it), `tcp:HOST:5760`, `/dev/ttyUSB0,57600`. `signing_key`:
-    the 32-byte MAVLink 2 key, or its key file. `timeout_s` is also each operation's deadline
-    (None: scales with the list). `item_timeout_s` and `retries`: the mission protocol's
+    the 32-byte MAVLink 2 key, or its key file. `timeout_s`: each operation's deadline (None:
+    scales with the list), and the wait for the first HEARTBEAT unless `heartbeat_timeout_s`
+    says otherwise (default 10 s). `item_timeout_s` and `retries`: the mission protocol's
     retransmissions. `tlog`: record everything received to this .tlog file.
 
     A mocked vehicle (`gcs-planner mock-vehicle`) stores and returns items as ArduPilot does:
@@ -214,7 +215,8 @@ def connect(url: str, *, signing_key: bytes | str | Path | None = None, timeout_
     """
     key = load_signing_key(signing_key) if isinstance(signing_key, (str, os.PathLike)) else signing_key
     link = FlightLink(url, tlog=Path(tlog) if tlog is not None else None, signing_key=key,
-                      connect_timeout=timeout_s if timeout_s is not None else DEFAULT_CONNECT_TIMEOUT_S,
+                      connect_timeout=next(t for t in (heartbeat_timeout_s, timeout_s, DEFAULT_CONNECT_TIMEOUT_S)
+                                           if t is not None),
                       item_timeout=item_timeout_s, retries=retries, baud=baud, source_system=source_system,
                       source_component=source_component)
     return Vehicle(link, timeout_s)
