@@ -228,3 +228,28 @@ def test_check_of_a_mission_takes_a_shipped_name_and_the_no_fly_zones(tiny_plan,
     zoned = main(["check", "default", str(tmp_path / "m.plan"), "--json", "--no-fly", str(tmp_path / "zone.geojson")])
     zoned_kinds = {v["kind"] for v in json.loads(capsys.readouterr().out)["violations"]}
     assert "no-fly" not in kinds and "no-fly" in zoned_kinds and zoned == 1, (plain, kinds, zoned_kinds)
+
+
+def test_plan_options_take_the_enums_or_their_names():
+    assert gp.PlanOptions(alt_frame="amsl", finish="rtl") == gp.PlanOptions(alt_frame=gp.AltFrame.AMSL,
+                                                                             finish=gp.Finish.RTL)
+    assert gp.PlanOptions().alt_frame is gp.AltFrame.RELATIVE and gp.PlanOptions().finish is gp.Finish.LAND
+    with pytest.raises(gp.InputError, match=r"^alt_frame: unknown value 'agl'; expected one of amsl, relative, terrain$"):
+        gp.PlanOptions(alt_frame="agl")
+
+
+def test_the_namespace_loads_on_first_use():
+    """`import gcs_planner` imports none of the API (a CLI verb loads only what it calls); each
+    public name resolves to its one definition, an unknown one is an AttributeError."""
+    import subprocess
+    import sys
+
+    code = ("import sys, gcs_planner; print(sorted(m for m in sys.modules if m.startswith('gcs_planner.')));"
+            "gcs_planner.connect; print('gcs_planner.api.vehicle' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120).stdout.splitlines()
+    assert out == ["['gcs_planner.version']", "True"]
+    from gcs_planner.api.vehicle import connect
+
+    assert gp.connect is connect and set(gp.__all__) <= set(dir(gp))
+    with pytest.raises(AttributeError, match="no attribute 'plot'"):
+        gp.plot
