@@ -8,8 +8,9 @@ Per scenario and seed, in one process per scenario (so time-budgeted planners me
 * ``rwoa``: the paper's R*WOA at the paper's budget (pop 500, 200 iterations);
 * ``hybrid``: the default planner at the same evaluation budget (500 × 201);
 * ``hybrid@T``: the default planner with a wall-clock budget of T seconds (``--time-budget``);
-* ``ompl-irrt`` / ``ompl-sorrt``: OMPL InformedRRT* / SORRT* for T seconds, path simplified,
-  resampled to the scenario's waypoint count, and ``+mid`` the same path at mid-band heights.
+* ``ompl-irrt`` / ``ompl-bitstar``: the flyable OMPL anchor (`planning.ompl_anchor`: every hard
+  limit in OMPL's motion validator, turns cut, the scenario's waypoint count) with InformedRRT*
+  and BIT* for T seconds.
 
 Reported per planner: mean/best/worst of the paper cost F over the runs (infeasible runs count
 in worst and in the rates, never in the mean), the share of runs passing every hard limit
@@ -40,7 +41,7 @@ def run_scenario(name: str, seeds: list[int], budget_s: float) -> dict[str, list
     from gcs_planner.checks.path import check_path
     from gcs_planner.optim import make_algorithm, optimize
     from gcs_planner.planning.hybrid import PLAN_SEEDING
-    from gcs_planner.planning.ompl_anchor import anchor_runs
+    from gcs_planner.planning.ompl_anchor import anytime_routes
     from gcs_planner.planning.problem import PathProblem
     from gcs_planner.world.loader import load_scenario
 
@@ -62,10 +63,12 @@ def run_scenario(name: str, seeds: list[int], budget_s: float) -> dict[str, list
             res = optimize(algo, problem, 500, 200, seed, seeding=PLAN_SEEDING)
             wall = time.perf_counter() - start
             out.setdefault(label, []).append((*scored(res.best_x), wall))
-        for planner in ("irrt", "sorrt"):
-            for run in anchor_runs(problem, planner, [seed], budget_s):
-                label = f"ompl-{planner}" + ("+mid" if run.mid_band else "")
-                out.setdefault(label, []).append((run.total, run.passes_limits, run.wall_s))
+        for planner in ("irrt", "bitstar"):
+            for route in anytime_routes(scenario, planner, seed, [budget_s]):
+                W = route.waypoints
+                total = math.inf if W is None else float(problem.model.evaluate(W).total)
+                ok = W is not None and math.isfinite(total) and not check_path(scenario, W)
+                out.setdefault(f"ompl-{planner}", []).append((total, ok, route.wall_s))
     return out
 
 
