@@ -2,7 +2,7 @@
 
     python -m benchmarks.bench_quality                       # the full run, writes docs/results-quality.md
     python -m benchmarks.bench_quality --scenarios jb_wall_gap --seeds 2 --budgets 0.5,default --no-anchor --out -
-    python -m benchmarks.bench_quality --render out/bench_quality/a.json out/bench_quality/b.json
+    python -m benchmarks.bench_quality --section "main" a.json b.json --section "after" c.json   # render only
 
 For every scenario of `benchmarks/scenarios/` and every seed, in one process per scenario:
 
@@ -23,7 +23,7 @@ Budgets are wall times, so the figures depend on the machine's load: the table h
 1-minute load average before and after. With ``--workers 2`` two scenarios plan at once, which
 on two shared cores halves what each budget buys; the default is one worker.
 Every run is also written as JSON (``--json``) so that runs on different commits can be
-rendered side by side (``--render``).
+rendered side by side (``--section``).
 """
 
 from __future__ import annotations
@@ -99,7 +99,8 @@ def hybrid_route(scenario, budget: str, seed: int) -> np.ndarray | None:
     return getattr(outcome, "waypoints", None)
 
 
-def run_scenario(name: str, seeds: list[int], budgets: list[str], anchors: list[str]) -> list[Run]:
+def run_scenario(name: str, seeds: list[int], budgets: list[str], anchors: list[str],
+                 anchor_budgets: list[float]) -> list[Run]:
     """Every planner at every budget and seed on one scenario, interleaved seed by seed so that a
     change in the machine's load falls on all of them alike."""
     from benchmarks.scenarios import load
@@ -108,7 +109,6 @@ def run_scenario(name: str, seeds: list[int], budgets: list[str], anchors: list[
     scenario = load(name)
     problem = PathProblem(scenario)
     problem.evaluate(problem.lower[None])  # numba's first call: not any planner's time
-    timed = sorted((float(b) for b in budgets if b != "default"))
     runs: list[Run] = []
     for seed in seeds:
         for budget in budgets:
@@ -120,7 +120,7 @@ def run_scenario(name: str, seeds: list[int], budgets: list[str], anchors: list[
             from gcs_planner.planning.ompl_anchor import anytime_routes
 
             load_now = os.getloadavg()[0]
-            for route in anytime_routes(scenario, planner, seed, timed):
+            for route in anytime_routes(scenario, planner, seed, anchor_budgets):
                 runs.append(judged(scenario, name, planner, f"{route.budget_s:g}", seed, route.waypoints, route.wall_s,
                                    load_now))
     return runs
@@ -177,7 +177,41 @@ def summary_rows(runs: list[Run]) -> list[str]:
         over = [r.wall_s / float(budget) for r in group if budget != "default"]
         rows.append(f"| {planner} | {budget} | {passed}/{len(group)} ({100 * passed / len(group):.0f} %) | "
                     f"{statistics.median(r.wall_s for r in group):.2f} | {max(r.wall_s for r in group):.2f} | "
-                    f"{f'{max(over):.2f}×' if over else '—'} |")
+                    f"{f'{max(over):.2f}×' if over else '—'} | {statistics.median(r.load_1min for r in group):.1f} |")
+    return rows
+
+
+def comparison_rows(runs: list[Run]) -> list[str]:
+    """Item 3's three questions per scenario and timed budget: does the hybrid pass at least as
+    often as the best anchor planner, cost no more, and come within 1 % of its default budget?"""
+    groups: dict[tuple[str, str, str], list[Run]] = {}
+    for r in runs:
+        groups.setdefault((r.scenario, r.planner, r.budget), []).append(r)
+
+    def stats(group: list[Run]) -> tuple[float, float]:
+        passing = [r.cost for r in group if r.passes]
+        return len(passing) / len(group), statistics.mean(passing) if passing else math.inf
+
+    rows = []
+    for scen in sorted({r.scenario for r in runs}):
+        default = groups.get((scen, "hybrid", "default"))
+        ref = stats(default)[1] if default else math.inf
+        budgets = sorted({r.budget for r in runs if r.scenario == scen and r.budget != "default"}, key=float)
+        for budget in budgets:
+            hybrid = groups.get((scen, "hybrid", budget))
+            anchors = [(stats(g), p) for (s, p, b), g in groups.items() if s == scen and b == budget and p != "hybrid"]
+            if not hybrid:
+                continue
+            (rate, mean) = stats(hybrid)
+            gap = f"{100 * (mean / ref - 1):+.2f} %" if math.isfinite(mean) and math.isfinite(ref) else "—"
+            if anchors:
+                (a_rate, a_mean), a_name = max(anchors, key=lambda a: (a[0][0], -a[0][1]))
+                best = f"{a_name} {100 * a_rate:.0f} %, {_fmt_cost([a_mean] if math.isfinite(a_mean) else [])}"
+                verdict = "yes" if rate >= a_rate and mean <= a_mean else "no"
+            else:
+                best, verdict = "—", "—"
+            rows.append(f"| {scen} | {budget} | {100 * rate:.0f} % | {_fmt_cost([mean] if math.isfinite(mean) else [])} | "
+                        f"{gap} | {best} | {verdict} |")
     return rows
 
 
@@ -189,24 +223,38 @@ def commit_label() -> str:
     return f"`{git('rev-parse', '--short', 'HEAD')}` ({git('log', '-1', '--format=%s')[:90]}){dirty}"
 
 
-def render(meta: list[dict], runs: list[Run]) -> str:
-    lines = ["# Flyable at any budget: the suite's results (issue 25)", "",
-             "Written by `python -m benchmarks.bench_quality` (the method is in its docstring; the scenarios in "
-             "`benchmarks/scenarios/README.md`). *Pass* = `gcs-planner check` accepts the route as a path and as the "
-             "mission `plan` writes; cost = the scenario's cost F, of passing routes only (mean, then ± standard "
-             "deviation and range); wall = seconds from the scenario loaded to the route returned, RRT\\* or OMPL "
-             "set-up included; *broken* counts the violation kinds of the routes that failed the gate.", ""]
+HEADER = ["# Flyable at any budget: the suite's results (issue 25)", "",
+          "Written by `python -m benchmarks.bench_quality` (the method is in its docstring; the scenarios in "
+          "`benchmarks/scenarios/README.md`; the anchor in `gcs_planner/planning/ompl_anchor.py`). *Pass* = "
+          "`gcs-planner check` accepts the route as a path and as the mission `plan` writes; cost = the scenario's "
+          "cost F, of passing routes only (mean, then ± standard deviation and range); wall = seconds from the "
+          "scenario loaded to the route returned, RRT\\* or OMPL set-up included; *broken* counts the violation "
+          "kinds of the routes that failed the gate (a route may break several).", ""]
+
+
+def render_section(title: str, meta: list[dict], runs: list[Run]) -> list[str]:
+    lines = [f"## {title}", ""]
     for m in meta:
         lines += [f"- **Measured** {m['started']} on commit {m['commit']}: {m['machine']}; load average before "
                   f"{m['load_before']}, after {m['load_after']}; {m['elapsed_s']:.0f} s on {m['workers']} worker(s); "
                   f"seeds {m['seeds']}; command `{m['command']}`"]
-    lines += ["", "## Over the suite", "",
-              "| planner | budget (s) | pass | median wall (s) | max wall (s) | worst wall / budget |",
-              "|---|---|---|---|---|---|", *summary_rows(runs), "",
-              "## By scenario", "",
+    lines += ["", "### Over the suite", "",
+              "| planner | budget (s) | pass | median wall (s) | max wall (s) | worst wall / budget | median load (1 min) |",
+              "|---|---|---|---|---|---|---|", *summary_rows(runs), "",
+              "### The hybrid against its default budget and the best anchor planner, per budget", "",
+              "Gap = the hybrid's mean passing cost at this budget against its own at the default budget (item 3 asks "
+              "≤ +1 % at 2 s); best anchor = the anchor planner with the highest pass rate (then the lowest mean) at "
+              "this budget; *at or better* = the hybrid's pass rate ≥ and its mean ≤ that anchor's.", "",
+              "| scenario | budget (s) | hybrid pass | hybrid mean | gap to default | best anchor (pass, mean) | at or better |",
+              "|---|---|---|---|---|---|---|", *comparison_rows(runs), "",
+              "### By scenario", "",
               "| scenario | planner | budget (s) | pass | mean cost | spread | median wall (s) | max wall (s) | waypoints | broken |",
               "|---|---|---|---|---|---|---|---|---|---|", *table_rows(runs), ""]
-    return "\n".join(lines)
+    return lines
+
+
+def render(sections: list[tuple[str, list[dict], list[Run]]]) -> str:
+    return "\n".join(HEADER + [line for s in sections for line in render_section(*s)])
 
 
 def load_json(paths: list[str]) -> tuple[list[dict], list[Run]]:
@@ -243,11 +291,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=1, help="scenarios planned at once, one process each")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="the Markdown report ('-': print it)")
     parser.add_argument("--json", help="also write every run here (default out/bench_quality/<commit>-<time>.json)")
-    parser.add_argument("--render", nargs="+", metavar="JSON", help="only render earlier runs' JSON files into --out")
+    parser.add_argument("--section", nargs="+", action="append", metavar="TITLE JSON",
+                        help="only render earlier runs into --out: a section TITLE from JSON files (repeatable)")
     args = parser.parse_args(argv)
-    if args.render:
-        meta, runs = load_json(args.render)
-        _write(args.out, render(meta, runs))
+    if args.section:
+        _write(args.out, render([(title, *load_json(files)) for title, *files in args.section]))
         return
     from .machine import describe
 
@@ -263,11 +311,13 @@ def main(argv: list[str] | None = None) -> None:
     load_before = ", ".join(f"{v:.2f}" for v in os.getloadavg())
     clock = time.perf_counter()
     jobs = []
+    timed = [float(b) for b in budgets if b != "default"]
     with ProcessPoolExecutor(max_workers=args.workers, mp_context=get_context("spawn")) as pool:
         for n in names:
-            jobs.append(pool.submit(run_scenario, n, list(range(1, args.seeds + 1)), hybrid_budgets, []))
-            if anchors:
-                jobs.append(pool.submit(run_scenario, n, list(range(1, args.anchor_seeds + 1)), [], anchors))
+            if hybrid_budgets:
+                jobs.append(pool.submit(run_scenario, n, list(range(1, args.seeds + 1)), hybrid_budgets, [], []))
+            if anchors and timed:
+                jobs.append(pool.submit(run_scenario, n, list(range(1, args.anchor_seeds + 1)), [], anchors, timed))
         runs = [r for job in jobs for r in job.result()]
     meta = {"started": started, "commit": commit, "machine": describe(), "load_before": load_before,
             "load_after": ", ".join(f"{v:.2f}" for v in os.getloadavg()), "elapsed_s": time.perf_counter() - clock,
@@ -276,7 +326,7 @@ def main(argv: list[str] | None = None) -> None:
             "command": " ".join(["python -m benchmarks.bench_quality", *(argv if argv is not None else sys.argv[1:])])}
     json_path = args.json or str(REPO / "out" / "bench_quality" / f"{datetime.now():%Y%m%d-%H%M%S}.json")
     _write(json_path, json.dumps({"meta": meta, "runs": [asdict(r) for r in runs]}, indent=1))
-    _write(args.out, render([meta], runs))
+    _write(args.out, render([(f"Measured {started}", [meta], runs)]))
     print(f"{len(runs)} runs in {meta['elapsed_s']:.0f} s; report {args.out}, runs {json_path}")
 
 

@@ -85,7 +85,10 @@ def _clear(x: float, y: float, r: float, placed: list[tuple[float, float, float]
     for ex, ey in ends:
         if math.hypot(x - ex, y - ey) <= keep + DANGER_M + 600.0:
             return False
-    return all(math.hypot(x - px, y - py) > keep + pr + DRONE_M + gap_m for px, py, pr in placed)
+    if not placed:
+        return True
+    p = np.asarray(placed)  # thousands of threats: one array test, not a Python loop
+    return bool((np.hypot(x - p[:, 0], y - p[:, 1]) > keep + p[:, 2] + DRONE_M + gap_m).all())
 
 
 def threats_near_line(rng: np.random.Generator, start, goal, count: int, radii: tuple[float, float],
