@@ -75,8 +75,8 @@ def gate(scenario, W: np.ndarray) -> list[str]:
     from gcs_planner.checks.path import check_path
     from gcs_planner.mission.build import path_to_mission
 
-    kinds = [v.kind for v in check_path(scenario, W)]
-    kinds += [v.kind for v in check_mission(path_to_mission(scenario, W), scenario=scenario).violations]
+    kinds = [str(v.kind) for v in check_path(scenario, W)]
+    kinds += [str(v.kind) for v in check_mission(path_to_mission(scenario, W), scenario=scenario).violations]
     return kinds
 
 
