@@ -2,7 +2,8 @@
 
     python -m benchmarks.bench_quality                       # the full run, writes docs/results-quality.md
     python -m benchmarks.bench_quality --scenarios jb_wall_gap --seeds 2 --budgets 0.5,default --no-anchor --out -
-    python -m benchmarks.bench_quality --section "main" a.json b.json --section "after" c.json   # render only
+    python -m benchmarks.bench_quality --section "main" a.json b.json --section "after" c.json \\
+        --notes benchmarks/results_quality_notes.md                  # render earlier runs only
 
 For every scenario of `benchmarks/scenarios/` and every seed, in one process per scenario:
 
@@ -253,8 +254,15 @@ def render_section(title: str, meta: list[dict], runs: list[Run]) -> list[str]:
     return lines
 
 
-def render(sections: list[tuple[str, list[dict], list[Run]]]) -> str:
-    return "\n".join(HEADER + [line for s in sections for line in render_section(*s)])
+def render(sections: list[tuple[str, list[dict], list[Run]]], notes: str = "") -> str:
+    """The report: the header, the reader's notes (Markdown, written by hand), then each section."""
+    return "\n".join(HEADER + ([notes.rstrip(), ""] if notes else []) + [line for s in sections for line in render_section(*s)])
+
+
+def runs_json(meta: dict, runs: list[Run]) -> str:
+    """The runs as JSON, one run a line (small enough to keep beside the report it renders into)."""
+    body = ",\n".join(json.dumps(asdict(r)) for r in runs)
+    return f'{{"meta": {json.dumps(meta)},\n"runs": [\n{body}\n]}}\n'
 
 
 def load_json(paths: list[str]) -> tuple[list[dict], list[Run]]:
@@ -293,9 +301,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--json", help="also write every run here (default out/bench_quality/<commit>-<time>.json)")
     parser.add_argument("--section", nargs="+", action="append", metavar="TITLE JSON",
                         help="only render earlier runs into --out: a section TITLE from JSON files (repeatable)")
+    parser.add_argument("--notes", help="with --section: a Markdown file of remarks, placed before the sections")
     args = parser.parse_args(argv)
     if args.section:
-        _write(args.out, render([(title, *load_json(files)) for title, *files in args.section]))
+        notes = Path(args.notes).read_text(encoding="utf-8") if args.notes else ""
+        _write(args.out, render([(title, *load_json(files)) for title, *files in args.section], notes))
         return
     from .machine import describe
 
@@ -325,7 +335,7 @@ def main(argv: list[str] | None = None) -> None:
             "seeds": f"1–{args.seeds}" + (f" (anchor 1–{args.anchor_seeds})" if anchors else ""),
             "command": " ".join(["python -m benchmarks.bench_quality", *(argv if argv is not None else sys.argv[1:])])}
     json_path = args.json or str(REPO / "out" / "bench_quality" / f"{datetime.now():%Y%m%d-%H%M%S}.json")
-    _write(json_path, json.dumps({"meta": meta, "runs": [asdict(r) for r in runs]}, indent=1))
+    _write(json_path, runs_json(meta, runs))
     _write(args.out, render([(f"Measured {started}", [meta], runs)]))
     print(f"{len(runs)} runs in {meta['elapsed_s']:.0f} s; report {args.out}, runs {json_path}")
 
