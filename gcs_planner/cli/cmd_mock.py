@@ -9,7 +9,6 @@ import sys
 from typing import Any
 
 from ..data import scenario_path
-from ..errors import InputError
 from . import options
 
 SPEEDUP = options.bounded_float(0.0, 1000.0, low_open=True)  # SITL's SIM_SPEEDUP range is similar
