@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import GoalUnreachable
 from .scenario import Scenario
 
-DISK_QUAD_SEGMENTS = 16  # 64-gon disks: within 0.12 % of the radius, inscribed
+DISK_QUAD_SEGMENTS = 8  # 32-gon disks: within 0.5 % of the radius, inscribed (a gap that narrow is missed)
 
 
 def check_reachable(scenario: Scenario) -> None:
