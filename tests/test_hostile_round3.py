@@ -707,11 +707,12 @@ def test_the_state_after_a_link_loss_is_the_last_heard_with_its_age():
     assert FlightRecord(items).state(5.0) == "disarmed, mode unknown, mission item 0 of 2"  # never heard
 
 
-@pytest.mark.parametrize("after_loss_s", [0.2, 0.9, 1.6])
+@pytest.mark.parametrize("after_loss_s", [0.0, 0.3, 0.7])
 def test_ctrl_c_once_after_the_vehicle_vanished_ends_fly_with_the_whole_record(tmp_path, after_loss_s):
     """The vehicle stops mid-flight; one SIGINT at several moments of fly's reconnect cycle (link
     timeout 0.5 s): exit 130, every record file, and the vehicle's last heard state, armed in AUTO."""
     import signal
+    import threading
     import time
 
     from gcs_planner import mission as m
@@ -728,16 +729,26 @@ def test_ctrl_c_once_after_the_vehicle_vanished_ends_fly_with_the_whole_record(t
     vehicle = MockVehicle(sim=sim).start()
     proc = subprocess.Popen([sys.executable, "-m", "gcs_planner", "--quiet", "fly", str(folder), "--connect", vehicle.url,
                              "--arm", "--out", str(out), "--link-timeout", "0.5", "--item-timeout", "0.1", "--retries", "10"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        end = time.monotonic() + 60
-        while not (sim.mission_running and sim.seq >= 2):
-            assert time.monotonic() < end and proc.poll() is None, "the flight never started"
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stderr.readline, "")), daemon=True)
+    reader.start()
+
+    def wait_for(condition, what: str) -> None:
+        end = time.monotonic() + 60  # generous: the machine is shared
+        while not condition():
+            assert time.monotonic() < end and proc.poll() is None, what
             time.sleep(0.02)
+
+    try:
+        wait_for(lambda: sim.mission_running and sim.seq >= 2, "the flight never started")
         vehicle.stop()  # the vehicle vanishes
-        time.sleep(0.5 + after_loss_s)
+        wait_for(lambda: any("link lost" in line for line in lines), "fly never saw the link lost")
+        time.sleep(after_loss_s)  # somewhere in its reconnect cycle
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=60)  # a hang would be a timeout here
+        proc.wait(timeout=60)  # a hang would be a timeout here
+        reader.join(timeout=10)
+        stderr = "".join(lines)
     finally:
         if proc.poll() is None:
             proc.kill()
