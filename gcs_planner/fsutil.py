@@ -118,12 +118,17 @@ def check_output_folder(path: str | os.PathLike) -> Path:
     return target
 
 
-def _check_replaceable(target: Path, names: list[str]) -> None:
-    """Every file about to move into `target` may replace what stands there (nothing, or a
-    regular file): checked for all before the first moves, so a bad one moves none."""
+def _check_replaceable(staging: Path, target: Path, names: list[str]) -> None:
+    """Every entry about to move into `target` may replace what stands there (nothing, a regular
+    file for a file, a folder for a folder): checked for all before the first moves, so a bad
+    one moves none."""
     for name in names:
         place = target / name
         if place.is_symlink() or not place.exists():  # a link is replaced itself, never followed
+            continue
+        if (staging / name).is_dir():
+            if not place.is_dir():
+                raise InputError(place, None, "a file stands where the output's folder goes; nothing was replaced")
             continue
         if place.is_dir():
             raise InputError(place, None, "a folder stands where the plan's file goes; nothing was replaced "
@@ -135,7 +140,7 @@ def _commit(staging: Path, target: Path) -> None:
     """Move every staged file into `target`, all of them or none: the old files are set aside in
     the staging folder first and put back if any move fails."""
     names = sorted(p.name for p in staging.iterdir())
-    _check_replaceable(target, names)
+    _check_replaceable(staging, target, names)
     target.mkdir(parents=True, exist_ok=True)
     old = Path(tempfile.mkdtemp(prefix=".old.", dir=staging))
     set_aside: list[str] = []
