@@ -789,3 +789,21 @@ def test_a_python_warning_is_one_line_of_ours(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stderr.splitlines() == ["gcs-planner: warning: RRT* hit its wall-time cap: this path is not reproducible"]
+
+
+def test_a_staged_folder_replaces_a_folder_and_a_kind_mismatch_moves_nothing(tmp_path, capsys):
+    from gcs_planner import fsutil
+
+    out = tmp_path / "out"
+    for k in range(2):
+        with fsutil.atomic_directory(out) as stage:
+            (stage / "runs").mkdir()
+            (stage / "runs" / f"r{k}.txt").write_text("x")
+            (stage / "a.txt").write_text(str(k))
+    assert _tree(out) == {"a.txt": b"1", "runs": None, "runs/r1.txt": b"x"}
+    (out / "b.txt").mkdir()
+    with pytest.raises(InputError, match="a folder stands where the plan's file goes"):
+        with fsutil.atomic_directory(out) as stage:
+            (stage / "a.txt").write_text("2")
+            (stage / "b.txt").write_text("2")
+    assert (out / "a.txt").read_text() == "1"
