@@ -110,6 +110,7 @@ def test_rtl_returns_at_the_higher_of_here_and_rtl_alt(ramp_scenario, rtl_alt, z
     ])
     start, home = route.rtl_return
     assert (start.x, start.y, start.z) == pytest.approx((210, 210, z), abs=0.02) and home.z == z
+    assert (start.seq, home.seq, start.hold_s) == (8, 8, 0.0)
     assert start.label == "RTL (item 8) from item 7" and (start.stop, home.stop) == (Stop.RTL, Stop.RTL)
     assert (route.legs[-1].end.stop, route.legs[-1].end.seq, route.target(8)) == (Stop.GROUND, 8, route.legs[-1].end)
 
@@ -276,6 +277,8 @@ def test_the_simulator_flies_loiter_turns_round_the_circle(ramp_scenario):
     (2.7, -25.6, (25.0, 2, False)),  # whole turns and whole metres, as AP_Mission stores them; ccw
     (1.0, 0.0, (10.0, 1, True)),  # no radius: Copter's CIRCLE_RADIUS
     (300.0, 1234.0, (1230.0, 255, True)),  # over 255 m in tens of metres; turns a byte
+    (1.0, 255.0, (255.0, 1, True)),  # 255 m is still whole metres
+    (1.0, 1.0, (1.0, 1, True)),  # 1 m is a radius, not "none"
 ])
 def test_a_loiter_turns_radius_and_turns_as_ardupilot_stores_them(param1, param3, expected):
     from gcs_planner.mission.route import Circle
@@ -319,6 +322,7 @@ def test_a_takeoff_below_the_vehicle_leaves_it_where_it_is(ramp_scenario):
 @pytest.mark.parametrize("came_from, edge", [
     ((230.0, 140.0), (212.0, 116.0)),  # 50 m away along (0.6, 0.8): the edge 20 m from the centre that way
     ((200.0, 100.0), (220.0, 100.0)),  # at the centre: east, Copter's choice of no direction
+    ((200.0, 100.5), (200.0, 120.0)),  # half a metre north of it: north
 ])
 def test_a_circle_is_entered_at_the_edge_nearest_the_vehicle(ramp_scenario, came_from, edge):
     items = list(_circle_mission(ramp_scenario))
@@ -333,3 +337,35 @@ def test_a_frame_without_a_dem_knows_no_ground():
     assert frame.ground_at(47.001, 8.001) is None and frame.ground(0.0, 0.0) is None
     flat = RouteFrame.local(47.0, 8.0, ground_at=lambda lat, lon: 321.0)
     assert flat.ground_at(47.001, 8.001) == 321.0 and list(flat.ground([0.0, 10.0], [0.0, 10.0])) == [321.0, 321.0]
+
+
+def test_a_land_approach_keeps_the_altitude_and_a_landing_under_the_vehicle_has_none(ramp_scenario):
+    """NAV_LAND flies level whatever its altitude field says (here 10 m, not 0), east 20 m from the
+    circle's edge to (200, 100); landing where the vehicle is (0/0, or within 0.5 m) adds no approach."""
+    items = _circle_mission(ramp_scenario)
+    items = (*items[:4], replace(items[4], z=10.0))
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    approach, down = route.legs_of(4)
+    assert (approach.kind, approach.horizontal_m, approach.climb_m) == (LegKind.CRUISE, pytest.approx(20.0, abs=0.02), 0.0)
+    assert (approach.end.stop, down.kind, down.end.stop, down.end.z) == (Stop.LAND_APPROACH, LegKind.LANDING, Stop.GROUND,
+                                                                         pytest.approx(A * 200 + B * 100 + C, abs=0.01))
+    here = (*items[:3], m.MissionItem(seq=3, frame=m.FRAME_GLOBAL_RELATIVE_ALT, command=m.CMD_NAV_LAND, z=10.0))
+    assert [leg.kind for leg in build_route(here, RouteFrame.for_scenario(ramp_scenario)).legs_of(3)] == [LegKind.LANDING]
+
+
+def test_without_a_takeoff_home_is_no_cruise_point_unless_it_makes_the_only_leg(ramp_scenario):
+    """The gate holds the path limits on the cruise: from the first item when there are two or more
+    (home, on the ground, would make a climb of its own), from home when there is only one."""
+    items = _circle_mission(ramp_scenario)
+    two = build_route((items[0], replace(items[2], seq=1), replace(items[2], seq=2)), RouteFrame.for_scenario(ramp_scenario))
+    assert [p.label for p in two.checked_points()] == ["item 1", "item 2"]
+    one = build_route((items[0], replace(items[2], seq=1)), RouteFrame.for_scenario(ramp_scenario))
+    assert [p.label for p in one.checked_points()] == ["home", "item 1"]
+    with_takeoff = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    assert with_takeoff.checked_points() == with_takeoff.cruise and with_takeoff.cruise[0].stop is Stop.TAKEOFF
+
+
+def test_a_negative_radius_circles_counter_clockwise(ramp_scenario):
+    items = list(_circle_mission(ramp_scenario))
+    items[3] = replace(items[3], param3=-20.0)
+    assert build_route(items, RouteFrame.for_scenario(ramp_scenario)).circles[0].clockwise is False
