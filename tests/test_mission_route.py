@@ -290,10 +290,10 @@ def test_a_loiter_turns_radius_and_turns_as_ardupilot_stores_them(param1, param3
 def test_loiter_unlim_ends_the_route_and_the_simulator_holds_there(ramp_scenario):
     """Items after a LOITER_UNLIM are never flown: the route ends at it, and the simulated vehicle
     reaches nothing after item 6 (it loiters, armed, at item 6's point)."""
-    items = tuple(replace(it, command=m.CMD_NAV_LOITER_UNLIM, param1=0.0) if it.seq == 6 else it
+    items = tuple(replace(it, command=m.CMD_NAV_LOITER_UNLIM, param1=5.0) if it.seq == 6 else it
                   for it in _items(ramp_scenario))
     route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
-    assert route.flown_seqs == (1, 3, 4, 5, 6)
+    assert route.flown_seqs == (1, 3, 4, 5, 6) and route.target(6).hold_s == 0.0  # param1 is no hold time here
     assert (route.target(6).x, route.target(6).y, route.target(6).z) == pytest.approx((110, 210, 657.5), abs=0.02)
     from gcs_planner.mission.route import ground_amsl
     from gcs_planner.sim.flight_sim import FlightModel
@@ -312,11 +312,57 @@ def test_loiter_unlim_ends_the_route_and_the_simulator_holds_there(ramp_scenario
 
 
 def test_a_takeoff_below_the_vehicle_leaves_it_where_it_is(ramp_scenario):
-    """A second NAV_TAKEOFF to 20 m relative (427.5 AMSL) after item 5 at 550: no descent, a climb of 0."""
-    items = _items(ramp_scenario)[:6] + (m.MissionItem.at(6, m.CMD_NAV_TAKEOFF, 0.0, 0.0, 20.0),)
+    """A second NAV_TAKEOFF to 20 m relative (427.5 AMSL) after item 6 at 657.5: no descent, a climb
+    of 0, and no hold (item 6's 20 s are not the takeoff's)."""
+    items = _items(ramp_scenario)[:7] + (m.MissionItem.at(7, m.CMD_NAV_TAKEOFF, 0.0, 0.0, 20.0),)
     route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
     assert route.legs[-1].kind is LegKind.TAKEOFF and route.legs[-1].climb_m == 0.0
-    assert route.cruise[-1].z == pytest.approx(550.0)
+    top = route.cruise[-1]
+    assert (top.z, top.seq, top.hold_s, top.stop, top.label) == (pytest.approx(657.5), 7, 0.0, Stop.TAKEOFF, "item 7 (takeoff)")
+
+
+def test_a_terrain_frame_takeoff_climbs_above_the_ground_where_the_vehicle_stands(ramp_scenario):
+    """Taking off at (110, 110) (ground 482.5) to 200 m above terrain: 682.5, whatever the item's lat/lon."""
+    items = _items(ramp_scenario)[:5] + (m.MissionItem.at(5, m.CMD_NAV_TAKEOFF, 47.5, 8.5, 200.0,
+                                                          frame=m.FRAME_GLOBAL_TERRAIN_ALT),)
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    assert route.cruise[-1].z == pytest.approx(682.5, abs=0.01)
+
+
+def test_home_given_apart_from_item_0_and_a_start_elsewhere(ramp_scenario):
+    """The vehicle's home (HOME_POSITION) at (110, 10), 460 m AMSL, not item 0; the vehicle starts at
+    (10, 110) 500 m AMSL. Relative altitudes are above that home, RTL returns there, the first leg starts there."""
+    items = _items(ramp_scenario, "rtl")
+    (hlat, slat), (hlon, slon) = ramp_scenario.georef.to_wgs84(np.array([110.0, 10.0]), np.array([10.0, 110.0]))
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario), home=(float(hlat), float(hlon), 460.0),
+                        start=(float(slat), float(slon), 500.0))
+    first = route.legs[0]
+    assert (first.start.x, first.start.y, first.start.z, first.start.label) == (
+        pytest.approx(10.0, abs=0.02), pytest.approx(110.0, abs=0.02), 500.0, "start")
+    assert (first.start.lat, first.start.lon) == (float(slat), float(slon))
+    assert first.end.z == pytest.approx(500.0)  # the takeoff to 460 + 30 is below the start: no climb
+    assert route.target(3).z == pytest.approx(500.0)  # item 3, 40 m relative: 460 + 40
+    home = route.target(8)
+    assert (home.x, home.y, home.z, home.lat, home.lon) == (pytest.approx(110.0, abs=0.02), pytest.approx(10.0, abs=0.02),
+                                                             460.0, float(hlat), float(hlon))
+
+
+def test_a_home_item_not_in_amsl_is_the_ground_there(ramp_scenario):
+    """Item 0 in the relative frame says nothing of its own altitude: home is the DEM's 407.5 at (10, 10),
+    0 without a DEM."""
+    items = _items(ramp_scenario)
+    relative_home = (replace(items[0], frame=m.FRAME_GLOBAL_RELATIVE_ALT, z=0.0), *items[1:])
+    assert build_route(relative_home, RouteFrame.for_scenario(ramp_scenario)).home.z == pytest.approx(HOME, abs=0.01)
+    assert build_route(relative_home, RouteFrame.local(items[0].lat, items[0].lon)).home.z == 0.0
+
+
+def test_latitude_or_longitude_zero_alone_is_a_place():
+    """Only 0/0 together means "here": a waypoint on the prime meridian (Greenwich) is flown to."""
+    items = (m.home_item(51.4778, -0.0015, 50.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, 51.4778, -0.0015, 30.0),
+             m.MissionItem.at(2, m.CMD_NAV_WAYPOINT, 51.4778, 0.0, 30.0))
+    route = build_route(items, RouteFrame.local(51.4778, -0.0015))
+    # 0.0015 deg of longitude at 51.4778 N on WGS84: N cos(lat) dlon = 6391271 m x 0.62284 x 2.618e-5 rad
+    assert route.legs[-1].horizontal_m == pytest.approx(104.21, abs=0.01)
 
 
 @pytest.mark.parametrize("came_from, edge", [
