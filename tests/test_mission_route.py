@@ -95,6 +95,8 @@ def test_every_leg_of_a_mission_in_every_frame_by_hand(ramp_scenario):
     assert [p.hold_s for p in route.cruise] == [0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0]
     assert [p.stop for p in route.cruise] == [Stop.TAKEOFF, *[Stop.ITEM] * 5, Stop.LAND_APPROACH]
     assert route.target(8).z == pytest.approx(532.5) and route.target(9) is None
+    touchdown = route.target(8)
+    assert (touchdown.stop, touchdown.seq, touchdown.hold_s, touchdown.label) == (Stop.GROUND, 8, 0.0, "item 8")
     # the angle of a cruise leg, nothing for the vertical ones
     assert route.legs[2].angle_deg == pytest.approx(math.degrees(math.atan2(85.0, 100.0)), abs=0.01)
     assert route.legs[0].angle_deg is None and route.legs[-1].angle_deg is None
@@ -111,6 +113,7 @@ def test_rtl_returns_at_the_higher_of_here_and_rtl_alt(ramp_scenario, rtl_alt, z
     start, home = route.rtl_return
     assert (start.x, start.y, start.z) == pytest.approx((210, 210, z), abs=0.02) and home.z == z
     assert (start.seq, home.seq, start.hold_s) == (8, 8, 0.0)
+    assert [(leg.end.seq, leg.end.hold_s, leg.end.label) for leg in route.legs_of(8)] == [(8, 0.0, "home"), (8, 0.0, "home")]
     assert start.label == "RTL (item 8) from item 7" and (start.stop, home.stop) == (Stop.RTL, Stop.RTL)
     assert (route.legs[-1].end.stop, route.legs[-1].end.seq, route.target(8)) == (Stop.GROUND, 8, route.legs[-1].end)
 
@@ -278,6 +281,7 @@ def test_the_simulator_flies_loiter_turns_round_the_circle(ramp_scenario):
     (1.0, 0.0, (10.0, 1, True)),  # no radius: Copter's CIRCLE_RADIUS
     (300.0, 1234.0, (1230.0, 255, True)),  # over 255 m in tens of metres; turns a byte
     (1.0, 255.0, (255.0, 1, True)),  # 255 m is still whole metres
+    (0.0, 256.0, (250.0, 0, True)),  # 256 m is tens; no turns: none flown
     (1.0, 1.0, (1.0, 1, True)),  # 1 m is a radius, not "none"
 ])
 def test_a_loiter_turns_radius_and_turns_as_ardupilot_stores_them(param1, param3, expected):

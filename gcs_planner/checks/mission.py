@@ -172,7 +172,7 @@ def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation
     if route.rtl_return is not None:
         start, home = route.rtl_return
         violations += clearance_violations(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in (start, home)]),
-                                           [start.label, "home"], [start.seq, start.seq])
+                                           [start.label, home.label], [start.seq, home.seq])
     for c in route.circles:
         violations += _round_circle(clearance_violations(scenario, _above_terrain(scenario, c.ring())), c)
     return violations
