@@ -9,7 +9,8 @@ Every point is a WGS84 scenario on the suite's synthetic DEM (130 km × 50 km, 1
 `python -m benchmarks.bench_scaling --point FILE` process: scenario loaded (timed), one
 untimed evaluation (numba's start-up), then `plan_path` at the scenario's default budget
 (500 × 201 evaluations), seed 1. Reported: the plan's wall time and its phases (RRT* seeding,
-optimisation, check), whether the route passes the gate (`bench_quality.gate`), and the
+optimisation, check), its CPU time (all threads; on a loaded machine the wall time measures the
+load, the CPU time much less so), whether the route passes the gate (`bench_quality.gate`), and the
 process's peak resident memory (`ru_maxrss`) before planning and after, so the planning's own
 growth shows beside the interpreter's, numba's and the DEM's.
 
@@ -86,11 +87,11 @@ def measure_point(scenario_file: str) -> dict:
     problem = PathProblem(scenario)
     problem.evaluate(problem.lower[None])  # numba's start-up: no planner's time
     before = rss_mb()
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     outcome = plan_path(scenario)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     W = outcome.waypoints
-    return {"load_s": load_s, "plan_s": wall, "rrt_s": outcome.timings_s.get("rrt_init", float("nan")),
+    return {"load_s": load_s, "plan_s": wall, "cpu_s": cpu, "rrt_s": outcome.timings_s.get("rrt_init", float("nan")),
             "optimise_s": outcome.timings_s.get("optimise", float("nan")), "passes": not gate(scenario, W),
             "cost": float(outcome.cost.total), "rss_before_mb": before, "rss_peak_mb": rss_mb(),
             "threats": int(len(scenario.threats.radii)), "waypoints": int(scenario.n_waypoints),
@@ -121,9 +122,9 @@ def main(argv: list[str] | None = None) -> None:
     ensure_dem()
     print(describe())
     print(f"default planner, default budget (500 × 201 evaluations), seed 1; median of {args.repeats} fresh process(es)\n")
-    print("| axis | point | straight km | threats | waypoints | load (s) | plan (s) | RRT* (s) | optimise (s) | "
-          "passes | cost | RSS before plan (MB) | RSS peak (MB) | load avg |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| axis | point | straight km | threats | waypoints | load (s) | plan (s) | plan CPU (s) | RRT* (s) | "
+          "optimise (s) | passes | cost | RSS before plan (MB) | RSS peak (MB) | load avg |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for axis, label, what in points([a.strip() for a in args.axes.split(",") if a.strip()]):
             if isinstance(what, str):
@@ -133,12 +134,12 @@ def main(argv: list[str] | None = None) -> None:
                 path.write_text(toml_text(what), encoding="utf-8")
             load_avg = os.getloadavg()[0]
             runs = [run_point(path) for _ in range(args.repeats)]
-            med = {k: statistics.median(r[k] for r in runs) for k in ("load_s", "plan_s", "rrt_s", "optimise_s",
+            med = {k: statistics.median(r[k] for r in runs) for k in ("load_s", "plan_s", "cpu_s", "rrt_s", "optimise_s",
                                                                       "rss_before_mb", "rss_peak_mb", "cost")}
             r0 = runs[0]
             passed = sum(r["passes"] for r in runs)
             print(f"| {axis} | {label} | {r0['straight_km']:.0f} | {r0['threats']} | {r0['waypoints']} | "
-                  f"{med['load_s']:.2f} | **{med['plan_s']:.2f}** | {med['rrt_s']:.2f} | {med['optimise_s']:.2f} | "
+                  f"{med['load_s']:.2f} | **{med['plan_s']:.2f}** | {med['cpu_s']:.2f} | {med['rrt_s']:.2f} | {med['optimise_s']:.2f} | "
                   f"{passed}/{len(runs)} | {med['cost']:,.0f} | {med['rss_before_mb']:.0f} | {med['rss_peak_mb']:.0f} | "
                   f"{load_avg:.1f} |", flush=True)
     print(f"\nload average after: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
