@@ -93,11 +93,12 @@ def judged(scenario, name: str, planner: str, budget: str, seed: int, W: np.ndar
 
 
 def hybrid_route(scenario, budget: str, seed: int) -> np.ndarray | None:
-    """The default planner's route as `plan` would get it; None if it says it found none."""
+    """The default planner's route as `plan` would get it; None where the planner says it found no
+    flyable route (`PlanOutcome.no_route`, where the planner has it: `plan` then exits 1 with the reason)."""
     from gcs_planner.planning.pipeline import plan_path
 
     outcome = plan_path(scenario, seed=seed, time_budget_s=None if budget == "default" else float(budget))
-    return getattr(outcome, "waypoints", None)
+    return None if getattr(outcome, "no_route", None) is not None else outcome.waypoints
 
 
 def run_scenario(name: str, seeds: list[int], budgets: list[str], anchors: list[str],
