@@ -180,3 +180,24 @@ def test_limits_in_objective_penalises_over_limit_turns_only_in_the_ordering(mak
         d["cost"]["limits_in_objective"] = False
 
     assert model(make_scenario, edit=off).evaluate(W).penalised == pytest.approx(on.total)
+
+
+def test_the_gate_margin_blocks_a_path_only_in_the_ordering(make_scenario):
+    """Two legs meeting 0.02 m outside a threat's R + D are feasible (the paper's total) but each
+    lies 0.03 m inside the 0.05 m gate margin, so the optimiser ranks the path with the blocked
+    ones; 0.06 m out it is clear."""
+    from gcs_planner.cost.margin import GATE_MARGIN
+
+    def edit(d):
+        d["threats"] = [{"center": [110.0, 10.0 + 11.02, 150.0], "radius_m": 10.0}]  # R + D = 11
+
+    m = model(make_scenario, edit=edit)
+    near = m.evaluate(path([10, 10, 150], [110, 10, 150], [210, 10, 150]))
+    assert near.feasible and near.margin_excess == pytest.approx(2 * (GATE_MARGIN.distance - 0.02), abs=1e-9)
+    assert near.penalised == pytest.approx(near.total + PENALTY_OFFSET + 1e3 * near.margin_excess)
+    far = m.evaluate(path([10, 10, 150], [110, 9.96, 150], [210, 10, 150]))  # 11.06 m from the centre
+    assert far.margin_excess == 0.0 and far.penalised == pytest.approx(far.total)
+    # a turn 0.004 deg under the 45 deg limit: 0.006 deg inside the 0.01 deg margin
+    t = np.radians(45.0 - 0.004)
+    turn = model(make_scenario).evaluate(path([10, 10, 150], [110, 10, 150], [110 + 50 * np.cos(t), 10 + 50 * np.sin(t), 150]))
+    assert turn.limit_excess == 0.0 and turn.margin_excess == pytest.approx(0.006, abs=1e-6)

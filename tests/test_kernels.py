@@ -20,7 +20,7 @@ from gcs_planner.world.loader import load_scenario
 
 pytestmark = pytest.mark.skipif(not kernels.numba_available(), reason="numba is not importable")
 
-FIELDS = ("F1", "F2", "F3", "F4", "total", "violation", "limit_excess", "penalised")
+FIELDS = ("F1", "F2", "F3", "F4", "total", "violation", "limit_excess", "margin_excess", "penalised")
 
 
 def rough_terrain(rng: np.random.Generator) -> np.ndarray:

@@ -1,7 +1,9 @@
 """Behaviour pinned across refactors: map 4, seed 1, the paper's budget, for both cost kernels.
 
-The expected cost and waypoints were recorded from main before the package layout changed
-(tests/data/pin_map4_seed1.json). A restructuring that changes one bit of the search fails here.
+The expected cost and waypoints were recorded from main before the package layout changed, and
+re-pinned once when the ordering took the gate margin (tests/data/pin_map4_seed1.json says why).
+A restructuring that changes one bit of the search fails here. The plan is also the one the gate
+once refused (issue 19 item 6): its mission must now pass.
 """
 
 from __future__ import annotations
@@ -12,6 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gcs_planner.checks.mission import check_mission
+from gcs_planner.mission.build import path_to_mission
 from gcs_planner.planning.pipeline import plan_path
 from gcs_planner.world.loader import load_scenario
 
@@ -27,3 +31,5 @@ def test_map4_seed1_is_bit_identical_to_the_recorded_plan(kernel, paper_dem):
     assert float(outcome.cost.total) == PIN["total"]
     assert [float(outcome.cost.F1), float(outcome.cost.F2), float(outcome.cost.F3), float(outcome.cost.F4)] == PIN["F"]
     np.testing.assert_array_equal(outcome.waypoints, np.array(PIN["waypoints"]))
+    assert outcome.violations == []
+    assert check_mission(path_to_mission(scenario, outcome.waypoints), scenario=scenario).violations == []

@@ -27,8 +27,8 @@ from numba import njit, prange
 RAD2DEG = 180.0 / math.pi  # numpy's degrees(): x * (180 / pi)
 
 # columns of the (B, TERMS) result; `cost.PathTerms` names them
-F1, F2, INTRUSION, THREAT_HIT, F3, BAND_OUT, BAND_HIT, F4, EXCESS = range(9)
-TERMS = 9
+F1, F2, INTRUSION, THREAT_HIT, F3, BAND_OUT, BAND_HIT, F4, EXCESS, MARGIN = range(10)
+TERMS = 10
 
 
 @njit(cache=True, inline="always")
@@ -136,6 +136,12 @@ def _leg_margin(H, pyramid, offsets, cols, ax, ay, az, bx, by, bz, hor, step, pi
 
 
 @njit(cache=True, inline="always")
+def _inside(value, guarded, limit):
+    """`model._inside`: how far `value` lies inside the margin band [limit, guarded]."""
+    return max(guarded - value, 0.0) - max(limit - value, 0.0)
+
+
+@njit(cache=True, inline="always")
 def _point_segment(px, py, x0, y0, x1, y1):
     """`keepout._point_segment` for one point and one segment."""
     sx, sy = x1 - x0, y1 - y0
@@ -146,8 +152,9 @@ def _point_segment(px, py, x0, y0, x1, y1):
 
 
 @njit(cache=True)
-def _polygon_terms(ax, ay, bx, by, edges, lo, hi, drone, ts):
-    """`keepout.polygon_intrusion` for one leg and one polygon (edges lo .. hi - 1): (intrusion, hit).
+def _polygon_terms(ax, ay, bx, by, edges, lo, hi, drone, guard, ts):
+    """`keepout.polygon_intrusion` for one leg and one polygon (edges lo .. hi - 1): (intrusion, hit,
+    margin), margin being how far the leg lies within `guard` more than D (`CostModel.numpy_terms`).
 
     ts (>= hi - lo,) is the caller's work space for the crossings along the leg.
     """
@@ -195,8 +202,8 @@ def _polygon_terms(ax, ay, bx, by, edges, lo, hi, drone, ts):
         prev = nxt
     inside_len = frac * math.hypot(rx, ry)
     if inside_len > 0:
-        return drone + inside_len, True
-    return max(drone - d, 0.0), d <= drone
+        return drone + inside_len, True, guard
+    return max(drone - d, 0.0), d <= drone, _inside(d, drone + guard, drone)
 
 
 @njit(cache=True, inline="always")
@@ -208,14 +215,16 @@ def _climb(climb, dz, hor, i, s):
 
 
 @njit(cache=True)
-def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, ts, out):
+def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts, out):
     """All terms of path W[b] (N, 3) into out[b] (TERMS,); the arguments are `cost_terms`'s.
 
     scratch (6, N), near (2, N) and stack (64, 2) are the caller's work space, reused across
     paths because an allocation per path would cost as much as the path itself.
     """
     H, pyramid, offsets, cols, pixel, dx, dy, nearest, step = grid
-    centers, inner, outer, far, poly_edges, poly_starts, drone = threats
+    centers, inner, outer, far, poly_edges, poly_starts, drone, reach_r = threats
+    x_min, x_max, y_min, y_max = guards[0], guards[1], guards[2], guards[3]
+    g_dist, g_angle, g_height, g_clear = guards[4], guards[5], guards[6], guards[7]
     P = W[b]
     N = P.shape[0]
     L = N - 1
@@ -232,6 +241,7 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
     intrusion = 0.0
     hit = 0.0
     excess = 0.0
+    margin = 0.0
     for i in range(L):
         ax, ay = P[i, 0], P[i, 1]
         abx = P[i + 1, 0] - ax
@@ -245,16 +255,18 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         else:
             climb[i] = math.atan2(dz[i], hor[i]) * RAD2DEG
             excess += max(abs(climb[i]) - climb_max, 0.0)
+            margin += _inside(-abs(climb[i]), g_angle - climb_max, -climb_max)
         denom = abx * abx + aby * aby
         half = 0.5 * hor[i]
         mx = ax + 0.5 * abx
         my = ay + 0.5 * aby
         for k in range(K):
-            # the leg lies within `half` of its midpoint: farther than outer + half from the
-            # midpoint means beyond the danger band (1e-9 margin for rounding), no projection needed
+            # the leg lies within `half` of its midpoint: farther than reach + half from the
+            # midpoint means beyond the danger band and the gate margin (1e-9 margin for rounding),
+            # no projection needed
             ex = centers[k, 0] - mx
             ey = centers[k, 1] - my
-            reach = outer[k] + half
+            reach = reach_r[k] + half
             if ex * ex + ey * ey > reach * reach * (1.0 + 1e-9):
                 continue
             acx = centers[k, 0] - ax
@@ -263,24 +275,28 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
             t = min(max(t, 0.0), 1.0)
             px = acx - t * abx
             py = acy - t * aby
-            if px * px + py * py > far[k]:  # certainly beyond the danger band: no term, no hypot
+            if px * px + py * py > far[k]:  # certainly beyond the danger band and margin: no term, no hypot
                 continue
             d = math.hypot(px, py)
             if not d > outer[k]:  # as np.where(d > outer, 0, outer - d)
                 f2 += outer[k] - d
             intrusion += max(inner[k] - d, 0.0)
+            margin += _inside(d, inner[k] + g_dist, inner[k])
             if d <= inner[k]:
                 hit = 1.0
         for p in range(poly_starts.shape[0] - 1):  # no-fly polygons: hard zones (keepout.py)
-            pin, phit = _polygon_terms(ax, ay, P[i + 1, 0], P[i + 1, 1], poly_edges, poly_starts[p],
-                                       poly_starts[p + 1], drone, ts)
+            pin, phit, pmargin = _polygon_terms(ax, ay, P[i + 1, 0], P[i + 1, 1], poly_edges, poly_starts[p],
+                                                poly_starts[p + 1], drone, g_dist, ts)
             intrusion += pin
+            margin += pmargin
             if phit:
                 hit = 1.0
         if leg_check:
-            margin = _leg_margin(H, pyramid, offsets, cols, ax, ay, z[i], P[i + 1, 0], P[i + 1, 1], z[i + 1], hor[i],
-                                 step, pixel, dx, dy, nearest, clearance, stack)
-            excess += max(clearance - margin, 0.0)  # exact: the margin is exact wherever it is below clearance
+            lowest = _leg_margin(H, pyramid, offsets, cols, ax, ay, z[i], P[i + 1, 0], P[i + 1, 1], z[i + 1], hor[i],
+                                 step, pixel, dx, dy, nearest, clearance + g_clear, stack)
+            # exact: the margin is exact wherever it is below clearance + its gate margin
+            excess += max(clearance - lowest, 0.0)
+            margin += _inside(lowest, clearance + g_clear, clearance)
 
     # nearest non-zero leg at or before / at or after each leg (itself when there is none)
     before, after = near[0], near[1]
@@ -303,6 +319,9 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         h = P[j, 2]
         f3 += abs(h - h_mid)
         band_out += max(h_min - h, 0.0) + max(h - h_max, 0.0)
+        margin += _inside(h, h_min + g_height, h_min) + _inside(-h, g_height - h_max, -h_max)
+        margin += _inside(P[j, 0], x_min + g_dist, x_min) + _inside(-P[j, 0], g_dist - x_max, -x_max)
+        margin += _inside(P[j, 1], y_min + g_dist, y_min) + _inside(-P[j, 1], g_dist - y_max, -y_max)
         s1, s2 = before[j - 1], after[j]
         cross = lx[s1] * ly[s2] - ly[s1] * lx[s2]
         dot = lx[s1] * lx[s2] + ly[s1] * ly[s2]
@@ -311,6 +330,7 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
         else:
             turn = math.atan2(abs(cross), dot) * RAD2DEG
             excess += max(turn - turn_max, 0.0)
+            margin += _inside(-turn, g_angle - turn_max, -turn_max)
         if spso and abs(dz[j - 1]) < half_tan * hor[s1] and abs(dz[j]) < half_tan * hor[s2]:
             change = 0.0  # both climbs under half the limit: their change is under it, counts nowhere
         else:
@@ -333,10 +353,11 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, s
     out[b, BAND_HIT] = 1.0 if band_out > 0 else 0.0
     out[b, F4] = turn_w * turns + climb_w * climbs
     out[b, EXCESS] = excess
+    out[b, MARGIN] = margin
 
 
 @njit(cache=True)
-def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, out):
+def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, guards, out):
     """Terms of paths lo .. hi - 1 of W into out; the work space is allocated once per call."""
     N = W.shape[1]
     scratch = np.empty((6, N))
@@ -344,31 +365,35 @@ def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, o
     stack = np.empty((64, 2), dtype=np.int64)
     ts = np.empty(max(threats[4].shape[0], 1))
     for b in range(lo, hi):
-        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, scratch, near, stack, ts, out)
+        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts, out)
 
 
 @njit(cache=True)
-def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance):
+def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, guards):
     """Terms of every path in W (B, N, 3) as a (B, TERMS) array, on the calling thread.
 
     grid = (heights, max pyramid, level offsets, level widths, pixel frame?, cell dx, cell dy,
     nearest sampling?, leg sample step), as `kernels.numba_cost_terms` builds it;
-    threats = (centres (K, 2), D + R, D + R + S, (D + R + S)^2 with a relative margin of 1e-9:
-    beyond it hypot(px, py) > D + R + S for certain, so the square root is skipped; no-fly
-    polygon edges (E, 4), their first-edge offsets (P + 1,), D);
+    threats = (centres (K, 2), D + R, D + R + S, reach^2 with a relative margin of 1e-9, reach
+    being max(D + R + S, D + R + the gate margin): beyond it hypot(px, py) > reach for certain,
+    so the square root is skipped; no-fly polygon edges (E, 4), their first-edge offsets (P + 1,),
+    D, reach (K,));
     band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight,
     turn_tan, climb_tan, half_tan): tan(turn_max), tan(climb_max) and tan(climb_max / 2), each
     shrunk by 1e-9 (or -1 where the angle is not in (0, 90) deg). |cross| < turn_tan * dot
     proves a turn under the limit, |dz| < climb_tan * hor a climb under it, and two climbs
-    under half_tan a change under it, each without an atan2 (SPSO's mode counts none of them).
+    under half_tan a change under it, each without an atan2 (SPSO's mode counts none of them);
+    turn_tan and climb_tan are taken at the limits less the gate margin, so a skipped angle adds
+    no margin term either. guards = (x_min, x_max, y_min, y_max, and the gate margins: distance,
+    angle, height, clearance), `margin.GateMargin`.
     """
     out = np.empty((W.shape[0], TERMS))
-    _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, out)
+    _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, guards, out)
     return out
 
 
 @njit(cache=True, parallel=True)
-def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearance, threads):
+def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearance, guards, threads):
     """`cost_terms` with the batch cut into `threads` contiguous blocks run on numba's thread pool.
 
     The count is an argument, not numba.get_num_threads(), so that the function can be cached.
@@ -377,5 +402,6 @@ def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearan
     out = np.empty((B, TERMS))
     blocks = max(min(B, threads), 1)
     for blk in prange(blocks):
-        _paths(W, blk * B // blocks, (blk + 1) * B // blocks, grid, threats, band, angles, spso, leg_check, clearance, out)
+        _paths(W, blk * B // blocks, (blk + 1) * B // blocks, grid, threats, band, angles, spso, leg_check, clearance, guards,
+               out)
     return out

@@ -25,6 +25,7 @@ import warnings
 import numpy as np
 
 from ..world.scenario import CostSettings, Limits, Threats
+from .margin import GATE_MARGIN, GateMargin
 from ..world.terrain import Terrain
 
 CHOICES = ("auto", "numpy", "numba")
@@ -63,9 +64,11 @@ def resolve(choice: str) -> str:
 
 
 def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
-                 keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64))) -> tuple:
+                 keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64)),
+                 area: tuple[float, float, float, float] | None = None, margin: GateMargin = GATE_MARGIN) -> tuple:
     """Everything the numba kernel reads besides the paths, in its argument order; `keep_outs` =
-    polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`).
+    polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`); `area` the
+    box interior waypoints keep inside (None: unbounded) and `margin` the gate margin.
 
     Built once per cost model (`CostModel`): rebuilding it per call cost ~15 us of a ~550 us
     500-path evaluation."""
@@ -75,19 +78,22 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
             float(terrain.cell_size_m[1]), settings.terrain_sampling == "nearest", float(terrain.sample_step()))
     inner = np.ascontiguousarray(threats.radii + limits.drone_size_m, dtype=float)
     outer = inner + limits.danger_distance_m
-    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9),
+    reach = np.maximum(outer, inner + margin.distance)  # beyond it a leg adds no term at all
+    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, reach * reach * (1.0 + 1e-9),
                    np.ascontiguousarray(keep_outs[0], dtype=float).reshape(-1, 4),
-                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m))
+                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m), reach)
+    bounds = (-np.inf, np.inf, -np.inf, np.inf) if area is None else area
     return (
         grid,
         threat_data,
         np.array([limits.h_min_m, limits.h_max_m, limits.h_mid_m]),
         np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight,
-                  _under_tan(limits.turn_max_deg), _under_tan(limits.climb_max_deg),
+                  _under_tan(limits.turn_max_deg - margin.angle_deg), _under_tan(limits.climb_max_deg - margin.angle_deg),
                   _under_tan(limits.climb_max_deg / 2.0)], dtype=float),
         settings.smoothness == "spso",
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
+        np.array([*bounds, margin.distance, margin.angle_deg, margin.height_m, margin.clearance_m], dtype=float),
     )
 
 

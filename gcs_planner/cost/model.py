@@ -11,7 +11,9 @@ goal included — and returns every term for every path at once:
   PENALTY_PER_UNIT times how far they violate, so the search is led back to feasibility and
   no inf or NaN ever reaches a mean. With `limits_in_objective`, turns and climbs over their
   limits and legs below the terrain clearance count as violations here too (never in `total`,
-  which stays the paper's number).
+  which stays the paper's number), and so does a path within the encoding's margin of any hard
+  limit (`margin.GateMargin`), so that what the optimiser returns still passes the gate once
+  the mission has stored it.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 from . import kernels
 from .geometry import leg_terrain_margin, path_geometry, segment_distances
 from .keepout import polygon_edges, polygon_intrusion
+from .margin import GATE_MARGIN, GateMargin
 from ..world.scenario import CostSettings, Limits, Scenario, Threats
 from ..world.terrain import Terrain
 
@@ -41,6 +44,7 @@ class CostBreakdown:
     feasible: np.ndarray  # finite total
     violation: np.ndarray  # metres inside D + R plus metres outside the band (0 when feasible)
     limit_excess: np.ndarray  # degrees over turn/climb limits plus metres below terrain clearance
+    margin_excess: np.ndarray  # how far the path lies inside the gate margin of some hard limit (0: clear)
     penalised: np.ndarray  # finite ordering for optimisers
 
 
@@ -60,10 +64,11 @@ class PathTerms:
     band_hit: np.ndarray  # bool: some interior waypoint outside the band
     F4: np.ndarray  # smoothness
     excess: np.ndarray  # `CostModel.limit_excess`
+    margin: np.ndarray  # `CostModel.margin_excess`
 
     @classmethod
     def from_columns(cls, columns: np.ndarray, lead: tuple[int, ...]) -> "PathTerms":
-        """Terms from a (B, 9) kernel result, reshaped to the batch's leading shape."""
+        """Terms from a (B, 10) kernel result, reshaped to the batch's leading shape."""
         values = [columns[:, i].reshape(lead) for i in range(columns.shape[1])]
         values[3] = values[3] != 0  # threat_hit
         values[6] = values[6] != 0  # band_hit
@@ -78,18 +83,22 @@ class CostModel:
     settings: CostSettings
     kernel: str = "auto"  # one of kernels.CHOICES: the caller's choice, never read from the environment
     keep_outs: tuple[np.ndarray, ...] = ()  # no-fly polygons (M, 2): hard zones like a threat's D + R
+    area: tuple[float, float, float, float] | None = None  # x_min, x_max, y_min, y_max: waypoints keep inside
+    margin: GateMargin = GATE_MARGIN  # how far inside each hard limit the ordering keeps a path
 
     def __post_init__(self) -> None:
         kernels.resolve(self.kernel)  # an unknown name fails here, not at the first evaluation
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, kernel: str = "auto") -> "CostModel":
-        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel, scenario.keep_outs)
+        return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel, scenario.keep_outs,
+                   tuple(float(v) for v in scenario.area))
 
     @functools.cached_property
     def _numba_inputs(self) -> tuple:
         """The compiled kernel's fixed arguments, built on first use (a frozen model never changes)."""
-        return kernels.numba_inputs(self.terrain, self.threats, self.limits, self.settings, self.keep_out_edges())
+        return kernels.numba_inputs(self.terrain, self.threats, self.limits, self.settings, self.keep_out_edges(),
+                                    self.area, self.margin)
 
     def __getstate__(self) -> dict:
         """Pickled (to campaign workers) without the kernel's arguments: the receiver rebuilds them."""
@@ -124,9 +133,12 @@ class CostModel:
         threat_cost = np.where(d > outer, 0.0, outer - d)  # finite continuation inside too
         intrusion = np.maximum(inner - d, 0.0).sum(axis=(-2, -1))
         threat_hit = (d <= inner).any(axis=(-2, -1))
+        guard = inner + self.margin.distance
+        margin = _inside(d, guard, inner).sum(axis=(-2, -1))
         if self.keep_outs:  # polygons count as hard zones: into the same intrusion and hit terms
             extra, entered = polygon_intrusion(W, *self.keep_out_edges(), lim.drone_size_m)
             intrusion, threat_hit = intrusion + extra, threat_hit | entered
+            margin = margin + polygon_intrusion(W, *self.keep_out_edges(), lim.drone_size_m + self.margin.distance)[0] - extra
 
         h = W[..., 1:-1, 2]
         band_out = np.maximum(lim.h_min_m - h, 0.0) + np.maximum(h - lim.h_max_m, 0.0)
@@ -146,6 +158,7 @@ class CostModel:
             band_hit=(band_out > 0).any(axis=-1),
             F4=s.turn_weight * turn.sum(axis=-1) + s.climb_weight * climb_change.sum(axis=-1),
             excess=self.limit_excess(W, geo),
+            margin=margin + self.margin_excess(W, geo),
         )
 
     def assemble(self, t: "PathTerms") -> CostBreakdown:
@@ -155,9 +168,10 @@ class CostModel:
         finite_total = b1 * t.F1 + b2 * t.F2_finite + b3 * t.F3_finite + b4 * t.F4
         feasible = ~(t.threat_hit | t.band_hit)
         violation = t.intrusion + t.band_out
-        blocked = ~feasible | (s.limits_in_objective & (t.excess > 0))
+        over = t.excess + t.margin
+        blocked = ~feasible | (s.limits_in_objective & (over > 0))
         penalised = finite_total + np.where(
-            blocked, PENALTY_OFFSET + PENALTY_PER_UNIT * (violation + (t.excess if s.limits_in_objective else 0.0)), 0.0
+            blocked, PENALTY_OFFSET + PENALTY_PER_UNIT * (violation + (over if s.limits_in_objective else 0.0)), 0.0
         )
         return CostBreakdown(
             F1=t.F1,
@@ -168,6 +182,7 @@ class CostModel:
             feasible=feasible,
             violation=violation,
             limit_excess=t.excess,
+            margin_excess=t.margin,
             penalised=penalised,
         )
 
@@ -180,3 +195,30 @@ class CostModel:
             margin = leg_terrain_margin(W, geo.z_abs, self.terrain, self.settings.terrain_sampling)
             excess = excess + np.maximum(lim.terrain_clearance_m - margin, 0.0).sum(axis=-1)
         return excess
+
+    def margin_excess(self, W: np.ndarray, geo) -> np.ndarray:
+        """How far each path lies within the gate margin of the band, the area, the turn and climb
+        limits and the terrain clearance (the threats' and polygons' part is in `numpy_terms`).
+
+        Each term is the excess over the limit moved inward by its margin less the excess over the
+        limit itself, so it is at most the margin and a path over the limit adds only the margin."""
+        lim, m = self.limits, self.margin
+        h = W[..., 1:-1, 2]
+        out = (_inside(h, lim.h_min_m + m.height_m, lim.h_min_m) + _inside(-h, m.height_m - lim.h_max_m, -lim.h_max_m)).sum(axis=-1)
+        if self.area is not None:
+            x_min, x_max, y_min, y_max = self.area
+            for v, low, high in ((W[..., 1:-1, 0], x_min, x_max), (W[..., 1:-1, 1], y_min, y_max)):
+                out = out + (_inside(v, low + m.distance, low) + _inside(-v, m.distance - high, -high)).sum(axis=-1)
+        turn_limit, climb_limit = -lim.turn_max_deg, -lim.climb_max_deg
+        out = out + _inside(-geo.turn_deg, turn_limit + m.angle_deg, turn_limit).sum(axis=-1)
+        out = out + _inside(-np.abs(geo.leg_climb_deg), climb_limit + m.angle_deg, climb_limit).sum(axis=-1)
+        if self.settings.leg_terrain_check:
+            clearance = leg_terrain_margin(W, geo.z_abs, self.terrain, self.settings.terrain_sampling)
+            out = out + _inside(clearance, lim.terrain_clearance_m + m.clearance_m, lim.terrain_clearance_m).sum(axis=-1)
+        return out
+
+
+def _inside(value: np.ndarray, guarded: float | np.ndarray, limit: float | np.ndarray) -> np.ndarray:
+    """max(guarded - value, 0) - max(limit - value, 0): how far `value` (which must stay above
+    `limit`) lies inside the margin band [limit, guarded]; the margin itself once it is below."""
+    return np.maximum(guarded - value, 0.0) - np.maximum(limit - value, 0.0)

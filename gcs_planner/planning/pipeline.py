@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..optim import ALGORITHMS, Result, make_algorithm, optimize
 from .hybrid import PLAN_SEEDING
 from .problem import PathProblem
+from .stored import as_stored
 from ..world.scenario import Scenario
 
 
@@ -66,8 +67,8 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     problem = PathProblem(scenario, kernel)
     result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PLAN_SEEDING)
     t1 = time.perf_counter()
-    W = problem.encoding.decode(result.best_x)
-    cost = problem.breakdown(result.best_x)
+    W = as_stored(scenario, problem.encoding.decode(result.best_x))  # the path its mission flies
+    cost = problem.model.evaluate(W)
     violations = check_path(scenario, W)
     t2 = time.perf_counter()
     init = problem.rrt_time_s
