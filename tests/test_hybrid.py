@@ -148,3 +148,46 @@ def test_cli_time_budget_errors_name_the_flag(tmp_path):
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and "--time-budget" in r.stderr, r.stderr
         assert not (tmp_path / "o").exists()
+
+
+def test_seeding_out_of_time_starts_from_the_straight_line(make_scenario):
+    """With its deadline past, seeding plans no RRT* path and offers the straight line, at the
+    band's middle and at its top, instead of random points."""
+    import time
+
+    from gcs_planner.planning.hybrid import straight_candidates
+
+    problem = PathProblem(load_scenario(make_scenario()))
+    X = seed_candidates(problem, 8, np.random.default_rng(0), deadline=time.perf_counter() - 1.0)
+    np.testing.assert_array_equal(X, straight_candidates(problem))
+    W = problem.encoding.decode(X)
+    s = problem.scenario
+    line = s.start[:2] + np.linspace(0, 1, s.n_waypoints + 2)[:, None] * (s.goal[:2] - s.start[:2])
+    np.testing.assert_allclose(W[:, :, :2], np.stack([line, line]))
+    assert W[0, 1:-1, 2].tolist() == [s.limits.h_mid_m] * s.n_waypoints
+    assert W[1, 1:-1, 2].tolist() == [s.limits.h_max_m] * s.n_waypoints
+    assert problem.rrt_stats.plans == 0
+
+
+def test_no_flyable_route_is_a_typed_reason(make_scenario):
+    """A terrain wall higher than the band allows: no route can pass, at any budget; the outcome
+    says why in the sentence `plan` prints, with the worst limits of the best route found."""
+    terrain = np.zeros((301, 301))
+    terrain[:, 150] = 500.0
+
+    def edit(d):
+        d["route"] = {"start": [10.0, 150.0, 150.0], "goal": [290.0, 150.0, 150.0], "interior_waypoints": 4}
+        d["limits"]["terrain_clearance_m"] = 10.0
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+
+    out = plan_path(load_scenario(make_scenario(terrain=terrain, edit=edit)), time_budget_s=0.3)
+    assert out.violations and out.no_route is not None
+    assert out.no_route.violations == tuple(out.violations) and out.no_route.rrt_found_path
+    message = out.no_route.message
+    assert message.startswith("no flyable route found in 0.3 s: ") and "of the terrain" in message
+    assert message.endswith(f"(and {len(out.violations) - 1} more)") or len(out.violations) == 1
+    t = out.timings_s
+    assert set(t) == {"setup", "rrt_init", "optimise", "check", "total"}
+    assert t["setup"] + t["rrt_init"] + t["optimise"] + t["check"] == pytest.approx(t["total"], abs=1e-9)
+    fine = plan_path(load_scenario(make_scenario()), time_budget_s=0.3)
+    assert fine.violations == [] and fine.no_route is None

@@ -118,3 +118,28 @@ def test_ompl_anchor_path_is_exact_valid_and_near_the_shortest(planner):
     assert valid(densify(path, 0.5)).all()
     straight = float(np.linalg.norm(goal - start))  # 154.2, through the column
     assert straight < float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) < 1.1 * straight
+
+
+def wall_between(points: np.ndarray) -> np.ndarray:
+    """A wall across the whole box at x = 500: start and goal valid, no path between them."""
+    return np.abs(points[:, 0] - 500.0) > 50.0
+
+
+def test_a_capped_plan_is_counted_as_data_not_warned():
+    """RRT* can never connect across the wall, so its wall-time cap fires: counted, no warning."""
+    import time
+    import warnings
+
+    from gcs_planner.optim.rrt_init import RRTStats
+
+    stats = RRTStats()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        found = rrt_star_paths(wall_between, LOWER, UPPER, START, GOAL, 2, np.random.default_rng(1),
+                               time_per_path_s=0.05, iterations=50, max_attempts=2, stats=stats)
+    assert found == [] and (stats.plans, stats.capped, stats.failed) == (2, 2, 2) and stats.seconds > 0
+    # a deadline already past starts no plan at all
+    late = RRTStats()
+    assert rrt_star_paths(cylinder_free, LOWER, UPPER, START, GOAL, 2, np.random.default_rng(1),
+                          deadline=time.perf_counter() - 1.0, stats=late) == []
+    assert late.plans == 0

@@ -14,7 +14,7 @@ from .base import Callback, Optimizer, Problem, Result, SeedLike, as_generator
 from .ga import GA
 from .hho import HHO
 from .hybrid import CandidateSampling, Hybrid
-from .rrt_init import box_rrt_population, resample_by_arc_length, rrt_star_paths
+from .rrt_init import RRTStats, box_rrt_population, resample_by_arc_length, rrt_star_paths
 from .rwoa import RWOA
 from .seeding import BoxRRTSampling, GivenSampling, Sampling, Seeding, UniformSampling
 from .woa import WOA
@@ -96,6 +96,7 @@ __all__ = [
     "Optimizer",
     "Problem",
     "Result",
+    "RRTStats",
     "Sampling",
     "Seeding",
     "UniformSampling",

@@ -25,16 +25,17 @@ in-process and across processes). We draw that seed from the caller's numpy Gene
 silence OMPL's log around the call. Planners are budgeted by iterations through a
 `PlannerTerminationCondition`, not by wall time, so results do not depend on machine load;
 the wall-time cap in `rrt_star_paths` is only a safety valve (if it fires, that path is not
-reproducible, and a warning says so). Not thread-safe: another thread creating OMPL RNGs
+reproducible, and the caller's `RRTStats` counts it: data for the outcome, not a warning on stderr). Not thread-safe: another thread creating OMPL RNGs
 between `setSeed` and planner setup would interleave seeds; parallelise with processes.
 """
 
 from __future__ import annotations
 
+import math
 import threading
 import time
-import warnings
 from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
 import numpy as np
@@ -49,6 +50,18 @@ MotionTest = Callable[[float, float, float, float, float, float], bool]  # segme
 
 
 _OMPL_LOCK = threading.RLock()
+
+
+@dataclass
+class RRTStats:
+    """What RRT* planning did, for the caller to report: plans run, plans stopped by their
+    wall-time cap (those paths depend on machine load, not only on the seed), plans with no
+    exact solution, and the wall time spent."""
+
+    plans: int = 0
+    capped: int = 0
+    failed: int = 0
+    seconds: float = 0.0
 
 
 @contextmanager
@@ -239,9 +252,10 @@ def _plan_once(
     iterations: int,
     time_cap_s: float,
     resolution: float,
-    exact: tuple[PointTest, MotionTest] | None = None,
+    exact: tuple[PointTest, MotionTest] | None,
+    stats: RRTStats,
 ) -> np.ndarray | None:
-    """One seeded RRT* plan; the exact solution path (k, 3) or None."""
+    """One seeded RRT* plan; the exact solution path (k, 3) or None. Counted in `stats`."""
     def exact_validity(si: ob.SpaceInformation) -> None:
         point, motion = exact
         si.setStateValidityChecker(lambda s: bool(point(s[0], s[1], s[2])))
@@ -252,16 +266,19 @@ def _plan_once(
         planner = _rrt_star(setup, start, goal, validity)
         _set_up(setup, planner)
         pdef = setup.getProblemDefinition()
-        deadline = time.perf_counter() + time_cap_s
+        started = time.perf_counter()
+        deadline = started + time_cap_s
         budget = iterations
         # An exact solution may need more than one budget: extend by whole budgets so the
         # result still depends on the seed only.
         while not pdef.hasExactSolution() and time.perf_counter() < deadline:
             _solve_iterations(planner, budget, deadline)
             budget += iterations
-        if time.perf_counter() >= deadline:
-            warnings.warn("RRT* hit its wall-time cap: this path is not reproducible", stacklevel=3)
+        stats.plans += 1
+        stats.capped += time.perf_counter() >= deadline
+        stats.seconds += time.perf_counter() - started
         if not pdef.hasExactSolution():
+            stats.failed += 1
             return None
         path = pdef.getSolutionPath()
         return np.array([_values(path.getState(i), 3) for i in range(path.getStateCount())])
@@ -280,6 +297,8 @@ def rrt_star_paths(
     iterations: int = 500,
     max_attempts: int | None = None,
     exact: tuple[PointTest, MotionTest] | None = None,
+    deadline: float = math.inf,
+    stats: RRTStats | None = None,
 ) -> list[np.ndarray]:
     """Up to `n_paths` distinct exact RRT* start→goal paths, each an array (k, 3) of (x, y, h).
 
@@ -295,16 +314,22 @@ def rrt_star_paths(
     the planner (`is_valid` still checks the ends): OMPL calls a motion check thousands of
     times per tree, and one exact test on six floats costs a fraction of densifying and
     testing a numpy batch. Without it the behaviour is the sampled one, unchanged.
+
+    `deadline` (time.perf_counter) caps every plan's wall time as well as `time_per_path_s`, and
+    no plan starts after it; `stats` (an `RRTStats`) counts what was planned, capped and failed.
     """
     lower, upper, start, goal = (np.asarray(v, dtype=float) for v in (lower, upper, start, goal))
     ends = np.stack([start, goal])
     if not np.all(is_valid(ends)) or np.any(ends < lower) or np.any(ends > upper):
         raise ValueError("start and goal must be valid points inside the bounds")
+    stats = RRTStats() if stats is None else stats
     paths: list[np.ndarray] = []
     for _ in range(max_attempts or 3 * n_paths):
-        if len(paths) == n_paths:
+        left = deadline - time.perf_counter()
+        if len(paths) == n_paths or left <= 0:
             break
-        path = _plan_once(is_valid, lower, upper, start, goal, rng, iterations, time_per_path_s, resolution, exact)
+        path = _plan_once(is_valid, lower, upper, start, goal, rng, iterations, min(time_per_path_s, left), resolution, exact,
+                          stats)
         if path is not None and _distinct(path, paths, resolution):
             paths.append(path)
     return paths

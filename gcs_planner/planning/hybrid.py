@@ -24,6 +24,7 @@ import numpy as np
 from ..optim import CandidateSampling, Seeding, resample_by_arc_length, rrt_star_paths
 from .problem import RRT_ITERATIONS, PathProblem, WorkspaceRRTSampling
 
+MANY_THREATS = 24  # above this many threats the exact tests run as numpy array operations (`_vector_tests`)
 PointTest = Callable[[float, float, float], bool]
 MotionTest = Callable[[float, float, float, float, float, float], bool]
 
@@ -49,6 +50,8 @@ def exact_tests(problem: PathProblem) -> tuple[PointTest, MotionTest] | None:
         return None
     x_min, x_max, y_min, y_max = (float(v) for v in s.area)
     h_min, h_max = float(s.limits.h_min_m), float(s.limits.h_max_m)
+    if len(s.threats) > MANY_THREATS:
+        return _vector_tests(problem)
     circles = [(float(c[0]), float(c[1]), float(r2)) for c, r2 in zip(s.threats.centers, problem._keep_out_sq)]
 
     def point(x: float, y: float, h: float) -> bool:
@@ -71,13 +74,53 @@ def exact_tests(problem: PathProblem) -> tuple[PointTest, MotionTest] | None:
     return point, motion
 
 
+def _vector_tests(problem: PathProblem) -> tuple[PointTest, MotionTest]:
+    """`exact_tests` with the threats as numpy arrays: the same arithmetic in the same order on
+    each threat (so the same answers), one array operation over all of them instead of a Python
+    loop. Above MANY_THREATS a loop costs more than numpy's per-call overhead (300 threats: RRT*
+    seeding of a 100-km route 4.6 s -> see docs/algorithms.md)."""
+    s = problem.scenario
+    x_min, x_max, y_min, y_max = (float(v) for v in s.area)
+    h_min, h_max = float(s.limits.h_min_m), float(s.limits.h_max_m)
+    cx, cy = (np.ascontiguousarray(s.threats.centers[:, i], dtype=float) for i in (0, 1))
+    r2 = np.asarray(problem._keep_out_sq, dtype=float)
+
+    def point(x: float, y: float, h: float) -> bool:
+        if not (x_min <= x <= x_max and y_min <= y <= y_max and h_min <= h <= h_max):
+            return False
+        return bool(((x - cx) ** 2 + (y - cy) ** 2 > r2).all())
+
+    def motion(ax: float, ay: float, ah: float, bx: float, by: float, bh: float) -> bool:
+        if not (point(ax, ay, ah) and point(bx, by, bh)):
+            return False
+        dx, dy = bx - ax, by - ay
+        seg2 = dx * dx + dy * dy
+        t = np.zeros_like(cx) if seg2 == 0.0 else np.minimum(1.0, np.maximum(0.0, ((cx - ax) * dx + (cy - ay) * dy) / seg2))
+        px, py = ax + t * dx - cx, ay + t * dy - cy
+        return bool((px * px + py * py > r2).all())
+
+    return point, motion
+
+
+def straight_candidates(problem: PathProblem) -> np.ndarray:
+    """The straight start->goal line with every interior waypoint at the band's middle, and at
+    its top (the most terrain clearance): what the search starts from when RRT* found no path."""
+    s = problem.scenario
+    frac = np.linspace(0.0, 1.0, s.n_waypoints + 2)[:, None]
+    W = np.repeat((s.start + frac * (s.goal - s.start))[None], 2, axis=0)
+    W[0, 1:-1, 2] = s.limits.h_mid_m
+    W[1, 1:-1, 2] = s.limits.h_max_m
+    return np.clip(problem.encoding.encode(W), problem.lower, problem.upper)
+
+
 def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generator,
                     deadline: float = math.inf) -> np.ndarray:
     """RRT* paths, each raw and at mid-band: (2k, d) decision vectors.
 
     Plans one path at a time (RRT* as R*WOA's seeding plans them, with the exact tests) until
-    `max_paths` exist or `deadline` (time.perf_counter) has passed; the first path is always
-    planned, so a tiny time budget still gets a seed. Uniform samples if RRT* finds none.
+    `max_paths` exist or `deadline` (time.perf_counter) has passed, every plan capped by the
+    deadline too, so a time budget holds even where RRT* is slow. If RRT* found no path by then,
+    the straight line (`straight_candidates`): the search repairs it as far as the time allows.
     """
     started = time.perf_counter()
     s = problem.scenario
@@ -88,14 +131,15 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     tests = exact_tests(problem)
     seeds: list[np.ndarray] = []
     for _ in range(3 * max_paths):
-        if len(seeds) == max_paths or (seeds and time.perf_counter() >= deadline):
+        if len(seeds) == max_paths or time.perf_counter() >= deadline:
             break
         found = rrt_star_paths(problem.is_valid, lower, upper, s.start, s.goal, 1, rng, time_per_path_s=2.0,
-                               resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests)
+                               resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests,
+                               deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
     problem.rrt_time_s += time.perf_counter() - started
     if not seeds:
-        return problem.lower + rng.random((max_paths, problem.lower.size)) * (problem.upper - problem.lower)
+        return straight_candidates(problem)
     X = np.stack(seeds)
     return np.concatenate([X, with_mid_band(problem, X)])
 

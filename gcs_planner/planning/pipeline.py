@@ -5,6 +5,7 @@ Pure computation: it writes nothing. `cli/cmd_plan.py` turns a `PlanOutcome` int
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -13,12 +14,33 @@ import numpy as np
 from ..checks.path import Violation, check_path
 from ..cost.model import CostBreakdown
 from ..errors import InputError
-from ..optim import ALGORITHMS, Result, make_algorithm, optimize
+from ..optim import ALGORITHMS, Result, RRTStats, make_algorithm, optimize
 from .hybrid import PLAN_SEEDING
 from .problem import PathProblem
 from .stored import as_stored
 from ..world.scenario import Scenario
 
+# Wall time kept back from a time budget for what follows the search: storing the path as its
+# mission does, scoring and checking it (measured: 2-30 ms, 20-40 waypoints, up to 100 km).
+CHECK_RESERVE_S = 0.03
+
+
+@dataclass(frozen=True)
+class NoFlyableRoute:
+    """Why a plan came back without a route that passes every hard limit: the data behind
+    `message`, the one line `plan` prints when it refuses (exit 1)."""
+
+    time_budget_s: float | None  # the wall-time budget, or None for an evaluation budget
+    evaluations: int
+    violations: tuple[Violation, ...]  # of the best route found (at least one)
+    rrt_found_path: bool  # False: RRT* found no path around the keep-outs in time; the search began on the straight line
+
+    @property
+    def message(self) -> str:
+        spent = f"{self.time_budget_s:g} s" if self.time_budget_s is not None else f"{self.evaluations} evaluations"
+        more = f" (and {len(self.violations) - 1} more)" if len(self.violations) > 1 else ""
+        start = "" if self.rrt_found_path else "; RRT* found no path around the keep-outs, the search began on the straight line"
+        return f"no flyable route found in {spent}: {self.violations[0].message}{more}{start}"
 
 
 @dataclass(frozen=True)
@@ -27,11 +49,13 @@ class PlanOutcome:
     algorithm: str
     settings: dict
     seed: int
-    waypoints: np.ndarray  # (N, 3) x, y, h
+    waypoints: np.ndarray  # (N, 3) x, y, h, as the mission stores them (`stored.as_stored`)
     cost: CostBreakdown  # of the best path (scalars)
     violations: list[Violation]
     result: Result
-    timings_s: dict[str, float]  # "rrt_init", "optimise", "check", "total"
+    timings_s: dict[str, float]  # "setup", "rrt_init", "optimise", "check", "total" (plan_path's wall time)
+    rrt: RRTStats  # RRT* plans run, stopped by their wall-time cap (not reproducible), failed
+    no_route: NoFlyableRoute | None = None  # set exactly when `violations` is not empty
 
 
 def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int | None = None,
@@ -39,8 +63,11 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
               kernel: str = "auto", time_budget_s: float | None = None) -> PlanOutcome:
     """Optimise the scenario's path; arguments left as None come from the scenario's [optimizer].
 
-    `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime.
+    `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime. It
+    bounds this call's wall time, RRT* seeding and the final check included: the search gets
+    what is left of it after the problem is built, less `CHECK_RESERVE_S`.
     """
+    t0 = time.perf_counter()
     opt = scenario.optimizer
     name = algorithm or opt.algorithm
     if name not in ALGORITHMS:
@@ -54,17 +81,18 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     if time_budget_s is not None:
         if algo.name != "hybrid":
             raise InputError(None, "time_budget_s", f"a time budget needs the hybrid planner, not {name}")
-        if not time_budget_s > 0:
+        if not (time_budget_s > 0 and math.isfinite(time_budget_s)):
             raise InputError(None, "time_budget_s", f"must be positive, got {time_budget_s}")
-        algo = make_algorithm(algo, time_budget_s=time_budget_s)
     pop_size = pop_size or opt.population
     iters = iters or opt.iterations
     seed = opt.seed if seed is None else seed
     if seed < 0:
         raise InputError(None, "seed", f"must not be negative, got {seed}")
 
-    t0 = time.perf_counter()
     problem = PathProblem(scenario, kernel)
+    t_setup = time.perf_counter()
+    if time_budget_s is not None:  # what is left for seeding and search
+        algo = make_algorithm(algo, time_budget_s=max(time_budget_s - (t_setup - t0) - CHECK_RESERVE_S, 1e-3))
     result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PLAN_SEEDING)
     t1 = time.perf_counter()
     W = as_stored(scenario, problem.encoding.decode(result.best_x))  # the path its mission flies
@@ -72,5 +100,9 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     violations = check_path(scenario, W)
     t2 = time.perf_counter()
     init = problem.rrt_time_s
-    timings = {"rrt_init": init, "optimise": t1 - t0 - init, "check": t2 - t1, "total": t2 - t0}
-    return PlanOutcome(scenario, algo.label, result.settings, seed, W, cost, violations, result, timings)
+    timings = {"setup": t_setup - t0, "rrt_init": init, "optimise": t1 - t_setup - init, "check": t2 - t1,
+               "total": t2 - t0}
+    no_route = None if not violations else NoFlyableRoute(time_budget_s, result.evaluations, tuple(violations),
+                                                          problem.rrt_stats.plans > problem.rrt_stats.failed)
+    return PlanOutcome(scenario, algo.label, result.settings, seed, W, cost, violations, result, timings,
+                       problem.rrt_stats, no_route)

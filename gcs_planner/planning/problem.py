@@ -15,7 +15,7 @@ import numpy as np
 
 from ..cost.model import CostBreakdown, CostModel
 from ..cost.encoding import WaypointEncoding
-from ..optim import Seeding, resample_by_arc_length, rrt_star_paths
+from ..optim import RRTStats, Seeding, resample_by_arc_length, rrt_star_paths
 from ..world.scenario import Scenario
 
 RRT_PATHS = 8  # distinct RRT* paths that seed a population
@@ -32,6 +32,7 @@ class PathProblem:
     lower: np.ndarray = field(init=False)
     upper: np.ndarray = field(init=False)
     rrt_time_s: float = field(init=False, default=0.0)  # wall time spent seeding populations
+    rrt_stats: RRTStats = field(init=False, default_factory=RRTStats)  # RRT* plans run, capped, failed
     _keep_out_sq: np.ndarray = field(init=False, repr=False)
     _zones: tuple | None = field(init=False, repr=False, default=None)  # prepared shapely polygons
 
@@ -100,7 +101,7 @@ class PathProblem:
         span = float(np.hypot(x_max - x_min, y_max - y_min))
         raw = rrt_star_paths(
             self.is_valid, lower, upper, s.start, s.goal, n_paths, rng,
-            time_per_path_s=2.0, resolution=span / 200.0, iterations=RRT_ITERATIONS,
+            time_per_path_s=2.0, resolution=span / 200.0, iterations=RRT_ITERATIONS, stats=self.rrt_stats,
         )
         return [resample_by_arc_length(p, s.n_waypoints) for p in raw]
 
