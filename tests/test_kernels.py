@@ -222,3 +222,26 @@ def test_numba_start_leaves_scipy_linalg_unimported_and_importable(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["True", "False", "scipy.linalg.cython_blas", "True"]
+
+
+def test_the_threat_grid_changes_no_bit(make_scenario):
+    """With many threats each leg visits only its grid cells' threats (`kernels.threat_grid`):
+    the same terms, bit for bit, as the loop over every threat, and the numpy reference's."""
+    rng = np.random.default_rng(11)
+
+    def edit(d):
+        d["route"]["interior_waypoints"] = 8
+        d["threats"] = [{"center": [float(x), float(y), 0.0], "radius_m": float(r)}
+                        for x, y, r in zip(rng.uniform(0, 300, 80), rng.uniform(40, 300, 80), rng.uniform(2, 12, 80))]
+
+    model = CostModel.from_scenario(load_scenario(make_scenario(edit=edit)), "numba")
+    W = random_paths(rng, (400,), 10)
+    inputs = model._numba_inputs
+    assert inputs[1][12] > 1  # the grid is in use: several columns
+    plain = list(inputs[1])
+    plain[8:] = kernels.threat_grid(np.zeros((0, 2)), np.zeros(0))
+    with_grid = kernels.numba_cost_terms(W, inputs)
+    np.testing.assert_array_equal(with_grid, kernels.numba_cost_terms(W, (inputs[0], tuple(plain), *inputs[2:])))
+    ref = dataclasses.replace(model, kernel="numpy").evaluate(W)
+    np.testing.assert_allclose(model.evaluate(W).penalised, ref.penalised, rtol=1e-9)
+    assert 0 < ref.feasible.mean() < 1

@@ -214,15 +214,93 @@ def _climb(climb, dz, hor, i, s):
     return math.atan2(dz[i], hor[s]) * RAD2DEG
 
 
+@njit(cache=True, inline="always")
+def _threat_terms(k, centers, inner, outer, far, reach_r, g_dist, ax, ay, abx, aby, denom, mx, my, half, f2, intrusion,
+                  hit, margin):
+    """Threat k's part of one leg's terms, added to (f2, intrusion, hit, margin) and returned."""
+    # the leg lies within `half` of its midpoint: farther than reach + half from the
+    # midpoint means beyond the danger band and the gate margin (1e-9 margin for rounding),
+    # no projection needed
+    ex = centers[k, 0] - mx
+    ey = centers[k, 1] - my
+    reach = reach_r[k] + half
+    if ex * ex + ey * ey > reach * reach * (1.0 + 1e-9):
+        return f2, intrusion, hit, margin
+    acx = centers[k, 0] - ax
+    acy = centers[k, 1] - ay
+    t = (acx * abx + acy * aby) / denom if denom > 0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    px = acx - t * abx
+    py = acy - t * aby
+    if px * px + py * py > far[k]:  # certainly beyond the danger band and margin: no term, no hypot
+        return f2, intrusion, hit, margin
+    d = math.hypot(px, py)
+    if not d > outer[k]:  # as np.where(d > outer, 0, outer - d)
+        f2 += outer[k] - d
+    intrusion += max(inner[k] - d, 0.0)
+    margin += _inside(d, inner[k] + g_dist, inner[k])
+    if d <= inner[k]:
+        hit = 1.0
+    return f2, intrusion, hit, margin
+
+
+@njit(cache=True, inline="always")
+def _cell(v, origin, inverse, count):
+    """The grid column (or row) of coordinate v, clamped to the grid: `kernels.threat_grid`'s rule."""
+    return int(min(max(math.floor((v - origin) * inverse), 0.0), count - 1.0))
+
+
 @njit(cache=True)
-def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts, out):
+def _grid_candidates(x0, y0, inv_x, inv_y, gx, gy, starts, items, x_lo, x_hi, y_lo, y_hi, stamp, out):
+    """Threats whose reach box shares a grid cell with the box [x_lo, x_hi] x [y_lo, y_hi], in
+    increasing index order (so sums run in the order of the plain loop), into out; their count.
+
+    Every threat that can add a term to a leg is among them: its reach disk meets the leg, so its
+    reach box meets the leg's box, and both boxes cover the cell of a common point. The others
+    would add exactly 0.0. `stamp` (K,) marks threats already taken; stamp[K] is the leg counter.
+    """
+    c0, c1 = _cell(x_lo, x0, inv_x, gx), _cell(x_hi, x0, inv_x, gx)
+    r0, r1 = _cell(y_lo, y0, inv_y, gy), _cell(y_hi, y0, inv_y, gy)
+    if c0 == c1 and r0 == r1:  # one cell: its list is already sorted and without repeats
+        cell = r0 * gx + c0
+        n = starts[cell + 1] - starts[cell]
+        for q in range(n):
+            out[q] = items[starts[cell] + q]
+        return n
+    token = stamp[stamp.shape[0] - 1] + 1
+    stamp[stamp.shape[0] - 1] = token
+    n = 0
+    for r in range(r0, r1 + 1):
+        for c in range(c0, c1 + 1):
+            cell = r * gx + c
+            for q in range(starts[cell], starts[cell + 1]):
+                k = items[q]
+                if stamp[k] != token:
+                    stamp[k] = token
+                    out[n] = k
+                    n += 1
+    for i in range(1, n):  # insertion sort: a leg meets a handful of threats
+        v = out[i]
+        j = i - 1
+        while j >= 0 and out[j] > v:
+            out[j + 1] = out[j]
+            j -= 1
+        out[j + 1] = v
+    return n
+
+
+@njit(cache=True)
+def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts,
+                stamp, candidates, out):
     """All terms of path W[b] (N, 3) into out[b] (TERMS,); the arguments are `cost_terms`'s.
 
-    scratch (6, N), near (2, N) and stack (64, 2) are the caller's work space, reused across
-    paths because an allocation per path would cost as much as the path itself.
+    scratch (6, N), near (2, N), stack (64, 2), stamp (K + 1,) and candidates (K,) are the
+    caller's work space, reused across paths because an allocation per path would cost as much as
+    the path itself.
     """
     H, pyramid, offsets, cols, pixel, dx, dy, nearest, step = grid
-    centers, inner, outer, far, poly_edges, poly_starts, drone, reach_r = threats
+    centers, inner, outer, far, poly_edges, poly_starts, drone, reach_r = threats[:8]
+    gx0, gy0, inv_x, inv_y, grid_x, grid_y, cell_starts, cell_items = threats[8:]
     x_min, x_max, y_min, y_max = guards[0], guards[1], guards[2], guards[3]
     g_dist, g_angle, g_height, g_clear = guards[4], guards[5], guards[6], guards[7]
     P = W[b]
@@ -260,30 +338,16 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, g
         half = 0.5 * hor[i]
         mx = ax + 0.5 * abx
         my = ay + 0.5 * aby
-        for k in range(K):
-            # the leg lies within `half` of its midpoint: farther than reach + half from the
-            # midpoint means beyond the danger band and the gate margin (1e-9 margin for rounding),
-            # no projection needed
-            ex = centers[k, 0] - mx
-            ey = centers[k, 1] - my
-            reach = reach_r[k] + half
-            if ex * ex + ey * ey > reach * reach * (1.0 + 1e-9):
-                continue
-            acx = centers[k, 0] - ax
-            acy = centers[k, 1] - ay
-            t = (acx * abx + acy * aby) / denom if denom > 0 else 0.0
-            t = min(max(t, 0.0), 1.0)
-            px = acx - t * abx
-            py = acy - t * aby
-            if px * px + py * py > far[k]:  # certainly beyond the danger band and margin: no term, no hypot
-                continue
-            d = math.hypot(px, py)
-            if not d > outer[k]:  # as np.where(d > outer, 0, outer - d)
-                f2 += outer[k] - d
-            intrusion += max(inner[k] - d, 0.0)
-            margin += _inside(d, inner[k] + g_dist, inner[k])
-            if d <= inner[k]:
-                hit = 1.0
+        if grid_x == 0:
+            for k in range(K):
+                f2, intrusion, hit, margin = _threat_terms(k, centers, inner, outer, far, reach_r, g_dist, ax, ay, abx,
+                                                           aby, denom, mx, my, half, f2, intrusion, hit, margin)
+        else:
+            n = _grid_candidates(gx0, gy0, inv_x, inv_y, grid_x, grid_y, cell_starts, cell_items, min(ax, ax + abx),
+                                 max(ax, ax + abx), min(ay, ay + aby), max(ay, ay + aby), stamp, candidates)
+            for q in range(n):
+                f2, intrusion, hit, margin = _threat_terms(candidates[q], centers, inner, outer, far, reach_r, g_dist, ax,
+                                                           ay, abx, aby, denom, mx, my, half, f2, intrusion, hit, margin)
         for p in range(poly_starts.shape[0] - 1):  # no-fly polygons: hard zones (keepout.py)
             pin, phit, pmargin = _polygon_terms(ax, ay, P[i + 1, 0], P[i + 1, 1], poly_edges, poly_starts[p],
                                                 poly_starts[p + 1], drone, g_dist, ts)
@@ -364,8 +428,13 @@ def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, g
     near = np.empty((2, N), dtype=np.int64)
     stack = np.empty((64, 2), dtype=np.int64)
     ts = np.empty(max(threats[4].shape[0], 1))
+    K = threats[0].shape[0]
+    stamp = np.full(K + 1, -1, dtype=np.int64)
+    stamp[K] = 0
+    candidates = np.empty(K, dtype=np.int64)
     for b in range(lo, hi):
-        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts, out)
+        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts,
+                    stamp, candidates, out)
 
 
 @njit(cache=True)
@@ -377,7 +446,8 @@ def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, guard
     threats = (centres (K, 2), D + R, D + R + S, reach^2 with a relative margin of 1e-9, reach
     being max(D + R + S, D + R + the gate margin): beyond it hypot(px, py) > reach for certain,
     so the square root is skipped; no-fly polygon edges (E, 4), their first-edge offsets (P + 1,),
-    D, reach (K,));
+    D, reach (K,), then the eight fields of the threat grid, `kernels.threat_grid`, whose column
+    count is 0 for the plain loop);
     band = (h_min, h_max, h_mid); angles = (turn_max, climb_max, turn_weight, climb_weight,
     turn_tan, climb_tan, half_tan): tan(turn_max), tan(climb_max) and tan(climb_max / 2), each
     shrunk by 1e-9 (or -1 where the angle is not in (0, 90) deg). |cross| < turn_tan * dot

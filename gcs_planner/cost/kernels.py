@@ -81,7 +81,8 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
     reach = np.maximum(outer, inner + margin.distance)  # beyond it a leg adds no term at all
     threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, reach * reach * (1.0 + 1e-9),
                    np.ascontiguousarray(keep_outs[0], dtype=float).reshape(-1, 4),
-                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m), reach)
+                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m), reach,
+                   *threat_grid(np.asarray(threats.centers, dtype=float).reshape(-1, 2), reach))
     bounds = (-np.inf, np.inf, -np.inf, np.inf) if area is None else area
     return (
         grid,
@@ -95,6 +96,46 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
         float(limits.terrain_clearance_m),
         np.array([*bounds, margin.distance, margin.angle_deg, margin.height_m, margin.clearance_m], dtype=float),
     )
+
+
+GRID_MIN_THREATS = 32  # from this many threats on, each leg visits only the threats of its grid cells
+
+
+def threat_grid(centers: np.ndarray, reach: np.ndarray) -> tuple:
+    """Threats binned by the grid cells their reach box (centre +- reach, padded for rounding)
+    covers, for the kernel's per-leg look-up (`kernel_numba._grid_candidates`): (x0, y0, 1/cell
+    width, 1/cell height, columns, rows, first item of each cell (cells + 1,), threat indices in
+    increasing order within each cell). About one cell per threat over the threats' extent.
+    Columns = 0 (the kernel loops over every threat) below GRID_MIN_THREATS.
+
+    Why: a leg can only be touched by threats within reach of it; on a 100-km route with 300
+    threats a leg is near a dozen, and testing the other 290 was most of the kernel's time.
+    """
+    k = len(reach)
+    if k < GRID_MIN_THREATS:
+        return (0.0, 0.0, 1.0, 1.0, 0, 0, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    pad = reach * (1.0 + 1e-9) + 1e-9 * (np.abs(centers).max(axis=1) + 1.0)
+    lo, hi = centers - pad[:, None], centers + pad[:, None]
+    x0, y0 = lo.min(axis=0)
+    width, height = np.maximum(hi.max(axis=0) - (x0, y0), 1e-9)
+    side = int(math.ceil(math.sqrt(k)))
+    cols = max(1, int(round(side * math.sqrt(width / height))))
+    rows = max(1, int(math.ceil(k / cols)))
+    inv_x, inv_y = cols / width, rows / height
+
+    def cell(v, origin, inverse, count):  # kernel_numba._cell, vectorised
+        return np.clip(np.floor((v - origin) * inverse), 0.0, count - 1.0).astype(np.int64)
+
+    c0, c1 = cell(lo[:, 0], x0, inv_x, cols), cell(hi[:, 0], x0, inv_x, cols)
+    r0, r1 = cell(lo[:, 1], y0, inv_y, rows), cell(hi[:, 1], y0, inv_y, rows)
+    members: list[list[int]] = [[] for _ in range(cols * rows)]
+    for i in range(k):  # in increasing threat order, so every cell's list is sorted
+        for r in range(r0[i], r1[i] + 1):
+            for c in range(c0[i], c1[i] + 1):
+                members[r * cols + c].append(i)
+    starts = np.concatenate([[0], np.cumsum([len(m) for m in members])]).astype(np.int64)
+    items = np.array([i for m in members for i in m], dtype=np.int64)
+    return (float(x0), float(y0), float(inv_x), float(inv_y), cols, rows, starts, items)
 
 
 def numba_cost_terms(W: np.ndarray, inputs: tuple) -> np.ndarray:
