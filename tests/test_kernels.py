@@ -245,3 +245,16 @@ def test_the_threat_grid_changes_no_bit(make_scenario):
     ref = dataclasses.replace(model, kernel="numpy").evaluate(W)
     np.testing.assert_allclose(model.evaluate(W).penalised, ref.penalised, rtol=1e-9)
     assert 0 < ref.feasible.mean() < 1
+
+
+def test_kernel_and_cost_choices_parse_once(make_scenario):
+    from gcs_planner.cost.choices import Kernel, Smoothness
+
+    assert kernels.resolve("numpy") is Kernel.NUMPY and kernels.resolve(Kernel.NUMBA) is Kernel.NUMBA
+    with pytest.raises(ValueError, match="expected one of auto, numpy, numba"):
+        kernels.resolve("fortran")
+    model = CostModel.from_scenario(load_scenario(make_scenario()), "numpy")
+    assert model.kernel is Kernel.NUMPY and model.smoothness is Smoothness.PAPER
+    bad = dataclasses.replace(model.settings, smoothness="wavy")
+    with pytest.raises(ValueError, match="smoothness 'wavy'; expected one of spso, paper"):
+        dataclasses.replace(model, settings=bad)

@@ -105,3 +105,18 @@ def test_history_starts_at_the_shared_initial_population():
     starts = {name: optimize(name, Sphere(), 12, 10, seed=8).history[0] for name in ("woa", "hho", "ga")}
     assert len(set(starts.values())) == 1
     assert optimize("woa+rrt", Sphere(), 12, 10, seed=8).history[0] != starts["woa"]
+
+
+def test_choices_are_enums_that_still_take_their_names():
+    """Issue 19 item 4: strings are parsed once into the enums; unknown names list the known ones."""
+    from gcs_planner.optim import ALGORITHMS, Algorithm, Inertia, Init, make_algorithm
+    from gcs_planner.optim.rwoa import RWOA
+
+    assert make_algorithm("rwoa") is ALGORITHMS[Algorithm.RWOA] and "hybrid" in ALGORITHMS
+    algo = make_algorithm("woa+rrt", inertia="falling")
+    assert algo.inertia is Inertia.FALLING and algo.init is Init.RRT and algo.label == "woa+rrt+w_falling"
+    assert RWOA(init="uniform").settings()["init"] == "uniform"
+    for bad, field in ((lambda: RWOA(inertia="sideways"), "inertia"), (lambda: RWOA(init="grid"), "init"),
+                       (lambda: make_algorithm("pso"), "unknown algorithm")):
+        with pytest.raises(ValueError, match=field):
+            bad()

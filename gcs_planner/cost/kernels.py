@@ -25,10 +25,11 @@ import warnings
 import numpy as np
 
 from ..world.scenario import CostSettings, Limits, Threats
+from .choices import Kernel, Smoothness, TerrainSampling, parse
 from .margin import GATE_MARGIN, GateMargin
 from ..world.terrain import Terrain
 
-CHOICES = ("auto", "numpy", "numba")
+CHOICES = tuple(Kernel)  # the names, for callers that list them
 # Batches at least this large are split over numba's threads. Below it one thread is faster on
 # the shared 2-core machine (a plan's 500-path population), and the threaded kernel, whose
 # cache takes ~0.4 s to load, is never loaded by a plain `plan`.
@@ -50,17 +51,16 @@ def _warn_missing_numba() -> None:
                   RuntimeWarning, stacklevel=3)
 
 
-def resolve(choice: str) -> str:
-    """The kernel a choice from CHOICES evaluates with: "numpy" or "numba"."""
-    if choice not in CHOICES:
-        raise ValueError(f"unknown cost kernel {choice!r}; expected one of {', '.join(CHOICES)}")
-    if choice == "numpy":
-        return "numpy"
+def resolve(choice: Kernel | str) -> Kernel:
+    """The kernel a `Kernel` (or its name) evaluates with: `Kernel.NUMPY` or `Kernel.NUMBA`."""
+    choice = parse(Kernel, choice, "cost kernel")
+    if choice is Kernel.NUMPY:
+        return Kernel.NUMPY
     if numba_available():
-        return "numba"
-    if choice == "numba":
+        return Kernel.NUMBA
+    if choice is Kernel.NUMBA:
         _warn_missing_numba()
-    return "numpy"
+    return Kernel.NUMPY
 
 
 def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
@@ -75,7 +75,8 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
     heights = np.ascontiguousarray(terrain.heights, dtype=float)
     pyramid, offsets, widths = max_pyramid(heights)
     grid = (heights, pyramid, offsets, widths, terrain.frame == "pixel", float(terrain.cell_size_m[0]),
-            float(terrain.cell_size_m[1]), settings.terrain_sampling == "nearest", float(terrain.sample_step()))
+            float(terrain.cell_size_m[1]), TerrainSampling(settings.terrain_sampling) is TerrainSampling.NEAREST,
+            float(terrain.sample_step()))
     inner = np.ascontiguousarray(threats.radii + limits.drone_size_m, dtype=float)
     outer = inner + limits.danger_distance_m
     reach = np.maximum(outer, inner + margin.distance)  # beyond it a leg adds no term at all
@@ -91,7 +92,7 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
         np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight,
                   _under_tan(limits.turn_max_deg - margin.angle_deg), _under_tan(limits.climb_max_deg - margin.angle_deg),
                   _under_tan(limits.climb_max_deg / 2.0)], dtype=float),
-        settings.smoothness == "spso",
+        Smoothness(settings.smoothness) is Smoothness.SPSO,
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
         np.array([*bounds, margin.distance, margin.angle_deg, margin.height_m, margin.clearance_m], dtype=float),

@@ -19,11 +19,12 @@ goal included — and returns every term for every path at once:
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import kernels
+from .choices import Kernel, Smoothness, TerrainSampling, parse
 from .geometry import leg_terrain_margin, path_geometry, segment_distances
 from .keepout import polygon_edges, polygon_intrusion
 from .margin import GATE_MARGIN, GateMargin
@@ -81,16 +82,21 @@ class CostModel:
     threats: Threats
     limits: Limits
     settings: CostSettings
-    kernel: str = "auto"  # one of kernels.CHOICES: the caller's choice, never read from the environment
+    kernel: Kernel | str = Kernel.AUTO  # the caller's choice, never read from the environment
     keep_outs: tuple[np.ndarray, ...] = ()  # no-fly polygons (M, 2): hard zones like a threat's D + R
     area: tuple[float, float, float, float] | None = None  # x_min, x_max, y_min, y_max: waypoints keep inside
     margin: GateMargin = GATE_MARGIN  # how far inside each hard limit the ordering keeps a path
+    smoothness: Smoothness = field(init=False, repr=False, compare=False)  # settings.smoothness, parsed
 
     def __post_init__(self) -> None:
-        kernels.resolve(self.kernel)  # an unknown name fails here, not at the first evaluation
+        # parsed once, here: an unknown name fails now, not at the first evaluation
+        object.__setattr__(self, "kernel", parse(Kernel, self.kernel, "cost kernel"))
+        object.__setattr__(self, "smoothness", parse(Smoothness, self.settings.smoothness, "smoothness"))
+        parse(TerrainSampling, self.settings.terrain_sampling, "terrain sampling")
+        kernels.resolve(self.kernel)
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario, kernel: str = "auto") -> "CostModel":
+    def from_scenario(cls, scenario: Scenario, kernel: Kernel | str = Kernel.AUTO) -> "CostModel":
         return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel, scenario.keep_outs,
                    tuple(float(v) for v in scenario.area))
 
@@ -111,7 +117,7 @@ class CostModel:
     def evaluate(self, W: np.ndarray) -> CostBreakdown:
         """Every term of every path in W (..., N, 3), by the kernel `self.kernel` resolves to."""
         W = np.asarray(W, dtype=float)
-        if kernels.resolve(self.kernel) == "numba":
+        if kernels.resolve(self.kernel) is Kernel.NUMBA:
             lead, N = W.shape[:-2], W.shape[-2]
             columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self._numba_inputs)
             terms = PathTerms.from_columns(columns, lead)
@@ -145,7 +151,7 @@ class CostModel:
 
         turn = geo.turn_deg
         climb_change = np.abs(geo.climb_out_deg - geo.climb_in_deg)
-        if s.smoothness == "spso":  # SPSO counts an angle only when it exceeds the limit
+        if self.smoothness is Smoothness.SPSO:  # SPSO counts an angle only when it exceeds the limit
             turn = np.where(turn > lim.turn_max_deg, turn, 0.0)
             climb_change = np.where(climb_change > lim.climb_max_deg, climb_change, 0.0)
         return PathTerms(

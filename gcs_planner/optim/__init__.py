@@ -11,6 +11,7 @@ import dataclasses
 from typing import Sequence
 
 from .base import Callback, Optimizer, Problem, Result, SeedLike, as_generator
+from .choices import Algorithm, Inertia, Init
 from .ga import GA
 from .hho import HHO
 from .hybrid import CandidateSampling, Hybrid
@@ -19,37 +20,39 @@ from .rwoa import RWOA
 from .seeding import BoxRRTSampling, GivenSampling, Sampling, Seeding, UniformSampling
 from .woa import WOA
 
-ABLATION: dict[str, Optimizer] = {
-    "woa": WOA(),
-    "woa+rrt": RWOA(init="rrt", cosine=False, inertia="none"),
-    "woa+cos": RWOA(init="uniform", cosine=True, inertia="none"),
-    "woa+w_rising": RWOA(init="uniform", cosine=False, inertia="rising"),
-    "woa+w_falling": RWOA(init="uniform", cosine=False, inertia="falling"),
-    "rwoa": RWOA(),
+ABLATION: dict[Algorithm, Optimizer] = {
+    Algorithm.WOA: WOA(),
+    Algorithm.WOA_RRT: RWOA(init=Init.RRT, cosine=False, inertia=Inertia.NONE),
+    Algorithm.WOA_COS: RWOA(init=Init.UNIFORM, cosine=True, inertia=Inertia.NONE),
+    Algorithm.WOA_W_RISING: RWOA(init=Init.UNIFORM, cosine=False, inertia=Inertia.RISING),
+    Algorithm.WOA_W_FALLING: RWOA(init=Init.UNIFORM, cosine=False, inertia=Inertia.FALLING),
+    Algorithm.RWOA: RWOA(),
 }
 
 # The paper's comparison set (Tables 2 and 5), in the paper's column order.
-PAPER_ALGORITHMS = ("ga", "woa", "hho", "rwoa")
+PAPER_ALGORITHMS = (Algorithm.GA, Algorithm.WOA, Algorithm.HHO, Algorithm.RWOA)
 
-ALGORITHMS: dict[str, Optimizer] = {
-    "rwoa": RWOA(),
-    "woa": WOA(),
-    "hho": HHO(),
-    "ga": GA(),
+# Keyed by `Algorithm`: a StrEnum, so ALGORITHMS["rwoa"] and "rwoa" in ALGORITHMS work as before.
+ALGORITHMS: dict[Algorithm, Optimizer] = {
+    Algorithm.RWOA: RWOA(),
+    Algorithm.WOA: WOA(),
+    Algorithm.HHO: HHO(),
+    Algorithm.GA: GA(),
     **ABLATION,
-    "rwoa_falling": RWOA(inertia="falling"),
-    "hybrid": Hybrid(),  # the product default (issue 14): RRT* seeds + batched pattern search
+    Algorithm.RWOA_FALLING: RWOA(inertia=Inertia.FALLING),
+    Algorithm.HYBRID: Hybrid(),  # the product default (issue 14): RRT* seeds + batched pattern search
 }
 
 
-def make_algorithm(algorithm: str | Optimizer, **overrides: object) -> Optimizer:
-    """The registered optimiser `algorithm` (or the given one) with parameters replaced."""
+def make_algorithm(algorithm: Algorithm | str | Optimizer, **overrides: object) -> Optimizer:
+    """The registered optimiser `algorithm` (an `Algorithm` or its name, or the given one) with
+    parameters replaced."""
     if isinstance(algorithm, Optimizer):
         base = algorithm
     else:
         try:
-            base = ALGORITHMS[algorithm]
-        except KeyError:
+            base = ALGORITHMS[Algorithm(algorithm)]
+        except ValueError:
             raise ValueError(f"unknown algorithm {algorithm!r}; known: {', '.join(ALGORITHMS)}") from None
     return dataclasses.replace(base, **overrides) if overrides else base
 
@@ -90,6 +93,9 @@ def optimize(
 __all__ = [
     "ABLATION",
     "ALGORITHMS",
+    "Algorithm",
+    "Inertia",
+    "Init",
     "CandidateSampling",
     "Hybrid",
     "PAPER_ALGORITHMS",

@@ -43,6 +43,7 @@ from typing import Any, Callable, ClassVar, Protocol, Sequence, runtime_checkabl
 
 import numpy as np
 
+from .choices import Init
 from .seeding import Seeding
 
 Callback = Callable[[int, Any], None]
@@ -160,15 +161,18 @@ class Stack:
 class Optimizer(ABC):
     """An algorithm with its parameters. Subclasses implement `_search`.
 
-    ``init``: "uniform" (uniform random in the box) or "rrt" (RRT*-seeded, §3.2.1).
+    ``init``: `Init.UNIFORM` (uniform random in the box) or `Init.RRT` (RRT*-seeded, §3.2.1);
+    the strings "uniform" and "rrt" are parsed into them here.
     """
 
-    init: str = "uniform"
+    init: Init = Init.UNIFORM
     name: ClassVar[str] = "optimizer"
 
     def __post_init__(self) -> None:
-        if self.init not in ("uniform", "rrt"):
-            raise ValueError(f"init must be 'uniform' or 'rrt', not {self.init!r}")
+        try:
+            object.__setattr__(self, "init", Init(self.init))  # parsed once (frozen dataclass)
+        except ValueError:
+            raise ValueError(f"init must be 'uniform' or 'rrt', not {self.init!r}") from None
 
     def settings(self) -> dict:
         return {"algorithm": self.label, **dataclasses.asdict(self)}

@@ -30,6 +30,7 @@ from typing import ClassVar, Sequence
 import numpy as np
 
 from .base import Callback, Optimizer, Problem, Result, Stack
+from .choices import Init
 from .pattern import Budget, pattern_search
 from .seeding import Seeding
 
@@ -98,7 +99,7 @@ class Hybrid(Optimizer):
     start of seeding; ``seed_share``: the part of it seeding may use.
     """
 
-    init: str = "rrt"
+    init: Init = Init.RRT
     max_seeds: int = 8
     polish: int = 4
     step: float = 0.008

@@ -22,9 +22,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from .choices import Inertia, Init
 from .woa import WOA
 
-INERTIA_MODES = ("rising", "falling", "none")
+INERTIA_MODES = tuple(Inertia)
 
 
 def cosine_factor(t: int, iters: int, epsilon: float, a_o: float = 2.0, a_f: float = 0.0) -> float:
@@ -41,18 +42,20 @@ def arctan_weight(t: int, iters: int, w_min: float = 0.01, w_max: float = 0.82) 
 
 @dataclass(frozen=True)
 class RWOA(WOA):
-    init: str = "rrt"
+    init: Init = Init.RRT
     cosine: bool = True
     epsilon: float = 0.5
-    inertia: str = "rising"
+    inertia: Inertia = Inertia.RISING
     w_min: float = 0.01
     w_max: float = 0.82
     name: ClassVar[str] = "rwoa"
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.inertia not in INERTIA_MODES:
-            raise ValueError(f"inertia must be one of {INERTIA_MODES}, not {self.inertia!r}")
+        try:
+            object.__setattr__(self, "inertia", Inertia(self.inertia))  # parsed once (frozen dataclass)
+        except ValueError:
+            raise ValueError(f"inertia must be one of {tuple(str(m) for m in Inertia)}, not {self.inertia!r}") from None
         if not 0.0 < self.epsilon <= 1.0:
             raise ValueError("epsilon must lie in (0, 1] (paper eq. 28)")
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..cost.choices import Kernel
 from ..cost.model import CostBreakdown, CostModel
 from ..cost.encoding import WaypointEncoding
 from ..optim import RRTStats, Seeding, resample_by_arc_length, rrt_star_paths
@@ -26,7 +27,7 @@ RRT_JITTER = 0.03  # std of the perturbation around a seed path, as a fraction o
 @dataclass
 class PathProblem:
     scenario: Scenario
-    kernel: str = "auto"  # the cost kernel (cost.kernels.CHOICES)
+    kernel: Kernel | str = Kernel.AUTO  # the cost kernel
     model: CostModel = field(init=False)
     encoding: WaypointEncoding = field(init=False)
     lower: np.ndarray = field(init=False)
