@@ -31,7 +31,7 @@ frame = "metric"
 [route]
 start = {{ lat = {start[0]!r}, lon = {start[1]!r}, agl = 100.0 }}
 goal = {{ lat = {goal[0]!r}, lon = {goal[1]!r}, agl = 100.0 }}
-interior_waypoints = 10   # waypoints the optimiser places between start and goal
+interior_waypoints = "auto"   # or a count: "auto" chooses from the route's length and the keep-outs on it
 
 [limits]
 h_min_m = 60.0              # altitude band above terrain at every waypoint

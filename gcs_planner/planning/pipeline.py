@@ -18,6 +18,7 @@ from ..optim import ALGORITHMS, Result, RRTStats, make_algorithm, optimize
 from .hybrid import PLAN_SEEDING
 from .problem import PathProblem
 from .stored import as_stored
+from .waypoints import resolve_waypoints
 from ..world.scenario import Scenario
 
 # Wall time kept back from a time budget for what follows the search: storing the path as its
@@ -62,6 +63,8 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
               iters: int | None = None, seed: int | None = None, callback=None,
               kernel: str = "auto", time_budget_s: float | None = None) -> PlanOutcome:
     """Optimise the scenario's path; arguments left as None come from the scenario's [optimizer].
+    With `interior_waypoints = "auto"` the count is chosen first (`waypoints.auto_waypoints`), and
+    the outcome's scenario holds it.
 
     `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime. It
     bounds this call's wall time, RRT* seeding and the final check included: the search gets
@@ -89,6 +92,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     if seed < 0:
         raise InputError(None, "seed", f"must not be negative, got {seed}")
 
+    scenario = resolve_waypoints(scenario)  # interior_waypoints = "auto": the count for this route
     problem = PathProblem(scenario, kernel)
     t_setup = time.perf_counter()
     if time_budget_s is not None:  # what is left for seeding and search

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
-from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
+from .scenario import (AUTO_MAX_WAYPOINTS, ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings)
 from .raster import LOCAL_FRAMES
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
@@ -166,7 +166,9 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     route_t = root.table("route")
     start = _point(route_t, "start", georef, terrain)
     goal = _point(route_t, "goal", georef, terrain)
-    n_waypoints = route_t.integer("interior_waypoints", 10, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
+    waypoints_auto = route_t.raw("interior_waypoints", 10) == "auto"  # the planner chooses (planning.waypoints)
+    n_waypoints = AUTO_MAX_WAYPOINTS if waypoints_auto else route_t.integer(
+        "interior_waypoints", 10, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
     route_t.done()
     if np.array_equal(start[:2], goal[:2]):
         raise InputError(path, "route.goal", f"is directly above or at route.start {start[:2].tolist()}: "
@@ -219,6 +221,7 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
         keep_outs=tuple(keep_outs),
         inclusions=tuple(inclusions),
         vehicle=vehicle,
+        waypoints_auto=waypoints_auto,
     )
 
 

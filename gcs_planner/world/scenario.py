@@ -18,6 +18,9 @@ from .terrain import Terrain
 
 SMOOTHNESS_MODES = ("spso", "paper")
 ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
+# interior_waypoints = "auto": the planner chooses at most this many (planning.waypoints); until
+# it does, the scenario holds this count (an upper bound, e.g. for the memory check)
+AUTO_MAX_WAYPOINTS = 40
 
 
 @dataclass(frozen=True)
@@ -86,7 +89,7 @@ class Scenario:
     area: tuple[float, float, float, float]  # x_min, x_max, y_min, y_max of the search
     start: np.ndarray  # (3,) x, y, h (height above terrain)
     goal: np.ndarray  # (3,)
-    n_waypoints: int  # interior waypoints
+    n_waypoints: int  # interior waypoints (AUTO_MAX_WAYPOINTS while `waypoints_auto`)
     limits: Limits
     threats: Threats
     cost: CostSettings
@@ -96,3 +99,4 @@ class Scenario:
     keep_outs: tuple[np.ndarray, ...] = ()
     inclusions: tuple[np.ndarray, ...] = ()
     vehicle: VehicleSettings = field(default_factory=VehicleSettings)
+    waypoints_auto: bool = False  # interior_waypoints = "auto": the planner chooses the count (planning.waypoints)
