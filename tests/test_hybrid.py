@@ -191,3 +191,30 @@ def test_no_flyable_route_is_a_typed_reason(make_scenario):
     assert t["setup"] + t["rrt_init"] + t["optimise"] + t["check"] == pytest.approx(t["total"], abs=1e-9)
     fine = plan_path(load_scenario(make_scenario()), time_budget_s=0.3)
     assert fine.violations == [] and fine.no_route is None
+
+
+def test_the_grid_seed_finds_the_one_gap_in_a_wall(make_scenario):
+    """A wall of threats across the whole area with one gap far from the straight line: the grid
+    route goes through the gap (every vertex and chord clear of the keep-outs), where the straight
+    line crosses the wall."""
+    from gcs_planner.cost.geometry import segment_distances
+    from gcs_planner.planning.grid_seed import grid_candidates, grid_route, spread
+
+    def edit(d):
+        d["route"] = {"start": [150.0, 20.0, 150.0], "goal": [150.0, 280.0, 150.0], "interior_waypoints": 6}
+        # discs of R = 10 every 20 m along y = 150, except around x = 250: the gap
+        d["threats"] = [{"center": [float(x), 150.0, 0.0], "radius_m": 10.0} for x in range(0, 301, 20) if abs(x - 250) > 15]
+
+    problem = PathProblem(load_scenario(make_scenario(edit=edit)))
+    route = grid_route(problem)
+    assert route is not None and np.array_equal(route[0], problem.scenario.start[:2])
+    crossing = route[np.argmin(np.abs(route[:, 1] - 150.0))]
+    assert abs(crossing[0] - 250.0) < 20.0  # through the gap, 100 m off the line
+    W = np.column_stack([route, np.full(len(route), 150.0)])
+    keep_out = problem.scenario.threats.radii + problem.scenario.limits.drone_size_m
+    assert (segment_distances(W, problem.scenario.threats.centers) > keep_out).all()
+    X = grid_candidates(problem)
+    assert X.shape == (2, 18) and problem.breakdown(X).feasible.all()
+    # spread: corners kept, the other waypoints shared out over the legs by length
+    pts = spread(np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 10.0]]), 4)
+    np.testing.assert_allclose(pts, [[0, 0], [10, 0], [20, 0], [30, 0], [30, 5], [30, 10]])

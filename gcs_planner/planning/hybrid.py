@@ -120,7 +120,9 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     Plans one path at a time (RRT* as R*WOA's seeding plans them, with the exact tests) until
     `max_paths` exist or `deadline` (time.perf_counter) has passed, every plan capped by the
     deadline too, so a time budget holds even where RRT* is slow. If RRT* found no path by then,
-    the straight line (`straight_candidates`): the search repairs it as far as the time allows.
+    the shortest route round the keep-outs on a grid (`grid_seed.grid_candidates`), or where even
+    that finds none the straight line (`straight_candidates`): the search repairs it as far as the
+    time allows.
     """
     started = time.perf_counter()
     s = problem.scenario
@@ -137,9 +139,13 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
                                resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests,
                                deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
+    if not seeds:  # RRT* found nothing in time: the shortest way round on a grid, else the straight line
+        from .grid_seed import grid_candidates
+
+        X = grid_candidates(problem)
+        problem.rrt_time_s += time.perf_counter() - started
+        return straight_candidates(problem) if X is None else X
     problem.rrt_time_s += time.perf_counter() - started
-    if not seeds:
-        return straight_candidates(problem)
     X = np.stack(seeds)
     return np.concatenate([X, with_mid_band(problem, X)])
 

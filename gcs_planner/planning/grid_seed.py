@@ -1,0 +1,147 @@
+"""A shortest 2-D route on a grid around the keep-outs: the seed when RRT* found none in time.
+
+Why: RRT* samples the whole area, so a narrow channel through no-fly barriers (300 m in 28 km)
+or the one gap in a wall of threats is found only by luck, and at a short budget not at all;
+the straight line through the barrier is then no start for a local search. A grid of about
+GRID_CELLS cells along the area's longer side, blocked where a cell centre is within R + D of a
+threat's centre or D of a no-fly polygon, plus CLEAR_M and a quarter cell (or outside an inclusion
+fence), finds the shortest way through any passage a cell centre fits in (scipy's Dijkstra on the
+8-neighbour graph, 0.2-0.7 s on the loaded machine; measured on the suite's chicane of 300 m
+channels and its walls with 600 m gaps). Its cell path is pulled straight (each vertex joined to the farthest
+one it sees) and spread over the interior waypoints, corners first, at mid-band and at the
+band's top. Turns and terrain are left to the search that follows: the seed only has to be on
+the right side of every keep-out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .problem import PathProblem
+
+GRID_CELLS = 300  # cells along the area's longer side
+CLEAR_M = 1.0  # kept from keep-outs beyond R + D (threats) or D (polygons), in planning units
+
+
+def _free_cells(problem: PathProblem, xs: np.ndarray, ys: np.ndarray, extra: float) -> np.ndarray:
+    """(len(ys), len(xs)) mask of grid centres farther than R + D + extra from every threat centre
+    and D + extra from every no-fly polygon, and inside every inclusion fence. Each threat marks
+    only the cells of its bounding box; polygons are widened once and tested with shapely."""
+    s = problem.scenario
+    free = np.ones((len(ys), len(xs)), dtype=bool)
+    for (cx, cy), r in zip(s.threats.centers, s.threats.radii + s.limits.drone_size_m + extra):
+        c0, c1 = np.searchsorted(xs, [cx - r, cx + r])
+        r0, r1 = np.searchsorted(ys, [cy - r, cy + r])
+        if c0 < c1 and r0 < r1:
+            dx, dy = xs[c0:c1] - cx, ys[r0:r1] - cy
+            free[r0:r1, c0:c1] &= dy[:, None] ** 2 + dx[None, :] ** 2 > r * r
+    if problem._zones is not None:
+        import shapely
+
+        keep_outs, inclusions = problem._zones
+        gx, gy = np.meshgrid(xs, ys)
+        for zone in keep_outs:
+            wide = zone.buffer(s.limits.drone_size_m + extra)
+            shapely.prepare(wide)
+            free &= ~shapely.intersects_xy(wide, gx, gy)
+        for fence in inclusions:
+            free &= shapely.contains_xy(fence, gx, gy)
+    return free
+
+
+def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | None:
+    """The pulled-straight shortest grid route start -> goal as (k, 2) vertices, or None."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    s = problem.scenario
+    x_min, x_max, y_min, y_max = s.area
+    step = max(x_max - x_min, y_max - y_min) / cells
+    xs = np.arange(x_min + step / 2, x_max, step)
+    ys = np.arange(y_min + step / 2, y_max, step)
+    free = _free_cells(problem, xs, ys, CLEAR_M + step / 4)  # a quarter cell: diagonal moves clip little
+    n = int(free.sum())
+    if n == 0:
+        return None
+    index = np.full(free.shape, -1, dtype=np.int64)
+    index[free] = np.arange(n)
+    rows, cols, weights = [], [], []
+    R, C = free.shape
+    for dr, dc, w in ((0, 1, step), (1, 0, step), (1, 1, step * math.sqrt(2)), (1, -1, step * math.sqrt(2))):
+        a = index[0: R - dr, max(0, -dc): C - max(0, dc)]
+        b = index[dr: R, max(0, dc): C - max(0, -dc)]
+        both = (a >= 0) & (b >= 0)
+        rows.append(a[both])
+        cols.append(b[both])
+        weights.append(np.full(int(both.sum()), w))
+    graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
+    gx, gy = np.meshgrid(xs, ys)
+    nodes = np.column_stack([gx[free], gy[free]])
+    ends = [int(np.argmin(np.hypot(*(nodes - p[:2]).T))) for p in (s.start, s.goal)]
+    dist, pred = dijkstra(graph, directed=False, indices=ends[0], return_predecessors=True)
+    if not math.isfinite(dist[ends[1]]):
+        return None
+    chain = [ends[1]]
+    while chain[-1] != ends[0]:
+        chain.append(int(pred[chain[-1]]))
+    route = np.vstack([s.start[:2], nodes[chain[::-1]], s.goal[:2]])
+    return _pull_straight(route, free, xs[0], ys[0], step)
+
+
+def _pull_straight(route: np.ndarray, free: np.ndarray, x0: float, y0: float, step: float) -> np.ndarray:
+    """Vertices of `route` joined to the farthest later vertex they see (every cell a chord
+    crosses, sampled every quarter cell, free): the corners the route needs."""
+    def sees(a: np.ndarray, b: np.ndarray) -> bool:
+        k = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (step / 4))) + 1)
+        p = a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)
+        c = np.clip(np.rint((p[:, 0] - x0) / step).astype(int), 0, free.shape[1] - 1)
+        r = np.clip(np.rint((p[:, 1] - y0) / step).astype(int), 0, free.shape[0] - 1)
+        return bool(free[r[1:-1], c[1:-1]].all())  # the ends may sit in their own blocked cell
+
+    out = [route[0]]
+    i = 0
+    while i < len(route) - 1:
+        j = i + 1
+        while j + 1 < len(route) and sees(route[i], route[j + 1]):
+            j += 1
+        out.append(route[j])
+        i = j
+    return np.array(out)
+
+
+def spread(vertices: np.ndarray, n_interior: int) -> np.ndarray:
+    """n_interior points along the polyline `vertices` (k, 2) plus its ends: its corners first (as
+    many as fit), the rest shared out over the legs by length. Shape (n_interior + 2, 2)."""
+    corners = vertices[1:-1]
+    if len(corners) > n_interior:  # too few waypoints for every corner: by arc length
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(vertices, axis=0).T))])
+        targets = np.linspace(0.0, cum[-1], n_interior + 2)
+        return np.column_stack([np.interp(targets, cum, vertices[:, j]) for j in (0, 1)])
+    lengths = np.hypot(*np.diff(vertices, axis=0).T)
+    extra = n_interior - len(corners)
+    share = np.floor(extra * lengths / lengths.sum()).astype(int)
+    for k in np.argsort(-(extra * lengths / lengths.sum() - share))[: extra - share.sum()]:
+        share[k] += 1
+    points = [vertices[0]]
+    for leg, m in enumerate(share):
+        a, b = vertices[leg], vertices[leg + 1]
+        points += [a + (b - a) * (q / (m + 1)) for q in range(1, m + 1)]
+        points.append(b)
+    return np.array(points)
+
+
+def grid_candidates(problem: PathProblem) -> np.ndarray | None:
+    """The grid route as decision vectors (2, d): interior heights at mid-band and at the band's top."""
+    route = grid_route(problem)
+    if route is None:
+        return None
+    s = problem.scenario
+    xy = spread(route, s.n_waypoints)
+    W = np.empty((2, len(xy), 3))
+    W[:, :, :2] = xy
+    W[:, [0, -1], 2] = s.start[2], s.goal[2]
+    W[0, 1:-1, 2] = s.limits.h_mid_m
+    W[1, 1:-1, 2] = s.limits.h_max_m
+    return np.clip(problem.encoding.encode(W), problem.lower, problem.upper)
