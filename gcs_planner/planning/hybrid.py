@@ -139,13 +139,18 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
                                resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests,
                                deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
-    if not seeds:  # RRT* found nothing in time: the shortest way round on a grid, else the straight line
+    # RRT* found nothing in time: the shortest way round on a grid (unless seeding has already run
+    # past its share by more than its own length: then the budget is gone), else the straight line
+    if not seeds and time.perf_counter() - deadline <= max(deadline - started, 0.0):
         from .grid_seed import grid_candidates
 
         X = grid_candidates(problem)
-        problem.rrt_time_s += time.perf_counter() - started
-        return straight_candidates(problem) if X is None else X
+        if X is not None:
+            problem.rrt_time_s += time.perf_counter() - started
+            return X
     problem.rrt_time_s += time.perf_counter() - started
+    if not seeds:
+        return straight_candidates(problem)
     X = np.stack(seeds)
     return np.concatenate([X, with_mid_band(problem, X)])
 
