@@ -38,13 +38,18 @@ def gate_violations(scenario, W) -> list[str]:
 
 
 def test_every_feasible_plan_on_the_paper_maps_passes_the_gate(paper_dem):
-    """Maps 1-4 x seeds 1-30 x rwoa/hybrid at a small budget; 240 plans, all but a few feasible."""
+    """Maps 1-4 x seeds 1-30 x rwoa/hybrid at a small budget; 240 plans, all but a few feasible.
+
+    Small enough to stay near a minute on the shared machine: R*WOA with 2 whales (so 2 RRT*
+    paths, its costly part), the hybrid with 2 seeds and 1 polish, through the scenario's
+    [optimizer.params] as a user would set them."""
     failures, feasible = [], 0
     for k in (1, 2, 3, 4):
         s = load_scenario(REPO / f"missions/paper/map{k}.toml", dem=paper_dem)
+        s = dataclasses.replace(s, optimizer=dataclasses.replace(s.optimizer, params={"max_seeds": 2, "polish": 1}))
         for algorithm in ("rwoa", "hybrid"):
             for seed in range(1, 31):
-                out = plan_path(s, algorithm=algorithm, pop_size=4 if algorithm == "rwoa" else 8, iters=3, seed=seed)
+                out = plan_path(s, algorithm=algorithm, pop_size=2 if algorithm == "rwoa" else 8, iters=3, seed=seed)
                 if out.violations:
                     continue
                 feasible += 1
