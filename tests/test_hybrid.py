@@ -218,3 +218,21 @@ def test_the_grid_seed_finds_the_one_gap_in_a_wall(make_scenario):
     # spread: corners kept, the other waypoints shared out over the legs by length
     pts = spread(np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 10.0]]), 4)
     np.testing.assert_allclose(pts, [[0, 0], [10, 0], [20, 0], [30, 0], [30, 5], [30, 10]])
+
+
+def test_grid_corners_are_rounded_under_the_turn_limit():
+    """A right angle becomes three equal chords of a circular arc tangent to both legs, cut 5 m
+    inside the corner: turns of 15, 30, 30, 15 degrees (worked by hand: r = 5 / (sqrt 2 - 1))."""
+    from gcs_planner.planning.grid_seed import round_corners
+
+    R = round_corners(np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]]), 5.0)
+    r = 5.0 / (np.sqrt(2.0) - 1.0)
+    assert len(R) == 6
+    np.testing.assert_allclose(R[1], [100.0 - r, 0.0])
+    np.testing.assert_allclose(R[-2], [100.0, r])
+    heading = np.degrees(np.arctan2(*np.diff(R, axis=0).T[::-1]))
+    np.testing.assert_allclose(np.diff(heading), [15.0, 30.0, 30.0, 15.0])
+    # the middle chord crosses the bisector 5 m inside the corner plus its sagitta r (1 - cos 15 deg)
+    assert np.hypot(*(R[2:4].mean(axis=0) - [100.0, 0.0])) == pytest.approx(5.0 + r * (1 - np.cos(np.radians(15.0))))
+    straight = np.array([[0.0, 0.0], [50.0, 10.0], [100.0, 0.0]])  # 22.6 deg: left alone
+    np.testing.assert_array_equal(round_corners(straight, 5.0), straight)

@@ -23,6 +23,7 @@ from .problem import PathProblem
 
 GRID_CELLS = 300  # cells along the area's longer side
 CLEAR_M = 1.0  # kept from keep-outs beyond R + D (threats) or D (polygons), in planning units
+SPLIT_DEG = 40.0  # corners of the grid route turning more are rounded (`round_corners`)
 
 
 def _free_cells(problem: PathProblem, xs: np.ndarray, ys: np.ndarray, extra: float) -> np.ndarray:
@@ -87,7 +88,7 @@ def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | No
     while chain[-1] != ends[0]:
         chain.append(int(pred[chain[-1]]))
     route = np.vstack([s.start[:2], nodes[chain[::-1]], s.goal[:2]])
-    return _pull_straight(route, free, xs[0], ys[0], step)
+    return round_corners(_pull_straight(route, free, xs[0], ys[0], step), step / 4)
 
 
 def _pull_straight(route: np.ndarray, free: np.ndarray, x0: float, y0: float, step: float) -> np.ndarray:
@@ -108,6 +109,38 @@ def _pull_straight(route: np.ndarray, free: np.ndarray, x0: float, y0: float, st
             j += 1
         out.append(route[j])
         i = j
+    return np.array(out)
+
+
+def round_corners(vertices: np.ndarray, depth: float, most_deg: float = SPLIT_DEG) -> np.ndarray:
+    """Each corner of the polyline turning by more than `most_deg` replaced by points on a circular
+    arc tangent to both legs, `depth` inside the corner (the grid's clearance beyond a keep-out;
+    its chords a sagitta more) and on at most 40 % of either leg, so that no point turns by more
+    than `most_deg`:
+    a grid route wraps round keep-outs with sharp corners, which the turn limit forbids and a
+    local search splits only slowly (measured on the suite's walls and chicane)."""
+    out = [vertices[0]]
+    for a, c, b in zip(vertices[:-2], vertices[1:-1], vertices[2:]):
+        u, v = c - a, b - c
+        lu, lv = float(np.hypot(*u)), float(np.hypot(*v))
+        turn = math.atan2(abs(u[0] * v[1] - u[1] * v[0]), float(u @ v))
+        m = math.ceil(math.degrees(turn) / most_deg)
+        if m <= 1 or lu == 0 or lv == 0:
+            out.append(c)
+            continue
+        half = turn / 2
+        radius = depth / (1 / math.cos(half) - 1) if half < math.pi / 2 - 1e-9 else 0.0
+        tangent = min(radius * math.tan(half), 0.4 * lu, 0.4 * lv)
+        start, heading = c - u / lu * tangent, math.atan2(u[1], u[0])
+        side = 1.0 if u[0] * v[1] - u[1] * v[0] > 0 else -1.0  # left or right turn
+        chord = 2 * (tangent / math.tan(half)) * math.sin(turn / (2 * m))  # arc radius from the tangent
+        point = start
+        out.append(point)
+        for k in range(m):  # m equal chords, each turning turn / m from the last
+            direction = heading + side * (k + 0.5) * turn / m
+            point = point + chord * np.array([math.cos(direction), math.sin(direction)])
+            out.append(point)
+    out.append(vertices[-1])
     return np.array(out)
 
 
