@@ -24,6 +24,7 @@ import numpy as np
 from ..optim import CandidateSampling, Seeding, resample_by_arc_length, rrt_star_paths
 from .problem import RRT_ITERATIONS, PathProblem, WorkspaceRRTSampling
 
+RRT_GIVE_UP = 2  # RRT* plans in a row that found no path after which seeding stops (then the grid, if none)
 MANY_THREATS = 24  # above this many threats the exact tests run as numpy array operations (`_vector_tests`)
 PointTest = Callable[[float, float, float], bool]
 MotionTest = Callable[[float, float, float, float, float, float], bool]
@@ -132,13 +133,16 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     span = float(np.hypot(x_max - x_min, y_max - y_min))
     tests = exact_tests(problem)
     seeds: list[np.ndarray] = []
+    misses = 0  # RRT* plans in a row without a path
     for _ in range(3 * max_paths):
-        if len(seeds) == max_paths or time.perf_counter() >= deadline:
-            break
+        if len(seeds) == max_paths or time.perf_counter() >= deadline or misses >= RRT_GIVE_UP:
+            break  # (RRT* keeps hitting its cap without a path: a narrow passage, the grid's job)
+        failed = problem.rrt_stats.failed
         found = rrt_star_paths(problem.is_valid, lower, upper, s.start, s.goal, 1, rng, time_per_path_s=2.0,
                                resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests,
                                deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
+        misses = misses + 1 if problem.rrt_stats.failed > failed else 0
     # RRT* found nothing in time: the shortest way round on a grid (unless seeding has already run
     # past its share by more than its own length: then the budget is gone), else the straight line
     if not seeds and time.perf_counter() - deadline <= max(deadline - started, 0.0):
