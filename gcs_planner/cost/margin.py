@@ -33,4 +33,3 @@ class GateMargin:
 
 
 GATE_MARGIN = GateMargin()
-NO_MARGIN = GateMargin(0.0, 0.0, 0.0, 0.0)

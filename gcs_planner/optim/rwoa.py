@@ -25,7 +25,6 @@ import numpy as np
 from .choices import Inertia, Init
 from .woa import WOA
 
-INERTIA_MODES = tuple(Inertia)
 
 
 def cosine_factor(t: int, iters: int, epsilon: float, a_o: float = 2.0, a_f: float = 0.0) -> float:
