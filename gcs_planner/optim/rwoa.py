@@ -26,7 +26,6 @@ from .choices import Inertia, Init
 from .woa import WOA
 
 
-
 def cosine_factor(t: int, iters: int, epsilon: float, a_o: float = 2.0, a_f: float = 0.0) -> float:
     """Eq. 28 for iterations t = 1 … T: 2 at t = 1, 1 at mid-run, 0 at t = T."""
     c = abs(np.cos((t - 1) * np.pi / max(iters - 1, 1))) ** epsilon
