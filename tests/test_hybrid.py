@@ -193,6 +193,38 @@ def test_no_flyable_route_is_a_typed_reason(make_scenario):
     assert fine.violations == [] and fine.no_route is None
 
 
+def test_plan_with_a_time_budget_and_no_flyable_route_says_so_and_writes_nothing(make_scenario, tmp_path):
+    """`plan --time-budget` on a route no budget can make flyable (a terrain wall above the band):
+    exit 1 with the planner's reason and the override, nothing written; with --force the files
+    are written and the exit is still 1."""
+    import subprocess
+    import sys
+
+    terrain = np.zeros((301, 301))
+    terrain[:, 150] = 500.0
+
+    def edit(d):
+        d["route"] = {"start": [10.0, 150.0, 150.0], "goal": [290.0, 150.0, 150.0], "interior_waypoints": 4}
+        d["limits"]["terrain_clearance_m"] = 10.0
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+
+    scenario = make_scenario(terrain=terrain, edit=edit)
+    out = tmp_path / "o"
+
+    def plan(*extra):
+        return subprocess.run([sys.executable, "-m", "gcs_planner", "--quiet", "plan", str(scenario), "--out", str(out),
+                               "--time-budget", "0.3", *extra], capture_output=True, text=True, timeout=300)
+
+    r = plan()
+    assert r.returncode == 1, r.stderr
+    line = r.stderr.strip()
+    assert "Traceback" not in r.stderr and line.startswith("gcs-planner: error: no flyable route found in 0.3 s: "), line
+    assert line.endswith("; no files written (--force writes them anyway)"), line
+    assert not out.exists()
+    forced = plan("--force")
+    assert forced.returncode == 1 and (out / "mission.waypoints").is_file(), forced.stderr
+
+
 def test_the_grid_seed_finds_the_one_gap_in_a_wall(make_scenario):
     """A wall of threats across the whole area with one gap far from the straight line: the grid
     route goes through the gap (every vertex and chord clear of the keep-outs), where the straight

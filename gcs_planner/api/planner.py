@@ -158,8 +158,11 @@ def write_plan(result: PlanResult, out: str | Path, *, pictures: PictureWorkers 
     (True, 7)
     """
     force = result.options.force
+    # with a time budget the planner says why it has no flyable route (issue 25): in that time,
+    # which limit its best route still breaks, whether RRT* found a way round the keep-outs
+    no_route = result.outcome.no_route if result.options.time_budget_s is not None else None
     refuse_unless_forced(result.violations, force=force, subject="planned path", consequence="no files written",
-                         action="writes them anyway")
+                         action="writes them anyway", reason=None if no_route is None else no_route.message)
     assert result.mission is not None and result.mission_check is not None  # built for a passing or forced path
     refuse_unless_forced(result.mission_check.violations, force=force, subject="the mission",
                          consequence="no files written", action="writes them anyway")
