@@ -16,9 +16,9 @@ import pytest
 from gcs_planner import mission as m
 from gcs_planner.cli import main
 from gcs_planner.errors import VehicleRejected
-from gcs_planner.mavlink.link import MissionLink, compare_items
+from gcs_planner.mavlink.link import ListLeftUnknown, MissionLink, compare_items
 from gcs_planner.sim.mock_firmware import CMAC_HOME
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.mavlink.wire import mavlink
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.world.loader import load_scenario
@@ -62,7 +62,7 @@ def fields(it: m.MissionItem) -> tuple:
 
 def test_ardupilot_mode_stores_what_ap_mission_keeps():
     items = hand_mission()
-    with MockVehicle(autopilot="ardupilot") as vehicle, MissionLink(vehicle.url, **FAST) as link:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle, MissionLink(vehicle.url, **FAST) as link:
         assert (link.autopilot, link.wants_home_item) == ("ardupilot", True)
         link.upload(items)
         got = link.download()
@@ -82,7 +82,7 @@ def test_ardupilot_mode_stores_what_ap_mission_keeps():
 def test_verify_of_the_default_mission_on_ardupilot_compares_what_it_keeps():
     """The false failure of a real Copter 4.7 ('item 16: param4 1, sent 0'), now on the mock."""
     items = default_mission().items
-    with MockVehicle(autopilot="ardupilot") as vehicle, MissionLink(vehicle.url, **FAST) as link:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle, MissionLink(vehicle.url, **FAST) as link:
         link.upload(items)
         assert link.verify(items) == []
         raw = compare_items(items, link.download())  # as if every field were kept
@@ -91,15 +91,15 @@ def test_verify_of_the_default_mission_on_ardupilot_compares_what_it_keeps():
 
 def test_ardupilot_mode_refuses_nan_outside_param4():
     bad = (m.home_item(LAT, LON, 500.0), m.MissionItem.at(1, 16, LAT, LON, 30.0, params=(NAN,)))
-    with MockVehicle(autopilot="ardupilot") as vehicle, MissionLink(vehicle.url, **FAST) as link:
-        with pytest.raises(VehicleRejected) as err:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle, MissionLink(vehicle.url, **FAST) as link:
+        with pytest.raises(ListLeftUnknown) as err:  # refused at item 1, after home was taken
             link.upload(bad)
-    assert err.value.result == mavlink.MAV_MISSION_INVALID_PARAM1
+    assert isinstance(err.value.cause, VehicleRejected) and err.value.cause.result == mavlink.MAV_MISSION_INVALID_PARAM1
 
 
 def test_px4_mode_stores_what_mission_item_s_keeps():
     items = m.renumber(hand_mission()[1:], m.MISSION_TYPE_MISSION)  # PX4 gets no home item
-    with MockVehicle(autopilot="px4", home=PX4_HOME) as vehicle, MissionLink(vehicle.url, **FAST) as link:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="px4", home=PX4_HOME)) as vehicle, MissionLink(vehicle.url, **FAST) as link:
         assert (link.autopilot, link.wants_home_item) == ("px4", False)
         link.upload(items)
         got = link.download()
@@ -121,7 +121,7 @@ def test_px4_mode_stores_what_mission_item_s_keeps():
     (m.MissionItem.at(0, 16, LAT, LON, 30.0, frame=m.FRAME_GLOBAL_TERRAIN_ALT), "MAV_MISSION_UNSUPPORTED_FRAME"),
     (m.MissionItem(0, m.FRAME_GLOBAL_RELATIVE_ALT, 20), "MAV_MISSION_UNSUPPORTED")])
 def test_px4_mode_refuses_what_px4_refuses(item, result):
-    with MockVehicle(autopilot="px4") as vehicle, MissionLink(vehicle.url, **FAST) as link:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="px4")) as vehicle, MissionLink(vehicle.url, **FAST) as link:
         with pytest.raises(VehicleRejected) as err:
             link.upload((item,))
     assert err.value.result == getattr(mavlink, result)
@@ -169,7 +169,7 @@ def test_upload_to_px4_leaves_home_out_by_itself(capsys, tmp_path):
     path = tmp_path / "m.plan"
     m.write_plan(path, default_mission())
     n = len(default_mission().items)
-    with MockVehicle(autopilot="px4") as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="px4")) as vehicle:
         code, out, err = cli(capsys, "upload", str(path), "--connect", vehicle.url, "--verify", "--json", *CLI_FAST)
         assert code == 0, err
         assert json.loads(out)["home_sent"] is False and json.loads(out)["uploaded"]["mission"] == n - 1
@@ -182,7 +182,7 @@ def test_upload_to_px4_leaves_home_out_by_itself(capsys, tmp_path):
 def test_upload_verify_to_ardupilot_passes(capsys, tmp_path):
     path = tmp_path / "m.waypoints"
     m.write_waypoints(path, default_mission())
-    with MockVehicle(autopilot="ardupilot") as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle:
         code, out, err = cli(capsys, "upload", str(path), "--connect", vehicle.url, "--verify", *CLI_FAST)
     assert code == 0, err
 
@@ -191,7 +191,7 @@ def test_upload_verify_to_ardupilot_passes(capsys, tmp_path):
 def test_download_keeps_every_item_and_takes_home_from_the_vehicle(capsys, tmp_path, autopilot, home):
     """PX4: seq 0 is a 30 m takeoff, never home; home is its HOME_POSITION. ArduPilot: seq 0."""
     route = hand_mission()[1:5]
-    with MockVehicle(autopilot=autopilot, home=home) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot=autopilot, home=home)) as vehicle:
         with MissionLink(vehicle.url, **FAST) as link:
             link.upload(route if autopilot == "px4" else (m.home_item(0, 0, 0), *route))
         for suffix in ("plan", "waypoints", "geojson"):

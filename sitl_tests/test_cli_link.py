@@ -13,7 +13,7 @@ import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.mavlink.link import compare_items
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 
 from .helpers import fence_circles, plan_mission
 
@@ -98,7 +98,7 @@ def test_bad_connection_string_names_the_flag(plan_folder):
 
 
 def test_vehicle_refusal_exits_3(plan_folder):
-    with MockVehicle(capacity=3) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(capacity=3, uptime_at_start_s=600)) as vehicle:
         proc = run("upload", str(plan_folder), "--connect", vehicle.url, *FAST)
     assert_one_line_error(proc, 3, "vehicle refused the mission upload: MAV_MISSION_NO_SPACE")
 
@@ -106,7 +106,7 @@ def test_vehicle_refusal_exits_3(plan_folder):
 def test_signed_upload_through_cli(plan_folder, tmp_path):
     key = tmp_path / "key"
     key.write_text(bytes(range(32)).hex())
-    with MockVehicle(signing_key=bytes(range(32))) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(signing_key=bytes(range(32)))) as vehicle:
         ok = run("upload", str(plan_folder), "--connect", vehicle.url, "--signing-key", str(key), "--verify", *FAST)
         assert ok.returncode == 0, ok.stderr
         refused = run("upload", str(plan_folder), "--connect", vehicle.url, "--item-timeout", "0.05", "--retries", "2")

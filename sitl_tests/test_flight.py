@@ -25,7 +25,7 @@ from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink
 from gcs_planner.sim.flight_sim import FlightModel
 from gcs_planner.mavlink.link import compare_items
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.mavlink.wire import mavlink, mavutil
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.mission.pathfile import load_path, save_path

@@ -9,8 +9,8 @@ import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.errors import LinkError, LinkTimeout, VehicleRejected
-from gcs_planner.mavlink.link import MissionLink, compare_items
-from gcs_planner.sim.vehicle import Faults, MockVehicle
+from gcs_planner.mavlink.link import ListLeftUnknown, MissionLink, compare_items
+from gcs_planner.sim.vehicle import Faults, MockVehicle, VehicleConfig
 from gcs_planner.mavlink.wire import mavlink
 
 from .helpers import FAST, TRANSPORTS, plan_mission
@@ -64,8 +64,10 @@ def test_interrupted_upload_leaves_previous_mission_intact(listen):
     with MockVehicle(listen, faults=Faults(silent_after=5)) as vehicle:
         vehicle.load(PREVIOUS)
         with MissionLink(vehicle.url, **FAST) as link:
-            with pytest.raises(LinkTimeout, match=r"no request for mission item 6 after 10 retries"):
+            with pytest.raises(ListLeftUnknown, match=r"^no request for mission item 6 after 10 retries.*; the "
+                               r"vehicle's mission is now unknown: it had taken 5 of the 13 new items") as err:
                 link.upload(items, timeout=10)
+            assert isinstance(err.value.cause, LinkTimeout) and err.value.items_taken == 5
             # the link comes back: the vehicle must still fly the previous mission
             vehicle.silent = False
             vehicle.faults = Faults()
@@ -75,15 +77,18 @@ def test_interrupted_upload_leaves_previous_mission_intact(listen):
 def test_nack_is_named():
     with MockVehicle(faults=Faults(nack_seq=4, nack_result=mavlink.MAV_MISSION_DENIED)) as vehicle:
         vehicle.load(PREVIOUS)
-        with MissionLink(vehicle.url, **FAST) as link, pytest.raises(VehicleRejected) as err:
+        with MissionLink(vehicle.url, **FAST) as link, pytest.raises(ListLeftUnknown) as err:
             link.upload(plan_mission(6))
-        assert err.value.result == mavlink.MAV_MISSION_DENIED and err.value.result_name.startswith("MAV_MISSION_DENIED (")
+        refusal = err.value.cause  # item 4 refused, after items 0-3 were taken: the list is unknown
+        assert isinstance(refusal, VehicleRejected) and refusal.result == mavlink.MAV_MISSION_DENIED
+        assert refusal.result_name.startswith("MAV_MISSION_DENIED (")
         assert str(err.value).startswith("vehicle refused the mission upload: MAV_MISSION_DENIED")
+        assert "it had taken 4 of the 9 new items" in str(err.value) and "gcs-planner download" in str(err.value)
         assert vehicle.mission() == PREVIOUS
 
 
 def test_no_space_is_named():
-    with MockVehicle(capacity=5) as vehicle, MissionLink(vehicle.url, **FAST) as link:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(capacity=5, uptime_at_start_s=600)) as vehicle, MissionLink(vehicle.url, **FAST) as link:
         with pytest.raises(VehicleRejected, match="refused the fence upload: MAV_MISSION_NO_SPACE"):
             link.upload(plan_mission(6), m.MISSION_TYPE_FENCE)
 
@@ -99,8 +104,9 @@ def test_operation_deadline_bounds_a_slow_vehicle():
     """A vehicle that answers, but slower than the deadline allows, ends in a LinkError."""
     with MockVehicle(faults=Faults(delay_s=0.03)) as vehicle:
         with MissionLink(vehicle.url, item_timeout=0.2, retries=3) as link:
-            with pytest.raises(LinkTimeout, match="operation deadline passed while waiting for request for mission item"):
+            with pytest.raises(ListLeftUnknown, match="operation deadline passed while waiting for request for mission item") as err:
                 link.upload(plan_mission(40), timeout=0.3)
+            assert isinstance(err.value.cause, LinkTimeout)
 
 
 def test_vehicle_abandons_an_upload_the_ground_walked_away_from():
@@ -109,7 +115,7 @@ def test_vehicle_abandons_an_upload_the_ground_walked_away_from():
     from gcs_planner.mavlink.link import open_connection
     from gcs_planner.mavlink.protocol import send_item
 
-    with MockVehicle(item_timeout=0.05, retries=2) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(item_timeout=0.05, retries=2)) as vehicle:
         vehicle.load(PREVIOUS)
         conn = open_connection(vehicle.url)
         try:
@@ -131,7 +137,7 @@ def test_vehicle_abandons_an_upload_the_ground_walked_away_from():
 
 
 def test_vehicle_stops_by_itself_after_its_duration():
-    vehicle = MockVehicle(duration=0.1).start()
+    vehicle = MockVehicle("udpin:127.0.0.1:0", VehicleConfig(duration=0.1)).start()
     vehicle.wait()
     vehicle.stop()
     with pytest.raises(LinkTimeout, match="no HEARTBEAT"):

@@ -13,7 +13,7 @@ import pytest
 from gcs_planner import mission as m
 from gcs_planner.errors import BadConnectionString, InputError, LinkError
 from gcs_planner.mavlink.link import MissionLink, compare_items, open_connection
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 
 from .helpers import FAST, TRANSPORTS, fence_circles, plan_mission
 
@@ -52,7 +52,7 @@ def test_fence_and_rally_are_separate_lists(listen):
 def test_legacy_mission_request_is_answered():
     """ArduPilot asks with MISSION_REQUEST during uploads; we answer with MISSION_ITEM_INT."""
     items = plan_mission(5)
-    with MockVehicle(request_int=False) as vehicle, MissionLink(vehicle.url, **FAST) as link:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(request_int=False)) as vehicle, MissionLink(vehicle.url, **FAST) as link:
         link.upload(items)
         assert vehicle.mission() == items
 

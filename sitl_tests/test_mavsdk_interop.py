@@ -15,7 +15,7 @@ import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.mavlink.link import MissionLink, compare_items
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 
 from .helpers import FAST, fence_circles, plan_mission
 
@@ -116,7 +116,7 @@ def test_mavsdk_importers_read_our_files(sdk_factory, tmp_path, autopilot):
     items = tuple(replace(it, param4=m.YAW_UNCHANGED) if it.seq else it for it in plan_mission(4))
     m.write_plan(tmp_path / "a.plan", m.Mission(items, fence_circles()))
     m.write_waypoints(tmp_path / "a.waypoints", m.Mission(items))
-    with MockVehicle(autopilot=autopilot) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot=autopilot)) as vehicle:
         raw = mavsdk_ground(sdk_factory, vehicle)
         plan = raw.import_qgroundcontrol_mission(str(tmp_path / "a.plan"))
         imported = [from_raw(r) for r in plan.mission_items]

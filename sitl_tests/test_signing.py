@@ -7,7 +7,7 @@ import pytest
 from gcs_planner.errors import InputError, LinkError, SigningFailure
 from gcs_planner.mavlink.link import MissionLink
 from gcs_planner.mavlink.signing import load_signing_key
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 
 from .helpers import FAST, TRANSPORTS, plan_mission
 
@@ -21,7 +21,7 @@ PREVIOUS = plan_mission(2, start=(46.0, 7.0))
 @pytest.mark.parametrize("listen", TRANSPORTS)
 def test_right_key_uploads_and_verifies(listen):
     items = plan_mission(8)
-    with MockVehicle(listen, signing_key=KEY) as vehicle:
+    with MockVehicle(listen, VehicleConfig(signing_key=KEY)) as vehicle:
         with MissionLink(vehicle.url, signing_key=KEY, **FAST) as link:
             link.upload(items)
             assert link.verify(items) == []
@@ -29,7 +29,7 @@ def test_right_key_uploads_and_verifies(listen):
 
 
 def test_unsigned_ground_is_refused():
-    with MockVehicle(signing_key=KEY) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(signing_key=KEY)) as vehicle:
         vehicle.load(PREVIOUS)
         with MissionLink(vehicle.url, item_timeout=0.05, retries=2, connect_timeout=5) as link:
             with pytest.raises(LinkError, match="the vehicle answered nothing .*give its signing key"):
@@ -39,7 +39,7 @@ def test_unsigned_ground_is_refused():
 
 
 def test_wrong_key_is_refused_both_ways():
-    with MockVehicle(signing_key=KEY) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(signing_key=KEY)) as vehicle:
         vehicle.load(PREVIOUS)
         with pytest.raises(SigningFailure, match=r"no HEARTBEAT .* packets had an invalid signature \(wrong signing key\?\)"):
             MissionLink(vehicle.url, signing_key=WRONG, connect_timeout=0.5)

@@ -17,7 +17,7 @@ from gcs_planner import mission as m
 from gcs_planner.cli import main
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.link import GCS_COMPONENT_ID, MissionLink, compare_items
-from gcs_planner.sim.vehicle import Faults, MockVehicle
+from gcs_planner.sim.vehicle import Faults, MockVehicle, VehicleConfig
 
 from .helpers import FAST, fence_circles, plan_mission
 from .uploader import station_mission
@@ -66,7 +66,7 @@ def test_second_station_is_refused_and_told(tmp_path, capsys):
     exit 3 saying another ground station is uploading; reads are refused too; nothing changes."""
     path = tmp_path / "m.waypoints"
     m.write_waypoints(path, m.Mission(plan_mission(4)))
-    with MockVehicle(item_timeout=10.0) as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(item_timeout=10.0)) as vehicle:
         vehicle.load(PREVIOUS)
         with MissionLink(vehicle.url, source_system=254, **FAST) as other:
             other._conn.mav.mission_count_send(other.target_system, other.target_component, 5, m.MISSION_TYPE_MISSION)
@@ -137,7 +137,7 @@ def test_interrupted_pair_is_restored(tmp_path, capsys):
                                    params=(20.0,), mission_type=m.MISSION_TYPE_FENCE) for i in range(12))
     path = tmp_path / "pair.plan"
     m.write_plan(path, m.Mission(plan_mission(6), fence))  # 9 mission items, 12 fence items
-    with MockVehicle(capacity=10) as vehicle:  # room for the mission, not the fence
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(capacity=10, uptime_at_start_s=600)) as vehicle:  # room for the mission, not the fence
         vehicle.load(PREVIOUS)
         vehicle.load(fence_circles(), m.MISSION_TYPE_FENCE)
         got, err = run(capsys, "upload", str(path), "--connect", vehicle.url, *CLI_FAST)

@@ -272,13 +272,13 @@ def cmd_clear(args: argparse.Namespace) -> int:
 
 def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     from ..mavlink.signing import load_signing_key
-    from ..sim.vehicle import Faults, MockVehicle
+    from ..sim.vehicle import Faults, MockVehicle, VehicleConfig
 
     key = load_signing_key(args.signing_key) if args.signing_key else None
     faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
                     delay_s=args.delay, seed=args.seed)
-    with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration,
-                     sim=sim_from_args(args), autopilot=args.autopilot) as vehicle:
+    config = VehicleConfig(autopilot=args.autopilot, signing_key=key, duration=args.duration)
+    with MockVehicle(args.listen, config, faults=faults, sim=sim_from_args(args)) as vehicle:
         _report(args, f"mock vehicle listening; connect with --connect {vehicle.url}", {"url": vehicle.url})
         sys.stdout.flush()  # a script reading the URL from a pipe must get it now
         vehicle.wait()

@@ -27,7 +27,7 @@ import numpy as np
 
 from ..mission.items import (CMD_DO_CHANGE_SPEED, CMD_NAV_FENCE_CIRCLE_EXCLUSION, CMD_NAV_FENCE_CIRCLE_INCLUSION,
                              CMD_NAV_LAND, CMD_NAV_RALLY_POINT, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF,
-                             CMD_NAV_WAYPOINT, FENCE_POLYGONS, FRAME_GLOBAL, GLOBAL_FRAMES, MissionItem)
+                             CMD_NAV_WAYPOINT, FENCE_POLYGONS, FRAME_GLOBAL, GLOBAL_FRAMES, MISSION_TYPE_MISSION, MissionItem)
 from .wire import mavlink
 
 ARDUPILOT = "ardupilot"
@@ -107,6 +107,10 @@ def expected_readback(it: MissionItem, autopilot: str) -> MissionItem:
             out = replace(it, z=float(math.trunc(it.z)))
         else:  # int32 centimetres, C++ truncation toward zero of the float32 product
             out = replace(it, z=math.trunc(_f32(_f32(it.z) * 100.0)) / 100.0)
+        if it.mission_type != MISSION_TYPE_MISSION:
+            # AC_PolyFence_loader and AP_Rally keep no autocontinue: MissionItemProtocol's get_item
+            # fills a zeroed packet, so fence and rally items read back with autocontinue 0
+            out = replace(out, autocontinue=0)
     elif autopilot == PX4:
         params = _px4_params(it)
         out = replace(it, z=_f32(it.z))

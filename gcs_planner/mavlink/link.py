@@ -30,7 +30,7 @@ from ..errors import (BadConnectionString, ConnectionFailed, InputError, LinkErr
                       VehicleRejected)
 from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem, home_item,
                              plain_frame, renumber)
-from .autopilots import GENERIC, autopilot_of, expected_readback, wants_home_item
+from .autopilots import GENERIC, PX4, autopilot_of, expected_readback, wants_home_item
 from .endpoints import parse_endpoint, resolve
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
 from .signing import enable_signing
@@ -44,6 +44,28 @@ _SERIAL = re.compile(r"^(?:serial:)?(?P<dev>/dev/[^,:]+|COM\d+)(?:[,:](?P<baud>\
 _NETWORK_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:")
 _OTHER_TOOL_URL = re.compile(r"^(?P<scheme>[a-z]+)://(?P<rest>.*)$")
 DEFAULT_BAUD = 115200
+# MAV_MISSION_NO_SPACE this soon after the vehicle's boot (its SYSTEM_TIME.time_boot_ms) means its
+# mission storage is not up yet, not a mission too large: ArduPilot SITL answers so for its first
+# seconds, up to ~30 s on a loaded machine (../shared/sitl/README.md). Retried after these pauses
+# (wall seconds; bounded: ~40 s in all), then reported as a mission too large for the vehicle.
+BOOT_GRACE_S = 60.0
+NO_SPACE_BACKOFF_S = (0.5, 1.0, 2.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0)
+
+
+class ListLeftUnknown(LinkError):
+    """An upload that failed after the vehicle had begun taking it (it accepted MISSION_COUNT and
+    asked for items). ArduPilot writes mission and rally items into its storage as they arrive,
+    so the vehicle may now hold old and new items mixed: nothing about its list is known until
+    it is read back. `cause` is the failure itself (a timeout, a refused item, ...)."""
+
+    def __init__(self, cause: LinkError, mission_type: int, items_taken: int, items_sent: int) -> None:
+        name = MISSION_TYPE_NAMES[mission_type]
+        super().__init__(f"{cause}; the vehicle's {name} is now unknown: it had taken {items_taken} of the "
+                         f"{items_sent} new items, and ArduPilot writes items as they arrive, so it may hold old "
+                         f"and new ones mixed; read it with `gcs-planner download`, and upload again before flying")
+        self.cause = cause
+        self.mission_type = mission_type
+        self.items_taken = items_taken
 
 
 def pymavlink_spelling(url: str) -> str | None:
@@ -268,8 +290,29 @@ class MissionLink:
 
         Answers MISSION_REQUEST_INT and legacy MISSION_REQUEST (ArduPilot) with
         MISSION_ITEM_INT; done on MISSION_ACK accepted after the last item was sent.
+        MAV_MISSION_NO_SPACE within `BOOT_GRACE_S` of the vehicle's boot is retried (its storage
+        is still coming up), later it is a mission too large for the vehicle. A failure after
+        the vehicle began taking items is `ListLeftUnknown`: its list may be a mixture now.
         """
         items = renumber(items, mission_type)
+        name = MISSION_TYPE_NAMES[mission_type]
+        for pause in (*NO_SPACE_BACKOFF_S, None):
+            try:
+                return self._upload_once(items, mission_type, timeout, on_item)
+            except VehicleRejected as exc:
+                if exc.result != mavlink.MAV_MISSION_NO_SPACE:
+                    raise
+                uptime = self.uptime_s()
+                if pause is None or uptime is None or uptime >= BOOT_GRACE_S:
+                    booting = uptime is not None and uptime < BOOT_GRACE_S
+                    why = (f"still refused {len(NO_SPACE_BACKOFF_S)} retries later, {uptime:.0f} s after its boot"
+                           if booting else f"the {name} is too large for the vehicle: {len(items)} items")
+                    raise VehicleRejected(f"{exc}: {why}", exc.result, exc.result_name) from None
+                time.sleep(pause)
+
+    def _upload_once(self, items: tuple[MissionItem, ...], mission_type: int, timeout: float | None,
+                     on_item: Callable[[int], None] | None) -> None:
+        """One upload attempt: MISSION_COUNT, the items the vehicle asks for, its ACK."""
         name = MISSION_TYPE_NAMES[mission_type]
         deadline = self._deadline(timeout, len(items))
         self._drain()
@@ -300,11 +343,18 @@ class MissionLink:
             waiting = "MISSION_ACK" if last_sent else f"request for {name} item {requested + 1}"
             try:
                 msg = self._exchange(send, accept, waiting, deadline)
-            except (LinkTimeout, KeyboardInterrupt):
-                # tell the vehicle we gave up (the protocol's cancel), so it stops refusing other
-                # transfers now rather than after its own upload timeout (ArduPilot: 8 s)
-                self._conn.mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type)
-                raise
+            except (LinkError, KeyboardInterrupt) as exc:
+                if isinstance(exc, (LinkTimeout, KeyboardInterrupt)):
+                    # tell the vehicle we gave up (the protocol's cancel), so it stops refusing other
+                    # transfers now rather than after its own upload timeout (ArduPilot: 8 s)
+                    self._conn.mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_OPERATION_CANCELLED,
+                                                    mission_type)
+                swaps_whole = self.autopilot == PX4 and mission_type == MISSION_TYPE_MISSION
+                if requested < 0 or swaps_whole or not isinstance(exc, LinkError):
+                    # refused or unanswered at MISSION_COUNT: the list was not touched; PX4 writes a
+                    # mission into its other dataman slot and swaps on completion
+                    raise
+                raise ListLeftUnknown(exc, mission_type, requested, len(items)) from exc
             if msg.get_type() == "MISSION_ACK":
                 return
             requested = msg.seq
@@ -409,6 +459,26 @@ class MissionLink:
         if msg.get_type() != "HOME_POSITION":
             return None
         return home_item(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+
+    def uptime_s(self, *, timeout: float | None = None) -> float | None:
+        """Seconds since the vehicle booted (SYSTEM_TIME.time_boot_ms, asked for with
+        MAV_CMD_REQUEST_MESSAGE); None when it does not say within a couple of retries."""
+        mav = self._conn.mav
+
+        def accept(m: Any) -> Any:
+            refused = (m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE
+                       and m.result != mavlink.MAV_RESULT_ACCEPTED)
+            return m if m.get_type() == "SYSTEM_TIME" or refused else None
+
+        self._drain()
+        try:
+            msg = self._exchange(
+                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                              mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, 0, 0, 0, 0, 0, 0),
+                accept, "SYSTEM_TIME", time.monotonic() + (timeout or 3 * self.item_timeout))
+        except LinkError:
+            return None
+        return msg.time_boot_ms / 1000.0 if msg.get_type() == "SYSTEM_TIME" else None
 
     def verify(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
                timeout: float | None = None, skip_home: bool = True) -> list[str]:

@@ -99,7 +99,11 @@ class ArduPilot(Verbatim):
                 return mavlink.MAV_MISSION_UNSUPPORTED, None
             cmd.lat, cmd.lng, cmd.fence_value = item.x, item.y, f32(params[0])
             return ACCEPTED, cmd
-        if item.mission_type == MISSION_TYPE_RALLY:
+        if item.mission_type == MISSION_TYPE_RALLY:  # MissionItemProtocol_Rally: relative altitude only
+            if item.command != CMD_NAV_RALLY_POINT:
+                return mavlink.MAV_MISSION_UNSUPPORTED, None
+            if item.frame not in (FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT):
+                return mavlink.MAV_MISSION_UNSUPPORTED_FRAME, None
             cmd.lat, cmd.lng, cmd.rally_alt_m = item.x, item.y, int(math.trunc(item.z))
             return ACCEPTED, cmd
         if item.command in (CMD_NAV_WAYPOINT, CMD_NAV_TAKEOFF):
@@ -124,12 +128,13 @@ class ArduPilot(Verbatim):
         return ACCEPTED, cmd
 
     def readback(self, cmd: _APCommand, seq: int) -> MissionItem:
+        # MissionItemProtocol's get_item for fence and rally fills a zeroed packet: autocontinue 0
         if cmd.mission_type == MISSION_TYPE_FENCE:
-            return MissionItem(seq, FRAME_GLOBAL, cmd.id, param1=cmd.fence_value, x=cmd.lat, y=cmd.lng,
-                               mission_type=MISSION_TYPE_FENCE)
+            return MissionItem(seq, FRAME_GLOBAL, cmd.id, autocontinue=0, param1=cmd.fence_value, x=cmd.lat,
+                               y=cmd.lng, mission_type=MISSION_TYPE_FENCE)
         if cmd.mission_type == MISSION_TYPE_RALLY:
-            return MissionItem(seq, FRAME_GLOBAL_RELATIVE_ALT, CMD_NAV_RALLY_POINT, x=cmd.lat, y=cmd.lng,
-                               z=float(cmd.rally_alt_m), mission_type=MISSION_TYPE_RALLY)
+            return MissionItem(seq, FRAME_GLOBAL_RELATIVE_ALT, CMD_NAV_RALLY_POINT, autocontinue=0, x=cmd.lat,
+                               y=cmd.lng, z=float(cmd.rally_alt_m), mission_type=MISSION_TYPE_RALLY)
         if seq == 0 and self.home is not None:  # read_cmd_from_storage(0) is the AHRS home
             lat, lon, alt = self.home
             return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(lat * 1e7), y=round(lon * 1e7),

@@ -8,13 +8,14 @@ upload leaves the previous mission intact. Faults are injected per packet, from 
 loss and duplication in each direction, delay, reordering, a NACK for one item, silence after
 item k. With a signing key it signs its output and ignores unsigned or wrongly signed input.
 
-    with MockVehicle("udpin:127.0.0.1:0") as vehicle:
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle:
         with MissionLink(vehicle.url) as link: ...
 
-`autopilot="ardupilot"` or `"px4"` makes it store and read back items the way that firmware does
+`VehicleConfig` says who it is; `autopilot="ardupilot"` or `"px4"` makes it store and read back items the way that firmware does
 (`mock_firmware`: ArduPilot's home at seq 0 and per-command fields, PX4's yaw wrapping and
 refusals), announce that autopilot in its HEARTBEAT and answer a HOME_POSITION request; the
-default keeps every field verbatim.
+default keeps every field verbatim. The messages it answers are listed in one table
+(`MockVehicle._handlers`), the flight model's (`sim=`) among them.
 
 Listen strings: `udpin:HOST:PORT` (ground uses `vehicle.url` = udpout:...), `tcpin:HOST:PORT`
 (ground uses tcp:...), `udpout:HOST:PORT` (the vehicle sends to a GCS listening there, as SITL
@@ -31,7 +32,7 @@ import threading
 import time
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import ConnectionFailed
 from ..mission.items import MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem
@@ -192,6 +193,39 @@ class _Upload:
     retries: int = 0
 
 
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Who the mocked vehicle is and how its firmware behaves; `MockVehicle(url, VehicleConfig(...))`.
+
+    `autopilot` picks the storage rules (`mock_firmware`: None keeps every field verbatim,
+    "ardupilot" or "px4" store as those firmwares do); `home` is where an ArduPilot or PX4 mock
+    stands (ArduPilot's seq 0 and HOME_POSITION). `capacity` is the longest list it takes
+    (longer: MAV_MISSION_NO_SPACE). `no_space_for_s` answers every MISSION_COUNT with
+    MAV_MISSION_NO_SPACE for that long after start, as ArduPilot does while its storage comes
+    up after boot; `uptime_at_start_s` is the vehicle's time since boot when the mock starts
+    (SYSTEM_TIME.time_boot_ms counts on from it). `item_timeout` and `retries` are the vehicle's
+    own re-requests during an upload; `duration` stops it after that many seconds.
+    """
+
+    autopilot: str | None = None
+    home: tuple[float, float, float] = CMAC_HOME
+    signing_key: bytes | None = None
+    system_id: int = 1
+    component_id: int = 1
+    capacity: int = 700
+    request_int: bool = True  # ask with MISSION_REQUEST_INT, else legacy MISSION_REQUEST
+    item_timeout: float = 1.5
+    retries: int = 5
+    heartbeat_s: float = 1.0
+    duration: float | None = None
+    no_space_for_s: float = 0.0
+    uptime_at_start_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.autopilot not in FIRMWARES:
+            raise ValueError(f"autopilot must be one of {', '.join(str(k) for k in FIRMWARES)}, got {self.autopilot!r}")
+
+
 class MockVehicle:
     """A MAVLink vehicle in a background thread; a context manager exposing `url`.
 
@@ -199,23 +233,15 @@ class MockVehicle:
     `mission(type)` and `load(items, type)` read and preset the stored lists thread-safely.
     """
 
-    def __init__(self, listen: str = "udpin:127.0.0.1:0", *, faults: Faults | None = None,
-                 signing_key: bytes | None = None, system_id: int = 1, component_id: int = 1,
-                 capacity: int = 700, request_int: bool = True, item_timeout: float = 1.5,
-                 retries: int = 5, heartbeat_s: float = 1.0, duration: float | None = None,
-                 sim: FlightModel | None = None, autopilot: str | None = None,
-                 home: tuple[float, float, float] = CMAC_HOME) -> None:
-        if autopilot not in FIRMWARES:
-            raise ValueError(f"autopilot must be one of {', '.join(str(k) for k in FIRMWARES)}, got {autopilot!r}")
-        if sim is not None and autopilot is None:  # the flight model flies ArduCopter's modes: be one,
+    def __init__(self, listen: str = "udpin:127.0.0.1:0", config: VehicleConfig = VehicleConfig(), *,
+                 faults: Faults | None = None, sim: FlightModel | None = None) -> None:
+        self.config = config
+        if sim is not None and config.autopilot is None:  # the flight model flies ArduCopter's modes: be one,
             self.firmware = FIRMWARES["ardupilot"](None)  # standing at the uploaded home
         else:
-            self.firmware = FIRMWARES[autopilot](home)
+            self.firmware = FIRMWARES[config.autopilot](config.home)
         self.faults = faults or Faults()
         self.rng = random.Random(self.faults.seed)
-        self.capacity, self.request_int = capacity, request_int
-        self.item_timeout, self.retries, self.heartbeat_s = item_timeout, retries, heartbeat_s
-        self.duration = duration
         self.silent = False
         self.rejected_signatures = 0
         self.received: Counter[str] = Counter()  # message types heard from the ground, for tests
@@ -226,16 +252,30 @@ class MockVehicle:
         # (source, type, items as a download returns them) per upload stored
         self.commits: list[tuple[tuple[int, int], int, tuple[MissionItem, ...]]] = []
         self._upload: _Upload | None = None
+        self._started = time.monotonic()
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._transport = _Transport(listen)
         self._outbox = _Outbox(self)
-        self.mav = mavlink.MAVLink(self._outbox, srcSystem=system_id, srcComponent=component_id)
+        self.mav = mavlink.MAVLink(self._outbox, srcSystem=config.system_id, srcComponent=config.component_id)
         self.mav.robust_parsing = True
-        if signing_key is not None:
-            enable_signing(self.mav, signing_key)
+        if config.signing_key is not None:
+            enable_signing(self.mav, config.signing_key)
+        # what the vehicle answers, by message type; anything else is heard and ignored
+        self._handlers: dict[str, Callable[[Any, tuple[int, int]], None]] = {
+            "MISSION_COUNT": self._on_mission_count,
+            "MISSION_ITEM_INT": self._on_mission_item, "MISSION_ITEM": self._on_mission_item,
+            "MISSION_ACK": self._on_mission_ack,
+            "MISSION_REQUEST_LIST": self._on_mission_request_list,
+            "MISSION_REQUEST_INT": self._on_mission_request, "MISSION_REQUEST": self._on_mission_request,
+            "MISSION_CLEAR_ALL": self._on_mission_clear_all,
+            "MISSION_SET_CURRENT": self._on_mission_set_current,
+            "COMMAND_LONG": self._on_command_long,
+        }
         if sim is not None:
             sim.attach(self.mav, self._heartbeat)
+            self._handlers.update({"SET_MODE": sim.on_set_mode, "PARAM_SET": sim.on_param_set,
+                                   "PARAM_REQUEST_READ": sim.on_param_request_read})
         self._thread = threading.Thread(target=self._run, name="mock-vehicle", daemon=True)
 
     # ------------------------------------------------------------------ life cycle
@@ -249,6 +289,7 @@ class MockVehicle:
         return self._transport.port
 
     def start(self) -> MockVehicle:
+        self._started = time.monotonic()
         self._thread.start()
         return self
 
@@ -283,13 +324,13 @@ class MockVehicle:
     # ------------------------------------------------------------------ the loop
 
     def _run(self) -> None:
-        end = None if self.duration is None else time.monotonic() + self.duration
+        end = None if self.config.duration is None else time.monotonic() + self.config.duration
         next_beat = time.monotonic()
         while not self._stop.is_set() and (end is None or time.monotonic() < end):
             now = time.monotonic()
             if now >= next_beat:
                 self._heartbeat()
-                next_beat = now + self.heartbeat_s
+                next_beat = now + self.config.heartbeat_s
             self._check_upload_timeout(now)
             if self.sim is not None:
                 self.sim.update(now)
@@ -317,18 +358,17 @@ class MockVehicle:
         if getattr(msg, "target_system", self.mav.srcSystem) not in (0, self.mav.srcSystem):
             return
         self.received[msg.get_type()] += 1
+        handler = self._handlers.get(msg.get_type())
+        if handler is None:
+            return
         for _ in range(2 if self.rng.random() < self.faults.dup_in else 1):
-            handler = getattr(self, f"_on_{msg.get_type().lower()}", None)
-            if handler is None and self.sim is not None:  # SET_MODE, PARAM_SET, ...: the flight model's
-                handler = getattr(self.sim, f"on_{msg.get_type().lower()}", None)
-            if handler is not None:
-                handler(msg, (msg.get_srcSystem(), msg.get_srcComponent()))
+            handler(msg, (msg.get_srcSystem(), msg.get_srcComponent()))
 
     # ------------------------------------------------------------------ upload (ground -> vehicle)
 
     def _request(self, up: _Upload) -> None:
         seq = len(up.items)
-        send = self.mav.mission_request_int_send if self.request_int else self.mav.mission_request_send
+        send = self.mav.mission_request_int_send if self.config.request_int else self.mav.mission_request_send
         send(*up.peer, seq, up.mission_type)
         up.last_activity = time.monotonic()
 
@@ -347,7 +387,7 @@ class MockVehicle:
             return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
         if self._busy(peer):  # as ArduPilot: one uploader at a time; the same source may restart
             return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
-        if msg.count > self.capacity:
+        if msg.count > self.config.capacity or self._booting():
             return self._ack(peer, mavlink.MAV_MISSION_NO_SPACE, msg.mission_type)
         up = self._upload
         if up is not None and (up.mission_type, up.count) == (msg.mission_type, msg.count) and not up.items:
@@ -358,7 +398,7 @@ class MockVehicle:
         self._upload = _Upload(msg.mission_type, msg.count, peer)
         self._request(self._upload)
 
-    def _on_mission_item_int(self, msg: Any, peer: tuple[int, int]) -> None:
+    def _on_mission_item(self, msg: Any, peer: tuple[int, int]) -> None:
         up = self._upload
         if self._busy(peer):  # an item from a source that is not uploading
             return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
@@ -388,8 +428,6 @@ class MockVehicle:
         else:
             self._request(up)
 
-    _on_mission_item = _on_mission_item_int
-
     def _on_mission_ack(self, msg: Any, peer: tuple[int, int]) -> None:
         """The uploader cancelling its own transfer (MAV_MISSION_OPERATION_CANCELLED), as PX4 honours."""
         up = self._upload
@@ -412,9 +450,9 @@ class MockVehicle:
 
     def _check_upload_timeout(self, now: float) -> None:
         up = self._upload
-        if up is None or now - up.last_activity < self.item_timeout:
+        if up is None or now - up.last_activity < self.config.item_timeout:
             return
-        if up.retries >= self.retries:
+        if up.retries >= self.config.retries:
             self._upload = None  # give up; the stored list was never touched
             return self._ack(up.peer, mavlink.MAV_MISSION_OPERATION_CANCELLED, up.mission_type)
         up.retries += 1
@@ -431,7 +469,7 @@ class MockVehicle:
         if msg.mission_type in _LIST_TYPES:
             self.mav.mission_count_send(*peer, len(self.mission(msg.mission_type)), msg.mission_type)
 
-    def _on_mission_request_int(self, msg: Any, peer: tuple[int, int]) -> None:
+    def _on_mission_request(self, msg: Any, peer: tuple[int, int]) -> None:
         if self._receiving(msg.mission_type):
             return self._ack(peer, mavlink.MAV_MISSION_DENIED, msg.mission_type)
         with self._lock:
@@ -440,8 +478,6 @@ class MockVehicle:
             return self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE, msg.mission_type)
         send = send_item if msg.get_type() == "MISSION_REQUEST_INT" else send_float_item
         send(self.mav, peer, self.firmware.readback(items[msg.seq], msg.seq))
-
-    _on_mission_request = _on_mission_request_int
 
     def _on_mission_clear_all(self, msg: Any, peer: tuple[int, int]) -> None:
         types = _LIST_TYPES if msg.mission_type == MISSION_TYPE_ALL else (msg.mission_type,)
@@ -467,15 +503,28 @@ class MockVehicle:
     def _on_mission_set_current(self, msg: Any, peer: tuple[int, int]) -> None:
         self._set_current(msg.seq)
 
+    def uptime_s(self) -> float:
+        """The vehicle's time since boot, as its SYSTEM_TIME says."""
+        return self.config.uptime_at_start_s + time.monotonic() - self._started
+
+    def _booting(self) -> bool:
+        """Still within `no_space_for_s` of start, when ArduPilot's storage is not up yet."""
+        return time.monotonic() - self._started < self.config.no_space_for_s
+
     def _on_request_message(self, msg: Any, peer: tuple[int, int]) -> None:
-        """MAV_CMD_REQUEST_MESSAGE for HOME_POSITION (ArduPilot and PX4 modes), else unsupported."""
-        ok = self.firmware.gives_home_position and int(msg.param1) == mavlink.MAVLINK_MSG_ID_HOME_POSITION
+        """MAV_CMD_REQUEST_MESSAGE for SYSTEM_TIME, and for HOME_POSITION (ArduPilot and PX4
+        modes); anything else unsupported."""
+        wanted = int(msg.param1)
+        home = self.firmware.gives_home_position and wanted == mavlink.MAVLINK_MSG_ID_HOME_POSITION
+        ok = home or wanted == mavlink.MAVLINK_MSG_ID_SYSTEM_TIME
         self.mav.command_ack_send(msg.command, mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_UNSUPPORTED,
                                   0, 0, *peer)
-        if ok:
+        if home:
             lat, lon, alt = self.firmware.home
             self.mav.home_position_send(round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 0, 0, 0,
                                         [1, 0, 0, 0], 0, 0, 0)
+        elif ok:
+            self.mav.system_time_send(int(time.time() * 1e6), int(self.uptime_s() * 1000) & 0xFFFFFFFF)
 
     def _on_command_long(self, msg: Any, peer: tuple[int, int]) -> None:
         if msg.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
