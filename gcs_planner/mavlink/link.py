@@ -28,8 +28,8 @@ from typing import Any, Callable, Sequence
 
 from ..errors import (BadConnectionString, ConnectionFailed, InputError, LinkError, LinkTimeout, SigningFailure,
                       VehicleRejected)
-from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem, home_item,
-                             plain_frame, renumber)
+from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION,
+                             MISSION_TYPE_NAMES, MISSION_TYPE_RALLY, MissionItem, home_item, plain_frame, renumber)
 from .autopilots import GENERIC, PX4, autopilot_of, expected_readback, wants_home_item
 from .endpoints import parse_endpoint, resolve
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
@@ -394,7 +394,20 @@ class MissionLink:
         return items
 
     def clear(self, mission_type: int = MISSION_TYPE_MISSION, *, timeout: float | None = None) -> None:
-        """MISSION_CLEAR_ALL for one type (or MAV_MISSION_TYPE_ALL), confirmed by MISSION_ACK."""
+        """MISSION_CLEAR_ALL for one type (or MAV_MISSION_TYPE_ALL), confirmed by MISSION_ACK.
+
+        ArduPilot has no protocol for MAV_MISSION_TYPE_ALL (`GCS_MAVLINK::handle_mission_clear_all`
+        answers MAV_MISSION_UNSUPPORTED, measured on Copter 4.7 SITL): then each list is cleared
+        in turn, mission, fence, rally."""
+        try:
+            self._clear_one(mission_type, timeout)
+        except VehicleRejected as exc:
+            if mission_type != MISSION_TYPE_ALL or exc.result != mavlink.MAV_MISSION_UNSUPPORTED:
+                raise
+            for each in (MISSION_TYPE_MISSION, MISSION_TYPE_FENCE, MISSION_TYPE_RALLY):
+                self._clear_one(each, timeout)
+
+    def _clear_one(self, mission_type: int, timeout: float | None) -> None:
         name = MISSION_TYPE_NAMES[mission_type]
 
         def accept(msg: Any) -> Any:

@@ -47,6 +47,7 @@ class Verbatim:
 
     heartbeat_autopilot = mavlink.MAV_AUTOPILOT_GENERIC
     gives_home_position = False
+    clears_all_types = True  # MISSION_CLEAR_ALL with MAV_MISSION_TYPE_ALL
 
     def __init__(self, home: tuple[float, float, float] | None = CMAC_HOME) -> None:
         self.home = home  # None: ArduPilot's home is where the vehicle stands, the uploaded seq 0
@@ -87,6 +88,7 @@ class ArduPilot(Verbatim):
 
     heartbeat_autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
     gives_home_position = True
+    clears_all_types = False  # GCS_MAVLINK::handle_mission_clear_all: no protocol for TYPE_ALL, UNSUPPORTED
 
     def store(self, item: MissionItem) -> tuple[int, Any]:
         params = item.params

@@ -481,7 +481,8 @@ class MockVehicle:
 
     def _on_mission_clear_all(self, msg: Any, peer: tuple[int, int]) -> None:
         types = _LIST_TYPES if msg.mission_type == MISSION_TYPE_ALL else (msg.mission_type,)
-        if not set(types) <= set(_LIST_TYPES):
+        if not set(types) <= set(_LIST_TYPES) or (msg.mission_type == MISSION_TYPE_ALL
+                                                  and not self.firmware.clears_all_types):
             return self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
         if any(self._receiving(t) for t in types):  # ArduPilot: MAV_MISSION_ERROR while receiving
             return self._ack(peer, mavlink.MAV_MISSION_ERROR, msg.mission_type)
