@@ -145,14 +145,20 @@ class Sitl:
                     raise TimeoutError(f"SITL never served {self.url}:\n{self.log_tail()}") from None
                 time.sleep(0.1)
 
-    def wait_ready(self, timeout: float = 240.0) -> float:
-        """Block until the vehicle has a home position (GPS lock, EKF origin): it then takes and
-        flies a mission. Returns the wall seconds it took. SITL boots only once a client has
-        connected to SERIAL0, so this connection is also what starts it."""
+    def wait_ready(self, timeout: float = 240.0, *, armable: bool = False) -> float:
+        """Block until the vehicle has a home position (GPS lock, EKF origin): it then takes a
+        mission. With `armable`, also until its pre-arm checks pass (SYS_STATUS health bit
+        MAV_SYS_STATUS_PREARM_CHECK) and its EKF has an absolute horizontal position
+        (EKF_STATUS_REPORT: "Need Position Estimate" refuses arming before), so that it arms. Returns the wall seconds it took.
+        SITL boots only once a client has connected to SERIAL0, so this connection also starts it."""
         started = time.monotonic()
         deadline = started + timeout
         self.wait_listening(timeout)
         conn = mavutil.mavlink_connection(self.url, source_system=250, retries=0)
+        wanted = [mavlink.MAVLINK_MSG_ID_HOME_POSITION]
+        if armable:
+            wanted += [mavlink.MAVLINK_MSG_ID_SYS_STATUS, mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT]
+        have_home = prearm_ok = position_ok = False
         try:
             next_ask = 0.0
             while time.monotonic() < deadline:
@@ -160,13 +166,22 @@ class Sitl:
                     raise RuntimeError(f"SITL exited with {self.process.returncode}:\n{self.log_tail()}")
                 if time.monotonic() >= next_ask:
                     conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-                    conn.mav.command_long_send(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                               mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0)
+                    for msg_id in wanted:
+                        conn.mav.command_long_send(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, msg_id, 0, 0, 0, 0, 0, 0)
                     next_ask = time.monotonic() + 1.0
-                msg = conn.recv_match(type="HOME_POSITION", blocking=True, timeout=0.5)
-                if msg is not None:
+                msg = conn.recv_match(type=["HOME_POSITION", "SYS_STATUS", "EKF_STATUS_REPORT"], blocking=True,
+                                      timeout=0.5)
+                kind = msg.get_type() if msg is not None else None
+                if kind == "HOME_POSITION":
+                    have_home = True
+                elif kind == "SYS_STATUS":
+                    prearm_ok = bool(msg.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+                elif kind == "EKF_STATUS_REPORT":
+                    position_ok = bool(msg.flags & mavlink.EKF_POS_HORIZ_ABS)
+                if have_home and (not armable or (prearm_ok and position_ok)):
                     return time.monotonic() - started
-            raise TimeoutError(f"SITL had no home position (GPS, EKF origin) within {timeout:g} s:\n{self.log_tail()}")
+            raise TimeoutError(f"SITL was not ready (home {have_home}, pre-arm checks {prearm_ok}, position {position_ok}) within "
+                               f"{timeout:g} s:\n{self.log_tail()}")
         finally:
             conn.close()
 

@@ -258,6 +258,7 @@ class FlightLink(MissionLink):
         _enlarge_receive_buffer(self._conn)
         if self._signing_key is not None:
             enable_signing(self._conn.mav, self._signing_key)
+        self.request_telemetry()
 
     def follow(self, record: FlightRecord, *, link_timeout: float = 3.0,
                deadline: float | None = None) -> Iterator[Event]:
@@ -268,6 +269,7 @@ class FlightLink(MissionLink):
         gap: LinkGap | None = None
         if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
             yield from self._absorb(record, hb)
+        self.request_telemetry()  # ArduPilot streams nothing until asked
         while True:
             now = time.monotonic()
             if deadline is not None and now >= deadline:

@@ -493,6 +493,16 @@ class MissionLink:
             return None
         return msg.time_boot_ms / 1000.0 if msg.get_type() == "SYSTEM_TIME" else None
 
+    def request_telemetry(self) -> None:
+        """Ask for the position and status streams a flight is followed by, as MAVProxy and
+        Mission Planner do on connecting: REQUEST_DATA_STREAM, POSITION (GLOBAL_POSITION_INT) at
+        4 Hz and EXTENDED_STATUS (SYS_STATUS, MISSION_CURRENT) at 2 Hz. ArduPilot streams nothing
+        on a port until asked (measured on Copter 4.7 SITL: `fly` recorded no position at all); a
+        rate request is telemetry configuration, not a command to the vehicle, and the mocked
+        vehicle streams regardless."""
+        for stream, hz in ((mavlink.MAV_DATA_STREAM_POSITION, 4), (mavlink.MAV_DATA_STREAM_EXTENDED_STATUS, 2)):
+            self._conn.mav.request_data_stream_send(*self._target, stream, hz, 1)
+
     def verify(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
                timeout: float | None = None, skip_home: bool = True) -> list[str]:
         """Read the list back and compare with what this autopilot stores of what was sent; []
