@@ -21,6 +21,7 @@ import os
 import sys
 import threading
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -126,6 +127,9 @@ def _numba_module():
 
     if "NUMBA_THREADING_LAYER" not in os.environ:
         numba.config.THREADING_LAYER = "workqueue"
+    if not os.environ.get("NUMBA_CACHE_DIR"):  # never beside the installed package: pip would not remove it
+        numba.config.CACHE_DIR = str(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+                                     / "gcs-planner" / "numba")
     _import_numba_arraymath_without_blas_probe()
     from . import kernel_numba as kernels_numba
 
