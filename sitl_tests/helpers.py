@@ -5,6 +5,9 @@ Every link here uses short timeouts: loopback answers in well under a millisecon
 
 from __future__ import annotations
 
+import subprocess
+import threading
+
 from gcs_planner import mission as m
 
 FAST = {"item_timeout": 0.05, "retries": 10, "connect_timeout": 5.0}
@@ -28,3 +31,45 @@ def fence_circles() -> tuple[m.MissionItem, ...]:
     return tuple(m.MissionItem.at(i, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, lat, lon, 0.0, frame=m.FRAME_GLOBAL,
                                   params=(radius,), mission_type=m.MISSION_TYPE_FENCE)
                  for i, (lat, lon, radius) in enumerate([(47.3990001, 8.5470001, 35.5), (47.3960009, 8.5440009, 80.0)]))
+
+
+class Lines:
+    """A running process's stdout and stderr, read by threads: `wait_for(text)` blocks until a
+    stderr line holds the text (or the process has ended), `finish(timeout)` waits for the end
+    and returns (stdout, stderr). Events, not sleeps: the waits hold on a loaded machine."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.proc = proc
+        self.lines: list[str] = []
+        self.ended = False
+        self._out: list[str] = []
+        self._cond = threading.Condition()
+        self._threads = [threading.Thread(target=self._read_err, daemon=True),
+                         threading.Thread(target=lambda: self._out.append(proc.stdout.read()), daemon=True)]
+        for thread in self._threads:
+            thread.start()
+
+    def _read_err(self) -> None:
+        for line in self.proc.stderr:
+            with self._cond:
+                self.lines.append(line.rstrip("\n"))
+                self._cond.notify_all()
+        with self._cond:
+            self.ended = True
+            self._cond.notify_all()
+
+    def wait_for(self, text: str, timeout: float) -> None:
+        seen = lambda: any(text in line for line in self.lines)  # noqa: E731
+        with self._cond:
+            self._cond.wait_for(lambda: seen() or self.ended, timeout)
+            assert seen(), f"{text!r} never came within {timeout:g} s:\n" + "\n".join(self.lines[-20:])
+
+    def finish(self, timeout: float) -> tuple[str, str]:
+        self.proc.wait(timeout=timeout)
+        for thread in self._threads:
+            thread.join(timeout=30)
+        return "".join(self._out), self.text()
+
+    def text(self) -> str:
+        with self._cond:
+            return "\n".join(self.lines)

@@ -114,15 +114,20 @@ def test_signed_upload_through_cli(plan_folder, tmp_path):
 
 
 def test_mock_vehicle_verb_serves_an_upload(plan_folder):
+    """The vehicle runs in another process here, which a loaded machine deschedules for whole
+    seconds: the link gets room for that (1 s per retransmission, not loopback's 0.05 s), and
+    --duration is only a backstop far beyond the test (it used to be 30 s, which a slow start
+    of both processes could use up, leaving no vehicle to stop with Ctrl-C)."""
     proc = subprocess.Popen([sys.executable, "-m", "gcs_planner", "mock-vehicle", "--listen", "udpin:127.0.0.1:0",
-                             "--duration", "30", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             "--duration", "600", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, cwd=ROOT)
     try:
         url = json.loads(proc.stdout.readline())["url"]
-        up = run("upload", str(plan_folder), "--connect", url, "--verify", *FAST)
+        up = run("upload", str(plan_folder), "--connect", url, "--verify", "--item-timeout", "1", "--retries", "10",
+                 "--timeout", "60", timeout=240)
         assert up.returncode == 0, up.stderr
         proc.send_signal(signal.SIGINT)  # Ctrl-C: a clean stop, no traceback
-        _, err = proc.communicate(timeout=10)
+        _, err = proc.communicate(timeout=60)
         assert proc.returncode == 130 and "Traceback" not in err, err
     finally:
         if proc.poll() is None:

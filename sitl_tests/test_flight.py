@@ -25,12 +25,14 @@ from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink
 from gcs_planner.sim.flight_sim import FlightModel
 from gcs_planner.mavlink.link import compare_items
-from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
+from gcs_planner.sim.vehicle import MockVehicle
 from gcs_planner.mavlink.wire import mavlink, mavutil
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.mission.pathfile import load_path, save_path
 from gcs_planner.outputs.flight_report import ground_amsl
 from gcs_planner.world.loader import load_scenario
+
+from .helpers import Lines
 
 pytestmark = pytest.mark.timeout(120)
 ROOT = Path(__file__).resolve().parents[1]
@@ -198,14 +200,20 @@ def test_link_loss_mid_flight_is_reported_and_the_record_stays_whole(tmp_path):
 
 
 def test_ctrl_c_leaves_the_mock_flying(tmp_path):
+    """Ctrl-C while fly follows the flight. It waits for fly's own word that it is following
+    ("at start: ..." comes from inside the follow loop) and for the vehicle past its take-off:
+    a Ctrl-C timed by the vehicle alone could land, on a loaded machine, while fly was still
+    starting the mission."""
     folder, out = short_plan(tmp_path, legs=5), tmp_path / "flight"
     sim = FlightModel(speedup=10)
     with MockVehicle(sim=sim) as vehicle:
         proc = start_fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), *FAST)
-        wait_for(lambda: sim.mission_running and sim.seq >= 2)
+        err = Lines(proc)
+        err.wait_for("at start: ", timeout=120)
+        wait_for(lambda: sim.mission_running and sim.seq >= 2, timeout=120)
         seen = len(sim.commands)
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=30)
+        stdout, stderr = err.finish(timeout=60)
         assert proc.returncode == 130, stderr
         assert "left as it is (armed, mode AUTO" in stderr and "no command was sent" in stderr
         time.sleep(0.3)

@@ -11,7 +11,7 @@ import pytest
 
 from gcs_planner import mission as m
 from gcs_planner.mavlink.link import compare_items
-from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
+from gcs_planner.sim.vehicle import MockVehicle
 
 pytestmark = pytest.mark.timeout(180)
 FAST = ["--item-timeout", "0.05", "--retries", "10"]

@@ -17,7 +17,6 @@ import json
 import math
 import subprocess
 import sys
-import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -28,6 +27,7 @@ import pytest
 from gcs_planner import mission as m
 from gcs_planner.mavlink.wire import mavlink
 
+from .helpers import Lines
 from .test_flight import line_mission
 
 pytestmark = [pytest.mark.sitl_flight, pytest.mark.timeout(600)]
@@ -37,37 +37,6 @@ ROOT = Path(__file__).resolve().parents[1]
 def gcs(*args: str) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "gcs_planner", "--quiet", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=ROOT)
-
-
-class Lines:
-    """Every stderr line of a running process, collected by a thread, with an event per wanted text."""
-
-    def __init__(self, proc: subprocess.Popen) -> None:
-        self.lines: list[str] = []
-        self._cond = threading.Condition()
-        self._thread = threading.Thread(target=self._read, args=(proc,), daemon=True)
-        self._thread.start()
-
-        self.ended = False
-
-    def _read(self, proc: subprocess.Popen) -> None:
-        for line in proc.stderr:
-            with self._cond:
-                self.lines.append(line.rstrip("\n"))
-                self._cond.notify_all()
-        with self._cond:
-            self.ended = True
-            self._cond.notify_all()
-
-    def wait_for(self, text: str, timeout: float) -> None:
-        seen = lambda: any(text in line for line in self.lines)  # noqa: E731
-        with self._cond:
-            self._cond.wait_for(lambda: seen() or self.ended, timeout)
-            assert seen(), f"{text!r} never came within {timeout:g} s:\n" + "\n".join(self.lines[-20:])
-
-    def text(self) -> str:
-        self._thread.join(timeout=30)
-        return "\n".join(self.lines)
 
 
 def test_fly_arm_a_short_plan_to_landing_while_monitor_joins(ardupilot, tmp_path):
@@ -84,8 +53,9 @@ def test_fly_arm_a_short_plan_to_landing_while_monitor_joins(ardupilot, tmp_path
         fly_err.wait_for("mission started", timeout=120)
         monitor = gcs("monitor", "--connect", sitl.second_url, "--out", str(tmp_path / "monitor"), "--json",
                       "--timeout", "420")
-        fly_out, _ = fly.communicate(timeout=480)
-        mon_out, _ = monitor.communicate(timeout=120)
+        mon_err = Lines(monitor)
+        fly_out, _ = fly_err.finish(timeout=480)
+        mon_out, _ = mon_err.finish(timeout=120)
     finally:
         for proc in (fly, monitor):
             if proc is not None and proc.poll() is None:
@@ -114,7 +84,7 @@ def test_fly_arm_a_short_plan_to_landing_while_monitor_joins(ardupilot, tmp_path
     for name in ("flight.json", "flight.md", "track.csv", "flight.tlog"):
         assert (folder / "flight" / name).stat().st_size > 0
     # monitor joined in the air, commanded nothing, and saw the same landing
-    assert monitor.returncode == 0
+    assert monitor.returncode == 0, mon_err.text()
     watched = json.loads(mon_out)
     assert watched["outcome"] == "landed", watched
     assert [w["seq"] for w in watched["waypoints"] if w["reached"]][-1] >= 3  # it joined at the latest on leg 3

@@ -29,8 +29,13 @@ def test_exit_code_is_the_verbs():
 
 
 def test_a_running_thread_is_waited_for():
-    prelude = ("import threading, time\n"
-               "threading.Thread(target=lambda: (time.sleep(0.5), print('thread finished', flush=True))).start()")
+    """A thread that is still at work when the verb has returned: it waits for the main thread to
+    end (the normal exit's `threading._shutdown` lets it through, then joins it), so it is alive
+    whatever the machine's speed, and its line can only come if the exit waited for it. (It used
+    to sleep 0.5 s, which a loaded machine's slower verb outlasted: the thread was done first.)"""
+    prelude = ("import threading\n"
+               "threading.Thread(target=lambda: (threading.main_thread().join(), print('thread finished', flush=True)))"
+               ".start()")
     done = _run(prelude, "scenarios")
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "thread finished"
