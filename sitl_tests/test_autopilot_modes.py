@@ -23,7 +23,7 @@ from gcs_planner.mavlink.wire import mavlink
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.world.loader import load_scenario
 
-from .helpers import FAST
+from .helpers import FAST, fence_circles
 
 pytestmark = pytest.mark.timeout(60)
 CLI_FAST = ["--item-timeout", "0.05", "--retries", "10"]
@@ -241,3 +241,34 @@ def test_json_errors_on_stdout_for_every_verb(capsys, args, code, flag):
     body = json.loads(out)
     assert body["exit"] == code and flag in body["error"] and set(body) == {"error", "exit"}
     assert err.startswith("gcs-planner: error: ")
+
+
+def test_ardupilot_mode_keeps_fence_and_rally_as_ardupilot_does():
+    """Fence and rally items read back with autocontinue 0 (MissionItemProtocol's zeroed packet,
+    measured on Copter 4.7 SITL), rally altitudes in whole metres; verify expects exactly that."""
+    fence = tuple(m.MissionItem.at(i, m.CMD_NAV_FENCE_CIRCLE_EXCLUSION, LAT + 0.001 * i, LON, 0.0, frame=m.FRAME_GLOBAL,
+                                   params=(50.5,), mission_type=m.MISSION_TYPE_FENCE) for i in range(2))
+    rally = (m.MissionItem.at(0, m.CMD_NAV_RALLY_POINT, LAT, LON + 0.001, 60.75, mission_type=m.MISSION_TYPE_RALLY),)
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle, \
+            MissionLink(vehicle.url, **FAST) as link:
+        link.upload(fence, m.MISSION_TYPE_FENCE)
+        link.upload(rally, m.MISSION_TYPE_RALLY)
+        assert [it.autocontinue for it in link.download(m.MISSION_TYPE_FENCE)] == [0, 0]
+        (point,) = link.download(m.MISSION_TYPE_RALLY)
+        assert (point.autocontinue, point.z, point.frame) == (0, 60.0, m.FRAME_GLOBAL_RELATIVE_ALT)
+        assert link.verify(fence, m.MISSION_TYPE_FENCE) == [] and link.verify(rally, m.MISSION_TYPE_RALLY) == []
+    with MockVehicle() as vehicle, MissionLink(vehicle.url, **FAST) as link:  # a generic vehicle keeps it as sent
+        link.upload(fence, m.MISSION_TYPE_FENCE)
+        assert [it.autocontinue for it in link.download(m.MISSION_TYPE_FENCE)] == [1, 1]
+
+
+def test_clear_all_on_ardupilot_clears_each_list():
+    """ArduPilot answers MISSION_CLEAR_ALL for MAV_MISSION_TYPE_ALL with MAV_MISSION_UNSUPPORTED
+    (measured on Copter 4.7 SITL): `clear` then clears mission, fence and rally one by one."""
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(autopilot="ardupilot")) as vehicle, \
+            MissionLink(vehicle.url, **FAST) as link:
+        vehicle.load(hand_mission())
+        vehicle.load(fence_circles(), m.MISSION_TYPE_FENCE)
+        link.clear(m.MISSION_TYPE_ALL)
+        assert vehicle.mission() == () and vehicle.mission(m.MISSION_TYPE_FENCE) == ()
+        assert vehicle.received["MISSION_CLEAR_ALL"] == 4  # ALL (refused), then one per list

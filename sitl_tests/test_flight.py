@@ -288,3 +288,19 @@ def test_fly_goes_through_uploads_mission_gate(tmp_path):
         assert proc.returncode == 1, proc.stderr
         assert "nothing sent" in proc.stderr and "Traceback" not in proc.stderr
         assert vehicle.mission() == () and sim.commands == [] and not vehicle.received
+
+
+def test_fly_never_arms_after_a_failed_upload(tmp_path):
+    """An upload refused at item 3 (after the vehicle took items 0-2): the vehicle's mission is
+    unknown, `fly` says so with what to do, and sends no arming, mode or start command."""
+    from gcs_planner.sim.vehicle import Faults
+
+    folder = short_plan(tmp_path, legs=4)
+    sim = FlightModel(speedup=10)
+    with MockVehicle(sim=sim, faults=Faults(nack_seq=3, nack_result=mavlink.MAV_MISSION_ERROR)) as vehicle:
+        proc = fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(tmp_path / "f"), *FAST)
+        assert proc.returncode == 3, proc.stderr
+        assert "vehicle refused the mission upload: MAV_MISSION_ERROR" in proc.stderr
+        assert "the vehicle's mission is now unknown: it had taken 3 of the 7 new items" in proc.stderr
+        assert "`gcs-planner download`" in proc.stderr and "upload again before flying" in proc.stderr
+        assert sim.commands == [] and not sim.armed and sim.mode == "STABILIZE"

@@ -142,3 +142,35 @@ def test_vehicle_stops_by_itself_after_its_duration():
     vehicle.stop()
     with pytest.raises(LinkTimeout, match="no HEARTBEAT"):
         MissionLink(vehicle.url, connect_timeout=0.2)
+
+
+def test_no_space_while_the_vehicle_boots_is_retried():
+    """ArduPilot answers NO_SPACE while its storage comes up after boot (up to ~30 s on a loaded
+    machine): within BOOT_GRACE_S of the vehicle's boot (its SYSTEM_TIME) the upload is retried."""
+    items = plan_mission(6)
+    config = VehicleConfig(autopilot="ardupilot", no_space_for_s=1.5)
+    with MockVehicle("udpin:127.0.0.1:0", config) as vehicle, MissionLink(vehicle.url, **FAST) as link:
+        link.upload(items)
+        assert vehicle.received["MISSION_COUNT"] >= 2  # refused at least once, then taken
+        assert link.verify(items) == []
+
+
+def test_no_space_long_after_boot_is_a_mission_too_large_with_its_size():
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(capacity=5, uptime_at_start_s=600)) as vehicle, \
+            MissionLink(vehicle.url, **FAST) as link:
+        with pytest.raises(VehicleRejected, match=r"MAV_MISSION_NO_SPACE \(.*\): the mission is too large for the "
+                           r"vehicle: 9 items$") as err:
+            link.upload(plan_mission(6))
+        assert err.value.result == mavlink.MAV_MISSION_NO_SPACE
+        assert vehicle.received["MISSION_COUNT"] == 1  # booted 10 minutes ago: no retry
+
+
+def test_no_space_retries_are_bounded_by_the_boot_window():
+    """A vehicle 59 s after boot refusing for lack of room: retried until its uptime passes 60 s,
+    then reported as too large."""
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(capacity=5, uptime_at_start_s=59.0)) as vehicle, \
+            MissionLink(vehicle.url, **FAST) as link:
+        with pytest.raises(VehicleRejected, match="the mission is too large for the vehicle: 9 items"):
+            link.upload(plan_mission(6))
+        assert vehicle.received["MISSION_COUNT"] >= 2
+        assert vehicle.uptime_s() >= 60.0
