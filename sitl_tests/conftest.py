@@ -3,12 +3,14 @@
 Every integration test checks that no mocked-vehicle thread is left running. `ardupilot` starts
 real ArduPilot SITL processes from ../shared/sitl/ (skipping, saying so, where it is absent) and
 stops each by its PID when the test ends, passed, failed or interrupted (`ardupilot_sitl`).
-Flights that take minutes carry the `sitl_flight` marker: `pytest -m sitl_flight` runs them alone,
+With GCS_REQUIRE_SITL=1 (as .ci/run sets) an absent SITL fails those tests instead. Flights that
+take minutes carry the `sitl_flight` marker: `pytest -m sitl_flight` runs them alone,
 `-m "not sitl_flight"` everything else.
 """
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 from typing import Callable
@@ -39,6 +41,8 @@ def ardupilot(tmp_path: Path) -> Callable[..., Sitl]:
               *, speedup: float = DEFAULT_SPEEDUP) -> Sitl:
         reason = sitl_missing_reason(kind)
         if reason is not None:
+            if os.environ.get("GCS_REQUIRE_SITL") == "1":  # CI (.ci/run): SITL must be there
+                pytest.fail(reason)
             pytest.skip(reason)
         sitl = start_sitl(kind, home, tmp_path / f"sitl-{kind}-{len(started)}", speedup=speedup)
         started.append(sitl)
