@@ -451,47 +451,37 @@ class MissionLink:
         self._drain()
         self._exchange(send, accept, f"MISSION_CURRENT {seq}", self._deadline(timeout, 0))
 
-    def home_position(self, *, timeout: float | None = None) -> MissionItem | None:
-        """The vehicle's HOME_POSITION as a home item (AMSL), asked for with MAV_CMD_REQUEST_MESSAGE;
-        None when the vehicle has none to give (no GPS fix yet) within a couple of retries."""
+    def _request_message(self, msg_id: int, kind: str, timeout: float | None) -> Any | None:
+        """One message the vehicle sends on MAV_CMD_REQUEST_MESSAGE; None when it refuses, or says
+        nothing within a couple of retries."""
         mav = self._conn.mav
 
-        def accept(m: Any) -> Any:  # the position, or the vehicle's refusal to give one
+        def accept(m: Any) -> Any:  # the message, or the vehicle's refusal to give one
             refused = (m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE
                        and m.result != mavlink.MAV_RESULT_ACCEPTED)
-            return m if m.get_type() == "HOME_POSITION" or refused else None
+            return m if m.get_type() == kind or refused else None
 
         self._drain()
         try:
             msg = self._exchange(
-                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                              mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0),
-                accept, "HOME_POSITION", time.monotonic() + (timeout or 3 * self.item_timeout))
+                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, msg_id,
+                                              0, 0, 0, 0, 0, 0),
+                accept, kind, time.monotonic() + (timeout or 3 * self.item_timeout))
         except LinkError:
             return None
-        if msg.get_type() != "HOME_POSITION":
-            return None
-        return home_item(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+        return msg if msg.get_type() == kind else None
+
+    def home_position(self, *, timeout: float | None = None) -> MissionItem | None:
+        """The vehicle's HOME_POSITION as a home item (AMSL), asked for with MAV_CMD_REQUEST_MESSAGE;
+        None when the vehicle has none to give (no GPS fix yet) within a couple of retries."""
+        msg = self._request_message(mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION", timeout)
+        return None if msg is None else home_item(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
 
     def uptime_s(self, *, timeout: float | None = None) -> float | None:
         """Seconds since the vehicle booted (SYSTEM_TIME.time_boot_ms, asked for with
         MAV_CMD_REQUEST_MESSAGE); None when it does not say within a couple of retries."""
-        mav = self._conn.mav
-
-        def accept(m: Any) -> Any:
-            refused = (m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE
-                       and m.result != mavlink.MAV_RESULT_ACCEPTED)
-            return m if m.get_type() == "SYSTEM_TIME" or refused else None
-
-        self._drain()
-        try:
-            msg = self._exchange(
-                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                              mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, 0, 0, 0, 0, 0, 0),
-                accept, "SYSTEM_TIME", time.monotonic() + (timeout or 3 * self.item_timeout))
-        except LinkError:
-            return None
-        return msg.time_boot_ms / 1000.0 if msg.get_type() == "SYSTEM_TIME" else None
+        msg = self._request_message(mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, "SYSTEM_TIME", timeout)
+        return None if msg is None else msg.time_boot_ms / 1000.0
 
     def request_telemetry(self) -> None:
         """Ask for the position and status streams a flight is followed by, as MAVProxy and
