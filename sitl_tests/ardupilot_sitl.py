@@ -41,9 +41,11 @@ LAST_INSTANCE = 99
 AIRFRAMES = {"copter": ("arducopter", "+", "copter.parm"), "plane": ("arduplane", "plane", "plane.parm")}
 # SITL's simulated time runs this many times faster than the wall clock. ArduPilot's own timeouts
 # (a mission upload abandoned after 8 s without an item, its 1 s re-requests) count simulated
-# time, so at speedup S a ground station must answer within 8 / S wall seconds; 10 leaves a
-# loaded 2-core machine (load 6-8) 0.8 s, which our link's answers (a few ms) always met.
-DEFAULT_SPEEDUP = 10
+# time, so at speedup S a ground station must answer within 8 / S wall seconds. Measured here at
+# load average 9-11 (2 cores): every SITL test passed at 10, 30 and 50 (175, 109, 91 s for the
+# lot: the machine's cores, not the speedup, bound it above ~30); 30 leaves our answers (a few ms)
+# 0.27 s, with 50 as the margin.
+DEFAULT_SPEEDUP = 30
 _RUNNING: dict[int, "Sitl"] = {}  # by PID: stopped at interpreter exit if a test could not
 
 
