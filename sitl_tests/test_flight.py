@@ -240,24 +240,32 @@ def test_nothing_arms_a_vehicle_without_arm(tmp_path):
 
 
 def test_monitor_follows_a_flight_started_elsewhere_and_alerts(tmp_path):
-    """monitor joins an armed vehicle (started here by another FlightLink, as an operator's GCS
-    would) flying through threat 0 of the default scenario: it alerts, and commands nothing."""
+    """monitor joins an armed vehicle (armed here by another FlightLink, as an operator's GCS
+    would) and follows it flying through threat 0 of the default scenario: it alerts, and commands
+    nothing. The operator starts the mission only once monitor says it is watching: started
+    before, a loaded machine could end the 25x flight before monitor's process was up."""
     scenario = load_scenario(SCENARIO)
     lat, lon = scenario.georef.to_wgs84(scenario.threats.centers[:1, 0], scenario.threats.centers[:1, 1])
     items = line_mission(3, lat0=float(lat[0]), lon0=float(lon[0]))
     sim = FlightModel(speedup=25)
-    with MockVehicle("tcpin:127.0.0.1:0", sim=sim) as vehicle:
+    plan = tmp_path / "p"
+    m.write_plan(plan / "mission.plan", m.Mission(items))
+    with MockVehicle(sim=sim) as vehicle:  # UDP: the vehicle answers both ground stations
         with FlightLink(vehicle.url, item_timeout=0.1, retries=10) as operator:
             operator.upload(items)
-            operator.start_mission()
-        plan = tmp_path / "p"
-        m.write_plan(plan / "mission.plan", m.Mission(items))
-        proc = fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--scenario", str(SCENARIO),
-                   "--out", str(tmp_path / "m"), "--json", *FAST)
-        assert proc.returncode == 0, proc.stderr
-        report = json.loads(proc.stdout)
+            operator.set_mode("GUIDED")
+            operator.arm()
+            operator.set_mode("AUTO")  # armed in AUTO on the ground: waiting for MISSION_START
+            proc = start_fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--scenario", str(SCENARIO),
+                             "--out", str(tmp_path / "m"), "--json", *FAST)
+            watch = Lines(proc)
+            watch.wait_for("watching system 1 (armed", timeout=120)
+            operator.command(mavlink.MAV_CMD_MISSION_START, 0, 0, what="mission start")
+        stdout, stderr = watch.finish(timeout=300)
+        assert proc.returncode == 0, stderr
+        report = json.loads(stdout)
         assert report["outcome"] == "landed" and not sim.armed
-        assert proc.stderr.count("ALERT") >= 1 and "inside threat 0's keep-out" in proc.stderr
+        assert stderr.count("ALERT") >= 1 and "inside threat 0's keep-out" in stderr
         assert any("threat 0's keep-out" in v for v in report["violations"])
         assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's only
 

@@ -1,8 +1,8 @@
 """Flights on ArduPilot SITL from ../shared/sitl/ (marker `sitl_flight`: `pytest -m sitl_flight`).
 
 1. ArduCopter: `gcs-planner fly PLAN --arm` of a short plan, take-off to landing, with the
-   flight report; `gcs-planner monitor` joins that flight on SITL's second port (SERIAL1) and
-   follows it to the same landing, commanding nothing.
+   flight report; `gcs-planner monitor` on SITL's second port (SERIAL1) follows that flight to
+   the same landing, commanding nothing.
 2. ArduPlane: a shipped scenario's plan flown by the fixed-wing from take-off to landing, and the
    planner's 45 deg climb and turn limits set against what the plane flew (docs/flight.md).
 
@@ -46,14 +46,16 @@ def test_fly_arm_a_short_plan_to_landing_while_monitor_joins(ardupilot, tmp_path
     m.write_plan(folder / "mission.plan", m.Mission(items))
     sitl = ardupilot("copter", (-35.3632621, 149.1652374, 584.09, 0))
     sitl.wait_ready(armable=True)
-    fly = gcs("fly", str(folder), "--connect", sitl.url, "--arm", "--json", "--timeout", "420")
-    fly_err = Lines(fly)
-    monitor = None
+    # monitor on SERIAL1 first, watching before anything is armed: at speedup 30 the whole flight is
+    # a few wall seconds, less than a loaded machine takes to start a Python process
+    monitor = gcs("monitor", "--connect", sitl.second_url, "--plan", str(folder), "--out", str(tmp_path / "monitor"),
+                  "--json", "--timeout", "420")
+    mon_err = Lines(monitor)
+    fly = None
     try:
-        fly_err.wait_for("mission started", timeout=120)
-        monitor = gcs("monitor", "--connect", sitl.second_url, "--out", str(tmp_path / "monitor"), "--json",
-                      "--timeout", "420")
-        mon_err = Lines(monitor)
+        mon_err.wait_for("watching system 1", timeout=120)
+        fly = gcs("fly", str(folder), "--connect", sitl.url, "--arm", "--json", "--timeout", "420")
+        fly_err = Lines(fly)
         fly_out, _ = fly_err.finish(timeout=480)
         mon_out, _ = mon_err.finish(timeout=120)
     finally:
@@ -83,11 +85,12 @@ def test_fly_arm_a_short_plan_to_landing_while_monitor_joins(ardupilot, tmp_path
     assert report["distance"]["flown_m"] == pytest.approx(report["distance"]["planned_m"], rel=0.15)
     for name in ("flight.json", "flight.md", "track.csv", "flight.tlog"):
         assert (folder / "flight" / name).stat().st_size > 0
-    # monitor joined in the air, commanded nothing, and saw the same landing
+    # monitor, a second ground station on SERIAL1, commanded nothing and followed the flight to the
+    # same landing, every waypoint in order
     assert monitor.returncode == 0, mon_err.text()
     watched = json.loads(mon_out)
     assert watched["outcome"] == "landed", watched
-    assert [w["seq"] for w in watched["waypoints"] if w["reached"]][-1] >= 3  # it joined at the latest on leg 3
+    assert [w["seq"] for w in watched["waypoints"] if w["reached"]][:4] == [1, 2, 3, 4]
 
 
 # ---------------------------------------------------------------------------- ArduPlane

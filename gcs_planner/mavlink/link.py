@@ -332,6 +332,12 @@ class MissionLink:
             if kind in REQUEST_TYPES and max(requested, 0) <= msg.seq < len(items):
                 return msg  # a lower seq is a stale duplicate: requests only move forward
             if kind == "MISSION_ACK":
+                if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                    # ArduPilot's answer to an item it did not ask for (MissionItemProtocol::
+                    # handle_mission_item), e.g. our late answer to its re-request of an item it
+                    # has since taken: it goes on asking for the one it wants (measured on Copter
+                    # SITL at speedup 30 on a loaded machine, where this used to end the upload)
+                    return None
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     raise VehicleRejected(f"vehicle refused the {name} upload: {result_name(msg.type)}"
                                           f"{_denied_hint(msg.type)}", msg.type, result_name(msg.type))
