@@ -116,14 +116,14 @@ def _out_dir(args: argparse.Namespace, mission_path: Path | None) -> Path:
     return out
 
 
-def _open_link(args: argparse.Namespace, tlog: Path) -> Any:
+def _open_link(args: argparse.Namespace, tlog: Path, heartbeat_timeout: float | None = None) -> Any:
     tlog.unlink(missing_ok=True)
-    return connect_to(args, tlog=tlog)
+    return connect_to(args, tlog=tlog, heartbeat_timeout=heartbeat_timeout)
 
 
 def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None) -> None:
     """Follow to the end with a progress bar of waypoints reached and distance to the next."""
-    from ..mavlink.flight import next_target
+    from ..mavlink.flight import first_interrupt_stops, next_target
 
     alerts = None
     if scenario is not None:
@@ -131,8 +131,9 @@ def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, 
 
         alerts = FlightAlerts(scenario, record)
     nav = record.nav_seqs
-    with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar:
-        for event in vehicle.follow(record, link_timeout_s=args.link_timeout, deadline=deadline):
+    # Ctrl-C ends the watch (outcome "interrupted") wherever it lands; a second one interrupts at once
+    with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar, first_interrupt_stops() as stop:
+        for event in vehicle.follow(record, link_timeout_s=args.link_timeout, deadline=deadline, stop=stop):
             if event.kind == "sample":
                 if alerts is not None:
                     for line in alerts.check(event.sample):
@@ -213,11 +214,10 @@ def cmd_fly(args: argparse.Namespace) -> int:
                  "(fly commands nothing without --arm)")
         try:
             _follow(vehicle, record, scenario, args, deadline)
-        except KeyboardInterrupt:
-            interrupted = True
+        except KeyboardInterrupt:  # a second Ctrl-C, or one before following began
             record.outcome = "interrupted"
-        state = (f"{'armed' if vehicle.is_armed() else 'disarmed'}, mode {vehicle.mode()}, "
-                 f"mission item {record.seq} of {len(route) - 1}")
+        interrupted = record.outcome == "interrupted"
+        state = record.state(time.monotonic())  # as last heard, with its age after a link loss
     report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
     if interrupted or record.outcome == "timeout":
         why = "interrupted" if interrupted else f"--timeout {args.timeout:g} s passed"
@@ -234,7 +234,8 @@ def cmd_monitor(args: argparse.Namespace) -> int:
         raise InputError(folder, None, "no such plan folder")
     scenario = _scenario_of(args, _scenario_file(args, folder))
     out = _out_dir(args, None) if folder is None or args.out else _out_dir(args, folder)
-    with _open_link(args, out / "flight.tlog") as vehicle:
+    # --timeout bounds the whole watch, the wait for a first HEARTBEAT included (it waited its own 10 s)
+    with _open_link(args, out / "flight.tlog", None if args.timeout is None else min(10.0, args.timeout)) as vehicle:
         if folder is not None:
             items = m.read_mission(folder).items
         else:
@@ -244,8 +245,9 @@ def cmd_monitor(args: argparse.Namespace) -> int:
              f"mode {vehicle.mode()}); read-only: no command is sent")
         try:
             _follow(vehicle, record, scenario, args, time.monotonic() + args.timeout if args.timeout else None)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt:  # a second Ctrl-C
             record.outcome = "interrupted"
+        if record.outcome == "interrupted":
             _say("stopped watching; the vehicle was not commanded")
     _finish(record, scenario, out, args, folder)
     return 0

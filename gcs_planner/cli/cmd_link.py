@@ -83,14 +83,16 @@ def _link_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="machine-readable result (and errors) on stdout")
 
 
-def connect_to(args: argparse.Namespace, *, timeout: float | None = None, tlog: Path | None = None) -> Any:
+def connect_to(args: argparse.Namespace, *, timeout: float | None = None, tlog: Path | None = None,
+               heartbeat_timeout: float | None = None) -> Any:
     """`gcs_planner.connect` with the verb's link flags (`fly` and `monitor` have no --timeout,
-    --baud or source ids: the API's defaults)."""
+    --baud or source ids: the API's defaults); `heartbeat_timeout` bounds the wait for the first
+    HEARTBEAT apart (`monitor --timeout`)."""
     from ..api.vehicle import connect
 
     ids = {key: getattr(args, key) for key in ("baud", "source_system", "source_component") if hasattr(args, key)}
     return connect(args.connect, signing_key=args.signing_key, timeout_s=timeout, item_timeout_s=args.item_timeout,
-                   retries=args.retries, tlog=tlog, **ids)
+                   retries=args.retries, tlog=tlog, heartbeat_timeout_s=heartbeat_timeout, **ids)
 
 
 def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:

@@ -21,6 +21,9 @@ from .terrain import Terrain
 
 SMOOTHNESS_MODES = ("spso", "paper")
 ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
+# interior_waypoints = "auto": the planner chooses at most this many (planning.waypoints); until
+# it does, the scenario holds this count (an upper bound, e.g. for the memory check)
+AUTO_MAX_WAYPOINTS = 40
 
 
 @dataclass(frozen=True)
@@ -90,7 +93,7 @@ class Scenario:
     start: np.ndarray  # (3,) x, y, h (height above terrain)
     goal: np.ndarray  # (3,)
     limits: Limits
-    n_waypoints: int = 10  # interior waypoints
+    n_waypoints: int = 10  # interior waypoints (AUTO_MAX_WAYPOINTS while `waypoints_auto`)
     threats: Threats = field(default_factory=Threats)
     cost: CostSettings = field(default_factory=CostSettings)
     optimizer: OptimizerSettings = field(default_factory=OptimizerSettings)
@@ -99,6 +102,7 @@ class Scenario:
     keep_outs: tuple[np.ndarray, ...] = ()
     inclusions: tuple[np.ndarray, ...] = ()
     vehicle: VehicleSettings = field(default_factory=VehicleSettings)
+    waypoints_auto: bool = False  # interior_waypoints = "auto": the planner chooses the count (planning.waypoints)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, base_dir: str | Path = ".", dem: str | Path | None = None,
