@@ -343,6 +343,7 @@ class FlightLink(MissionLink):
         _enlarge_receive_buffer(self._conn)
         if self._signing_key is not None:
             enable_signing(self._conn.mav, self._signing_key)
+        self.request_telemetry()
 
     def follow(self, record: FlightRecord, *, link_timeout: float = 3.0,
                deadline: float | None = None, stop: Callable[[], bool] | None = None) -> Iterator[Event]:
@@ -355,6 +356,7 @@ class FlightLink(MissionLink):
         if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
             record.last_heard_s = last_heard
             yield from self._absorb(record, hb)
+        self.request_telemetry()  # ArduPilot streams nothing until asked
         while True:
             now = time.monotonic()
             if stop is not None and stop():
