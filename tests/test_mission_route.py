@@ -343,7 +343,7 @@ def test_home_given_apart_from_item_0_and_a_start_elsewhere(ramp_scenario):
     first = route.legs[0]
     assert (first.start.x, first.start.y, first.start.z, first.start.label) == (
         pytest.approx(10.0, abs=0.02), pytest.approx(110.0, abs=0.02), 500.0, "start")
-    assert (first.start.lat, first.start.lon) == (float(slat), float(slon))
+    assert (first.start.lat, first.start.lon, first.start.stop) == (float(slat), float(slon), Stop.HOME)
     assert first.end.z == pytest.approx(500.0)  # the takeoff to 460 + 30 is below the start: no climb
     assert route.target(3).z == pytest.approx(500.0)  # item 3, 40 m relative: 460 + 40
     home = route.target(8)
@@ -401,6 +401,13 @@ def test_a_land_approach_keeps_the_altitude_and_a_landing_under_the_vehicle_has_
                                                                          pytest.approx(A * 200 + B * 100 + C, abs=0.01))
     here = (*items[:3], m.MissionItem(seq=3, frame=m.FRAME_GLOBAL_RELATIVE_ALT, command=m.CMD_NAV_LAND, z=10.0))
     assert [leg.kind for leg in build_route(here, RouteFrame.for_scenario(ramp_scenario)).legs_of(3)] == [LegKind.LANDING]
+    # in place after LOITER_TIME's 20 s hold: the touchdown is the landing item's, and holds nothing
+    after_hold = (*_items(ramp_scenario)[:7], m.MissionItem(seq=7, frame=m.FRAME_GLOBAL_RELATIVE_ALT, command=m.CMD_NAV_LAND))
+    touchdown = build_route(after_hold, RouteFrame.for_scenario(ramp_scenario)).target(7)
+    assert (touchdown.seq, touchdown.hold_s, touchdown.z) == (7, 0.0, pytest.approx(A * 110 + B * 210 + C, abs=0.01))
+    rtl_after_hold = (*_items(ramp_scenario)[:7], m.MissionItem(seq=7, frame=m.FRAME_MISSION, command=m.CMD_NAV_RETURN_TO_LAUNCH))
+    top, _ = build_route(rtl_after_hold, RouteFrame.for_scenario(ramp_scenario)).rtl_return
+    assert (top.seq, top.hold_s, top.stop) == (7, 0.0, Stop.RTL)
 
 
 def test_without_a_takeoff_home_is_no_cruise_point_unless_it_makes_the_only_leg(ramp_scenario):

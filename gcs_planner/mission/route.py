@@ -230,7 +230,6 @@ class Route:
     legs: tuple[Leg, ...]
     cruise: tuple[RoutePoint, ...]  # from the top of the takeoff through every positioned item
     rtl_return: tuple[RoutePoint, RoutePoint] | None  # the straight return home at the RTL altitude
-    rtl_alt_m: float
 
     @property
     def circles(self) -> tuple[Circle, ...]:
@@ -389,4 +388,4 @@ def build_route(items: Sequence[MissionItem], frame: RouteFrame, *, rtl_alt_m: f
             b.land(it)
         else:
             b.rtl(it, rtl_alt_m)
-    return Route(home_point, tuple(b.legs), tuple(b.cruise), b.rtl_return, rtl_alt_m)
+    return Route(home_point, tuple(b.legs), tuple(b.cruise), b.rtl_return)
