@@ -147,3 +147,22 @@ def test_interrupted_pair_is_restored(tmp_path, capsys):
         assert compare_items(PREVIOUS, vehicle.mission(), skip_home=False) == []
         assert vehicle.mission(m.MISSION_TYPE_FENCE) == fence_circles()
         assert [len(items) for _, _, items in vehicle.commits] == [9, len(PREVIOUS)]  # new mission, then the old one back
+
+
+def test_a_list_left_mixed_is_put_back_too(tmp_path, capsys):
+    """The mission upload is refused part-way (item 7 of 9, after the vehicle took items 0-6:
+    ArduPilot has written those over its old ones). The previous mission was read before the pair
+    went up, so it is sent back whole: the vehicle gets one more complete upload, the old mission,
+    and stderr says so before the error that the failed upload left the list unknown."""
+    path = tmp_path / "pair.plan"
+    m.write_plan(path, m.Mission(plan_mission(6), fence_circles()))  # 9 mission items
+    assert len(PREVIOUS) < 7  # the restore itself never reaches the refused seq
+    with MockVehicle("udpin:127.0.0.1:0", VehicleConfig(uptime_at_start_s=600), faults=Faults(nack_seq=7)) as vehicle:
+        vehicle.load(PREVIOUS)
+        got, err = run(capsys, "upload", str(path), "--connect", vehicle.url, *CLI_FAST)
+        assert got == 3 and len(err) == 2, err
+        assert ("warning: the mission upload failed and may have left the vehicle's mission mixed; restored the "
+                "vehicle's previous mission, so it holds its previous lists as before") in err[0], err
+        assert "the vehicle's mission is now unknown: it had taken 7 of the 9 new items" in err[1], err
+        assert [len(items) for _, _, items in vehicle.commits] == [len(PREVIOUS)]  # the old mission, sent back whole
+        assert compare_items(PREVIOUS, vehicle.mission(), skip_home=False) == []

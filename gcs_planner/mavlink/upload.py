@@ -22,6 +22,7 @@ from ..errors import InputError, LinkError, VerificationFailed
 from ..mission.items import (MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
                              MISSION_TYPE_RALLY, Mission, MissionItem)
 from ..progress import progress
+from .link import ListLeftUnknown
 
 Lists = Mapping[int, tuple[MissionItem, ...]]  # MAV_MISSION_TYPE -> the items of that list, in upload order
 
@@ -97,18 +98,24 @@ def _upload_with_progress(link: Any, items: tuple[MissionItem, ...], mission_typ
         link.upload(items, mission_type, timeout=timeout, on_item=lambda seq: bar.update(seq + 1 - bar.n))
 
 
-def _restore(link: Any, previous: Lists, done: list[int], failed: int, timeout: float | None) -> str:
-    """After list `failed` could not be sent: put back the lists already replaced, so the vehicle
-    holds its previous mission and fence as a pair again; a sentence saying what it now holds."""
+def _restore(link: Any, previous: Lists, lists: list[int], failed: int, timeout: float | None) -> str:
+    """After list `failed` could not be sent: put back `lists` (those already replaced, and
+    `failed` itself when its upload may have left it mixed), so the vehicle holds its previous
+    mission and fence as a pair again; a sentence saying what it now holds."""
     name = MISSION_TYPE_NAMES
-    replaced = ", ".join(name[t] for t in done)
+    replaced = ", ".join(name[t] for t in lists)
     try:
-        for mission_type in done:
+        for mission_type in lists:
             link.upload(previous[mission_type], mission_type, timeout=timeout)
     except (LinkError, KeyboardInterrupt) as exc:
         why = str(exc) or "interrupted"
+        if failed in lists:
+            return (f"restoring the previous {replaced} failed too ({why}): what the vehicle holds is unknown; read it "
+                    f"with `gcs-planner download` and upload again before flying")
         return (f"the vehicle holds the new {replaced} with its previous {name[failed]}: restoring the previous "
                 f"{replaced} failed too ({why})")
+    if failed in lists:
+        return f"restored the vehicle's previous {replaced}, so it holds its previous lists as before"
     return f"restored the vehicle's previous {replaced}, so it holds its previous {replaced} and {name[failed]} as before"
 
 
@@ -129,10 +136,15 @@ def upload_lists(link: Any, lists: Lists, options: UploadOptions = UploadOptions
         try:
             _upload_with_progress(link, items, mission_type, timeout, options.quiet)
         except (LinkError, KeyboardInterrupt) as exc:  # Ctrl-C between the lists leaves a mixed pair too
-            if done:
-                exc.add_note(f"the {MISSION_TYPE_NAMES[mission_type]} upload failed after the "
-                             f"{', '.join(MISSION_TYPE_NAMES[t] for t in done)}; "
-                             f"{_restore(link, previous, done, mission_type, timeout)}")
+            # ArduPilot writes items as they arrive: a list that failed part-way may be a mixture
+            # of old and new, so it is put back too when its previous copy was read
+            mixed = isinstance(exc, ListLeftUnknown) and mission_type in previous
+            if done or mixed:
+                failed = MISSION_TYPE_NAMES[mission_type]
+                after = f" after the {', '.join(MISSION_TYPE_NAMES[t] for t in done)}" if done else ""
+                left = f" and may have left the vehicle's {failed} mixed" if mixed else ""
+                exc.add_note(f"the {failed} upload failed{after}{left}; "
+                             f"{_restore(link, previous, [*done, mission_type] if mixed else done, mission_type, timeout)}")
             raise
         done.append(mission_type)
         if options.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
