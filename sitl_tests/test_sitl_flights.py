@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 from gcs_planner import mission as m
+from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.wire import mavlink
 
 from .helpers import Lines
@@ -156,8 +157,13 @@ def test_arduplane_flies_a_shipped_plan_from_takeoff_to_landing(ardupilot, tmp_p
     with FlightLink(sitl.url, connect_timeout=30, tlog=tmp_path / "flight.tlog") as link:
         link.upload(items)
         assert link.verify(items) == []
-        link.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, PLANE_AUTO,
-                     what="mode AUTO")
+        # Copter's ground start (GUIDED 4, AUTO 3) would be AUTOTUNE and TRAINING here: refused
+        # before anything is sent, the plane still disarmed
+        assert link.modes()["AUTO"] == PLANE_AUTO
+        with pytest.raises(VehicleRejected, match="implemented for ArduCopter's ground start"):
+            link.start_mission()
+        assert not link.heartbeat().base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        link.set_mode("AUTO")  # by the plane's own number
         link.arm()  # armed in AUTO, ArduPlane starts the mission: the take-off
         for _ in link.follow(record, deadline=time.monotonic() + 480):
             pass

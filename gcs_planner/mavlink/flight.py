@@ -298,9 +298,17 @@ class FlightLink(MissionLink):
             said = f" ({'; '.join(self.texts)})" if self.texts else ""
             raise VehicleRejected(f"vehicle refused {what}: {label}{said}", ack.result, label)
 
+    def modes(self) -> dict[str, int]:
+        """The vehicle's ArduPilot custom modes by name, from its HEARTBEAT's MAV_TYPE (Copter's
+        and Plane's numbers differ: Copter's AUTO, 3, is Plane's TRAINING); Copter's when no
+        HEARTBEAT names a type pymavlink knows."""
+        hb = self.heartbeat()
+        return (mavutil.mode_mapping_byname(hb.type) if hb is not None else None) or COPTER_MODES
+
     def set_mode(self, name: str, *, timeout: float | None = None) -> None:
-        """An ArduCopter mode by name, with MAV_CMD_DO_SET_MODE (custom mode)."""
-        self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, COPTER_MODES[name],
+        """An ArduPilot mode by name, with MAV_CMD_DO_SET_MODE (custom mode), numbered for this
+        vehicle's type."""
+        self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, self.modes()[name],
                      what=f"mode {name}", timeout=timeout)
 
     def arm(self, *, timeout: float | None = None) -> None:
@@ -313,6 +321,10 @@ class FlightLink(MissionLink):
             raise VehicleRejected("starting a mission is implemented for ArduPilot's modes only: start it from the "
                                   "vehicle's own ground station and follow it without arming",
                                   mavlink.MAV_RESULT_UNSUPPORTED, "MAV_RESULT_UNSUPPORTED")
+        if self.modes() != COPTER_MODES:  # a plane, rover or sub: not Copter's ground start
+            raise VehicleRejected("starting a mission is implemented for ArduCopter's ground start (GUIDED, arm, AUTO) "
+                                  "only: start this vehicle's mission from its own ground station and follow it "
+                                  "without arming", mavlink.MAV_RESULT_UNSUPPORTED, "MAV_RESULT_UNSUPPORTED")
         self.set_mode("GUIDED", timeout=timeout)
         self.arm(timeout=timeout)
         self.set_mode("AUTO", timeout=timeout)
