@@ -127,6 +127,50 @@ def _check_header(f: Path, ds) -> None:
                              "is not on the globe (degrees)")
 
 
+ASCII_CHUNK_BYTES = 1 << 20  # an ESRI ASCII grid is scanned a megabyte at a time: memory stays bounded
+_ASCII_NUMBER = rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+_ASCII_FLOAT_WORD = rb"|[+-]?(?:nan|inf|infinity)"  # what GDAL reads as NaN/inf in a float grid
+
+
+def check_ascii_numbers(f: Path, allow_nan: bool) -> None:
+    """Refuse an ESRI ASCII grid whose cells hold a token that is no number: GDAL's AAIGrid
+    driver reads `nan`, `abc` or `1.2.3` silently as 0 m in an integer grid (and as 0 for
+    anything but nan/inf in a float one), so a DEM of holes passed every check as sea level.
+    Streams the file `ASCII_CHUNK_BYTES` at a time; names the first bad cell's row and column."""
+    import re
+
+    token = _ASCII_NUMBER + (_ASCII_FLOAT_WORD if allow_nan else b"")
+    # a token (whitespace before it) that is not a number ending at whitespace: lookarounds, no backtracking blow-up
+    bad = re.compile(rb"(?<!\S)(?!(?:" + token + rb")(?!\S))\S+", re.IGNORECASE)
+    with open(f, "rb") as fh:
+        ncols, data_start = None, 0
+        while True:  # header: lines whose first token is a keyword (ncols, nrows, ..., NODATA_value)
+            line = fh.readline(4096)
+            words = line.split()
+            if not words or not words[0][:1].isalpha() or words[0].lower() in (b"nan", b"inf", b"infinity"):
+                break
+            if words[0].lower() == b"ncols" and len(words) > 1 and words[1].isdigit():
+                ncols = int(words[1])
+            data_start = fh.tell()
+        fh.seek(data_start)
+        seen, carry = 0, b""
+        while True:
+            block = fh.read(ASCII_CHUNK_BYTES)
+            text = carry + block
+            cut = len(text) if not block else max(text.rfind(b" "), text.rfind(b"\n"), text.rfind(b"\t"),
+                                                   text.rfind(b"\r")) + 1
+            head, carry = text[:cut], text[cut:]
+            found = bad.search(head)
+            if found is not None:
+                at = seen + len(head[:found.start()].split())
+                where = f"row {at // ncols}, column {at % ncols}" if ncols else f"value {at}"
+                raise InputError(f, "terrain.file", f"the ASCII grid's cell at {where} holds "
+                                 f"{found.group()[:20].decode('latin-1')!r}, not a number (GDAL would read it as 0 m)")
+            seen += len(head.split())
+            if not block:
+                return
+
+
 def check_cell_size(file: object, dx: float, dy: float) -> None:
     """A cell's ground size within CELL_RANGE_M: legs are sampled every half cell, so a
     nanometre cell would make every check a memory bomb."""
@@ -158,6 +202,8 @@ def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float
                 except Exception as exc:  # GDAL's own reason, on one line
                     raise InputError(f, "terrain.file", f"unreadable as a raster: {str(exc).splitlines()[0]}") from None
                 _check_header(f, datasets[-1])
+                if datasets[-1].driver == "AAIGrid":
+                    check_ascii_numbers(f, allow_nan=np.dtype(datasets[-1].dtypes[0]).kind == "f")
             try:
                 given = CRS.from_user_input(crs) if crs else None
             except Exception as exc:
