@@ -68,3 +68,23 @@ def test_an_ascii_grid_of_numbers_in_every_spelling_loads(tmp_path):
         cells[0], cells[1] = f"+{cells[0]}", f"{cells[1]}.0e0"
         return " ".join(cells) + "\r"
     check_ascii_numbers(_asc_with(tmp_path, "spelled", spell), allow_nan=False)
+
+
+HUGE_INT = "9" * 5000  # past Python's 4300-digit limit for int(): a ValueError traceback before
+
+
+def test_a_5000_digit_integer_in_a_zone_scenario_or_path_file_is_refused_naming_the_file(tmp_path, capsys):
+    zone = tmp_path / "zone.geojson"
+    zone.write_text('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"radius_m": '
+                    + HUGE_INT + '}, "geometry": {"type": "Point", "coordinates": [-84.3, 36.55]}}]}')
+    assert_refused(capsys, ["plan", DEFAULT, "--no-fly", str(zone), "--out", str(tmp_path / "o")], 2,
+                   f"{zone}:", "more than 4300 digits")
+    text = Path(DEFAULT).read_text().replace("h_max_m = 200.0", f"h_max_m = {HUGE_INT}")
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(text)
+    assert_refused(capsys, ["plan", str(scenario), "--out", str(tmp_path / "o")], 2,
+                   f"{scenario}:", "more than 4300 digits")
+    path = tmp_path / "p.json"
+    path.write_text('{"waypoints": [[' + HUGE_INT + ', 0, 100]]}')
+    assert_refused(capsys, ["check", DEFAULT, str(path)], 2, f"{path}:", "more than 4300 digits")
+    assert not (tmp_path / "o").exists()

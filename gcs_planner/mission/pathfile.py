@@ -25,6 +25,8 @@ def load_path(path: str | Path) -> np.ndarray:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(path, None, f"not valid JSON: {exc}") from None
+    except ValueError:  # Python's int() refuses a 4,300-digit literal: no path has such a number
+        raise InputError(path, None, "not valid JSON: an integer of more than 4300 digits") from None
     if not isinstance(data, dict) or "waypoints" not in data:
         raise InputError(path, "waypoints", "missing required key")
     points = data["waypoints"]

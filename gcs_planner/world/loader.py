@@ -130,6 +130,8 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
         raise InputError(path, None, f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise InputError(path, None, "not a UTF-8 text file") from None
+    except ValueError:  # Python's int() refuses a 4,300-digit literal: no scenario has such a number
+        raise InputError(path, None, "not valid TOML: an integer of more than 4300 digits") from None
     return scenario_from_data(data, path, dem=dem, no_fly=no_fly)
 
 

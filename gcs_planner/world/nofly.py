@@ -57,6 +57,8 @@ def read_zones(path: str | Path) -> list[Zone]:
             raise InputError(path, None, f"not valid JSON: {exc}") from None
         except RecursionError:
             raise InputError(path, None, "not valid JSON: nested too deeply") from None
+        except ValueError:  # Python's int() refuses a 4,300-digit literal: no zone has such a number
+            raise InputError(path, None, "not valid JSON: an integer of more than 4300 digits") from None
         zones = _from_plan(path, doc) if suffix == ".plan" else _from_geojson(path, doc)
     else:
         raise InputError(path, "no_fly", f"unknown no-fly format {suffix!r}; expected .plan, .geojson, .json or .kml")
