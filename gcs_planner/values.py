@@ -7,6 +7,7 @@ number is: TOML and JSON both allow booleans where numbers go, and JSON has no i
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 from .errors import InputError
@@ -54,3 +55,20 @@ def wgs84_position(text: str, field: str) -> tuple[float, float, float]:
         if not (math.isfinite(value) and lo <= value <= hi):
             raise InputError(None, field, f"{name} must be a finite number in [{lo:g}, {hi:g}], got {value!r} in {text!r}")
     return lat, lon, alt
+
+
+def checked_number(value: Any, field: str, low: float, high: float, *, integer: bool = False,
+                   low_open: bool = False) -> Any:
+    """`value` when it is a finite number (an int when `integer`) in [low, high] (or (low, high]
+    with `low_open`); otherwise InputError naming `field`, in the words the CLI's typed options
+    use for the same range (`cli.options`). A bool is not a number here, as in the files.
+    """
+    if integer:
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not low <= value <= high:
+            raise InputError(None, field, f"must be an integer in [{low}, {high}], got {value!r}")
+        return int(value)
+    if not is_finite_number(value) or value > high or value < low or (low_open and value == low):
+        shown = f"{'(' if low_open else '['}{low:g}, {high:g}]"
+        raise InputError(None, field, f"must be a finite number in {shown}, got {value!r}")
+    return value
+

@@ -20,7 +20,8 @@ from ..cost.model import CostBreakdown, CostModel
 from ..mission.files import read_mission
 from ..mission.items import Mission
 from ..mission.pathfile import load_path
-from ..values import finite_or_none
+from ..mission.route import MAX_RTL_ALT_M
+from ..values import checked_number, finite_or_none
 from ..world.scenario import Scenario
 
 COST_TERMS = ("F1", "F2", "F3", "F4", "total")
@@ -87,4 +88,10 @@ def check_mission(mission: Mission | str | Path, *, scenario: Scenario | None = 
     """
     source = mission if isinstance(mission, (str, Path)) else None
     items = read_mission(mission) if source is not None else mission
-    return _gate(items, scenario=scenario, rtl_alt_m=rtl_alt_m, source=source)
+    return _gate(items, scenario=scenario, rtl_alt_m=checked_rtl_alt(rtl_alt_m), source=source)
+
+
+def checked_rtl_alt(rtl_alt_m: object) -> float:
+    """The vehicle's RTL altitude above home, in the CLI's --rtl-alt range [0, MAX_RTL_ALT_M]
+    (InputError naming `rtl_alt_m` otherwise): a NaN would make every RTL leg unprovable."""
+    return float(checked_number(rtl_alt_m, "rtl_alt_m", 0.0, MAX_RTL_ALT_M))

@@ -22,10 +22,14 @@ import numpy as np
 
 from ..checks.budget import check_population_fits
 from ..checks.mission import DEFAULT_RTL_ALT_M
+from ..cost.choices import Kernel
 from ..errors import InputError
 from ..mission.build import Finish
 from ..mission.items import AltFrame, parse_choice
+from ..values import checked_number, is_finite_number
+from ..world.loader import MAX_ITERATIONS, MAX_POPULATION, MAX_SEED
 from ..world.scenario import Scenario
+from .checking import checked_rtl_alt
 from .gate import refuse_unless_forced
 
 if TYPE_CHECKING:
@@ -47,7 +51,10 @@ class PlanOptions:
     mission; `rtl_alt_m` is the vehicle's RTL altitude the gate checks an RTL return at.
     `force` builds and writes the mission even when the path breaks a hard limit. `kernel`: the
     cost kernel (auto, numpy, numba). The choices are enums; their names as strings work too
-    (`alt_frame="amsl"`), parsed here once (InputError naming the field otherwise).
+    (`alt_frame="amsl"`), parsed here once (InputError naming the field otherwise). The numbers
+    have the CLI's ranges (`--pop`, `--iters`, `--seed`, `--rtl-alt`: the loader's and
+    `mission.route`'s bounds), checked here, so a NaN iteration count cannot hang `plan` and a
+    population of 0 is refused rather than planned.
     """
 
     algorithm: str | None = None
@@ -64,6 +71,16 @@ class PlanOptions:
     def __post_init__(self) -> None:
         object.__setattr__(self, "alt_frame", parse_choice(AltFrame, self.alt_frame, "alt_frame"))
         object.__setattr__(self, "finish", parse_choice(Finish, self.finish, "finish"))
+        object.__setattr__(self, "kernel", parse_choice(Kernel, self.kernel, "kernel"))
+        for name, low, high in (("population", 2, MAX_POPULATION), ("iterations", 1, MAX_ITERATIONS),
+                                ("seed", 0, MAX_SEED)):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, checked_number(getattr(self, name), name, low, high, integer=True))
+        if self.time_budget_s is not None and not (is_finite_number(self.time_budget_s) and self.time_budget_s > 0):
+            raise InputError(None, "time_budget_s", f"must be a finite positive number, got {self.time_budget_s!r}")
+        object.__setattr__(self, "rtl_alt_m", checked_rtl_alt(self.rtl_alt_m))
+        if not isinstance(self.force, bool):
+            raise InputError(None, "force", f"must be True or False, got {self.force!r}")
 
 
 @dataclass(frozen=True)
@@ -97,14 +114,12 @@ class PlanResult:
 
 
 def check_plan_options(scenario: Scenario, options: PlanOptions) -> None:
-    """Refuse, before anything is allocated, a budget that would not fit in memory or a time
-    budget that is not positive (InputError naming `population` or `time_budget_s`)."""
+    """Refuse, before anything is allocated, a budget that would not fit in memory (InputError
+    naming `population`); the options' own ranges are checked when they are made."""
     if options.population is not None:
         check_population_fits(scenario, options.population, field="population")
     else:
         check_population_fits(scenario, scenario.optimizer.population, file=scenario.source)
-    if options.time_budget_s is not None and not options.time_budget_s > 0:
-        raise InputError(None, "time_budget_s", f"must be positive, got {options.time_budget_s}")
 
 
 def plan(scenario: Scenario, options: PlanOptions = PlanOptions(), *,

@@ -26,6 +26,7 @@ from ..mission.build import fence_items_from_scenario
 from ..mission.files import read_mission
 from ..mission.items import MISSION_TYPE_MISSION, Mission, MissionItem, renumber
 from ..world.scenario import Scenario
+from .checking import checked_rtl_alt
 from .gate import refuse_unless_forced
 
 DEFAULT_CONNECT_TIMEOUT_S = 10.0  # the wait for the first HEARTBEAT when no timeout is given
@@ -58,8 +59,8 @@ def gate_upload(mission: Mission | str | os.PathLike, *, scenario: Scenario | No
         mission = read_mission(mission)
     loaded = mission
     fence_items = loaded.fence if fence is None else tuple(fence)
-    check = check_mission(Mission(loaded.items, fence_items, loaded.rally), scenario=scenario, rtl_alt_m=rtl_alt_m,
-                          source=source)
+    check = check_mission(Mission(loaded.items, fence_items, loaded.rally), scenario=scenario,
+                          rtl_alt_m=checked_rtl_alt(rtl_alt_m), source=source)
     refuse_unless_forced(check.violations, force=force, subject=f"{source}: mission" if source else "mission",
                          consequence="nothing sent", action="sends it anyway")
     return Upload(mission_lists(loaded, fence=fence_items, skip_home=skip_home), check, skip_home)

@@ -3,7 +3,8 @@
 Every numeric option of every verb goes through one of these types, so `--timeout nan`,
 `--loss 2` or `--items -5` is refused while parsing (exit 2, one line naming the flag), before
 a socket is opened or a byte allocated. The ranges are documented in README.md and
-docs/mavlink.md; the scenario's own ranges live in `world.loader`.
+docs/mavlink.md; the scenario's own ranges live in `world.loader`, and the ranges the Python API
+checks too (the seed, the RTL altitude) live below it and are imported here.
 """
 
 from __future__ import annotations
@@ -13,6 +14,9 @@ import math
 import sys
 from typing import Callable, NoReturn
 
+from ..mission.route import MAX_RTL_ALT_M
+from ..world.loader import MAX_SEED
+
 # Upper bounds: far beyond any real use, low enough that deadlines, counts and allocations
 # derived from them stay finite and small.
 MAX_TIMEOUT_S = 86_400.0  # a day: an operation deadline or the time to wait for a HEARTBEAT
@@ -20,7 +24,6 @@ MAX_ITEM_TIMEOUT_S = 60.0  # one retransmission interval
 MAX_RETRIES = 100
 MAX_DELAY_S = 60.0
 MAX_DURATION_S = 1e7
-MAX_RTL_ALT_M = 10_000.0
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -77,5 +80,5 @@ retries = bounded_int(0, MAX_RETRIES)
 rate = bounded_float(0.0, 1.0)  # a packet loss or duplication probability
 delay_s = bounded_float(0.0, MAX_DELAY_S)
 duration_s = bounded_float(0.0, MAX_DURATION_S, low_open=True)
-seed = bounded_int(0, 2**32 - 1)
+seed = bounded_int(0, MAX_SEED)
 rtl_alt_m = bounded_float(0.0, MAX_RTL_ALT_M)

@@ -40,8 +40,8 @@ from ..world.scenario import Scenario
 from .items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                     CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, AltFrame, MissionItem)
 
-__all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "FLY_TO_COMMANDS", "DEFAULT_RTL_ALT_M", "DEFAULT_CIRCLE_RADIUS_M",
-           "LegKind", "Stop", "RouteFrame", "RoutePoint", "Leg", "Circle", "Route", "build_route", "flown_items",
+__all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "FLY_TO_COMMANDS", "DEFAULT_RTL_ALT_M", "MAX_RTL_ALT_M",
+           "DEFAULT_CIRCLE_RADIUS_M", "LegKind", "Stop", "RouteFrame", "RoutePoint", "Leg", "Circle", "Route", "build_route", "flown_items",
            "rtl_altitude", "georeference", "ground_amsl"]
 
 # The navigation commands the model flies; every one of them is flown as the module docstring says.
@@ -52,6 +52,7 @@ FLY_TO_COMMANDS = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_TIME, CMD_NAV_LOIT
 _ENDS_ROUTE = (CMD_NAV_LAND, CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_LOITER_UNLIM)  # nothing is flown after these
 _HOLDS_PARAM1 = (CMD_NAV_WAYPOINT, CMD_NAV_LOITER_TIME)  # param1 is a hold time in seconds
 DEFAULT_RTL_ALT_M = 15.0  # ArduPilot Copter RTL_ALT default (1500 cm above home)
+MAX_RTL_ALT_M = 10_000.0  # the highest RTL altitude the gate accepts (the CLI's --rtl-alt, the API's rtl_alt_m)
 DEFAULT_CIRCLE_RADIUS_M = 10.0  # ArduPilot Copter CIRCLE_RADIUS default, used when param3 is 0
 SAME_POINT_M = 0.5  # a NAV_LAND this close to the current position descends where it is
 
