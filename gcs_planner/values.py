@@ -72,3 +72,22 @@ def checked_number(value: Any, field: str, low: float, high: float, *, integer: 
         raise InputError(None, field, f"must be a finite number in {shown}, got {value!r}")
     return value
 
+
+def waypoint_rows(points: Any, file: object, field: str) -> list:
+    """`points` when it is a list (or tuple) of at least 2 [x, y, h] rows of finite numbers within
+    ±MAX_COORDINATE_M; otherwise InputError naming `file` and `field` (`field[i]` for a bad row).
+
+    The path file's rows (JSON lists) and a caller's array (`ndarray.tolist()`) are checked by
+    the same rule: a bool, a string, a NaN, a row of two or a single waypoint is refused.
+    """
+    if not isinstance(points, (list, tuple)) or len(points) < 2:
+        raise InputError(file, field, "must be a list of at least 2 [x, y, h] points (start and goal)")
+    for i, p in enumerate(points):
+        if (
+            not isinstance(p, (list, tuple))
+            or len(p) != 3
+            or not all(is_finite_number(v) and abs(v) <= MAX_COORDINATE_M for v in p)
+        ):
+            raise InputError(file, f"{field}[{i}]",
+                             f"must be [x, y, h] with three finite numbers within ±{MAX_COORDINATE_M:g}, got {p!r}")
+    return list(points)

@@ -9,6 +9,7 @@ finite numbers a row).
 from __future__ import annotations
 
 import argparse
+import json
 
 import numpy as np
 import pytest
@@ -89,7 +90,77 @@ def test_a_numpy_population_plans_as_the_int_would(default):
     assert type(as_numpy.options.population) is int and np.array_equal(as_numpy.path, as_int.path)
 
 
-# ----------------------------------------------------------------------------- the gate's RTL altitude
+# ----------------------------------------------------------------------------- paths
+
+def _nan_cell(s):
+    W = np.linspace(s.start, s.goal, 5)
+    W[2, 1] = NAN
+    return W
+
+
+def _inf_cell(s):
+    W = np.linspace(s.start, s.goal, 5)
+    W[3, 2] = INF
+    return W
+
+
+AT_LEAST_2 = "must be a list of at least 2 [x, y, h] points (start and goal)"
+ROW = "must be [x, y, h] with three finite numbers within ±1e+07, got "
+
+
+@pytest.mark.parametrize("make, field, reason", [
+    (_nan_cell, "path[2]", ROW),  # used to be an IndexError after RuntimeWarnings
+    (_inf_cell, "path[3]", ROW),
+    (lambda s: np.linspace(s.start, s.goal, 5)[:, 0], "path[0]", ROW),  # 1-D: IndexError
+    (lambda s: None, "path", AT_LEAST_2),  # IndexError
+    (lambda s: np.zeros((4, 2)), "path[0]", ROW + "[0.0, 0.0]"),  # ValueError
+    (lambda s: np.zeros((0, 3)), "path", AT_LEAST_2),  # ValueError
+    (lambda s: np.array([s.start]), "path", AT_LEAST_2),  # one waypoint used to pass
+    (lambda s: [list(s.start), ["a", "b", "c"]], "path[1]", ROW + "['a', 'b', 'c']"),  # strings: ValueError
+    (lambda s: np.array([["1", "2", "3"], ["4", "5", "6"]]), "path[0]", ROW + "['1', '2', '3']"),
+    (lambda s: [[0.0, 0.0, 100.0], [1.0, 2.0, True]], "path[1]", ROW + "[1.0, 2.0, True]"),  # JSON refuses bools too
+    (lambda s: [[0.0, 0.0, 100.0], [1.0, 2.0, 2e7]], "path[1]", ROW + "[1.0, 2.0, 20000000.0]"),
+])
+def test_check_path_refuses_a_malformed_array_by_the_path_file_rule(default, make, field, reason):
+    with pytest.raises(gp.InputError) as err:
+        gp.check_path(default, make(default))
+    assert err.value.field == field and err.value.reason.startswith(reason)
+
+
+def test_a_path_array_and_its_path_file_are_refused_alike(default, tmp_path):
+    """The same malformed waypoints, as an array and as the path file `evaluate` reads: the same
+    reason, field `path[i]` or `waypoints[i]`."""
+    for rows, index in (([[0.0, 0.0, 100.0]], None), ([[0.0, 0.0, 100.0], [1.0, 2.0]], 1)):
+        (tmp_path / "p.json").write_text(json.dumps({"waypoints": rows}))
+        with pytest.raises(gp.InputError) as from_file:
+            gp.check_path(default, tmp_path / "p.json")
+        with pytest.raises(gp.InputError) as from_array:
+            gp.check_path(default, rows)
+        assert from_file.value.reason == from_array.value.reason
+        assert (from_file.value.field, from_array.value.field) == (
+            ("waypoints", "path") if index is None else (f"waypoints[{index}]", f"path[{index}]"))
+
+
+def test_check_path_takes_lists_tuples_and_integer_arrays_as_the_float_array(default):
+    W = np.rint(np.linspace(default.start, default.goal, default.n_waypoints + 2))
+    expected = gp.check_path(default, W)
+    for same in (W.astype(np.int64), W.tolist(), tuple(map(tuple, W.tolist()))):
+        got = gp.check_path(default, same)
+        assert got.cost.total == expected.cost.total and got.violations == expected.violations
+
+
+# ----------------------------------------------------------------------------- missions
+
+MISSION = "must be a Mission or a mission file or plan folder, got "
+
+
+@pytest.mark.parametrize("bad, kind", [(None, "NoneType"), (5, "int"), (m.home_item(47.4, 8.5, 488.0), "MissionItem")])
+def test_check_mission_and_the_upload_gate_refuse_a_non_mission(bad, kind):
+    for call in (gp.check_mission, gp.gate_upload):
+        with pytest.raises(gp.InputError) as err:
+            call(bad)  # used to be an AttributeError
+        assert (err.value.field, err.value.reason) == ("mission", MISSION + kind)
+
 
 def _mission():
     lat, lon = 47.3977419, 8.5455938
@@ -107,9 +178,10 @@ def test_the_gate_refuses_an_rtl_altitude_out_of_range(value):
         assert err.value.field == "rtl_alt_m" and err.value.reason.startswith("must be a finite number in [0, 10000]")
 
 
-
-def test_upload_refuses_a_nan_rtl_altitude_and_sends_nothing():
+def test_upload_refuses_none_and_a_nan_rtl_altitude_and_sends_nothing():
     with MockVehicle() as mock, gp.connect(mock.url, item_timeout_s=0.2) as vehicle:
+        with pytest.raises(gp.InputError, match=r"^mission: must be a Mission"):
+            vehicle.upload(None)
         with pytest.raises(gp.InputError, match=r"^rtl_alt_m: must be a finite number"):
             vehicle.upload(_mission(), rtl_alt_m=NAN)
         assert mock.mission() == ()

@@ -7,6 +7,7 @@ leg, the RTL return included.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,11 +18,12 @@ from ..checks.mission import check_mission as _gate
 from ..checks.path import check_path as _path_limits
 from ..checks.violation import Violation
 from ..cost.model import CostBreakdown, CostModel
+from ..errors import InputError
 from ..mission.files import read_mission
 from ..mission.items import Mission
 from ..mission.pathfile import load_path
 from ..mission.route import MAX_RTL_ALT_M
-from ..values import checked_number, finite_or_none
+from ..values import checked_number, finite_or_none, waypoint_rows
 from ..world.scenario import Scenario
 
 COST_TERMS = ("F1", "F2", "F3", "F4", "total")
@@ -67,7 +69,7 @@ def check_path(scenario: Scenario, path: np.ndarray | str | Path, *, kernel: str
     >>> check.passed, sorted({str(v.kind) for v in check.violations})
     (False, ['terrain', 'threat'])
     """
-    W = load_path(path) if isinstance(path, (str, Path)) else np.asarray(path, dtype=float)
+    W = load_path(path) if isinstance(path, (str, Path)) else path_array(path)
     cost = CostModel.from_scenario(scenario, kernel).evaluate(W)
     return PathCheck(cost, _path_limits(scenario, W))
 
@@ -86,9 +88,26 @@ def check_mission(mission: Mission | str | Path, *, scenario: Scenario | None = 
     >>> [str(leg.kind) for leg in gate.legs][:2], str(gate.legs[-1].kind)
     (['takeoff', 'cruise'], 'landing')
     """
-    source = mission if isinstance(mission, (str, Path)) else None
-    items = read_mission(mission) if source is not None else mission
+    items, source = mission_of(mission)
     return _gate(items, scenario=scenario, rtl_alt_m=checked_rtl_alt(rtl_alt_m), source=source)
+
+
+def path_array(path: object) -> np.ndarray:
+    """A caller's path as an (N, 3) float array, checked by the path file's rule
+    (`values.waypoint_rows`): at least start and goal, three finite numbers a row; InputError
+    naming `path` (and the row) otherwise, before a NaN reaches the cost model."""
+    rows = path.tolist() if isinstance(path, np.ndarray) else path
+    return np.array(waypoint_rows(rows, None, "path"), dtype=float)
+
+
+def mission_of(mission: object) -> tuple[Mission, str | None]:
+    """`mission` as a `Mission` and the file it came from (None for a `Mission`): a mission
+    file or plan folder is read; anything else is an InputError naming `mission`."""
+    if isinstance(mission, (str, os.PathLike)):
+        return read_mission(mission), os.fspath(mission)
+    if not isinstance(mission, Mission):
+        raise InputError(None, "mission", f"must be a Mission or a mission file or plan folder, got {type(mission).__name__}")
+    return mission, None
 
 
 def checked_rtl_alt(rtl_alt_m: object) -> float:

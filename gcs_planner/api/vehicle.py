@@ -23,10 +23,9 @@ from ..mavlink.link import DEFAULT_ITEM_TIMEOUT_S, DEFAULT_RETRIES, GCS_COMPONEN
 from ..mavlink.signing import load_signing_key
 from ..mavlink.upload import MissionType, UploadOptions, UploadResult, mission_lists, upload_lists
 from ..mission.build import fence_items_from_scenario
-from ..mission.files import read_mission
 from ..mission.items import MISSION_TYPE_MISSION, Mission, MissionItem, renumber
 from ..world.scenario import Scenario
-from .checking import checked_rtl_alt
+from .checking import checked_rtl_alt, mission_of
 from .gate import refuse_unless_forced
 
 DEFAULT_CONNECT_TIMEOUT_S = 10.0  # the wait for the first HEARTBEAT when no timeout is given
@@ -54,10 +53,8 @@ def gate_upload(mission: Mission | str | os.PathLike, *, scenario: Scenario | No
     (`fence_of(scenario)` sends the scenario's threats). Malformed is an `InputError` always; a
     broken hard limit is `HardLimitsBroken` unless `force`.
     """
-    if isinstance(mission, (str, os.PathLike)):
-        source = source or os.fspath(mission)
-        mission = read_mission(mission)
-    loaded = mission
+    loaded, path = mission_of(mission)
+    source = source or path
     fence_items = loaded.fence if fence is None else tuple(fence)
     check = check_mission(Mission(loaded.items, fence_items, loaded.rally), scenario=scenario,
                           rtl_alt_m=checked_rtl_alt(rtl_alt_m), source=source)
