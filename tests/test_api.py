@@ -236,6 +236,13 @@ def test_plan_options_take_the_enums_or_their_names():
     assert gp.PlanOptions().alt_frame is gp.AltFrame.RELATIVE and gp.PlanOptions().finish is gp.Finish.LAND
     with pytest.raises(gp.InputError, match=r"^alt_frame: unknown value 'agl'; expected one of amsl, relative, terrain$"):
         gp.PlanOptions(alt_frame="agl")
+    from gcs_planner.cost.choices import Kernel
+    from gcs_planner.optim.choices import Algorithm
+
+    options = gp.PlanOptions(algorithm="rwoa", kernel="numpy")
+    assert options.algorithm is Algorithm.RWOA and options.kernel is Kernel.NUMPY and gp.PlanOptions().algorithm is None
+    with pytest.raises(gp.InputError, match=r"^algorithm: unknown value 'pso'; expected one of rwoa, woa, "):
+        gp.PlanOptions(algorithm="pso")
 
 
 def test_the_namespace_loads_on_first_use():

@@ -23,8 +23,10 @@ import numpy as np
 from ..checks.budget import check_population_fits
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..errors import InputError
+from ..cost.choices import Kernel
 from ..mission.build import Finish
 from ..mission.items import AltFrame, parse_choice
+from ..optim.choices import Algorithm
 from ..world.scenario import Scenario
 from .gate import refuse_unless_forced
 
@@ -50,7 +52,7 @@ class PlanOptions:
     (`alt_frame="amsl"`), parsed here once (InputError naming the field otherwise).
     """
 
-    algorithm: str | None = None
+    algorithm: Algorithm | None = None
     population: int | None = None
     iterations: int | None = None
     seed: int | None = None
@@ -59,9 +61,12 @@ class PlanOptions:
     finish: Finish = Finish.LAND
     rtl_alt_m: float = DEFAULT_RTL_ALT_M
     force: bool = False
-    kernel: str = "auto"
+    kernel: Kernel = Kernel.AUTO
 
     def __post_init__(self) -> None:
+        if self.algorithm is not None:
+            object.__setattr__(self, "algorithm", parse_choice(Algorithm, self.algorithm, "algorithm"))
+        object.__setattr__(self, "kernel", parse_choice(Kernel, self.kernel, "kernel"))
         object.__setattr__(self, "alt_frame", parse_choice(AltFrame, self.alt_frame, "alt_frame"))
         object.__setattr__(self, "finish", parse_choice(Finish, self.finish, "finish"))
 

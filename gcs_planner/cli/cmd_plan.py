@@ -12,6 +12,7 @@ from ..fsutil import check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES, Finish
 from ..mission.items import AltFrame
 from ..optim import PAPER_ALGORITHMS
+from ..optim.choices import Algorithm
 from .environment import kernel_from_environment
 from ..progress import progress
 from ..checks.mission import DEFAULT_RTL_ALT_M
@@ -31,7 +32,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p = sub.add_parser("plan", help=text, description=text)
     p.add_argument("scenario", nargs="?",
                    help="scenario TOML, or the name of a shipped one (`gcs-planner scenarios`; default: the shipped default)")
-    p.add_argument("--algo", choices=("hybrid", *PAPER_ALGORITHMS),
+    p.add_argument("--algo", choices=[a.value for a in (Algorithm.HYBRID, *PAPER_ALGORITHMS)],
                    help="optimiser (default: the scenario's, normally hybrid; rwoa is the paper's R*WOA)")
     p.add_argument("--time-budget", type=float, metavar="SECONDS",
                    help="hybrid only: plan for this wall time instead of the evaluation budget (anytime)")
@@ -57,7 +58,7 @@ def plan_options(args: argparse.Namespace) -> "PlanOptions":
     """The verb's flags as the API's options (the cost kernel from the environment)."""
     from ..api.planner import PlanOptions
 
-    return PlanOptions(algorithm=args.algo, population=args.pop, iterations=args.iters, seed=args.seed,
+    return PlanOptions(algorithm=Algorithm(args.algo) if args.algo else None, population=args.pop, iterations=args.iters, seed=args.seed,
                        time_budget_s=args.time_budget, alt_frame=AltFrame(args.alt_frame), finish=Finish(args.finish),
                        rtl_alt_m=args.rtl_alt, force=args.force, kernel=kernel_from_environment())
 
