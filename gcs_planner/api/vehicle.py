@@ -192,10 +192,10 @@ def connect(url: str, *, signing_key: bytes | str | Path | None = None, timeout_
     A mocked vehicle (`gcs-planner mock-vehicle`) stores and returns items as ArduPilot does:
 
     >>> import gcs_planner as gp
-    >>> from gcs_planner.sim.vehicle import MockVehicle
+    >>> from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
     >>> scenario = gp.load_scenario()
     >>> result = gp.plan(scenario, gp.PlanOptions(algorithm="rwoa", population=20, iterations=3, seed=7, force=True))
-    >>> with MockVehicle(autopilot="ardupilot") as mock, connect(mock.url) as vehicle:
+    >>> with MockVehicle(config=VehicleConfig(autopilot="ardupilot")) as mock, connect(mock.url) as vehicle:
     ...     sent = vehicle.upload(result.mission, scenario=scenario, force=True, verify=True)
     ...     held = vehicle.download()
     ...     vehicle.clear(gp.MissionType.ALL)
