@@ -165,7 +165,9 @@ def test_seeding_out_of_time_starts_from_the_straight_line(make_scenario):
     line = s.start[:2] + np.linspace(0, 1, s.n_waypoints + 2)[:, None] * (s.goal[:2] - s.start[:2])
     np.testing.assert_allclose(W[:, :, :2], np.stack([line, line]))
     assert W[0, 1:-1, 2].tolist() == [s.limits.h_mid_m] * s.n_waypoints
-    assert W[1, 1:-1, 2].tolist() == [s.limits.h_max_m] * s.n_waypoints
+    # the top of the band less the gate's height margin, so the mission's float32 altitude and
+    # the terrain under its stored position keep it inside the band (jb_nofly_narrow at 0.5 s)
+    assert W[1, 1:-1, 2].tolist() == [s.limits.h_max_m - 0.01] * s.n_waypoints
     assert problem.rrt_stats.plans == 0
 
 

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from ..cost.margin import GATE_MARGIN
 from .problem import PathProblem
 
 GRID_CELLS = 300  # cells along the area's longer side
@@ -176,5 +177,5 @@ def grid_candidates(problem: PathProblem) -> np.ndarray | None:
     W[:, :, :2] = xy
     W[:, [0, -1], 2] = s.start[2], s.goal[2]
     W[0, 1:-1, 2] = s.limits.h_mid_m
-    W[1, 1:-1, 2] = s.limits.h_max_m
+    W[1, 1:-1, 2] = s.limits.h_max_m - GATE_MARGIN.height_m  # the top, inside the gate's margin (cost/margin.py)
     return np.clip(problem.encoding.encode(W), problem.lower, problem.upper)

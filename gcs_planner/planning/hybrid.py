@@ -22,6 +22,7 @@ from typing import Callable
 import numpy as np
 
 from ..optim import CandidateSampling, Seeding, resample_by_arc_length, rrt_star_paths
+from ..cost.margin import GATE_MARGIN
 from .problem import RRT_ITERATIONS, PathProblem, WorkspaceRRTSampling
 
 RRT_GIVE_UP = 2  # RRT* plans in a row that found no path after which seeding stops (then the grid, if none)
@@ -110,7 +111,7 @@ def straight_candidates(problem: PathProblem) -> np.ndarray:
     frac = np.linspace(0.0, 1.0, s.n_waypoints + 2)[:, None]
     W = np.repeat((s.start + frac * (s.goal - s.start))[None], 2, axis=0)
     W[0, 1:-1, 2] = s.limits.h_mid_m
-    W[1, 1:-1, 2] = s.limits.h_max_m
+    W[1, 1:-1, 2] = s.limits.h_max_m - GATE_MARGIN.height_m  # the top, inside the gate's margin (cost/margin.py)
     return np.clip(problem.encoding.encode(W), problem.lower, problem.upper)
 
 
