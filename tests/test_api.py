@@ -18,7 +18,7 @@ from gcs_planner.checks.violation import Kind, Ref, Scope, Violation
 from gcs_planner.cli import user_message
 from gcs_planner.data import scenario_path, shipped_dem
 from gcs_planner.errors import VehicleRejected
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.world.scenario import CostSettings, Limits, OptimizerSettings
 
 pytestmark = pytest.mark.timeout(300)
@@ -169,7 +169,7 @@ def test_the_gate_refuses_a_steep_climb_unless_forced(tmp_path):
 
 def test_upload_verify_and_home_per_autopilot():
     mission = m.Mission(route(4), fence(2))
-    with MockVehicle(autopilot="px4") as mock, gp.connect(mock.url, item_timeout_s=0.2) as vehicle:
+    with MockVehicle(config=VehicleConfig(autopilot="px4")) as mock, gp.connect(mock.url, item_timeout_s=0.2) as vehicle:
         sent = vehicle.upload(mission, verify=True)
         assert vehicle.autopilot == gp.Autopilot.PX4 == "px4"
         assert not sent.home_sent and sent.counts == {"mission": 6, "fence": 2}  # PX4 would fly seq 0: not sent
@@ -178,7 +178,7 @@ def test_upload_verify_and_home_per_autopilot():
         assert not record.home_at_seq0 and record.items[0].command == m.CMD_NAV_TAKEOFF and record.items[0].seq == 0
         assert vehicle.verify(mission) == [] and vehicle.verify(mission, gp.MissionType.FENCE) == []
         assert vehicle.verify(m.Mission(route(5)))[0] == "vehicle holds 6 items, 7 were sent"
-    with MockVehicle(autopilot="ardupilot") as mock, gp.connect(mock.url, item_timeout_s=0.2) as vehicle:
+    with MockVehicle(config=VehicleConfig(autopilot="ardupilot")) as mock, gp.connect(mock.url, item_timeout_s=0.2) as vehicle:
         sent = vehicle.upload(mission, verify=True)  # ArduPilot keeps home at seq 0 (and overwrites it): sent
         assert sent.home_sent and len(mock.mission()) == 7 and gp.flight_record(sent).home_at_seq0
         held = vehicle.download([gp.MissionType.MISSION])
@@ -188,7 +188,7 @@ def test_upload_verify_and_home_per_autopilot():
 
 def test_a_failed_fence_upload_puts_the_previous_pair_back():
     previous, old_fence = route(2), fence(1)
-    with MockVehicle(capacity=10) as mock:  # room for the 9-item mission, not the 12-item fence
+    with MockVehicle(config=VehicleConfig(capacity=10, uptime_at_start_s=600)) as mock:  # room for the 9-item mission, not the 12-item fence
         mock.load(previous)
         mock.load(old_fence, m.MISSION_TYPE_FENCE)
         with gp.connect(mock.url, item_timeout_s=0.2) as vehicle, pytest.raises(VehicleRejected) as err:
