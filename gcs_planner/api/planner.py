@@ -26,6 +26,7 @@ from ..cost.choices import Kernel
 from ..errors import InputError
 from ..mission.build import Finish
 from ..mission.items import AltFrame, parse_choice
+from ..optim.choices import Algorithm
 from ..values import checked_number, is_finite_number
 from ..world.loader import MAX_ITERATIONS, MAX_POPULATION, MAX_SEED
 from ..world.scenario import Scenario
@@ -57,7 +58,7 @@ class PlanOptions:
     population of 0 is refused rather than planned.
     """
 
-    algorithm: str | None = None
+    algorithm: Algorithm | None = None
     population: int | None = None
     iterations: int | None = None
     seed: int | None = None
@@ -66,12 +67,14 @@ class PlanOptions:
     finish: Finish = Finish.LAND
     rtl_alt_m: float = DEFAULT_RTL_ALT_M
     force: bool = False
-    kernel: str = "auto"
+    kernel: Kernel = Kernel.AUTO
 
     def __post_init__(self) -> None:
+        if self.algorithm is not None:
+            object.__setattr__(self, "algorithm", parse_choice(Algorithm, self.algorithm, "algorithm"))
+        object.__setattr__(self, "kernel", parse_choice(Kernel, self.kernel, "kernel"))
         object.__setattr__(self, "alt_frame", parse_choice(AltFrame, self.alt_frame, "alt_frame"))
         object.__setattr__(self, "finish", parse_choice(Finish, self.finish, "finish"))
-        object.__setattr__(self, "kernel", parse_choice(Kernel, self.kernel, "kernel"))
         for name, low, high in (("population", 2, MAX_POPULATION), ("iterations", 1, MAX_ITERATIONS),
                                 ("seed", 0, MAX_SEED)):
             if getattr(self, name) is not None:
