@@ -6,7 +6,7 @@ import argparse
 
 from ..errors import InputError
 from ..optim import ABLATION, ALGORITHMS, PAPER_ALGORITHMS
-from ..world.scenario import ENCODINGS
+from ..world.choices import Encoding
 from .environment import kernel_from_environment
 from .campaign_options import add_campaign_arguments, campaign_settings, check_campaign_arguments, parse_names
 
@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     add_campaign_arguments(p, what="map", runs=30, pop=500, iters=200, stack=10, out="results/maps")
     p.add_argument("--algos", default=",".join(PAPER_ALGORITHMS), help=f"comma-separated, from: {', '.join(ALGORITHMS)}")
     p.add_argument("--ablation", action="store_true", help=f"run the R*WOA ablation instead: {', '.join(ABLATION)}")
-    p.add_argument("--encoding", choices=ENCODINGS, help="replace the maps' decision-vector encoding")
+    p.add_argument("--encoding", choices=tuple(Encoding), help="replace the maps' decision-vector encoding")
     p.add_argument("--paper-objective", action="store_true",
                    help="optimise the paper's cost alone (no hard-limit penalties in the search)")
     p.add_argument("--maps", default="1,2,3,4", help="comma-separated map numbers (paper Table 3)")

@@ -12,6 +12,10 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from ..world.choices import Smoothness, TerrainSampling  # the scenario's own choices, one home
+
+__all__ = ["Kernel", "TerrainSampling", "Smoothness", "parse"]
+
 
 class Kernel(StrEnum):
     """Which implementation evaluates the cost model (`kernels`)."""
@@ -19,20 +23,6 @@ class Kernel(StrEnum):
     AUTO = "auto"  # numba when importable, else numpy
     NUMPY = "numpy"  # the reference
     NUMBA = "numba"  # the compiled kernel
-
-
-class TerrainSampling(StrEnum):
-    """How terrain is read between cell centres."""
-
-    NEAREST = "nearest"  # SPSO's H(round(y), round(x))
-    BILINEAR = "bilinear"
-
-
-class Smoothness(StrEnum):
-    """F4's two readings (docs/cost-model.md)."""
-
-    SPSO = "spso"  # only angles over their limit count (SPSO's code; the paper's maps)
-    PAPER = "paper"  # eq. 8 as written
 
 
 def parse(kind: type[StrEnum], value: object, what: str) -> StrEnum:

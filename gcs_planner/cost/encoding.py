@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..world.scenario import ENCODINGS, Scenario
+from ..world.choices import Encoding
+from ..world.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -31,8 +32,8 @@ class WaypointEncoding:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, kind: str = "line-offset") -> "WaypointEncoding":
-        if kind not in ENCODINGS:
-            raise ValueError(f"unknown encoding {kind!r}; expected one of {', '.join(ENCODINGS)}")
+        if kind not in tuple(Encoding):
+            raise ValueError(f"unknown encoding {kind!r}; expected one of {', '.join(Encoding)}")
         n = scenario.n_waypoints
         base = np.zeros((n, 3))
         if kind == "line-offset":

@@ -23,6 +23,7 @@ import numpy as np
 
 from ..cost.geometry import segment_distances
 from ..world.scenario import AUTO_MAX_WAYPOINTS, Scenario
+from ..world.choices import TerrainFrame
 
 AUTO_MIN = 6
 LEG_M = 2500.0  # metres of route per waypoint
@@ -31,7 +32,7 @@ LEG_M = 2500.0  # metres of route per waypoint
 def metres_per_unit(scenario: Scenario) -> float:
     """Planning-frame units in metres: 1 in the metric frame, the DEM's cell in the pixel frame."""
     t = scenario.terrain
-    return float(np.mean(t.cell_size_m)) if t.frame == "pixel" else 1.0
+    return float(np.mean(t.cell_size_m)) if t.frame == TerrainFrame.PIXEL else 1.0
 
 
 def keep_outs_on_line(scenario: Scenario) -> int:

@@ -23,12 +23,13 @@ from ..checks.path import Violation  # noqa: E402
 from ..checks.profile import altitude_profile  # noqa: E402
 from ..fsutil import atomic_write_bytes  # noqa: E402
 from ..world.scenario import Scenario  # noqa: E402
+from ..world.choices import TerrainFrame
 
 
 def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violations: Sequence[Violation] = (),
                  title: str = "") -> None:
     p = altitude_profile(scenario, W)
-    div, unit = (1.0, "distance along the route (model m = pixels)") if scenario.terrain.frame == "pixel" \
+    div, unit = (1.0, "distance along the route (model m = pixels)") if scenario.terrain.frame == TerrainFrame.PIXEL \
         else (1000.0, "distance along the route (km)")
     d = p.distance_m / div
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 5.6), sharex=True, gridspec_kw={"height_ratios": [2.4, 1]})

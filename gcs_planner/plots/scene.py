@@ -17,6 +17,7 @@ import numpy as np  # noqa: E402
 
 from ..fsutil import atomic_write_bytes  # noqa: E402
 from ..world.scenario import Scenario  # noqa: E402
+from ..world.choices import TerrainFrame
 
 _MAX_GRID = 120  # terrain samples per axis in the 3-D view: enough shape, fast to render
 
@@ -114,11 +115,11 @@ def _finish(backdrop: Backdrop, artists: list, path: str | Path) -> None:
 
 
 def _y_axis_note(scenario: Scenario) -> str:
-    return "y (row, pixel frame)" if scenario.terrain.frame == "pixel" else "y north (m)"
+    return "y (row, pixel frame)" if scenario.terrain.frame == TerrainFrame.PIXEL else "y north (m)"
 
 
 def _x_axis_note(scenario: Scenario) -> str:
-    return "x (column, pixel frame)" if scenario.terrain.frame == "pixel" else "x east (m)"
+    return "x (column, pixel frame)" if scenario.terrain.frame == TerrainFrame.PIXEL else "x east (m)"
 
 
 def backdrop_3d(scenario: Scenario, title: str = "") -> Backdrop:

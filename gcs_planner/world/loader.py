@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -17,10 +18,11 @@ import numpy as np
 from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
-from .scenario import (AUTO_MAX_WAYPOINTS, ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
+from .scenario import (AUTO_MAX_WAYPOINTS, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings)
 from .raster import CELL_RANGE_M, LOCAL_FRAMES
-from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
+from .choices import Encoding, Smoothness, TerrainFrame, TerrainSampling
+from .terrain import FORMATS, Terrain, load_terrain
 
 
 # ----- documented ranges (docs/scenario.md, "Ranges") ------------------------------------
@@ -90,6 +92,10 @@ class _Table:
             raise InputError(self.file, self._field(key), f"unknown value {value!r}; expected one of {', '.join(choices)}")
         return value
 
+    def choice(self, key: str, default: Any, kind: type[StrEnum]) -> StrEnum:
+        """A string naming one of `kind`'s values, parsed once into the enum."""
+        return kind(self.string(key, default, choices=tuple(kind)))
+
     def boolean(self, key: str, default: Any = ...) -> bool:
         value = self.raw(key, default)
         if not isinstance(value, bool):
@@ -145,7 +151,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     clip = _wgs84_box(area_t)
     terrain_t = root.table("terrain")
     terrain = _load_terrain(path, terrain_t, dem, clip)
-    sampling = terrain_t.string("sampling", CostSettings.terrain_sampling, choices=SAMPLINGS)
+    sampling = terrain_t.choice("sampling", CostSettings.terrain_sampling, TerrainSampling)
     terrain_t.done()
 
     georef = _load_georef(path, root, terrain, terrain_t)
@@ -194,7 +200,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         weights=tuple(float(w) for w in weights),  # type: ignore[arg-type]
         turn_weight=cost_t.number("turn_weight", CostSettings.turn_weight, non_negative=True, maximum=MAX_WEIGHT),
         climb_weight=cost_t.number("climb_weight", CostSettings.climb_weight, non_negative=True, maximum=MAX_WEIGHT),
-        smoothness=cost_t.string("smoothness", CostSettings.smoothness, choices=SMOOTHNESS_MODES),
+        smoothness=cost_t.choice("smoothness", CostSettings.smoothness, Smoothness),
         terrain_sampling=sampling,
         leg_terrain_check=cost_t.boolean("leg_terrain_check", CostSettings.leg_terrain_check),
         limits_in_objective=cost_t.boolean("limits_in_objective", CostSettings.limits_in_objective),
@@ -207,7 +213,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         population=opt_t.integer("population", OptimizerSettings.population, minimum=2, maximum=MAX_POPULATION),
         iterations=opt_t.integer("iterations", OptimizerSettings.iterations, minimum=1, maximum=MAX_ITERATIONS),
         seed=opt_t.integer("seed", OptimizerSettings.seed, minimum=0, maximum=MAX_SEED),
-        encoding=opt_t.string("encoding", OptimizerSettings.encoding, choices=ENCODINGS),
+        encoding=opt_t.choice("encoding", OptimizerSettings.encoding, Encoding),
         params=dict(opt_t.table("params", required=False).data),
     )
     opt_t.done()
@@ -264,7 +270,7 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     for f in files:
         if not f.exists():
             raise InputError(path, field_name, f"no such DEM file {f}")
-    frame = t.string("frame", "metric", choices=FRAMES)
+    frame = t.choice("frame", TerrainFrame.METRIC, TerrainFrame)
     cell = t.number("cell_size_m", positive=True, maximum=MAX_DISTANCE_M) if t.has("cell_size_m") else None
     if cell is not None and cell < CELL_RANGE_M[0]:
         raise InputError(path, "terrain.cell_size_m", f"must be at least {CELL_RANGE_M[0]:g} m, got {cell}")
@@ -274,7 +280,7 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     if crs is not None:
         _check_crs(path, crs)
     return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
-                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == "metric" else None, local_frame=local)
+                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local)
 
 
 def _check_crs(path: Path, crs: str) -> None:
@@ -296,7 +302,7 @@ def _load_georef(path: Path, root: _Table, terrain: Terrain, terrain_t: _Table) 
             raise InputError(terrain.source, "terrain.file", "the raster has no CRS and the scenario no [geo] origin: "
                              "give terrain.crs or [geo] origin_lat/origin_lon")
         return ref
-    if terrain.frame == "pixel":
+    if terrain.frame == TerrainFrame.PIXEL:
         raise InputError(path, "geo", "an origin needs the metric frame (pixel-frame y counts rows southward); "
                          "the pixel frame is georeferenced through the DEM's CRS")
     geo_t = root.table("geo")
@@ -311,7 +317,7 @@ def _load_georef(path: Path, root: _Table, terrain: Terrain, terrain_t: _Table) 
 
 
 def _needs_georef(t: _Table, key: str, georef: GeoReference | None, terrain: Terrain) -> GeoReference:
-    if terrain.frame == "pixel":
+    if terrain.frame == TerrainFrame.PIXEL:
         raise InputError(t.file, t._field(key), "latitude/longitude needs the metric frame (the pixel frame is the paper's)")
     if georef is None:
         raise InputError(t.file, t._field(key), "latitude/longitude needs a DEM with a CRS or a [geo] origin")
@@ -433,7 +439,7 @@ def _load_zones(path: Path, files: list[Path], terrain: Terrain, georef: GeoRefe
     circles, keep_outs, inclusions = [], [], []
     for f in files:
         zones = read_zones(f)
-        if terrain.frame == "pixel":
+        if terrain.frame == TerrainFrame.PIXEL:
             raise InputError(f, "no_fly", "no-fly zones need the metric frame (the pixel frame is the paper's)")
         if georef is None:
             raise InputError(f, "no_fly", "no-fly zones need a DEM with a CRS or a [geo] origin")

@@ -16,11 +16,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .choices import Encoding, Smoothness, TerrainSampling
 from .georef import GeoReference
 from .terrain import Terrain
 
-SMOOTHNESS_MODES = ("spso", "paper")
-ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
 # interior_waypoints = "auto": the planner chooses at most this many (planning.waypoints); until
 # it does, the scenario holds this count (an upper bound, e.g. for the memory check)
 AUTO_MAX_WAYPOINTS = 40
@@ -58,8 +57,8 @@ class CostSettings:
     weights: tuple[float, float, float, float] = (5.0, 1.0, 10.0, 1.0)  # b1..b4
     turn_weight: float = 1.0  # a1
     climb_weight: float = 1.0  # a2
-    smoothness: str = "spso"  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
-    terrain_sampling: str = "bilinear"  # "nearest" (SPSO) or "bilinear"
+    smoothness: Smoothness = Smoothness.SPSO  # only angles over the limit count, or "paper" (eq. 8 as written)
+    terrain_sampling: TerrainSampling = TerrainSampling.BILINEAR  # or "nearest" (SPSO)
     leg_terrain_check: bool = True  # penalise legs that dip below the terrain clearance
     limits_in_objective: bool = True  # the optimiser treats over-limit turns/climbs as infeasible
 
@@ -70,7 +69,7 @@ class OptimizerSettings:
     population: int = 500
     iterations: int = 200
     seed: int = 1
-    encoding: str = "line-offset"  # "line-offset" or "absolute" (see encoding.py)
+    encoding: Encoding = Encoding.LINE_OFFSET  # or "absolute" (see encoding.py)
     params: dict[str, Any] = field(default_factory=dict)
 
 

@@ -24,9 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .choices import TerrainFrame, TerrainSampling
 
-FRAMES = ("pixel", "metric")
-SAMPLINGS = ("nearest", "bilinear")
 # "raster" is anything GDAL reads (GeoTIFF, SRTM .hgt, ESRI ASCII, VRT, ...); the older names
 # are kept as synonyms so that existing scenario files still load.
 FORMATS = ("raster", "geotiff", "hgt", "ascii", "vrt", "npy")
@@ -56,7 +55,7 @@ class Terrain:
         """Fractional (col, row) of planning-frame points; integer values are cell centres."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        if self.frame == "pixel":
+        if self.frame == TerrainFrame.PIXEL:
             return x - 1.0, y - 1.0
         dx, dy = self.cell_size_m
         return x / dx - 0.5, (self.shape[0] - 0.5) - y / dy
@@ -65,7 +64,7 @@ class Terrain:
         """Planning-frame (x, y) of fractional array indices (inverse of `to_index`)."""
         col = np.asarray(col, dtype=float)
         row = np.asarray(row, dtype=float)
-        if self.frame == "pixel":
+        if self.frame == TerrainFrame.PIXEL:
             return col + 1.0, row + 1.0
         dx, dy = self.cell_size_m
         return (col + 0.5) * dx, (self.shape[0] - 0.5 - row) * dy
@@ -91,7 +90,7 @@ class Terrain:
         """
         col, row = self.to_index(x, y)
         rows, cols = self.shape
-        if sampling == "nearest":
+        if sampling == TerrainSampling.NEAREST:
             c = np.clip(np.floor(col + 0.5), 0, cols - 1).astype(np.intp)
             r = np.clip(np.floor(row + 0.5), 0, rows - 1).astype(np.intp)
             return self.heights[r, c]
@@ -111,7 +110,7 @@ class Terrain:
     def sample_step(self) -> float:
         """Step along a leg for terrain checks: half the smallest cell, so that every cell a leg
         crosses is sampled, and a one-cell ridge is seen near its centre, not only at its edges."""
-        return 0.5 if self.frame == "pixel" else 0.5 * min(self.cell_size_m)
+        return 0.5 if self.frame == TerrainFrame.PIXEL else 0.5 * min(self.cell_size_m)
 
     def check_finite(self, x_range: tuple[float, float], y_range: tuple[float, float]) -> None:
         """Reject NaN or nodata (stored as NaN) anywhere under the flight area, and heights outside
@@ -178,8 +177,8 @@ def load_terrain(
     fmt = fmt or detect_format(first)
     if fmt not in FORMATS:
         raise InputError(first, "terrain.format", f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}")
-    if frame not in FRAMES:
-        raise InputError(first, "terrain.frame", f"unknown frame {frame!r}; expected one of {', '.join(FRAMES)}")
+    if frame not in tuple(TerrainFrame):
+        raise InputError(first, "terrain.frame", f"unknown frame {frame!r}; expected one of {', '.join(TerrainFrame)}")
     if cell_size_m is not None and not cell_size_m > 0:
         raise InputError(first, "terrain.cell_size_m", f"must be positive, got {cell_size_m}")
     source = str(first) if len(files) == 1 else f"{first} (+{len(files) - 1} tiles)"

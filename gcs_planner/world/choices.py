@@ -1,0 +1,39 @@
+"""The scenario's choices as enums, parsed once where a scenario enters (`loader`, `Scenario.from_dict`).
+
+They are `StrEnum`s, so the strings scenario files and callers use still work and compare equal
+(``TerrainSampling.BILINEAR == "bilinear"``) and JSON writes them as those strings. They live
+here, in the lowest layer, because the scenario holds them; the cost layer reads the same ones
+(`cost.choices` re-exports `TerrainSampling` and `Smoothness`).
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+
+class TerrainFrame(StrEnum):
+    """How a DEM's cells become the planning frame (docs/scenario.md)."""
+
+    PIXEL = "pixel"  # 1 cell = 1 unit, x = column, y = row as stored (the paper's maps)
+    METRIC = "metric"  # a local metric frame (the product's default)
+
+
+class TerrainSampling(StrEnum):
+    """How terrain is read between cell centres."""
+
+    NEAREST = "nearest"  # SPSO's H(round(y), round(x))
+    BILINEAR = "bilinear"
+
+
+class Smoothness(StrEnum):
+    """F4's two readings (docs/cost-model.md)."""
+
+    SPSO = "spso"  # only angles over their limit count (SPSO's code; the paper's maps)
+    PAPER = "paper"  # eq. 8 as written
+
+
+class Encoding(StrEnum):
+    """The decision vector's basis (`cost.encoding`)."""
+
+    LINE_OFFSET = "line-offset"  # offsets from the start-goal line
+    ABSOLUTE = "absolute"  # waypoint coordinates as they are
