@@ -24,8 +24,9 @@ from gcs_planner.cost.geometry import leg_terrain_margin, path_geometry, segment
 from gcs_planner.errors import VehicleRejected
 from gcs_planner.mavlink.flight import FlightLink
 from gcs_planner.sim.flight_sim import FlightModel
+from gcs_planner.sim.mock_firmware import CMAC_HOME
 from gcs_planner.mavlink.link import compare_items
-from gcs_planner.sim.vehicle import MockVehicle
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.mavlink.wire import mavlink, mavutil
 from gcs_planner.mission.build import path_to_mission
 from gcs_planner.mission.pathfile import load_path, save_path
@@ -145,6 +146,44 @@ def test_default_plan_flown_to_the_end(default_plan, tmp_path):
     assert sum(x is not None for x in flown["x"]) == len(rows)
     np.testing.assert_allclose([z for z in flown["z"] if z is not None], [float(r["alt_amsl_m"]) for r in rows], atol=1e-3)
     assert [t["meta"]["role"] for t in figures["profile"]["data"]][-2:] == ["profile-flown", "clearance-flown"]
+
+
+def test_ardupilot_mock_with_a_sim_takes_the_uploaded_home_and_flies_there(tmp_path):
+    """`mock-vehicle --sim --autopilot ardupilot` without --home: its one home is the first
+    uploaded mission's (as SITL started there), not SITL's CMAC: a download returns it as seq 0
+    and `fly --arm` flies the mission from there to its landing."""
+    folder = short_plan(tmp_path, legs=2)
+    home = line_mission(2)[0]  # Zurich, 488 m AMSL; CMAC is 16,000 km away
+    sim = FlightModel(speedup=200)
+    with MockVehicle(config=VehicleConfig(autopilot="ardupilot"), sim=sim) as vehicle:
+        proc = fly("upload", str(folder), "--connect", vehicle.url, "--verify", *FAST)
+        assert proc.returncode == 0, proc.stderr
+        back = tmp_path / "back.plan"
+        proc = fly("download", "--connect", vehicle.url, "--out", str(back), *FAST)
+        assert proc.returncode == 0, proc.stderr
+        seq0 = m.read_mission(back).items[0]
+        assert (seq0.x, seq0.y) == (home.x, home.y) != (round(CMAC_HOME[0] * 1e7), round(CMAC_HOME[1] * 1e7))
+        assert seq0.z == pytest.approx(488.0, abs=0.01)
+        proc = fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--json", "--out", str(tmp_path / "f"), *FAST)
+        assert proc.returncode in (0, 1), proc.stderr
+        assert not sim.armed and sim.landed
+    report = json.loads(proc.stdout)
+    assert report["outcome"] == "landed"
+    assert report["waypoints_reached"] == "4/4" and report["all_reached_in_order"]  # takeoff, 2 waypoints, land
+
+
+@pytest.mark.parametrize("autopilot", [None, "ardupilot"])  # a flying mock is an ArduPilot either way
+def test_a_flying_mocks_given_home_is_its_seq_0_whatever_is_uploaded(autopilot):
+    """With a home given (`mock-vehicle --sim --home`), ArduPilot's seq 0 reads back as where the
+    vehicle stands, overwriting the uploaded home, as a real ArduPilot keeps its own."""
+    stands = (47.40, 8.55, 500.0)
+    sim = FlightModel(speedup=10, home=stands)
+    with MockVehicle(config=VehicleConfig(autopilot=autopilot), sim=sim) as vehicle, \
+            FlightLink(vehicle.url, item_timeout=0.1, retries=10) as link:
+        link.upload(line_mission(1))  # its home is 47.3977419, 8.5455938, 488 m
+        stored = vehicle.mission()
+    assert (stored[0].x, stored[0].y, stored[0].z) == (474000000, 85500000, 500.0)
+    assert compare_items(line_mission(1), stored, autopilot="ardupilot", skip_home=True) == []  # the rest as sent
 
 
 def test_arming_refused_without_a_mission():

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -49,8 +49,10 @@ class Verbatim:
     gives_home_position = False
     clears_all_types = True  # MISSION_CLEAR_ALL with MAV_MISSION_TYPE_ALL
 
-    def __init__(self, home: tuple[float, float, float] | None = CMAC_HOME) -> None:
-        self.home = home  # None: ArduPilot's home is where the vehicle stands, the uploaded seq 0
+    def __init__(self, home: Callable[[], tuple[float, float, float] | None]) -> None:
+        # where the vehicle stands, asked each time (a flying mock's home moves: it is the flight
+        # model's); None while it has none yet, when ArduPilot's seq 0 reads back as uploaded
+        self.home = home
 
     def store(self, item: MissionItem) -> tuple[int, Any]:
         if item.frame not in GLOBAL_FRAMES | {FRAME_MISSION}:
@@ -137,8 +139,9 @@ class ArduPilot(Verbatim):
         if cmd.mission_type == MISSION_TYPE_RALLY:
             return MissionItem(seq, FRAME_GLOBAL_RELATIVE_ALT, CMD_NAV_RALLY_POINT, autocontinue=0, x=cmd.lat,
                                y=cmd.lng, z=float(cmd.rally_alt_m), mission_type=MISSION_TYPE_RALLY)
-        if seq == 0 and self.home is not None:  # read_cmd_from_storage(0) is the AHRS home
-            lat, lon, alt = self.home
+        home = self.home()
+        if seq == 0 and home is not None:  # read_cmd_from_storage(0) is the AHRS home
+            lat, lon, alt = home
             return MissionItem(0, FRAME_GLOBAL, CMD_NAV_WAYPOINT, x=round(lat * 1e7), y=round(lon * 1e7),
                                z=f32(round(alt * 100) / 100.0))
         p = [0.0, 0.0, 0.0, 0.0]

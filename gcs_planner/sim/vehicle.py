@@ -198,9 +198,10 @@ class VehicleConfig:
     """Who the mocked vehicle is and how its firmware behaves; `MockVehicle(url, VehicleConfig(...))`.
 
     `autopilot` picks the storage rules (`mock_firmware`: None keeps every field verbatim,
-    "ardupilot" or "px4" store as those firmwares do); `home` is where an ArduPilot or PX4 mock
-    stands (ArduPilot's seq 0 and HOME_POSITION). `capacity` is the longest list it takes
-    (longer: MAV_MISSION_NO_SPACE). `no_space_for_s` answers every MISSION_COUNT with
+    "ardupilot" or "px4" store as those firmwares do; with a flight model None is "ardupilot");
+    `home` is where an ArduPilot or PX4 mock without a flight model stands (ArduPilot's seq 0 and
+    HOME_POSITION); with one, the flight model's home is the vehicle's (`MockVehicle.home`).
+    `capacity` is the longest list it takes (longer: MAV_MISSION_NO_SPACE). `no_space_for_s` answers every MISSION_COUNT with
     MAV_MISSION_NO_SPACE for that long after start, as ArduPilot does while its storage comes
     up after boot; `uptime_at_start_s` is the vehicle's time since boot when the mock starts
     (SYSTEM_TIME.time_boot_ms counts on from it). `item_timeout` and `retries` are the vehicle's
@@ -236,16 +237,15 @@ class MockVehicle:
     def __init__(self, listen: str = "udpin:127.0.0.1:0", config: VehicleConfig = VehicleConfig(), *,
                  faults: Faults | None = None, sim: FlightModel | None = None) -> None:
         self.config = config
-        if sim is not None and config.autopilot is None:  # the flight model flies ArduCopter's modes: be one,
-            self.firmware = FIRMWARES["ardupilot"](None)  # standing at the uploaded home
-        else:
-            self.firmware = FIRMWARES[config.autopilot](config.home)
+        self.sim = sim  # a flight model (flight_sim.FlightModel) that flies the stored mission
+        # the flight model flies ArduCopter's modes: a flying mock is one unless told otherwise
+        firmware = config.autopilot or ("ardupilot" if sim is not None else None)
+        self.firmware = FIRMWARES[firmware](self.home)
         self.faults = faults or Faults()
         self.rng = random.Random(self.faults.seed)
         self.silent = False
         self.rejected_signatures = 0
         self.received: Counter[str] = Counter()  # message types heard from the ground, for tests
-        self.sim = sim  # a flight model (flight_sim.FlightModel) that flies the stored mission
         self.current_seq = 0
         self._lists: dict[int, tuple[Any, ...]] = {t: () for t in _LIST_TYPES}  # in the firmware's form
         self._last_ack: tuple[tuple[int, int], int, int] | None = None  # (peer, type, count) of the last completed upload
@@ -309,6 +309,12 @@ class MockVehicle:
         """Block until `duration` has passed or `stop()` was called (from another thread)."""
         while self._thread.is_alive():
             self._thread.join(timeout=0.2)
+
+    def home(self) -> tuple[float, float, float] | None:
+        """The vehicle's one home (ArduPilot's seq 0, HOME_POSITION): a flying mock's is where its
+        flight model stands (`--home`, else the first uploaded mission's, reset on arming, as
+        SITL's is where it booted and armed), None until it has one; else `config.home`."""
+        return self.sim.home if self.sim is not None else self.config.home
 
     def mission(self, mission_type: int = MISSION_TYPE_MISSION) -> tuple[MissionItem, ...]:
         """The stored list of this type, as the vehicle returns it to a download."""
@@ -521,7 +527,10 @@ class MockVehicle:
         self.mav.command_ack_send(msg.command, mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_UNSUPPORTED,
                                   0, 0, *peer)
         if home:
-            lat, lon, alt = self.firmware.home
+            position = self.home()
+            if position is None:  # ArduPilot's send_home_position: nothing until home is set
+                return
+            lat, lon, alt = position
             self.mav.home_position_send(round(lat * 1e7), round(lon * 1e7), round(alt * 1000), 0, 0, 0,
                                         [1, 0, 0, 0], 0, 0, 0)
         elif ok:
