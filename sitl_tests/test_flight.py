@@ -182,8 +182,20 @@ def test_a_flying_mocks_given_home_is_its_seq_0_whatever_is_uploaded(autopilot):
             FlightLink(vehicle.url, item_timeout=0.1, retries=10) as link:
         link.upload(line_mission(1))  # its home is 47.3977419, 8.5455938, 488 m
         stored = vehicle.mission()
+        told = link.home_position()
     assert (stored[0].x, stored[0].y, stored[0].z) == (474000000, 85500000, 500.0)
+    assert (told.x, told.y, told.z) == (474000000, 85500000, 500.0)  # HOME_POSITION says the same
     assert compare_items(line_mission(1), stored, autopilot="ardupilot", skip_home=True) == []  # the rest as sent
+
+
+def test_a_flying_mock_without_a_home_sends_none_until_the_first_upload_gives_it_one():
+    """ArduPilot sends no HOME_POSITION before its home is set; the mock then goes on serving."""
+    sim = FlightModel(speedup=10)
+    with MockVehicle(sim=sim) as vehicle, FlightLink(vehicle.url, item_timeout=0.1, retries=10) as link:
+        assert link.home_position(timeout=0.5) is None
+        link.upload(line_mission(1))
+        told, seq0 = link.home_position(), vehicle.mission()[0]
+    assert (told.x, told.y, told.z) == (seq0.x, seq0.y, seq0.z) == (473977419, 85455938, 488.0)  # the uploaded home
 
 
 def test_arming_refused_without_a_mission():
