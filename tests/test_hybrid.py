@@ -171,9 +171,9 @@ def test_seeding_out_of_time_starts_from_the_straight_line(make_scenario):
     assert problem.rrt_stats.plans == 0
 
 
-def test_no_flyable_route_is_a_typed_reason(make_scenario):
-    """A terrain wall higher than the band allows: no route can pass, at any budget; the outcome
-    says why in the sentence `plan` prints, with the worst limits of the best route found."""
+def terrain_wall_scenario(make_scenario):
+    """A terrain wall across the route, 500 m high, where the band allows at most 200 m above the
+    ground on either side: no route can pass it, at any budget."""
     terrain = np.zeros((301, 301))
     terrain[:, 150] = 500.0
 
@@ -182,7 +182,13 @@ def test_no_flyable_route_is_a_typed_reason(make_scenario):
         d["limits"]["terrain_clearance_m"] = 10.0
         d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
 
-    out = plan_path(load_scenario(make_scenario(terrain=terrain, edit=edit)), time_budget_s=0.3)
+    return make_scenario(terrain=terrain, edit=edit)
+
+
+def test_no_flyable_route_is_a_typed_reason(make_scenario):
+    """A terrain wall higher than the band allows: no route can pass, at any budget; the outcome
+    says why in the sentence `plan` prints, with the worst limits of the best route found."""
+    out = plan_path(load_scenario(terrain_wall_scenario(make_scenario)), time_budget_s=0.3)
     assert out.violations and out.no_route is not None
     assert out.no_route.violations == tuple(out.violations) and out.no_route.rrt_found_path
     message = out.no_route.message
@@ -202,15 +208,7 @@ def test_plan_with_a_time_budget_and_no_flyable_route_says_so_and_writes_nothing
     import subprocess
     import sys
 
-    terrain = np.zeros((301, 301))
-    terrain[:, 150] = 500.0
-
-    def edit(d):
-        d["route"] = {"start": [10.0, 150.0, 150.0], "goal": [290.0, 150.0, 150.0], "interior_waypoints": 4}
-        d["limits"]["terrain_clearance_m"] = 10.0
-        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
-
-    scenario = make_scenario(terrain=terrain, edit=edit)
+    scenario = terrain_wall_scenario(make_scenario)
     out = tmp_path / "o"
 
     def plan(*extra):
