@@ -73,11 +73,31 @@ class OptimizerSettings:
 
 @dataclass(frozen=True)
 class VehicleSettings:
-    """Speeds the mission asks for ([vehicle] in the scenario); None leaves the vehicle's own
-    setting (ArduPilot WPNAV_SPEED / WPNAV_SPEED_UP, PX4 MPC_XY_CRUISE / MPC_Z_V_AUTO_UP)."""
+    """The airframe ([vehicle] in the scenario): the speeds the mission asks for, and the
+    performance and battery the energy model reads (`mission.energy`, docs/energy.md).
+
+    The speeds None leave the vehicle's own setting (ArduPilot WPNAV_SPEED / WPNAV_SPEED_UP,
+    PX4 MPC_XY_CRUISE / MPC_Z_V_AUTO_UP). The powers' defaults are a 1.5 kg quadcopter's;
+    without `battery_wh` there is no energy check.
+    """
 
     cruise_m_s: float | None = None
     climb_m_s: float | None = None
+    descent_m_s: float = 1.5  # ArduPilot WPNAV_SPEED_DN (150 cm/s)
+    cruise_w: float = 180.0  # electrical power in level flight at the cruise airspeed
+    hover_w: float = 200.0  # electrical power hovering (take-off, landing, holds)
+    climb_w_per_m_s: float = 30.0  # extra power per m/s of climb: m g / efficiency, joules per metre climbed
+    battery_wh: float | None = None  # usable energy of a full battery
+    reserve_pct: float = 20.0  # the share of battery_wh to land with
+
+
+@dataclass(frozen=True)
+class Weather:
+    """[weather]: one steady wind over the whole route, meteorological: where it blows from,
+    degrees clockwise from north."""
+
+    wind_m_s: float = 0.0
+    wind_from_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -99,6 +119,7 @@ class Scenario:
     keep_outs: tuple[np.ndarray, ...] = ()
     inclusions: tuple[np.ndarray, ...] = ()
     vehicle: VehicleSettings = field(default_factory=VehicleSettings)
+    weather: Weather = field(default_factory=Weather)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, base_dir: str | Path = ".", dem: str | Path | None = None,

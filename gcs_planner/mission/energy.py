@@ -1,0 +1,205 @@
+"""Will it fit one battery? Time, energy and battery left on every leg of the route as flown.
+
+The model is deliberately small and physical (docs/energy.md says what each term means, its
+default and how to read it from a flight log). It reads the legs of `mission.route` (take-off,
+cruise, circles, landing and the RTL return, all in metres AMSL) and a `Performance`:
+
+- **horizontal flight** at the cruise airspeed V, drawing the cruise power; the wind triangle
+  gives the ground speed along the leg's track: with the wind's components `a` along the track
+  and `c` across it, the aircraft crabs into the crosswind and makes `g = a + sqrt(V² - c²)`
+  over the ground. A track where `|c| >= V` or `g <= 0` cannot be flown (`LegFlight.flyable`);
+- **climbing** at the climb rate costs, on top of the power of whatever else is being done,
+  `climb_w_per_m_s` watts per m/s of climb: per metre climbed that is `climb_w_per_m_s` joules
+  (m g / efficiency), whatever the rate. A descent gets no energy back;
+- **vertical flight and holds** (take-off, landing, a waypoint's or loiter's hold time) draw
+  the hover power; a landing descends at the descent rate;
+- a cruise leg that climbs or descends takes the longer of its horizontal and vertical times
+  (the autopilot limits both speeds at once), hovering power for the part beyond the
+  horizontal time; the RTL return climbs first, then flies home (ArduCopter's RTL);
+- a LOITER_TURNS circle sees the wind from every direction in turn: its time is the circle's
+  length averaged over ground speeds at evenly spaced tracks.
+
+Tracks are in the planning frame, x east and y north (grid north; in a UTM frame within a
+degree or two of true north). The wind is the meteorological one: `wind_from_deg` is where it
+blows from, clockwise from north.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+from ..values import finite_or_none
+from ..world.scenario import Scenario, VehicleSettings, Weather
+from .route import Leg, LegKind
+
+__all__ = ["DEFAULT_CRUISE_M_S", "DEFAULT_CLIMB_M_S", "Performance", "LegFlight", "FlightEstimate",
+           "ground_speed", "estimate_flight", "estimate_of"]
+
+# The speeds an ArduPilot Copter flies when the mission does not set them (cm/s parameters):
+DEFAULT_CRUISE_M_S = 10.0  # WPNAV_SPEED 1000
+DEFAULT_CLIMB_M_S = 2.5  # WPNAV_SPEED_UP 250
+CIRCLE_TRACKS = 360  # tracks a circle's time is averaged over (1 degree apart)
+
+
+@dataclass(frozen=True)
+class Performance:
+    """The vehicle's speeds and powers, and its battery (None: no battery declared)."""
+
+    airspeed_m_s: float = DEFAULT_CRUISE_M_S
+    climb_m_s: float = DEFAULT_CLIMB_M_S
+    descent_m_s: float = VehicleSettings.descent_m_s
+    cruise_w: float = VehicleSettings.cruise_w
+    hover_w: float = VehicleSettings.hover_w
+    climb_w_per_m_s: float = VehicleSettings.climb_w_per_m_s
+    battery_wh: float | None = None
+    reserve_pct: float = VehicleSettings.reserve_pct
+
+    @classmethod
+    def of(cls, vehicle: VehicleSettings) -> Performance:
+        """The scenario's [vehicle]; unset speeds are the autopilot's own (ArduPilot's defaults)."""
+        return cls(airspeed_m_s=vehicle.cruise_m_s or DEFAULT_CRUISE_M_S, climb_m_s=vehicle.climb_m_s or DEFAULT_CLIMB_M_S,
+                   descent_m_s=vehicle.descent_m_s, cruise_w=vehicle.cruise_w, hover_w=vehicle.hover_w,
+                   climb_w_per_m_s=vehicle.climb_w_per_m_s, battery_wh=vehicle.battery_wh,
+                   reserve_pct=vehicle.reserve_pct)
+
+    @property
+    def reserve_wh(self) -> float | None:
+        return None if self.battery_wh is None else self.battery_wh * self.reserve_pct / 100.0
+
+
+def ground_speed(dx: float, dy: float, airspeed_m_s: float, weather: Weather) -> float | None:
+    """Ground speed along the track (dx east, dy north) at this airspeed in this wind; None
+    when the aircraft cannot hold the track (crosswind at least the airspeed) or makes no headway."""
+    n = math.hypot(dx, dy)
+    tx, ty = dx / n, dy / n
+    frm = math.radians(weather.wind_from_deg)
+    wx, wy = -weather.wind_m_s * math.sin(frm), -weather.wind_m_s * math.cos(frm)  # blowing towards from + 180
+    along, across = wx * tx + wy * ty, wx * ty - wy * tx
+    if abs(across) >= airspeed_m_s:
+        return None
+    g = along + math.sqrt(airspeed_m_s ** 2 - across ** 2)
+    return g if g > 0 else None
+
+
+@dataclass(frozen=True)
+class LegFlight:
+    """One leg as the model flies it: how long, how much energy, the battery left at its end."""
+
+    leg: Leg
+    time_s: float  # inf when the leg cannot be flown in this wind
+    energy_wh: float
+    battery_left_wh: float | None  # None without a battery
+    ground_speed_m_s: float | None = None  # along the track; None for vertical legs, circles and unflyable legs
+
+    @property
+    def flyable(self) -> bool:
+        return math.isfinite(self.time_s)
+
+    def to_dict(self) -> dict:
+        return {"kind": str(self.leg.kind), "where": self.leg.where, "time_s": finite_or_none(self.time_s),
+                "energy_wh": finite_or_none(self.energy_wh), "ground_speed_m_s": self.ground_speed_m_s,
+                "battery_left_wh": None if self.battery_left_wh is None else finite_or_none(self.battery_left_wh),
+                "flyable": self.flyable}
+
+
+@dataclass(frozen=True)
+class FlightEstimate:
+    """Every leg's time, energy and battery left, the totals, and where the reserve is crossed."""
+
+    legs: tuple[LegFlight, ...]
+    performance: Performance
+    weather: Weather
+
+    @property
+    def time_s(self) -> float:
+        return sum(f.time_s for f in self.legs)
+
+    @property
+    def energy_wh(self) -> float:
+        return sum(f.energy_wh for f in self.legs)
+
+    @property
+    def battery_left_wh(self) -> float | None:
+        return self.legs[-1].battery_left_wh if self.legs else self.performance.battery_wh
+
+    @property
+    def unflyable(self) -> tuple[LegFlight, ...]:
+        return tuple(f for f in self.legs if not f.flyable)
+
+    @property
+    def reserve_crossed(self) -> LegFlight | None:
+        """The first leg at whose end less than the reserve is left (None: lands with it, or no battery)."""
+        reserve = self.performance.reserve_wh
+        if reserve is None:
+            return None
+        return next((f for f in self.legs if f.battery_left_wh < reserve), None)
+
+    def to_dict(self) -> dict:
+        p, w = self.performance, self.weather
+        return {"legs": [f.to_dict() for f in self.legs], "time_s": finite_or_none(self.time_s),
+                "energy_wh": finite_or_none(self.energy_wh),
+                "battery_wh": p.battery_wh, "reserve_wh": p.reserve_wh,
+                "battery_left_wh": None if self.battery_left_wh is None else finite_or_none(self.battery_left_wh),
+                "wind": {"speed_m_s": w.wind_m_s, "from_deg": w.wind_from_deg},
+                "vehicle": {"airspeed_m_s": p.airspeed_m_s, "climb_m_s": p.climb_m_s, "descent_m_s": p.descent_m_s,
+                            "cruise_w": p.cruise_w, "hover_w": p.hover_w, "climb_w_per_m_s": p.climb_w_per_m_s,
+                            "reserve_pct": p.reserve_pct}}
+
+
+def estimate_flight(legs: Sequence[Leg], performance: Performance, weather: Weather = Weather()) -> FlightEstimate:
+    """Time, energy and battery left on each of `legs` (a `Route`'s, in order)."""
+    out, left = [], performance.battery_wh
+    for leg in legs:
+        time_s, energy_j, g = _fly(leg, performance, weather)
+        energy_wh = energy_j / 3600.0
+        if left is not None:
+            left -= energy_wh
+        out.append(LegFlight(leg, time_s, energy_wh, left, g))
+    return FlightEstimate(tuple(out), performance, weather)
+
+
+def estimate_of(legs: Sequence[Leg], scenario: Scenario | None) -> FlightEstimate | None:
+    """The scenario's estimate of these legs when it declares a battery or a wind; None otherwise
+    (no energy model: the gate and the report stay as they were)."""
+    if scenario is None or (scenario.vehicle.battery_wh is None and scenario.weather.wind_m_s == 0):
+        return None
+    return estimate_flight(legs, Performance.of(scenario.vehicle), scenario.weather)
+
+
+def _fly(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, float | None]:
+    """(seconds, joules, ground speed) of one leg; seconds inf when it cannot be flown."""
+    climb = max(leg.climb_m, 0.0)
+    climb_j = p.climb_w_per_m_s * climb
+    hold_s = leg.end.hold_s
+    if leg.kind is LegKind.TAKEOFF:
+        t = climb / p.climb_m_s
+        return t + hold_s, p.hover_w * (t + hold_s) + climb_j, None
+    if leg.kind is LegKind.LANDING:
+        t = -min(leg.climb_m, 0.0) / p.descent_m_s
+        return t, p.hover_w * t, None
+    if leg.kind is LegKind.CIRCLE:
+        return _circle(leg, p, weather)
+    dx, dy = leg.end.x - leg.start.x, leg.end.y - leg.start.y
+    g = ground_speed(dx, dy, p.airspeed_m_s, weather) if leg.horizontal_m > 0 else None
+    if leg.horizontal_m > 0 and g is None:
+        return math.inf, math.inf, None
+    t_h = leg.horizontal_m / g if g else 0.0
+    t_v = climb / p.climb_m_s if leg.climb_m >= 0 else -leg.climb_m / p.descent_m_s
+    if leg.kind is LegKind.RTL:  # climbs vertically to the RTL altitude, then flies home
+        return t_v + t_h, p.hover_w * t_v + p.cruise_w * t_h + climb_j, g
+    t = max(t_h, t_v)
+    return t + hold_s, p.cruise_w * t_h + p.hover_w * (t - t_h + hold_s) + climb_j, g
+
+
+def _circle(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, None]:
+    seconds_per_m = 0.0
+    for k in range(CIRCLE_TRACKS):
+        a = 2.0 * math.pi * k / CIRCLE_TRACKS
+        g = ground_speed(math.sin(a), math.cos(a), p.airspeed_m_s, weather)
+        if g is None:
+            return math.inf, math.inf, None
+        seconds_per_m += 1.0 / g / CIRCLE_TRACKS
+    t = leg.horizontal_m * seconds_per_m
+    return t, p.cruise_w * t, None

@@ -1,0 +1,201 @@
+"""The energy model against hand-derived values (mission.energy; docs/energy.md).
+
+The route is a 1 km square flown at 50 m above home (north, east, south, west), after a 50 m
+take-off and before a 50 m landing, with round performance numbers: airspeed 10 m/s, climb
+2.5 m/s, descent 1.5 m/s, cruise 180 W, hover 200 W, 30 W per m/s of climb. Every expected
+time and energy below is worked out by hand in the comments, never by the model.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from gcs_planner.mission.energy import Performance, estimate_flight, ground_speed
+from gcs_planner.mission.route import Circle, Leg, LegKind, RoutePoint, Stop
+from gcs_planner.world.scenario import Weather
+
+PERF = Performance(airspeed_m_s=10.0, climb_m_s=2.5, descent_m_s=1.5, cruise_w=180.0, hover_w=200.0,
+                   climb_w_per_m_s=30.0)
+Z0, Z1 = 100.0, 150.0  # home AMSL, cruise AMSL
+
+
+def point(x, y, z, label, hold_s=0.0):
+    return RoutePoint(x, y, z, 0.0, 0.0, Stop.ITEM, None, hold_s, label)
+
+
+def square_legs():
+    home, top = point(0, 0, Z0, "home"), point(0, 0, Z1, "item 1 (takeoff)")
+    corners = [top, point(0, 1000, Z1, "item 2"), point(1000, 1000, Z1, "item 3"), point(1000, 0, Z1, "item 4"),
+               point(0, 0, Z1, "item 5")]
+    legs = [Leg(LegKind.TAKEOFF, 1, home, top, "item 1")]
+    legs += [Leg(LegKind.CRUISE, i + 2, a, b, f"{a.label} -> {b.label}") for i, (a, b) in enumerate(zip(corners, corners[1:]))]
+    legs.append(Leg(LegKind.LANDING, 6, corners[-1], point(0, 0, Z0, "item 6"), "item 6"))
+    return legs
+
+
+# take-off: 50 m / 2.5 m/s = 20 s; 200 W x 20 s + 30 J/m x 50 m = 5500 J
+# landing: 50 m / 1.5 m/s = 33.33 s; 200 W x 33.33 s = 6666.7 J
+TAKEOFF_S, TAKEOFF_J = 20.0, 5500.0
+LANDING_S, LANDING_J = 50.0 / 1.5, 200.0 * 50.0 / 1.5
+
+
+def test_square_in_still_air():
+    est = estimate_flight(square_legs(), PERF)
+    times = [f.time_s for f in est.legs]
+    energies_j = [f.energy_wh * 3600 for f in est.legs]
+    # each 1 km side at 10 m/s: 100 s, 180 W x 100 s = 18000 J
+    assert times == pytest.approx([TAKEOFF_S, 100, 100, 100, 100, LANDING_S])
+    assert energies_j == pytest.approx([TAKEOFF_J, 18000, 18000, 18000, 18000, LANDING_J])
+    assert est.time_s == pytest.approx(20 + 400 + 33.3333, rel=1e-5)
+    assert est.energy_wh == pytest.approx((5500 + 72000 + 6666.667) / 3600, rel=1e-6)
+    assert [f.ground_speed_m_s for f in est.legs] == [None, 10, 10, 10, 10, None]
+    assert est.battery_left_wh is None and est.reserve_crossed is None and not est.unflyable
+
+
+# Wind 6 m/s on a 10 m/s airspeed: a headwind leaves 4 m/s (250 s per km), a tailwind makes 16
+# (62.5 s), a crosswind sqrt(10² - 6²) = 8 (125 s): the 3-4-5 triangle.
+@pytest.mark.parametrize("wind_from, side_s", [
+    (0.0, [250, 125, 62.5, 125]),  # from the north: the north side is upwind
+    (90.0, [125, 250, 125, 62.5]),  # from the east
+    (180.0, [62.5, 125, 250, 125]),
+    (270.0, [125, 62.5, 125, 250]),
+])
+def test_square_in_wind_from_each_side(wind_from, side_s):
+    est = estimate_flight(square_legs(), PERF, Weather(6.0, wind_from))
+    assert [f.time_s for f in est.legs[1:5]] == pytest.approx(side_s)
+    assert [f.energy_wh * 3600 for f in est.legs[1:5]] == pytest.approx([180.0 * t for t in side_s])
+    assert [f.time_s for f in (est.legs[0], est.legs[5])] == pytest.approx([TAKEOFF_S, LANDING_S])  # vertical: no wind
+    assert est.time_s == pytest.approx(TAKEOFF_S + 562.5 + LANDING_S)  # a round trip in wind takes longer
+
+
+# Wind 6 m/s from a quadrant's middle: 6/sqrt(2) = 3*sqrt(2) along and across every side; the
+# crab leaves sqrt(100 - 18) = sqrt(82) through the air along the track, so the ground speed is
+# sqrt(82) - 3*sqrt(2) (4.81 m/s) into the wind and sqrt(82) + 3*sqrt(2) (13.30 m/s) with it.
+SLOW, FAST = math.sqrt(82) - 3 * math.sqrt(2), math.sqrt(82) + 3 * math.sqrt(2)
+
+
+@pytest.mark.parametrize("wind_from, speeds", [
+    (45.0, [SLOW, SLOW, FAST, FAST]),  # from the north-east: north and east sides upwind
+    (135.0, [FAST, SLOW, SLOW, FAST]),  # from the south-east
+    (225.0, [FAST, FAST, SLOW, SLOW]),
+    (315.0, [SLOW, FAST, FAST, SLOW]),
+])
+def test_square_in_wind_from_each_quadrant(wind_from, speeds):
+    est = estimate_flight(square_legs(), PERF, Weather(6.0, wind_from))
+    assert [f.ground_speed_m_s for f in est.legs[1:5]] == pytest.approx(speeds)
+    assert [f.time_s for f in est.legs[1:5]] == pytest.approx([1000 / g for g in speeds])
+    assert est.energy_wh * 3600 == pytest.approx(TAKEOFF_J + LANDING_J + 180 * 2000 * (1 / SLOW + 1 / FAST))
+
+
+def test_a_wind_stronger_than_the_airspeed_makes_legs_unflyable():
+    # 12 m/s from the north: the north side has 10 - 12 < 0 m/s of headway, the east and west
+    # sides a 12 m/s crosswind the 10 m/s airspeed cannot crab against; the south side runs at 22.
+    est = estimate_flight(square_legs(), PERF, Weather(12.0, 0.0))
+    assert [f.leg.where for f in est.unflyable] == ["item 1 (takeoff) -> item 2", "item 2 -> item 3",
+                                                  "item 4 -> item 5"]
+    assert est.legs[3].ground_speed_m_s == pytest.approx(22.0) and est.legs[3].time_s == pytest.approx(1000 / 22)
+    assert math.isinf(est.time_s)
+    assert est.legs[1].to_dict()["time_s"] is None and est.legs[1].to_dict()["flyable"] is False
+
+
+def test_ground_speed_at_exactly_the_airspeed_crosswind_is_unflyable():
+    assert ground_speed(1.0, 0.0, 10.0, Weather(10.0, 0.0)) is None  # all crab, no headway
+    assert ground_speed(0.0, -1.0, 10.0, Weather(10.0, 0.0)) == pytest.approx(20.0)
+    assert ground_speed(0.0, 1.0, 10.0, Weather(0.0, 0.0)) == pytest.approx(10.0)
+
+
+def test_the_reserve_is_crossed_on_the_fourth_side():
+    # 25 Wh battery, 20 % reserve = 5 Wh. Used: take-off 5500 J = 1.528 Wh, each side 18000 J = 5 Wh,
+    # landing 1.852 Wh. Left at each leg's end: 23.47, 18.47, 13.47, 8.47, 3.47 (below 5), 1.62.
+    est = estimate_flight(square_legs(), Performance(**{**PERF.__dict__, "battery_wh": 25.0, "reserve_pct": 20.0}))
+    left = [25 - 5500 / 3600, 25 - 5500 / 3600 - 5, 25 - 5500 / 3600 - 10, 25 - 5500 / 3600 - 15,
+            25 - 5500 / 3600 - 20, 25 - 5500 / 3600 - 20 - LANDING_J / 3600]
+    assert [f.battery_left_wh for f in est.legs] == pytest.approx(left)
+    assert est.performance.reserve_wh == pytest.approx(5.0)
+    assert est.reserve_crossed is est.legs[4] and est.reserve_crossed.leg.where == "item 4 -> item 5"
+    roomy = estimate_flight(square_legs(), Performance(**{**PERF.__dict__, "battery_wh": 30.0}))
+    assert roomy.reserve_crossed is None  # 30 - 23.38 = 6.62 Wh left, above the 6 Wh reserve
+
+
+def test_a_climbing_leg_takes_the_longer_of_its_horizontal_and_vertical_times_and_holds_hover():
+    # 100 m east while climbing 50 m: 10 s horizontally, 50 / 2.5 = 20 s vertically: 20 s, of which
+    # 10 s at cruise power and 10 s at hover power, plus 30 J/m x 50 m; then a 30 s hold at 200 W.
+    a, b = point(0, 0, 100, "item 2"), point(100, 0, 150, "item 3", hold_s=30.0)
+    f = estimate_flight([Leg(LegKind.CRUISE, 3, a, b, "item 2 -> item 3")], PERF).legs[0]
+    assert f.time_s == pytest.approx(20 + 30)
+    assert f.energy_wh * 3600 == pytest.approx(180 * 10 + 200 * 10 + 30 * 50 + 200 * 30)
+    # descending 30 m over 1 km: 100 s horizontally (30 / 1.5 = 20 s vertically), no energy back
+    c = point(1000, 0, 120, "item 4")
+    f = estimate_flight([Leg(LegKind.CRUISE, 4, point(0, 0, 150, "item 3"), c, "item 3 -> item 4")], PERF).legs[0]
+    assert (f.time_s, f.energy_wh * 3600) == pytest.approx((100, 18000))
+
+
+def test_the_rtl_leg_climbs_first_then_flies_home():
+    # from (1000, 0) at 150 m up to 160 m (10 / 2.5 = 4 s at hover power + 30 x 10 J), then 1 km home
+    start, home = point(1000, 0, 150, "item 4"), point(0, 0, 160, "home")
+    f = estimate_flight([Leg(LegKind.RTL, 5, start, home, "item 4 -> home (item 5)")], PERF).legs[0]
+    assert f.time_s == pytest.approx(4 + 100)
+    assert f.energy_wh * 3600 == pytest.approx(200 * 4 + 30 * 10 + 180 * 100)
+
+
+def test_a_circle_averages_the_ground_speed_over_every_track():
+    from scipy.integrate import quad
+
+    centre = point(0, 0, 150, "item 3")
+    edge = point(50, 0, 150, "item 3 (circle edge)")
+    leg = Leg(LegKind.CIRCLE, 3, edge, edge, "item 3", Circle(centre, edge, 50.0, 2))
+    length = 2 * math.pi * 50 * 2
+    assert estimate_flight([leg], PERF).legs[0].time_s == pytest.approx(length / 10)  # still air: length / V
+    # in a 6 m/s wind the track's angle t to the wind gives 6 cos t along it and 6 sin t across it
+    mean_s_per_m = quad(lambda t: 1 / (6 * math.cos(t) + math.sqrt(100 - 36 * math.sin(t) ** 2)), 0, 2 * math.pi)[0] / (2 * math.pi)
+    f = estimate_flight([leg], PERF, Weather(6.0, 200.0)).legs[0]
+    assert f.time_s == pytest.approx(length * mean_s_per_m, rel=1e-4)
+    assert f.energy_wh * 3600 == pytest.approx(180 * length * mean_s_per_m, rel=1e-4)
+    assert not estimate_flight([leg], PERF, Weather(10.0, 0.0)).legs[0].flyable  # some track faces it head on
+
+
+# ----------------------------------------------------------------------------- the scenario's tables
+
+
+def test_the_scenario_declares_the_airframe_and_the_wind(make_scenario):
+    from gcs_planner.world.loader import load_scenario
+    from gcs_planner.world.scenario import VehicleSettings
+
+    plain = load_scenario(make_scenario())
+    assert plain.vehicle == VehicleSettings() and plain.weather == Weather()  # nothing declared: no battery, still air
+    assert plain.vehicle.battery_wh is None
+    s = load_scenario(make_scenario(edit=lambda d: d.update(
+        vehicle={"cruise_m_s": 12.0, "descent_m_s": 2.0, "cruise_w": 300.0, "hover_w": 350.0, "climb_w_per_m_s": 50.0,
+                 "battery_wh": 222.0, "reserve_pct": 25.0},
+        weather={"wind_m_s": 7.5, "wind_from_deg": 250.0})))
+    assert s.vehicle == VehicleSettings(cruise_m_s=12.0, climb_m_s=None, descent_m_s=2.0, cruise_w=300.0, hover_w=350.0,
+                                        climb_w_per_m_s=50.0, battery_wh=222.0, reserve_pct=25.0)
+    assert s.weather == Weather(7.5, 250.0)
+    p = Performance.of(s.vehicle)
+    assert (p.airspeed_m_s, p.climb_m_s, p.reserve_wh) == (12.0, 2.5, 55.5)  # unset climb: WPNAV_SPEED_UP 2.5 m/s
+
+
+@pytest.mark.parametrize("table, key, value, reason", [
+    ("vehicle", "battery_wh", 0.0, "must be positive"),
+    ("vehicle", "battery_wh", 2e6, "must be at most 1e+06"),
+    ("vehicle", "reserve_pct", 100.0, "must be at most 99"),
+    ("vehicle", "reserve_pct", -1.0, "must not be negative"),
+    ("vehicle", "hover_w", "lots", "must be a finite number"),
+    ("vehicle", "descent_m_s", 0.0, "must be positive"),
+    ("vehicle", "climb_w_per_m_s", -3.0, "must not be negative"),
+    ("vehicle", "battery_mah", 5000, "unknown key"),
+    ("weather", "wind_m_s", 101.0, "must be at most 100"),
+    ("weather", "wind_m_s", -2.0, "must not be negative"),
+    ("weather", "wind_from_deg", 361.0, "must be at most 360"),
+    ("weather", "gusts_m_s", 3.0, "unknown key"),
+])
+def test_bad_airframe_or_wind_names_the_field(make_scenario, table, key, value, reason):
+    from gcs_planner.errors import InputError
+    from gcs_planner.world.loader import load_scenario
+
+    path = make_scenario(edit=lambda d: d.update({table: {key: value}}))
+    with pytest.raises(InputError) as exc:
+        load_scenario(path)
+    assert f"{table}.{key}" in str(exc.value) and reason in str(exc.value) and str(path) in str(exc.value)
