@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
 from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
-                       Threats, VehicleSettings)
+                       Threats, VehicleSettings, Weather)
 from .raster import LOCAL_FRAMES
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
@@ -208,6 +208,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     )
     opt_t.done()
     vehicle = _load_vehicle(root)
+    weather = _load_weather(root)
     root.done()
     terrain.check_finite(area[:2], area[2:])
     return Scenario(
@@ -226,15 +227,41 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         keep_outs=tuple(keep_outs),
         inclusions=tuple(inclusions),
         vehicle=vehicle,
+        weather=weather,
     )
 
 
+MAX_SPEED_M_S = 100.0  # a speed or a wind (docs/scenario.md, "Ranges")
+MAX_POWER_W = 1e6  # a power, or watts per m/s of climb
+MAX_ENERGY_WH = 1e6  # a battery
+
+
 def _load_vehicle(root: _Table) -> VehicleSettings:
-    """[vehicle] cruise_m_s, climb_m_s: optional speeds, each a DO_CHANGE_SPEED in the mission."""
+    """[vehicle]: cruise_m_s, climb_m_s, optional speeds, each a DO_CHANGE_SPEED in the mission;
+    the energy model's performance and battery (docs/energy.md), each with its default."""
     t = root.table("vehicle", required=False)
     speeds = {key: t.number(key, positive=True) if t.has(key) else None for key in ("cruise_m_s", "climb_m_s")}
+    d = VehicleSettings
+    vehicle = VehicleSettings(
+        **speeds,
+        descent_m_s=t.number("descent_m_s", d.descent_m_s, positive=True, maximum=MAX_SPEED_M_S),
+        cruise_w=t.number("cruise_w", d.cruise_w, positive=True, maximum=MAX_POWER_W),
+        hover_w=t.number("hover_w", d.hover_w, positive=True, maximum=MAX_POWER_W),
+        climb_w_per_m_s=t.number("climb_w_per_m_s", d.climb_w_per_m_s, non_negative=True, maximum=MAX_POWER_W),
+        battery_wh=t.number("battery_wh", positive=True, maximum=MAX_ENERGY_WH) if t.has("battery_wh") else None,
+        reserve_pct=t.number("reserve_pct", d.reserve_pct, non_negative=True, maximum=99.0),
+    )
     t.done()
-    return VehicleSettings(**speeds)
+    return vehicle
+
+
+def _load_weather(root: _Table) -> Weather:
+    """[weather] wind_m_s, wind_from_deg: one steady wind, where it blows from (docs/energy.md)."""
+    t = root.table("weather", required=False)
+    weather = Weather(wind_m_s=t.number("wind_m_s", Weather.wind_m_s, non_negative=True, maximum=MAX_SPEED_M_S),
+                      wind_from_deg=t.number("wind_from_deg", Weather.wind_from_deg, non_negative=True, maximum=360.0))
+    t.done()
+    return weather
 
 
 def _string_list(t: _Table, key: str) -> list[str]:
