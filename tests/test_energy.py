@@ -199,3 +199,121 @@ def test_bad_airframe_or_wind_names_the_field(make_scenario, table, key, value, 
     with pytest.raises(InputError) as exc:
         load_scenario(path)
     assert f"{table}.{key}" in str(exc.value) and reason in str(exc.value) and str(path) in str(exc.value)
+
+
+# ----------------------------------------------------------------------------- the mission gate
+
+LAT0, LON0 = 47.0, 8.0
+W_EAST = [[100.0, 1000.0, 150.0], [1100.0, 1000.0, 150.0], [2100.0, 1000.0, 150.0]]  # 2 km due east, 150 m up
+
+
+def gate_scenario(make_scenario, vehicle=None, weather=None):
+    """Flat ground at 0 m, 3 km square, georeferenced; the threat far off the route."""
+    from gcs_planner.world.loader import load_scenario
+
+    def edit(d):
+        d["terrain"]["cell_size_m"] = 10.0
+        d["geo"] = {"origin_lat": LAT0, "origin_lon": LON0}
+        d["route"] = {"start": W_EAST[0], "goal": W_EAST[-1], "interior_waypoints": 1}
+        d["threats"] = [{"center": [100.0, 2900.0, 0.0], "radius_m": 10.0}]
+        if vehicle is not None:
+            d["vehicle"] = vehicle
+        if weather is not None:
+            d["weather"] = weather
+    return make_scenario(edit=edit)
+
+
+def gate(path):
+    import numpy as np
+
+    from gcs_planner.checks.mission import check_mission
+    from gcs_planner.mission.build import path_to_mission
+    from gcs_planner.world.loader import load_scenario
+
+    s = load_scenario(path)
+    return check_mission(path_to_mission(s, np.array(W_EAST)), scenario=s)
+
+
+# The mission: take-off 150 m (60 s; 200 W x 60 s + 30 x 150 = 16500 J = 4.583 Wh), a 0 m leg
+# to item 2 (the start), 1 km to item 3 and 1 km to item 4 (100 s and 18000 J = 5 Wh each in
+# still air), the landing 150 m (100 s, 20000 J = 5.556 Wh): 360 s, 20.139 Wh in all (to the
+# centimetre the items' 1e-7 degree positions keep: tolerances 0.01 s, 1e-4 Wh).
+
+
+def test_the_gate_estimates_every_leg_when_a_battery_is_declared(make_scenario):
+    check = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 100.0}))
+    assert check.passed
+    f = check.flight
+    assert [x.leg.where for x in f.legs] == ["item 1", "item 1 (takeoff) -> item 2", "item 2 -> item 3",
+                                             "item 3 -> item 4", "item 5"]
+    assert [x.time_s for x in f.legs] == pytest.approx([60, 0, 100, 100, 100], abs=0.01)
+    assert f.time_s == pytest.approx(360, abs=0.01) and f.energy_wh == pytest.approx(72500 / 3600, abs=1e-4)
+    assert f.battery_left_wh == pytest.approx(100 - 72500 / 3600, abs=1e-4)
+    body = check.to_dict()["energy"]
+    assert body["time_s"] == pytest.approx(360, abs=0.01) and body["reserve_wh"] == 20.0
+    assert [leg["battery_left_wh"] for leg in body["legs"]] == pytest.approx(
+        [100 - 16500 / 3600, 100 - 16500 / 3600, 95 - 16500 / 3600, 90 - 16500 / 3600, 100 - 72500 / 3600], abs=1e-4)
+
+
+def test_no_battery_and_no_wind_no_energy_check(make_scenario):
+    check = gate(gate_scenario(make_scenario))
+    assert check.flight is None and "energy" not in check.to_dict()
+    assert not any("energy" in a for a in check.assumptions)
+
+
+def test_the_gate_refuses_landing_below_the_reserve_naming_the_leg(make_scenario):
+    # 20 Wh, 50 % reserve = 10 Wh: left 15.42 after the take-off, 10.42 after item 3 (above 10),
+    # 5.42 after item 4 (below): crossed on leg item 3 -> item 4; it lands with 20 - 20.139 Wh.
+    check = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 50.0}))
+    assert [v.kind for v in check.violations] == ["reserve"]
+    v = check.violations[0]
+    assert v.where == "leg item 3 -> item 4" and v.at.seq == 4
+    assert v.limit == 10.0 and v.value == pytest.approx(20 - 72500 / 3600, abs=1e-4)
+    assert v.message == ("the battery falls below the reserve of 10.0 Wh on leg item 3 -> item 4: "
+                         "the mission would land with -0.1 Wh")
+    # 25 % reserve = 5 Wh: 5.42 left after item 4 is above it, -0.14 after the landing is not
+    low = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 25.0}))
+    assert [v.where for v in low.violations] == ["the landing at item 5"]
+    tight = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 0.0}))
+    assert [v.where for v in tight.violations] == ["the landing at item 5"]  # runs out touching down
+
+
+def test_the_gate_refuses_a_leg_against_a_wind_stronger_than_the_airspeed(make_scenario):
+    # 12 m/s from the east on the default 10 m/s airspeed: both eastbound legs make no headway
+    check = gate(gate_scenario(make_scenario, weather={"wind_m_s": 12.0, "wind_from_deg": 90.0}))
+    assert [(v.kind, v.where) for v in check.violations] == [("wind", "leg item 2 -> item 3"),
+                                                             ("wind", "leg item 3 -> item 4")]
+    assert check.violations[0].message == ("leg item 2 -> item 3 cannot be flown against the wind: 12 m/s is more than "
+                                           "the airspeed 10 m/s can hold on this track")
+    # with a battery too, an unflyable leg is named once: as the wind's, not as the reserve's
+    both = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 100.0}, weather={"wind_m_s": 12.0, "wind_from_deg": 90.0}))
+    assert [v.kind for v in both.violations] == ["wind", "wind"]
+    # from the west it is a tailwind: 22 m/s over the ground, 1000 / 22 s a leg
+    easy = gate(gate_scenario(make_scenario, weather={"wind_m_s": 12.0, "wind_from_deg": 270.0}))
+    assert easy.passed and easy.flight.legs[2].time_s == pytest.approx(1000 / 22, abs=0.01)
+    assert any("12 m/s wind from 270 deg" in a for a in easy.assumptions)
+
+
+def test_check_upload_refuse_it_and_force_sends_it(make_scenario, tmp_path, capsys):
+    import numpy as np
+
+    from gcs_planner.api.gate import HardLimitsBroken
+    from gcs_planner.api.vehicle import gate_upload
+    from gcs_planner.cli import main
+    from gcs_planner.mission.build import path_to_mission
+    from gcs_planner.mission.files import write_waypoints
+    from gcs_planner.world.loader import load_scenario
+
+    path = gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 50.0})
+    s = load_scenario(path)
+    mission = tmp_path / "m.waypoints"
+    write_waypoints(mission, path_to_mission(s, np.array(W_EAST)))
+    assert main(["check", str(path), str(mission)]) == 1
+    out = capsys.readouterr().out
+    assert "reserve: the battery falls below the reserve of 10.0 Wh on leg item 3 -> item 4" in out
+    with pytest.raises(HardLimitsBroken, match="reserve of 10.0 Wh on leg item 3 -> item 4"):
+        gate_upload(mission, scenario=s)
+    forced = gate_upload(mission, scenario=s, force=True)
+    assert [v.kind for v in forced.check.violations] == ["reserve"]
+    roomy = load_scenario(gate_scenario(make_scenario, vehicle={"battery_wh": 40.0}))
+    assert gate_upload(mission, scenario=roomy).check.passed

@@ -38,6 +38,11 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    altitudes are resolved against home alone (terrain-frame altitudes are then taken as heights
    above home, and say so).
 
+3. **Energy** (only when the scenario declares `[vehicle] battery_wh` or a `[weather]` wind):
+   `mission.energy` estimates every leg's time, energy and the battery left; a leg the aircraft
+   cannot fly against the wind and a mission that would land below the reserve are
+   `Violation`s too (`checks.energy`), refused like the others. Without either, nothing changes.
+
 Item 0 is home (QGC WPL and ArduPilot's convention); relative altitudes are above it.
 Nothing is flown after the first NAV_LAND, NAV_RETURN_TO_LAUNCH or NAV_LOITER_UNLIM.
 """
@@ -55,8 +60,10 @@ from ..errors import InputError
 from ..mission.items import (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
                              CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FENCE_CIRCLES, GLOBAL_FRAMES, AltFrame, Mission, MissionItem)
+from ..mission.energy import FlightEstimate, estimate_of
 from ..mission.route import DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, Route, RouteFrame, build_route
 from ..world.scenario import Scenario
+from .energy import energy_violations
 from .path import Violation, angle_violations, check_path, clearance_violations
 from .violation import Kind, Ref, Scope
 
@@ -69,21 +76,26 @@ DEFAULT_CLIMB_MAX_DEG = 45.0
 
 @dataclass(frozen=True)
 class MissionCheck:
-    """The gate's verdict: the route's legs (for the report), the limits broken, what was assumed."""
+    """The gate's verdict: the route's legs (for the report), the limits broken, what was assumed,
+    and each leg's time and energy when the scenario declares a battery or a wind."""
 
     legs: list[Leg]
     violations: list[Violation]
     assumptions: list[str] = field(default_factory=list)
+    flight: FlightEstimate | None = None
 
     @property
     def passed(self) -> bool:
         return not self.violations
 
     def to_dict(self) -> dict:
-        return {"passed": self.passed,
-                "legs": [{"kind": str(leg.kind), "where": leg.where, "horizontal_m": leg.horizontal_m,
-                          "climb_m": leg.climb_m, "angle_deg": leg.angle_deg} for leg in self.legs],
-                "violations": [v.to_dict() for v in self.violations], "assumptions": self.assumptions}
+        out = {"passed": self.passed,
+               "legs": [{"kind": str(leg.kind), "where": leg.where, "horizontal_m": leg.horizontal_m,
+                         "climb_m": leg.climb_m, "angle_deg": leg.angle_deg} for leg in self.legs],
+               "violations": [v.to_dict() for v in self.violations], "assumptions": self.assumptions}
+        if self.flight is not None:  # only then: without a battery or wind, report.json stays as it was
+            out["energy"] = self.flight.to_dict()
+        return out
 
 
 # ----------------------------------------------------------------------------- well-formed
@@ -156,7 +168,13 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
         assumptions.append(f"the RTL return flies at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
     if scenario is None and any(AltFrame.of_mav(it.frame) is AltFrame.TERRAIN for it in items):
         assumptions.append("terrain-frame altitudes are heights above home (no DEM given: pass a scenario to check them over terrain)")
-    return MissionCheck(list(route.legs), _route_violations(route, scenario), assumptions)
+    violations = _route_violations(route, scenario)
+    flight = estimate_of(route.legs, scenario)
+    if flight is not None:
+        violations += energy_violations(flight)
+        assumptions.append(f"the energy estimate flies at {flight.performance.airspeed_m_s:g} m/s airspeed in a steady "
+                           f"{flight.weather.wind_m_s:g} m/s wind from {flight.weather.wind_from_deg:g} deg (docs/energy.md)")
+    return MissionCheck(list(route.legs), violations, assumptions, flight)
 
 
 def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation]:

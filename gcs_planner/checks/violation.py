@@ -30,6 +30,8 @@ class Kind(StrEnum):
     NO_FLY = "no-fly"  # within drone size of a no-fly polygon, or inside it
     FENCE = "fence"  # leaving an inclusion fence
     TERRAIN = "terrain"  # closer to the terrain than the clearance
+    WIND = "wind"  # a leg the aircraft cannot fly against the wind (mission.energy)
+    RESERVE = "reserve"  # the mission would land below the battery reserve
 
 
 class Scope(StrEnum):
@@ -132,6 +134,12 @@ def _route_sentence(v: Violation) -> str:
         return f"{w} {how} no-fly polygon {v.subject} (must stay more than drone size {v.limit:g} m away)"
     if v.kind is Kind.FENCE:
         return f"{w} leaves inclusion fence {v.subject}"
+    if v.kind is Kind.WIND:
+        return (f"{w} cannot be flown against the wind: {v.value:g} m/s is more than the airspeed "
+                f"{v.limit:g} m/s can hold on this track")
+    if v.kind is Kind.RESERVE:
+        return (f"the battery falls below the reserve of {v.limit:.1f} Wh on {w}: "
+                f"the mission would land with {v.value:.1f} Wh")
     return f"{w} comes within {v.value:.1f} m of the terrain (clearance {v.limit:g} m)"
 
 
