@@ -317,3 +317,43 @@ def test_check_upload_refuse_it_and_force_sends_it(make_scenario, tmp_path, caps
     assert [v.kind for v in forced.check.violations] == ["reserve"]
     roomy = load_scenario(gate_scenario(make_scenario, vehicle={"battery_wh": 40.0}))
     assert gate_upload(mission, scenario=roomy).check.passed
+
+
+# ----------------------------------------------------------------------------- the plan report
+
+
+def test_report_md_has_every_leg_and_the_totals(make_scenario):
+    from gcs_planner.outputs.report import energy_markdown
+
+    check = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 100.0}, weather={"wind_m_s": 6.0, "wind_from_deg": 0.0}))
+    lines = energy_markdown(check.to_dict()["energy"])
+    assert lines[2] == "Airspeed 10 m/s, wind 6 m/s from 0 deg; battery 100.0 Wh, reserve 20.0 Wh (docs/energy.md)."
+    # eastbound in a 6 m/s north wind: 8 m/s over the ground, 125 s and 180 x 125 J = 6.25 Wh a leg
+    assert lines[8] == "| cruise | item 2 -> item 3 | 8.0 | 125.0 | 6.25 | 89.17 |"  # 100 - 4.583 - 6.25
+    assert lines[6] == "| takeoff | item 1 | n/a | 60.0 | 4.58 | 95.42 |"
+    # 60 + 250 + 100 s; 16500 + 2 x 22500 + 20000 J = 81500 J = 22.64 Wh, 77.36 Wh left
+    assert lines[-1] == "| **total** | | | 410.0 | 22.64 | 77.36 |"
+    assert len(lines) == 6 + len(check.legs) + 1
+
+
+def test_plan_writes_the_estimate_into_report_md_and_json(tmp_path):
+    import dataclasses
+    import json
+
+    import gcs_planner as gp
+
+    s = gp.load_scenario()
+    s = dataclasses.replace(s, vehicle=dataclasses.replace(s.vehicle, battery_wh=500.0))
+    result = gp.plan(s, gp.PlanOptions(algorithm="rwoa", population=10, iterations=2, seed=7, force=True))
+    gp.write_plan(result, tmp_path / "p")
+    report = json.loads((tmp_path / "p" / "report.json").read_text())
+    energy = report["mission"]["gate"]["energy"]
+    assert len(energy["legs"]) == len(result.mission_check.legs)
+    assert energy["time_s"] == pytest.approx(sum(leg["time_s"] for leg in energy["legs"]))
+    assert energy["battery_left_wh"] == pytest.approx(500.0 - energy["energy_wh"])
+    md = (tmp_path / "p" / "report.md").read_text()
+    assert "## Time and energy" in md and f"| {energy['time_s']:.1f} | {energy['energy_wh']:.2f} |" in md
+    plain = gp.plan(gp.load_scenario(), gp.PlanOptions(algorithm="rwoa", population=10, iterations=2, seed=7, force=True))
+    gp.write_plan(plain, tmp_path / "q")
+    assert "Time and energy" not in (tmp_path / "q" / "report.md").read_text()  # no battery: as before
+    assert "energy" not in json.loads((tmp_path / "q" / "report.json").read_text())["mission"]["gate"]

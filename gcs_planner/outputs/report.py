@@ -72,9 +72,26 @@ def plan_report_markdown(r: dict) -> str:
                   f"{'vertical' if g['angle_deg'] is None else format(g['angle_deg'], '.1f')} |" for g in gate["legs"]]
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in gate["violations"]]
         lines += [f"- assumption: {a}" for a in gate["assumptions"]]
+        if "energy" in gate:  # the scenario declares a battery or a wind (mission.energy)
+            lines += ["", *energy_markdown(gate["energy"])]
     lines += ["", "## Waypoints (x, y, h above terrain)", "", "| # | x | y | h |", "|---|---|---|---|"]
     lines += [f"| {i} | {x:.2f} | {y:.2f} | {h:.2f} |" for i, (x, y, h) in enumerate(r["waypoints"])]
     lines += ["", "Interactive 3-D view and altitude profile: [view.html](view.html)", "",
               "![3-D view](view3d.png)", "", "![Altitude profile](profile.png)", "", "![Top view](topview.png)", "",
               "![Convergence](convergence.png)", ""]
     return "\n".join(lines)
+
+
+def energy_markdown(e: dict) -> list[str]:
+    """The "Time and energy" section: every leg's time, energy and battery left, then the totals."""
+    cell = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731  (None: unflyable, or no battery)
+    w = e["wind"]
+    lines = ["## Time and energy", "",
+             f"Airspeed {e['vehicle']['airspeed_m_s']:g} m/s, wind {w['speed_m_s']:g} m/s from {w['from_deg']:g} deg; "
+             f"battery {cell(e['battery_wh'], '.1f')} Wh, reserve {cell(e['reserve_wh'], '.1f')} Wh (docs/energy.md).", "",
+             "| leg | where | ground speed m/s | time s | energy Wh | battery left Wh |", "|---|---|---|---|---|---|"]
+    lines += [f"| {g['kind']} | {g['where']} | {cell(g['ground_speed_m_s'], '.1f')} | {cell(g['time_s'], '.1f')} | "
+              f"{cell(g['energy_wh'], '.2f')} | {cell(g['battery_left_wh'], '.2f')} |" for g in e["legs"]]
+    lines += [f"| **total** | | | {cell(e['time_s'], '.1f')} | {cell(e['energy_wh'], '.2f')} | "
+              f"{cell(e['battery_left_wh'], '.2f')} |"]
+    return lines
