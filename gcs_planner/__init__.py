@@ -35,17 +35,19 @@ if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
     from .mission.files import read_mission, write_mission
     from .mission.build import Finish
     from .mission.items import AltFrame, Mission, MissionItem
-    from .world.scenario import Scenario
+    from .mission.energy import FlightEstimate
+    from .world.scenario import Scenario, VehicleSettings, Weather
 
 # the public names and the module of gcs_planner.api each lives in: one list, loaded on first use
 _HOME = {
     # scenarios
-    "Scenario": "world.scenario", "load_scenario": "api.scenarios",
+    "Scenario": "world.scenario", "load_scenario": "api.scenarios", "VehicleSettings": "world.scenario",
+    "Weather": "world.scenario",
     # planning and the plan folder
     "PlanOptions": "api.planner", "PlanResult": "api.planner", "plan": "api.planner", "write_plan": "api.planner",
     # checks
     "PathCheck": "api.checking", "check_path": "api.checking", "check_mission": "api.checking",
-    "MissionCheck": "checks.mission", "Violation": "checks.violation",
+    "MissionCheck": "checks.mission", "Violation": "checks.violation", "FlightEstimate": "mission.energy",
     # missions
     "Mission": "mission.items", "MissionItem": "mission.items", "read_mission": "mission.files",
     "write_mission": "mission.files", "fence_of": "api.vehicle", "AltFrame": "mission.items", "Finish": "mission.build",

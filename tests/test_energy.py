@@ -357,3 +357,79 @@ def test_plan_writes_the_estimate_into_report_md_and_json(tmp_path):
     gp.write_plan(plain, tmp_path / "q")
     assert "Time and energy" not in (tmp_path / "q" / "report.md").read_text()  # no battery: as before
     assert "energy" not in json.loads((tmp_path / "q" / "report.json").read_text())["mission"]["gate"]
+
+
+# ----------------------------------------------------------------------------- --vehicle and --wind
+
+
+def _mission_file(make_scenario, tmp_path):
+    import numpy as np
+
+    from gcs_planner.mission.build import path_to_mission
+    from gcs_planner.mission.files import write_waypoints
+    from gcs_planner.world.loader import load_scenario
+
+    scenario = gate_scenario(make_scenario)  # no battery, still air
+    mission = tmp_path / "m.waypoints"
+    write_waypoints(mission, path_to_mission(load_scenario(scenario), np.array(W_EAST)))
+    return scenario, mission
+
+
+def test_check_with_vehicle_file_and_wind_flags(make_scenario, tmp_path, capsys):
+    from gcs_planner.cli import main
+
+    scenario, mission = _mission_file(make_scenario, tmp_path)
+    assert main(["check", str(scenario), str(mission)]) == 0
+    assert "energy" not in capsys.readouterr().out  # nothing declared: today's output
+    airframe = tmp_path / "quad.toml"
+    airframe.write_text('name = "test quad"\n[vehicle]\nbattery_wh = 20.0\nreserve_pct = 50.0\n')
+    assert main(["check", str(scenario), str(mission), "--vehicle", str(airframe)]) == 1
+    assert "reserve: the battery falls below the reserve of 10.0 Wh on leg item 3 -> item 4" in capsys.readouterr().out
+    assert main(["check", str(scenario), str(mission), "--wind", "12@90"]) == 1
+    out = capsys.readouterr().out
+    assert "wind: leg item 2 -> item 3 cannot be flown against the wind: 12 m/s" in out
+    assert main(["check", str(scenario), str(mission), "--wind", "12@270"]) == 0  # a tailwind
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("args, reason", [
+    (["--wind", "5"], "--wind: expected SPEED@FROM_DEG"),
+    (["--wind", "200@0"], "--wind: must be a finite number in [0, 100], got 200"),
+    (["--wind", "5@400"], "--wind: must be a finite number in [0, 360], got 400"),
+    (["--vehicle", "nowhere.toml"], "nowhere.toml: no such vehicle file"),
+    (["--vehicle", "{bad}"], "vehicle.battery_mah: unknown key"),
+    (["--vehicle", "{empty}"], "vehicle: missing required table"),
+])
+def test_bad_vehicle_or_wind_flags_exit_2_one_line(make_scenario, tmp_path, args, reason):
+    import subprocess
+    import sys
+
+    scenario, mission = _mission_file(make_scenario, tmp_path)
+    (tmp_path / "bad.toml").write_text("[vehicle]\nbattery_mah = 5000\n")
+    (tmp_path / "empty.toml").write_text('name = "nothing"\n')
+    args = [a.format(bad=tmp_path / "bad.toml", empty=tmp_path / "empty.toml") for a in args]
+    r = subprocess.run([sys.executable, "-m", "gcs_planner", "check", str(scenario), str(mission), *args],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and reason in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_upload_vehicle_without_a_scenario_is_refused_before_connecting(make_scenario, tmp_path, capsys):
+    from gcs_planner.cli import main
+
+    _, mission = _mission_file(make_scenario, tmp_path)
+    assert main(["upload", str(mission), "--wind", "3@10", "--connect", "udpout:127.0.0.1:9"]) == 2
+    assert "--wind: needs --scenario or --fence" in capsys.readouterr().err
+
+
+def test_plan_with_a_vehicle_file(tmp_path):
+    import json
+
+    from gcs_planner.cli import main
+
+    airframe = tmp_path / "quad.toml"
+    airframe.write_text("[vehicle]\nbattery_wh = 400.0\n")
+    out = tmp_path / "p"
+    main(["--quiet", "plan", "--algo", "rwoa", "--pop", "10", "--iters", "2", "--seed", "7", "--force",
+          "--vehicle", str(airframe), "--wind", "5@45", "--out", str(out)])
+    energy = json.loads((out / "report.json").read_text())["mission"]["gate"]["energy"]
+    assert energy["battery_wh"] == 400.0 and energy["wind"] == {"speed_m_s": 5.0, "from_deg": 45.0}

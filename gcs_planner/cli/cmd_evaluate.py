@@ -12,7 +12,7 @@ from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..checks.path import Violation
 from . import options
 from .environment import kernel_from_environment
-from .cmd_plan import NO_FLY_HELP
+from .cmd_plan import NO_FLY_HELP, add_airframe_options
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -27,6 +27,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
         if verb == "check":
             p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
                            help=f"the vehicle's RTL altitude above home, for a mission's return leg (default {DEFAULT_RTL_ALT_M:g})")
+            add_airframe_options(p)
         p.add_argument("--dem", help="replace the scenario's terrain file")
         p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
         p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -64,8 +65,8 @@ def _is_mission(path: str) -> bool:
 
 def _check_mission_file(args: argparse.Namespace) -> int:
     """The mission gate on a mission file, as `upload` runs it before sending (exit 1 or 2)."""
-    result = check_mission(args.path, scenario=load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly)),
-                           rtl_alt_m=args.rtl_alt)
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind)
+    result = check_mission(args.path, scenario=scenario, rtl_alt_m=args.rtl_alt)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:

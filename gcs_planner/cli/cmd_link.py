@@ -19,6 +19,7 @@ from ..errors import InputError, LinkError
 from ..mavlink.upload import MissionType
 from ..progress import progress
 from . import options
+from .cmd_plan import add_airframe_options
 
 MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
@@ -41,6 +42,7 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
                    help=f"the vehicle's RTL altitude above home, for checking the return leg (default {DEFAULT_RTL_ALT_M:g}, "
                         "ArduPilot's RTL_ALT)")
     p.add_argument("--force", action="store_true", help="upload even if the mission breaks a hard limit (never a malformed one)")
+    add_airframe_options(p)
     _link_options(p)
     p.set_defaults(func=cmd_upload)
 
@@ -99,11 +101,15 @@ def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
 
 def load_checked_scenario(args: argparse.Namespace, path: str | Path | None) -> Any:
     """The scenario a mission is checked against (and the fence built from), or None."""
+    airframe = {key: getattr(args, key, None) for key in ("vehicle", "wind")}  # upload's; fly has neither
     if not path:
+        given = [f"--{key}" for key, value in airframe.items() if value is not None]
+        if given:
+            raise InputError(None, given[0], "needs --scenario or --fence: the energy check reads the scenario's route")
         return None
     from ..api.scenarios import load_scenario
 
-    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly))
+    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly), **airframe)
 
 
 def gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> Any:

@@ -25,6 +25,14 @@ if TYPE_CHECKING:
 NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (repeatable)"
 
 
+def add_airframe_options(p: argparse.ArgumentParser) -> None:
+    """--vehicle and --wind (plan, check, upload): the scenario's [vehicle] and [weather] replaced."""
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="replace the scenario's [vehicle] with this TOML file's (one airframe across scenarios; docs/energy.md)")
+    p.add_argument("--wind", type=options.wind, metavar="SPEED@FROM_DEG",
+                   help="replace the scenario's [weather]: m/s, and where it blows from, degrees clockwise from north")
+
+
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
     text = ("plan a path with the hybrid planner (or R*WOA, the paper's, or a baseline), check it and write "
             "mission files, report and pictures")
@@ -41,6 +49,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.add_argument("--iters", type=options.bounded_int(1, MAX_ITERATIONS), help="iterations (default: the scenario's)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
     p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
+    add_airframe_options(p)
     p.add_argument("--out", help="output folder (default: out/<scenario name>)")
     p.add_argument("--alt-frame", choices=[f.value for f in ALT_FRAMES], default=AltFrame.RELATIVE.value,
                    help="mission altitudes: AMSL, relative to home (default), or above terrain")
@@ -66,7 +75,7 @@ def run_plan(args: argparse.Namespace) -> int:
     from ..api.planner import check_plan_options, plan, write_plan
     from ..api.scenarios import load_scenario
 
-    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly))
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind)
     options = plan_options(args)
     check_plan_options(scenario, options)  # before any allocation: refused with the figure
     out = check_output_folder(args.out or Path("out") / scenario.source.stem)  # fail before planning, not after

@@ -11,7 +11,12 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from typing import Callable, NoReturn
+from typing import TYPE_CHECKING, Callable, NoReturn
+
+from ..world.loader import MAX_WIND_M_S
+
+if TYPE_CHECKING:
+    from ..world.scenario import Weather
 
 # Upper bounds: far beyond any real use, low enough that deadlines, counts and allocations
 # derived from them stay finite and small.
@@ -79,3 +84,15 @@ delay_s = bounded_float(0.0, MAX_DELAY_S)
 duration_s = bounded_float(0.0, MAX_DURATION_S, low_open=True)
 seed = bounded_int(0, 2**32 - 1)
 rtl_alt_m = bounded_float(0.0, MAX_RTL_ALT_M)
+wind_speed_m_s = bounded_float(0.0, MAX_WIND_M_S)
+wind_from_deg = bounded_float(0.0, 360.0)
+
+
+def wind(text: str) -> "Weather":
+    """--wind SPEED@FROM_DEG: m/s, and where the wind blows from, degrees clockwise from north."""
+    from ..world.scenario import Weather
+
+    speed, at, frm = text.partition("@")
+    if not at:
+        raise argparse.ArgumentTypeError(f"expected SPEED@FROM_DEG (m/s, and the direction it blows from), got {text!r}")
+    return Weather(wind_speed_m_s(speed), wind_from_deg(frm))

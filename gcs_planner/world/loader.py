@@ -32,6 +32,7 @@ MAX_INTERIOR_WAYPOINTS = 1000  # a mission of 1004 items already exceeds most au
 MAX_POPULATION = 1_000_000  # the memory estimate (checks.budget) usually refuses far less
 MAX_ITERATIONS = 1_000_000
 MAX_SEED = 2**32 - 1  # OMPL's and numpy's seeds are 32-bit here
+MAX_SPEED_M_S = 1000.0  # [vehicle] speeds: a DO_CHANGE_SPEED's float32 param, three times a jet's approach speed
 
 
 # ----- typed access with errors that name the field ---------------------------------------
@@ -121,15 +122,32 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     """Read and validate a scenario; `dem` replaces the terrain file (the CLI's --dem) and
     `no_fly` adds zone files to the scenario's own `no_fly` list (the CLI's --no-fly)."""
     path = Path(path)
+    return scenario_from_data(_read_toml(path, "scenario file"), path, dem=dem, no_fly=no_fly)
+
+
+def _read_toml(path: Path, what: str) -> Any:
     if not path.is_file():
-        raise InputError(path, None, "no such scenario file")
+        raise InputError(path, None, f"no such {what}")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(path, None, f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise InputError(path, None, "not a UTF-8 text file") from None
-    return scenario_from_data(data, path, dem=dem, no_fly=no_fly)
+
+
+def load_vehicle_file(path: str | Path) -> VehicleSettings:
+    """One airframe to reuse across scenarios (the CLI's --vehicle): a TOML file whose [vehicle]
+    table has a scenario's keys (docs/energy.md); `name` and `description` may say which it is."""
+    path = Path(path)
+    root = _Table(path, "", _read_toml(path, "vehicle file"))
+    root.string("name", "")
+    root.string("description", "")
+    if not root.has("vehicle"):
+        raise InputError(path, "vehicle", "missing required table")
+    vehicle = _load_vehicle(root)
+    root.done()
+    return vehicle
 
 
 def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
@@ -231,7 +249,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     )
 
 
-MAX_SPEED_M_S = 100.0  # a speed or a wind (docs/scenario.md, "Ranges")
+MAX_WIND_M_S = 100.0  # beyond any wind a drone flies in (docs/scenario.md, "Ranges")
 MAX_POWER_W = 1e6  # a power, or watts per m/s of climb
 MAX_ENERGY_WH = 1e6  # a battery
 
@@ -240,7 +258,8 @@ def _load_vehicle(root: _Table) -> VehicleSettings:
     """[vehicle]: cruise_m_s, climb_m_s, optional speeds, each a DO_CHANGE_SPEED in the mission;
     the energy model's performance and battery (docs/energy.md), each with its default."""
     t = root.table("vehicle", required=False)
-    speeds = {key: t.number(key, positive=True) if t.has(key) else None for key in ("cruise_m_s", "climb_m_s")}
+    speeds = {key: t.number(key, positive=True, maximum=MAX_SPEED_M_S) if t.has(key) else None
+              for key in ("cruise_m_s", "climb_m_s")}
     d = VehicleSettings
     vehicle = VehicleSettings(
         **speeds,
@@ -258,7 +277,7 @@ def _load_vehicle(root: _Table) -> VehicleSettings:
 def _load_weather(root: _Table) -> Weather:
     """[weather] wind_m_s, wind_from_deg: one steady wind, where it blows from (docs/energy.md)."""
     t = root.table("weather", required=False)
-    weather = Weather(wind_m_s=t.number("wind_m_s", Weather.wind_m_s, non_negative=True, maximum=MAX_SPEED_M_S),
+    weather = Weather(wind_m_s=t.number("wind_m_s", Weather.wind_m_s, non_negative=True, maximum=MAX_WIND_M_S),
                       wind_from_deg=t.number("wind_from_deg", Weather.wind_from_deg, non_negative=True, maximum=360.0))
     t.done()
     return weather
