@@ -433,3 +433,80 @@ def test_plan_with_a_vehicle_file(tmp_path):
           "--vehicle", str(airframe), "--wind", "5@45", "--out", str(out)])
     energy = json.loads((out / "report.json").read_text())["mission"]["gate"]["energy"]
     assert energy["battery_wh"] == 400.0 and energy["wind"] == {"speed_m_s": 5.0, "from_deg": 45.0}
+
+
+# ----------------------------------------------------------------------------- predicted against flown
+
+
+def test_energy_used_prefers_the_batterys_count_else_integrates_volts_times_amps():
+    from gcs_planner.mavlink.flight import FlightRecord, PowerSample
+
+    rec = FlightRecord(())
+    rec.power = [PowerSample(float(t), 20.0, 10.0 if t < 50 else 5.0) for t in range(0, 101, 10)]
+    # 200 W for 0-40 s, the ramp 40-50 s (200 -> 100 W: 1500 J), 100 W for 50-100 s: 8000 + 1500 + 5000 J
+    assert rec.energy_used_j(0.0, 100.0) == pytest.approx(8000 + 1500 + 5000)
+    assert rec.energy_used_j(0.0, 5.0) is None  # one sample in the window: nothing to integrate
+    rec.power += [PowerSample(30.0, 20.0, None, 1000.0), PowerSample(90.0, 20.0, None, 13000.0)]
+    assert rec.energy_used_j(0.0, 100.0) == 12000.0  # the battery's own count wins
+
+
+def test_follow_records_sys_status_and_battery_status():
+    from gcs_planner.mavlink.flight import FlightLink, FlightRecord, Sample
+    from gcs_planner.mavlink.wire import mavlink
+
+    rec = FlightRecord(())
+    sys_status = mavlink.MAVLink_sys_status_message(0, 0, 0, 200, 16_100, 1250, 80, 0, 0, 0, 0, 0, 0)
+    list(FlightLink._absorb(None, rec, sys_status))  # no position yet: no time to put it at
+    assert rec.power == [] and rec.battery_v == pytest.approx(16.1)
+    rec.samples.append(Sample(12.5, 47.0, 8.0, 500.0, 100.0, 0, 0, 0, 1, "AUTO", True))
+    list(FlightLink._absorb(None, rec, sys_status))
+    battery = mavlink.MAVLink_battery_status_message(0, 0, 0, 2500, [16_050] + [65535] * 9, 1300, 1200, 432, 75)
+    list(FlightLink._absorb(None, rec, battery))
+    first, second = rec.power
+    assert (first.t_s, first.voltage_v, first.current_a, first.consumed_j) == (12.5, pytest.approx(16.1), 12.5, None)
+    assert (second.voltage_v, second.current_a, second.consumed_j) == (pytest.approx(16.05), 13.0, 43200.0)  # 432 hJ
+    unmeasured = mavlink.MAVLink_sys_status_message(0, 0, 0, 200, 16_000, -1, 80, 0, 0, 0, 0, 0, 0)
+    list(FlightLink._absorb(None, rec, unmeasured))
+    assert rec.power[-1].current_a is None  # -1: the vehicle has no current sensor
+
+
+def test_the_flight_report_puts_predicted_and_flown_side_by_side(make_scenario):
+    import numpy as np
+
+    from gcs_planner.mavlink.flight import FlightRecord, PowerSample, Reached, Sample
+    from gcs_planner.mission.build import path_to_mission
+    from gcs_planner.outputs.flight_report import flight_markdown, flight_report
+    from gcs_planner.world.loader import load_scenario
+
+    s = load_scenario(gate_scenario(make_scenario, vehicle={"battery_wh": 100.0}))
+    mission = path_to_mission(s, np.array(W_EAST))
+    lat0, lon0 = (float(v[0]) for v in s.georef.to_wgs84(np.array([100.0]), np.array([1000.0])))
+    rec = FlightRecord(mission.items, home=(lat0, lon0, 0.0), outcome="landed")
+    # flown: up in 60 s, 2 km east in 200 s, down in 100 s, at a steady 20 V x 10 A = 200 W
+    for t in range(0, 361, 5):
+        x = 100.0 + 10.0 * min(max(t - 60, 0), 200)
+        z = min(t * 2.5, 150.0) if t <= 260 else 150.0 - 1.5 * (t - 260)
+        lat, lon = s.georef.to_wgs84(np.array([x]), np.array([1000.0]))
+        rec.samples.append(Sample(float(t), float(lat[0]), float(lon[0]), z, z, 0, 10.0, 0, 1, "AUTO", True))
+        rec.power.append(PowerSample(float(t), 20.0, 10.0))
+    rec.reached = {1: Reached(1, 60.0), 2: Reached(2, 60.0), 3: Reached(3, 160.0), 4: Reached(4, 260.0),
+                   5: Reached(5, 360.0)}
+    r = flight_report(rec, s)
+    legs = {g["to_seq"]: g for g in r["legs"]}
+    # predicted (the model, as in the gate test): take-off 60 s, 4.583 Wh; each km 100 s, 5 Wh; landing 100 s, 5.556 Wh
+    assert [legs[k]["planned_time_s"] for k in (1, 2, 3, 4, 5)] == pytest.approx([60, 0, 100, 100, 100], abs=0.05)
+    assert [legs[k]["planned_energy_wh"] for k in (1, 3, 5)] == pytest.approx([16500 / 3600, 5.0, 20000 / 3600], abs=1e-3)
+    # flown: 200 W x 60 s = 3.333 Wh, 200 W x 100 s = 5.556 Wh
+    assert [legs[k]["time_s"] for k in (1, 2, 3, 4, 5)] == pytest.approx([60, 0, 100, 100, 100])
+    assert [legs[k]["energy_wh"] for k in (1, 3, 4, 5)] == pytest.approx([12000 / 3600, 20000 / 3600, 20000 / 3600,
+                                                                         20000 / 3600], abs=1e-3)
+    assert r["energy"]["flown_wh"] == pytest.approx(200 * 360 / 3600, abs=0.01)
+    assert r["energy"]["planned_wh"] == pytest.approx(72500 / 3600, abs=0.01)
+    assert r["time"]["planned_s"] == pytest.approx(360, abs=0.05) and r["time"]["flown_s"] == 360
+    md = flight_markdown(r)
+    assert "| 2→3 waypoint | 100 | 100 | 5 | 5.556 |" in md
+    assert "| **total** | 360 | 360 | 20.14 | 20 |" in md
+    # no battery or wind in the scenario: the report is as it was
+    plain = flight_report(rec, load_scenario(gate_scenario(make_scenario)))
+    assert "energy" not in plain and "planned_energy_wh" not in plain["legs"][0]
+    assert "Time and energy" not in flight_markdown(plain)

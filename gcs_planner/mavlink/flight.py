@@ -9,8 +9,8 @@ a GCS HEARTBEAT, which commands nothing and lets a `udpout:`/`tcpin:` vehicle fi
 `follow` turns the vehicle's stream into a `FlightRecord` — GLOBAL_POSITION_INT samples on the
 vehicle's own clock (time_boot_ms, so a sped-up simulator's record is in simulated seconds),
 MISSION_ITEM_REACHED (or, when those were lost, reached items inferred from MISSION_CURRENT
-advancing), mode and arming changes, STATUSTEXT, HOME_POSITION — and yields events as they
-happen. Silence longer than `link_timeout` is a link loss: it is recorded as a gap, the
+advancing), mode and arming changes, STATUSTEXT, HOME_POSITION, the battery's SYS_STATUS and
+BATTERY_STATUS (for the energy flown) — and yields events as they happen. Silence longer than `link_timeout` is a link loss: it is recorded as a gap, the
 connection is reopened every `link_timeout` until the vehicle is heard again, and the record
 carries on. Everything received goes to a `.tlog` in pymavlink's format (what `mavfile.recv_msg` writes:
 an 8-byte big-endian microsecond timestamp, then the packet), which MAVExplorer, MAVProxy
@@ -78,6 +78,16 @@ class Sample:
     armed: bool
 
 
+@dataclass(frozen=True)
+class PowerSample:
+    """What the vehicle said of its battery (SYS_STATUS, BATTERY_STATUS) at vehicle time `t_s`."""
+
+    t_s: float
+    voltage_v: float | None
+    current_a: float | None  # None: the vehicle does not measure it
+    consumed_j: float | None = None  # BATTERY_STATUS energy_consumed (hJ on the wire); None when unknown
+
+
 @dataclass
 class Reached:
     seq: int
@@ -119,6 +129,7 @@ class FlightRecord:
     modes: list[tuple[float | None, str]] = field(default_factory=list)
     home: tuple[float, float, float] | None = None  # lat, lon, alt AMSL from HOME_POSITION
     battery_v: float | None = None
+    power: list[PowerSample] = field(default_factory=list)  # the battery's telemetry, once a position gave a time
     outcome: Outcome = Outcome.WATCHING
     mode: str = ""
     armed: bool = False
@@ -156,6 +167,20 @@ class FlightRecord:
 
     def reached_in_order(self) -> list[int]:
         return [seq for seq in self.nav_seqs if seq in self.reached]
+
+    def energy_used_j(self, t0: float, t1: float) -> float | None:
+        """Energy drawn from vehicle time t0 to t1: BATTERY_STATUS's own count when the vehicle
+        keeps one, else voltage x current integrated (trapezoids) over SYS_STATUS; None when
+        neither was heard twice in that window."""
+        inside = [p for p in self.power if t0 - 1e-9 <= p.t_s <= t1 + 1e-9]
+        counted = [p for p in inside if p.consumed_j is not None]
+        if len(counted) >= 2:
+            return counted[-1].consumed_j - counted[0].consumed_j
+        watts = [(p.t_s, p.voltage_v * p.current_a) for p in inside
+                 if p.consumed_j is None and p.voltage_v is not None and p.current_a is not None]
+        if len(watts) < 2:
+            return None
+        return sum(0.5 * (w0 + w1) * (b - a) for (a, w0), (b, w1) in zip(watts, watts[1:]))
 
 
 RECEIVE_BUFFER_BYTES = 4 << 20
@@ -393,6 +418,13 @@ class FlightLink(MissionLink):
             record.home = (msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
         elif kind == "SYS_STATUS" and msg.voltage_battery != 65535:
             record.battery_v = msg.voltage_battery / 1000.0
+            if record.t_s is not None:
+                amps = msg.current_battery / 100.0 if msg.current_battery != -1 else None  # cA; -1: not measured
+                record.power.append(PowerSample(record.t_s, record.battery_v, amps))
+        elif kind == "BATTERY_STATUS" and record.t_s is not None and msg.energy_consumed != -1:
+            volts = msg.voltages[0] / 1000.0 if msg.voltages[0] != 65535 else None  # mV of the first cell group
+            amps = msg.current_battery / 100.0 if msg.current_battery != -1 else None
+            record.power.append(PowerSample(record.t_s, volts, amps, msg.energy_consumed * 100.0))
 
     @staticmethod
     def _current(record: FlightRecord, msg: Any) -> Iterator[Event]:

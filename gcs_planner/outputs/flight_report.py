@@ -35,6 +35,7 @@ from ..checks.violation import (Ref, Scope, Violation, band_violations, keep_out
 from ..cost.geometry import leg_terrain_margin, segment_distances
 from ..fsutil import atomic_write_text
 from ..mavlink.flight import FlightRecord
+from ..mission.energy import FlightEstimate, Performance, estimate_flight, estimate_of
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                              CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT)
 from ..mission.route import FLY_TO_COMMANDS, LegKind, RouteFrame, ground_amsl  # noqa: F401  (ground_amsl: for `fly`'s simulator)
@@ -261,27 +262,59 @@ def _cruise_clearance(record: FlightRecord, track: _Track, times: dict[int, floa
     return clearance, violations
 
 
+def _prediction(record: FlightRecord, frame: RouteFrame, scenario: Scenario | None,
+                speeds: Speeds) -> tuple[FlightEstimate, bool]:
+    """The route's time (and energy) as `mission.energy` predicts it: with the scenario's airframe
+    and wind when it declares a battery or a wind (True: the report compares energy), else at `speeds`."""
+    legs = record.route(frame).legs
+    declared = estimate_of(legs, scenario)
+    if declared is not None:
+        return declared, True
+    return estimate_flight(legs, Performance(airspeed_m_s=speeds.cruise_mps, climb_m_s=speeds.climb_mps,
+                                             descent_m_s=speeds.descent_mps)), False
+
+
 def _time_and_distance(record: FlightRecord, track: _Track, frame: RouteFrame,
-                       speeds: Speeds) -> tuple[dict[str, Any], dict[str, Any]]:
+                       predicted: FlightEstimate) -> tuple[dict[str, Any], dict[str, Any]]:
     """Flown (while armed) against planned: the route as flown (`mission.route`) from the ground
-    at home, its time estimated at `speeds` along its legs, holds included (an RTL climbs, then returns)."""
+    at home, its time predicted along its legs (`mission.energy`), holds included (an RTL climbs, then returns)."""
     flown = np.flatnonzero(track.armed) if track.armed.any() else np.arange(len(track))
     distance = float(np.linalg.norm(np.diff(track.P[flown], axis=0), axis=1).sum()) if len(flown) > 1 else 0.0
     duration = float(track.t[flown[-1]] - track.t[flown[0]]) if len(flown) > 1 else 0.0
-    plan_dist = plan_time = 0.0
+    plan_dist = 0.0
     for leg in record.route(frame).legs:
         hor, dz = leg.horizontal_m, leg.climb_m
-        vertical_s = dz / speeds.climb_mps if dz > 0 else -dz / speeds.descent_mps
-        if leg.kind is LegKind.RTL:  # straight up (or level), then home
-            plan_dist += abs(dz) + hor
-            plan_time += vertical_s + hor / speeds.cruise_mps
-        else:
-            plan_dist += math.hypot(hor, dz)
-            plan_time += max(hor / speeds.cruise_mps, vertical_s)
-        plan_time += leg.end.hold_s if leg.kind is not LegKind.CIRCLE else 0.0
-    time_ = {"flown_s": _num(duration, 1), "planned_s": _num(plan_time, 1),
-             "planned_at": {"cruise_mps": speeds.cruise_mps, "climb_mps": speeds.climb_mps, "descent_mps": speeds.descent_mps}}
+        plan_dist += abs(dz) + hor if leg.kind is LegKind.RTL else math.hypot(hor, dz)  # an RTL: up (or level), then home
+    p = predicted.performance
+    time_ = {"flown_s": _num(duration, 1), "planned_s": _num(predicted.time_s, 1),
+             "planned_at": {"cruise_mps": p.airspeed_m_s, "climb_mps": p.climb_m_s, "descent_mps": p.descent_m_s}}
     return time_, {"flown_m": _num(distance, 1), "planned_m": _num(plan_dist, 1)}
+
+
+def _energy(record: FlightRecord, predicted: FlightEstimate, legs: list[dict[str, Any]],
+            times: dict[int, float | None], track: _Track) -> dict[str, Any]:
+    """Predicted and flown time and energy per mission leg (the route's legs of each item summed),
+    and for the whole flight; flown energy from the battery telemetry (None without it)."""
+    by_seq: dict[int, tuple[float, float]] = {}
+    for f in predicted.legs:
+        t, e = by_seq.get(f.leg.seq, (0.0, 0.0))
+        by_seq[f.leg.seq] = (t + f.time_s, e + f.energy_wh)
+    prev_t = next((s.t_s for s in record.samples if s.armed), track.t[0] if len(track) else None)
+    for leg in legs:
+        t1 = times.get(leg["to_seq"])
+        t_pred, e_pred = by_seq.get(leg["to_seq"], (0.0, 0.0))
+        used = record.energy_used_j(prev_t, t1) if prev_t is not None and t1 is not None else None
+        leg.update(planned_time_s=_num(t_pred, 1), planned_energy_wh=_num(e_pred, 3),
+                   time_s=_num(t1 - prev_t, 1) if prev_t is not None and t1 is not None else None,
+                   energy_wh=_num(used / 3600.0, 3) if used is not None else None)
+        prev_t = t1 if t1 is not None else prev_t
+    armed = track.t[track.armed] if track.armed.any() else track.t
+    used = record.energy_used_j(float(armed[0]), float(armed[-1])) if len(armed) > 1 else None
+    p = predicted.performance
+    return {"planned_wh": _num(predicted.energy_wh, 2), "flown_wh": _num(used / 3600.0, 2) if used is not None else None,
+            "battery_wh": p.battery_wh, "reserve_wh": p.reserve_wh,
+            "planned_left_wh": _num(predicted.battery_left_wh, 2) if predicted.battery_left_wh is not None else None,
+            "wind": {"speed_m_s": predicted.weather.wind_m_s, "from_deg": predicted.weather.wind_from_deg}}
 
 
 def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, speeds: Speeds = Speeds()) -> dict[str, Any]:
@@ -292,9 +325,11 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
     times = _reach_times(record, track.P, track.t, planned)
     waypoints, legs = _waypoints_and_legs(record, track, planned, times, scenario)
     clearance, violations = _cruise_clearance(record, track, times, scenario)
-    time_, distance = _time_and_distance(record, track, frame, speeds)
+    predicted, declared = _prediction(record, frame, scenario, speeds)
+    time_, distance = _time_and_distance(record, track, frame, predicted)
     nav, reached = record.nav_seqs, record.reached_in_order()
-    return {
+    energy = _energy(record, predicted, legs, times, track) if declared else None  # only with a battery or wind declared
+    report = {
         "outcome": record.outcome,
         "mission_items": len(record.items),
         "waypoints_reached": f"{len(reached)}/{len(nav)}",
@@ -312,6 +347,9 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
         "scenario": str(scenario.source) if scenario is not None else None,
         "statustext": [text for _, _, text in record.texts][-20:],
     }
+    if energy is not None:
+        report["energy"] = energy
+    return report
 
 
 def flight_markdown(r: dict[str, Any]) -> str:
@@ -366,8 +404,28 @@ def flight_markdown(r: dict[str, Any]) -> str:
             th = f"threat {k}: {fmt(g['threat_min_m'][k])}" + (f" ({fmt(planned[k])})" if planned else "")
         te = fmt(g.get("terrain_min_m")) + (f" ({fmt(g['planned_terrain_min_m'])})" if "planned_terrain_min_m" in g else "")
         lines.append(f"| {g['from_seq']}→{g['to_seq']} {g['command']} | {xt} | {th} | {te} | {'yes' if g.get('link_gap') else ''} |")
+    if "energy" in r:
+        lines += ["", *_energy_markdown(r)]
     lines += ["", "![flown over planned](flight.png)", ""]
     return "\n".join(lines)
+
+
+def _energy_markdown(r: dict[str, Any]) -> list[str]:
+    """Predicted against flown, time and energy, leg by leg and in all (docs/energy.md)."""
+    fmt = lambda v, unit="": "-" if v is None else f"{v:g}{unit}"  # noqa: E731
+    e, w = r["energy"], r["energy"]["wind"]
+    lines = ["## Time and energy, predicted against flown", "",
+             f"Predicted in a {w['speed_m_s']:g} m/s wind from {w['from_deg']:g} deg; flown energy from the battery "
+             f"telemetry (BATTERY_STATUS, else SYS_STATUS voltage × current).", "",
+             "| leg | time predicted (s) | time flown (s) | energy predicted (Wh) | energy flown (Wh) |", "|---|---|---|---|---|"]
+    lines += [f"| {g['from_seq']}→{g['to_seq']} {g['command']} | {fmt(g['planned_time_s'])} | {fmt(g['time_s'])} | "
+              f"{fmt(g['planned_energy_wh'])} | {fmt(g['energy_wh'])} |" for g in r["legs"]]
+    lines.append(f"| **total** | {fmt(r['time']['planned_s'])} | {fmt(r['time']['flown_s'])} | {fmt(e['planned_wh'])} | "
+                 f"{fmt(e['flown_wh'])} |")
+    if e["battery_wh"] is not None:
+        lines += ["", f"Battery {e['battery_wh']:g} Wh, reserve {fmt(e['reserve_wh'])} Wh; predicted to land with "
+                      f"{fmt(e['planned_left_wh'], ' Wh')}."]
+    return lines
 
 
 def track_rows(record: FlightRecord, scenario: Scenario | None) -> list[dict[str, Any]]:
