@@ -353,6 +353,8 @@ def test_plan_writes_the_estimate_into_report_md_and_json(tmp_path):
     assert energy["battery_left_wh"] == pytest.approx(500.0 - energy["energy_wh"])
     md = (tmp_path / "p" / "report.md").read_text()
     assert "## Time and energy" in md and f"| {energy['time_s']:.1f} | {energy['energy_wh']:.2f} |" in md
+    assert battery_coloured(tmp_path / "p" / "profile.png") > 1000  # the battery line
+    assert '"role":"battery"' in (tmp_path / "p" / "view.html").read_text()
     plain = gp.plan(gp.load_scenario(), gp.PlanOptions(algorithm="rwoa", population=10, iterations=2, seed=7, force=True))
     gp.write_plan(plain, tmp_path / "q")
     assert "Time and energy" not in (tmp_path / "q" / "report.md").read_text()  # no battery: as before
@@ -510,3 +512,65 @@ def test_the_flight_report_puts_predicted_and_flown_side_by_side(make_scenario):
     plain = flight_report(rec, load_scenario(gate_scenario(make_scenario)))
     assert "energy" not in plain and "planned_energy_wh" not in plain["legs"][0]
     assert "Time and energy" not in flight_markdown(plain)
+
+
+def test_battery_profile_of_a_plans_mission(make_scenario):
+    from gcs_planner.mission.energy import battery_profile
+
+    energy = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 100.0})).to_dict()["energy"]
+    b = battery_profile(energy, 3)  # W_EAST's three waypoints
+    after_takeoff = 100 - 16500 / 3600
+    assert b.full_wh == 100.0 and b.after_takeoff_wh == pytest.approx(after_takeoff, abs=1e-4)
+    assert b.at_waypoints_wh == pytest.approx([after_takeoff, after_takeoff - 5, after_takeoff - 10], abs=1e-4)
+    assert b.landed_wh == pytest.approx(100 - 72500 / 3600, abs=1e-4) and b.reserve_wh == 20.0
+    assert battery_profile(energy, 4) is None  # not one cruise leg a waypoint: no line
+    assert battery_profile(None, 3) is None
+    windy = gate(gate_scenario(make_scenario, weather={"wind_m_s": 3.0})).to_dict()["energy"]
+    assert battery_profile(windy, 3) is None  # a wind but no battery
+
+
+def test_view_profile_draws_the_battery_line(make_scenario):
+    import numpy as np
+
+    from gcs_planner.view.plan_page import view_of_path
+    from gcs_planner.view.profile_panel import profile_figure
+    from gcs_planner.world.loader import load_scenario
+
+    path = gate_scenario(make_scenario, vehicle={"battery_wh": 100.0})
+    report = {"mission": {"gate": gate(path).to_dict()}}
+    fig = profile_figure(view_of_path(load_scenario(path), np.array(W_EAST), report))
+    line = next(t for t in fig.data if t["meta"]["role"] == "battery")
+    assert line["x"] == pytest.approx([0, 0, 0, 1, 2, 2], abs=1e-4)  # km along the path
+    after_takeoff = 100 - 16500 / 3600
+    assert line["y"] == pytest.approx([100, after_takeoff, after_takeoff, after_takeoff - 5, after_takeoff - 10,
+                                       100 - 72500 / 3600], abs=0.01)
+    reserve = next(t for t in fig.data if t["meta"]["role"] == "battery-reserve")
+    assert reserve["y"] == [20.0, 20.0] and fig.layout["yaxis3"]["range"] == [0.0, 105.0]
+    plain = profile_figure(view_of_path(load_scenario(path), np.array(W_EAST), {}))
+    assert not [t for t in plain.data if t["meta"]["role"].startswith("battery")] and "yaxis3" not in plain.layout
+
+
+def test_profile_png_draws_the_battery_line(make_scenario, tmp_path):
+    import numpy as np
+
+    from gcs_planner.mission.energy import battery_profile
+    from gcs_planner.plots.profile import plot_profile
+    from gcs_planner.world.loader import load_scenario
+
+    path = gate_scenario(make_scenario, vehicle={"battery_wh": 100.0})
+    s = load_scenario(path)
+    battery = battery_profile(gate(path).to_dict()["energy"], 3)
+
+    plot_profile(s, np.array(W_EAST), tmp_path / "with.png", battery=battery)
+    plot_profile(s, np.array(W_EAST), tmp_path / "without.png")
+    # (a few anti-aliased pixels of the terrain and markers come near that colour without the line)
+    assert battery_coloured(tmp_path / "with.png") > 1000 and battery_coloured(tmp_path / "without.png") < 50
+
+
+def battery_coloured(png):
+    """How many pixels of a PNG are the battery line's colour (plots.profile.BATTERY_COLOR, #d08000)."""
+    import numpy as np
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    return int((np.abs(rgb - [0xd0, 0x80, 0x00]).sum(axis=2) < 30).sum())

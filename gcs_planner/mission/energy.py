@@ -203,3 +203,31 @@ def _circle(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, N
         seconds_per_m += 1.0 / g / CIRCLE_TRACKS
     t = leg.horizontal_m * seconds_per_m
     return t, p.cruise_w * t, None
+
+
+@dataclass(frozen=True)
+class BatteryProfile:
+    """The battery along a planned path, for the altitude profile's battery line: full at the
+    start, after the take-off, at each of the path's waypoints, and on landing (after an RTL)."""
+
+    full_wh: float
+    after_takeoff_wh: float
+    at_waypoints_wh: tuple[float, ...]
+    landed_wh: float
+    reserve_wh: float
+
+
+def battery_profile(energy: dict | None, n_waypoints: int) -> BatteryProfile | None:
+    """The battery line of a plan's mission from its estimate as report.json keeps it
+    (`FlightEstimate.to_dict`): a plan's mission flies one cruise leg into each path waypoint
+    (`mission.build`). None without a battery, with a leg the wind forbids, or when the legs are
+    not one a waypoint (a mission edited by hand)."""
+    if energy is None or energy["battery_wh"] is None:
+        return None
+    legs = energy["legs"]
+    cruise = [leg for leg in legs if leg["kind"] == str(LegKind.CRUISE)]
+    if len(cruise) != n_waypoints or legs[0]["kind"] != str(LegKind.TAKEOFF) \
+            or any(leg["battery_left_wh"] is None for leg in legs):
+        return None
+    return BatteryProfile(energy["battery_wh"], legs[0]["battery_left_wh"],
+                          tuple(leg["battery_left_wh"] for leg in cruise), legs[-1]["battery_left_wh"], energy["reserve_wh"])

@@ -46,9 +46,10 @@ def backdrops(scenario: Any, names: tuple[str, ...]) -> dict[str, Any]:
 
 
 def draw(scenario: Any, names: tuple[str, ...], label: str, waypoints: np.ndarray, history: np.ndarray,
-         violations: list[Any], stage: Path, ready: dict[str, Any] | None = None) -> None:
+         violations: list[Any], stage: Path, battery: Any = None, ready: dict[str, Any] | None = None) -> None:
     """Draw the named pictures of one planned path into `stage` (plots/ does the drawing), over
-    the backdrops in `ready` where they were drawn beforehand (each is used once)."""
+    the backdrops in `ready` where they were drawn beforehand (each is used once); `battery`
+    (a `mission.energy.BatteryProfile`, or None) adds the profile's battery line."""
     from ..plots.convergence import plot_convergence
     from ..plots.profile import plot_profile
     from ..plots.scene import backdrop_3d, backdrop_top, finish_3d, finish_top
@@ -64,7 +65,7 @@ def draw(scenario: Any, names: tuple[str, ...], label: str, waypoints: np.ndarra
             plot_convergence({label: history}, stage / "convergence.png", title=f"{scenario.name}: convergence",
                              ylabel="best cost (penalised while infeasible)")
         elif name == "profile":
-            plot_profile(scenario, waypoints, stage / "profile.png", violations=violations)
+            plot_profile(scenario, waypoints, stage / "profile.png", violations=violations, battery=battery)
         else:
             raise ValueError(f"unknown picture {name!r}")
 
@@ -144,14 +145,14 @@ class PictureWorkers:
         return self
 
     def draw(self, label: str, waypoints: np.ndarray, history: np.ndarray, violations: list[Any],
-             stage: Path) -> None:
-        """Hand the path (and its hard-limit violations, drawn red on the profile) to the workers,
-        or draw in-process when none started."""
+             stage: Path, battery: Any = None) -> None:
+        """Hand the path (and its hard-limit violations, drawn red on the profile; the battery
+        line, if any) to the workers, or draw in-process when none started."""
         if self._proc is None:
-            draw(self.scenario, sum(SHARES, ()), label, waypoints, history, violations, stage)
+            draw(self.scenario, sum(SHARES, ()), label, waypoints, history, violations, stage, battery)
             return
         for conn, _ in self._conns:
-            conn.send((label, np.asarray(waypoints), np.asarray(history), list(violations), Path(stage)))
+            conn.send((label, np.asarray(waypoints), np.asarray(history), list(violations), Path(stage), battery))
 
     def wait(self) -> None:
         """Block until every worker has drawn; raise RuntimeError with a worker's traceback."""

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..fsutil import atomic_directory
 from ..mission.build import ground_amsl, path_to_mission, threat_circles
+from ..mission.energy import battery_profile
 from ..mission.files import write_geojson, write_plan, write_waypoints
 from ..mission.items import Mission
 from ..mission.pathfile import save_path
@@ -36,7 +37,8 @@ def write_outputs(outcome: PlanOutcome, out: Path, *, alt_frame: str, finish: st
         report["mission"]["gate"] = mission_check
     pictures = pictures or PictureWorkers(scenario)
     with atomic_directory(out) as stage:
-        pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, outcome.violations, stage)
+        battery = battery_profile((mission_check or {}).get("energy"), len(outcome.waypoints))
+        pictures.draw(outcome.algorithm, outcome.waypoints, outcome.result.history, outcome.violations, stage, battery)
         save_path(stage / "path.json", outcome.waypoints, scenario=str(scenario.source),
                   algorithm=outcome.algorithm, seed=outcome.seed, total=finite_or_none(float(outcome.cost.total)))
         write_waypoints(stage / "mission.waypoints", mission)

@@ -3,7 +3,8 @@
 Same data as the page's profile (`checks.profile.altitude_profile`, the checks' own terrain samples):
 terrain, the h_min..h_max band over it, the flight altitude with numbered waypoints, and the
 terrain clearance below with its limit and the tightest point marked; legs that break a limit
-are drawn in red.
+are drawn in red. With a battery declared, the battery left along the route on its own axis
+(`mission.energy.BatteryProfile`), red when it lands below the reserve.
 """
 
 from __future__ import annotations
@@ -22,11 +23,12 @@ from ..checks.locate import violated_indices  # noqa: E402
 from ..checks.path import Violation  # noqa: E402
 from ..checks.profile import altitude_profile  # noqa: E402
 from ..fsutil import atomic_write_bytes  # noqa: E402
+from ..mission.energy import BatteryProfile  # noqa: E402
 from ..world.scenario import Scenario  # noqa: E402
 
 
 def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violations: Sequence[Violation] = (),
-                 title: str = "") -> None:
+                 title: str = "", battery: BatteryProfile | None = None) -> None:
     p = altitude_profile(scenario, W)
     div, unit = (1.0, "distance along the route (model m = pixels)") if scenario.terrain.frame == "pixel" \
         else (1000.0, "distance along the route (km)")
@@ -53,6 +55,8 @@ def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violatio
         top.legend(loc="upper left", fontsize=7, ncol=2)
         top.grid(alpha=0.3)
         top.set_title(title or f"{scenario.name}: altitude profile")
+        if battery is not None:
+            _battery_line(top.twinx(), battery, wd)
         bottom.plot(d, p.clearance_m, color="#444", linewidth=1.2, label="terrain clearance")
         bottom.axhline(p.clearance_limit_m, color="#e00000", linestyle="--", linewidth=1,
                        label=f"limit {p.clearance_limit_m:g} m")
@@ -69,9 +73,23 @@ def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violatio
         bottom.legend(loc="upper right", fontsize=7)
         bottom.grid(alpha=0.3)
         # fixed margins, not tight_layout(): measuring every label cost 0.08 s of a 0.28 s picture
-        fig.subplots_adjust(left=0.075, right=0.985, top=0.94, bottom=0.1, hspace=0.1)
+        fig.subplots_adjust(left=0.075, right=0.985 if battery is None else 0.93, top=0.94, bottom=0.1, hspace=0.1)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=100, pil_kwargs={"compress_level": 3})
     finally:
         plt.close(fig)
     atomic_write_bytes(out, buf.getvalue())
+
+
+BATTERY_COLOR = "#d08000"
+
+
+def _battery_line(ax, b: BatteryProfile, wd: np.ndarray) -> None:
+    """Full at the start, after the take-off, at each waypoint, landed; the reserve dashed."""
+    x = [wd[0], wd[0], *wd, wd[-1]]
+    y = [b.full_wh, b.after_takeoff_wh, *b.at_waypoints_wh, b.landed_wh]
+    ax.plot(x, y, color="#e00000" if b.landed_wh < b.reserve_wh else BATTERY_COLOR, linewidth=1.8, label="battery left")
+    ax.axhline(b.reserve_wh, color=BATTERY_COLOR, linestyle="--", linewidth=1, label=f"reserve {b.reserve_wh:.1f} Wh")
+    ax.set_ylim(0.0, b.full_wh * 1.05)
+    ax.set_ylabel("battery left (Wh)")
+    ax.legend(loc="upper right", fontsize=7)

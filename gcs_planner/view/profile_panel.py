@@ -12,6 +12,7 @@ import numpy as np
 
 from ..checks.locate import violated_indices
 from ..checks.profile import AltitudeProfile, altitude_profile
+from ..mission.energy import BatteryProfile, battery_profile
 from . import flight_trace, scene3d
 from .page import Figure, rounded
 
@@ -99,4 +100,23 @@ def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure
                    "range": [min(0.0, float(np.min(clearance_all))) - 5, float(np.max(clearance_all)) * 1.1 + 5]},
         "legend": {"orientation": "h", "x": 0, "y": 1.0, "yanchor": "bottom"},
     }
+    battery = battery_profile((view.gate or {}).get("energy"), len(view.waypoints))
+    if battery is not None:  # the scenario declares a battery: what is left along the route, on its own axis
+        data += _battery_traces(battery, rounded(p.waypoint_distance_m / div, 4))
+        layout["margin"]["r"] = 70
+        layout["yaxis3"] = {"overlaying": "y", "side": "right", "title": {"text": "battery left (Wh)"},
+                            "range": [0.0, battery.full_wh * 1.05], "showgrid": False}
     return Figure("profile", data, layout, height_px=460)
+
+
+def _battery_traces(b: BatteryProfile, wd: list[float]) -> list[dict]:
+    """The battery left (full, after the take-off, at each waypoint, landed) and the reserve line."""
+    x = [wd[0], wd[0], *wd, wd[-1]]
+    y = [b.full_wh, b.after_takeoff_wh, *b.at_waypoints_wh, b.landed_wh]
+    below = b.landed_wh < b.reserve_wh
+    return [{"type": "scatter", "x": x, "y": [round(v, 2) for v in y], "name": "battery left", "meta": {"role": "battery"},
+             "yaxis": "y3", "line": {"color": scene3d.VIOLATION_RED if below else "#d08000", "width": 2},
+             "hovertemplate": "battery %{y:.1f} Wh<extra></extra>"},
+            {"type": "scatter", "x": [wd[0], wd[-1]], "y": [round(b.reserve_wh, 2)] * 2, "mode": "lines",
+             "name": f"reserve {b.reserve_wh:.1f} Wh", "meta": {"role": "battery-reserve"}, "yaxis": "y3",
+             "line": {"color": "#d08000", "width": 1, "dash": "dash"}, "hoverinfo": "name"}]
