@@ -332,7 +332,7 @@ def test_report_md_has_every_leg_and_the_totals(make_scenario):
     assert lines[8] == "| cruise | item 2 -> item 3 | 8.0 | 125.0 | 6.25 | 89.17 |"  # 100 - 4.583 - 6.25
     assert lines[6] == "| takeoff | item 1 | n/a | 60.0 | 4.58 | 95.42 |"
     # 60 + 250 + 100 s; 16500 + 2 x 22500 + 20000 J = 81500 J = 22.64 Wh, 77.36 Wh left
-    assert lines[-1] == "| **total** | | | 410.0 | 22.64 | 77.36 |"
+    assert lines[-1] == "| **total** |  |  | 410.0 | 22.64 | 77.36 |"
     assert len(lines) == 6 + len(check.legs) + 1
 
 
@@ -354,11 +354,14 @@ def test_plan_writes_the_estimate_into_report_md_and_json(tmp_path):
     md = (tmp_path / "p" / "report.md").read_text()
     assert "## Time and energy" in md and f"| {energy['time_s']:.1f} | {energy['energy_wh']:.2f} |" in md
     assert battery_coloured(tmp_path / "p" / "profile.png") > 1000  # the battery line
-    assert '"role":"battery"' in (tmp_path / "p" / "view.html").read_text()
+    page = (tmp_path / "p" / "view.html").read_text()
+    assert '"role":"battery"' in page and '<h2>Time and energy</h2>' in page
+    assert f"<td>total</td><td></td><td></td><td>{energy['time_s']:.1f}</td><td>{energy['energy_wh']:.2f}</td>" in page
     plain = gp.plan(gp.load_scenario(), gp.PlanOptions(algorithm="rwoa", population=10, iterations=2, seed=7, force=True))
     gp.write_plan(plain, tmp_path / "q")
     assert "Time and energy" not in (tmp_path / "q" / "report.md").read_text()  # no battery: as before
     assert "energy" not in json.loads((tmp_path / "q" / "report.json").read_text())["mission"]["gate"]
+    assert "Time and energy" not in (tmp_path / "q" / "view.html").read_text()
 
 
 # ----------------------------------------------------------------------------- --vehicle and --wind
@@ -390,8 +393,14 @@ def test_check_with_vehicle_file_and_wind_flags(make_scenario, tmp_path, capsys)
     assert main(["check", str(scenario), str(mission), "--wind", "12@90"]) == 1
     out = capsys.readouterr().out
     assert "wind: leg item 2 -> item 3 cannot be flown against the wind: 12 m/s" in out
+    assert "time and energy: not flyable in this wind (2 leg(s))" in out
     assert main(["check", str(scenario), str(mission), "--wind", "12@270"]) == 0  # a tailwind
-    capsys.readouterr()
+    assert "time and energy: " in capsys.readouterr().out
+    roomy = tmp_path / "roomy.toml"
+    roomy.write_text("[vehicle]\nbattery_wh = 100.0\n")
+    assert main(["check", str(scenario), str(mission), "--vehicle", str(roomy)]) == 0
+    # 360 s, 72500 J = 20.14 Wh; 79.86 Wh left of 100 (reserve 20)
+    assert "time and energy: 360.0 s, 20.14 Wh; lands with 79.86 of 100 Wh (reserve 20.00 Wh)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("args, reason", [

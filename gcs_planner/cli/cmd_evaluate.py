@@ -75,6 +75,8 @@ def _check_mission_file(args: argparse.Namespace) -> int:
             print(f"{leg.kind:8s} {leg.where}: {leg.horizontal_m:.1f} m, {leg.climb_m:+.1f} m ({angle})")
         for note in result.assumptions:
             print(f"assumption: {note}")
+        if result.flight is not None:  # a battery or a wind declared (docs/energy.md)
+            print(f"time and energy: {result.flight.summary}")
         print(f"{len(result.violations)} hard-limit violation(s):" if result.violations else "hard limits: all pass")
         for v in result.violations:
             print(f"  {v.kind}: {v.message}")

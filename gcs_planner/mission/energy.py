@@ -136,6 +136,17 @@ class FlightEstimate:
             return None
         return next((f for f in self.legs if f.battery_left_wh < reserve), None)
 
+    @property
+    def summary(self) -> str:
+        """One line for `check`: the whole mission's time and energy, and what is left on landing."""
+        if self.unflyable:
+            return f"not flyable in this wind ({len(self.unflyable)} leg(s))"
+        text = f"{self.time_s:.1f} s, {self.energy_wh:.2f} Wh"
+        if self.battery_left_wh is not None:
+            text += (f"; lands with {self.battery_left_wh:.2f} of {self.performance.battery_wh:g} Wh "
+                     f"(reserve {self.performance.reserve_wh:.2f} Wh)")
+        return text
+
     def to_dict(self) -> dict:
         p, w = self.performance, self.weather
         return {"legs": [f.to_dict() for f in self.legs], "time_s": finite_or_none(self.time_s),
@@ -231,3 +242,24 @@ def battery_profile(energy: dict | None, n_waypoints: int) -> BatteryProfile | N
         return None
     return BatteryProfile(energy["battery_wh"], legs[0]["battery_left_wh"],
                           tuple(leg["battery_left_wh"] for leg in cruise), legs[-1]["battery_left_wh"], energy["reserve_wh"])
+
+
+def _cell(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)  # None: unflyable, or no battery
+
+
+def energy_sentence(e: dict) -> str:
+    """What an estimate (`FlightEstimate.to_dict`) assumed, in one sentence for report.md and view.html."""
+    w = e["wind"]
+    return (f"Airspeed {e['vehicle']['airspeed_m_s']:g} m/s, wind {w['speed_m_s']:g} m/s from {w['from_deg']:g} deg; "
+            f"battery {_cell(e['battery_wh'], '.1f')} Wh, reserve {_cell(e['reserve_wh'], '.1f')} Wh (docs/energy.md).")
+
+
+def energy_rows(e: dict) -> list[list[str]]:
+    """An estimate as table cells, one table for report.md and view.html: a header, a row a leg, the total."""
+    rows = [["leg", "where", "ground speed m/s", "time s", "energy Wh", "battery left Wh"]]
+    rows += [[g["kind"], g["where"], _cell(g["ground_speed_m_s"], ".1f"), _cell(g["time_s"], ".1f"),
+              _cell(g["energy_wh"], ".2f"), _cell(g["battery_left_wh"], ".2f")] for g in e["legs"]]
+    rows.append(["**total**", "", "", _cell(e["time_s"], ".1f"), _cell(e["energy_wh"], ".2f"),
+                 _cell(e["battery_left_wh"], ".2f")])
+    return rows

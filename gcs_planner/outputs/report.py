@@ -8,6 +8,7 @@ import numpy as np
 
 from ..version import __version__
 from ..checks.profile import tightest_clearance
+from ..mission.energy import energy_rows, energy_sentence
 from ..planning.pipeline import PlanOutcome
 from ..values import finite_or_none as _num
 
@@ -84,14 +85,6 @@ def plan_report_markdown(r: dict) -> str:
 
 def energy_markdown(e: dict) -> list[str]:
     """The "Time and energy" section: every leg's time, energy and battery left, then the totals."""
-    cell = lambda v, f: "n/a" if v is None else format(v, f)  # noqa: E731  (None: unflyable, or no battery)
-    w = e["wind"]
-    lines = ["## Time and energy", "",
-             f"Airspeed {e['vehicle']['airspeed_m_s']:g} m/s, wind {w['speed_m_s']:g} m/s from {w['from_deg']:g} deg; "
-             f"battery {cell(e['battery_wh'], '.1f')} Wh, reserve {cell(e['reserve_wh'], '.1f')} Wh (docs/energy.md).", "",
-             "| leg | where | ground speed m/s | time s | energy Wh | battery left Wh |", "|---|---|---|---|---|---|"]
-    lines += [f"| {g['kind']} | {g['where']} | {cell(g['ground_speed_m_s'], '.1f')} | {cell(g['time_s'], '.1f')} | "
-              f"{cell(g['energy_wh'], '.2f')} | {cell(g['battery_left_wh'], '.2f')} |" for g in e["legs"]]
-    lines += [f"| **total** | | | {cell(e['time_s'], '.1f')} | {cell(e['energy_wh'], '.2f')} | "
-              f"{cell(e['battery_left_wh'], '.2f')} |"]
-    return lines
+    rows = energy_rows(e)
+    return ["## Time and energy", "", energy_sentence(e), "", "| " + " | ".join(rows[0]) + " |",
+            "|" + "---|" * len(rows[0]), *("| " + " | ".join(r) + " |" for r in rows[1:])]

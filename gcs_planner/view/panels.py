@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..checks.path import Violation
+from ..mission.energy import energy_rows, energy_sentence
 from . import scene3d
 from .page import Figure, table_html
 
@@ -54,6 +55,17 @@ def violations_html(violations: list[Violation]) -> str:
                     for v in violations)
     return (f'<p class="bad">This path breaks {len(violations)} hard limit(s); the plan was written only because it was forced.</p>'
             f'<ul class="viol" id="violations">{items}</ul>')
+
+
+def energy_html(gate: dict | None) -> str:
+    """The mission's time, energy and battery left leg by leg (report.md's table), when the
+    scenario declares a battery or a wind; "" otherwise."""
+    if not gate or "energy" not in gate:
+        return ""
+    rows = energy_rows(gate["energy"])
+    rows[-1][0] = "total"
+    return (f'<h2>Time and energy</h2><p class="meta" id="energy">{html.escape(energy_sentence(gate["energy"]))}</p>'
+            + table_html(rows))
 
 
 def gate_html(gate: dict | None) -> str:

@@ -25,7 +25,7 @@ from ..cost.model import CostBreakdown, CostModel
 from ..world.scenario import Scenario
 from . import flight_trace, scene3d
 from .page import Figure, Page, to_json
-from .panels import convergence_figure, cost_table, gate_html, violations_html
+from .panels import convergence_figure, cost_table, energy_html, gate_html, violations_html
 from .profile_panel import profile_figure
 
 if TYPE_CHECKING:
@@ -160,6 +160,8 @@ def plan_page(view: PlanView) -> Page:
     page.add("<h2>Hard limits</h2>")
     page.add(violations_html(view.violations))
     page.add(gate_html(view.gate))
+    if energy := energy_html(view.gate):  # a battery or a wind declared
+        page.add(energy)
     page.add("<h2>3-D view</h2>")
     page.add(_VE_CONTROL.format(ve=control["ve"]))
     page.add(scene)
