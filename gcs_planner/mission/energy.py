@@ -34,8 +34,8 @@ from ..values import finite_or_none
 from ..world.scenario import Scenario, VehicleSettings, Weather
 from .route import Leg, LegKind
 
-__all__ = ["DEFAULT_CRUISE_M_S", "DEFAULT_CLIMB_M_S", "Performance", "LegFlight", "FlightEstimate",
-           "ground_speed", "estimate_flight", "estimate_of"]
+__all__ = ["DEFAULT_CRUISE_M_S", "DEFAULT_CLIMB_M_S", "Performance", "LegFlight", "FlightEstimate", "BatteryProfile",
+           "ground_speed", "estimate_flight", "estimate_of", "battery_profile", "energy_rows", "energy_sentence"]
 
 # The speeds an ArduPilot Copter flies when the mission does not set them (cm/s parameters):
 DEFAULT_CRUISE_M_S = 10.0  # WPNAV_SPEED 1000

@@ -24,7 +24,6 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,15 +42,6 @@ from ..world.scenario import Scenario
 
 NAMES = {CMD_NAV_TAKEOFF: "takeoff", CMD_NAV_WAYPOINT: "waypoint", CMD_NAV_LAND: "land", CMD_NAV_RETURN_TO_LAUNCH: "RTL",
          CMD_NAV_LOITER_UNLIM: "loiter", CMD_NAV_LOITER_TURNS: "loiter turns", CMD_NAV_LOITER_TIME: "loiter time"}
-
-
-@dataclass(frozen=True)
-class Speeds:
-    """The speeds a planned time is estimated with (ArduCopter's WPNAV defaults)."""
-
-    cruise_mps: float = 10.0
-    climb_mps: float = 2.5
-    descent_mps: float = 1.5
 
 
 def flight_frame(record: FlightRecord, scenario: Scenario | None) -> RouteFrame:
@@ -263,15 +253,15 @@ def _cruise_clearance(record: FlightRecord, track: _Track, times: dict[int, floa
 
 
 def _prediction(record: FlightRecord, frame: RouteFrame, scenario: Scenario | None,
-                speeds: Speeds) -> tuple[FlightEstimate, bool]:
+                performance: Performance) -> tuple[FlightEstimate, bool]:
     """The route's time (and energy) as `mission.energy` predicts it: with the scenario's airframe
-    and wind when it declares a battery or a wind (True: the report compares energy), else at `speeds`."""
+    and wind when it declares a battery or a wind (True: the report compares energy), else with
+    `performance` in still air (ArduCopter's WPNAV speeds by default)."""
     legs = record.route(frame).legs
     declared = estimate_of(legs, scenario)
     if declared is not None:
         return declared, True
-    return estimate_flight(legs, Performance(airspeed_m_s=speeds.cruise_mps, climb_m_s=speeds.climb_mps,
-                                             descent_m_s=speeds.descent_mps)), False
+    return estimate_flight(legs, performance), False
 
 
 def _time_and_distance(record: FlightRecord, track: _Track, frame: RouteFrame,
@@ -317,7 +307,8 @@ def _energy(record: FlightRecord, predicted: FlightEstimate, legs: list[dict[str
             "wind": {"speed_m_s": predicted.weather.wind_m_s, "from_deg": predicted.weather.wind_from_deg}}
 
 
-def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, speeds: Speeds = Speeds()) -> dict[str, Any]:
+def flight_report(record: FlightRecord, scenario: Scenario | None = None, *,
+                  performance: Performance = Performance()) -> dict[str, Any]:
     """The report as one JSON-able dict (flight.json); `flight_markdown` renders it."""
     frame = flight_frame(record, scenario)
     track = _Track(record, frame, scenario)
@@ -325,7 +316,7 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *, spe
     times = _reach_times(record, track.P, track.t, planned)
     waypoints, legs = _waypoints_and_legs(record, track, planned, times, scenario)
     clearance, violations = _cruise_clearance(record, track, times, scenario)
-    predicted, declared = _prediction(record, frame, scenario, speeds)
+    predicted, declared = _prediction(record, frame, scenario, performance)
     time_, distance = _time_and_distance(record, track, frame, predicted)
     nav, reached = record.nav_seqs, record.reached_in_order()
     energy = _energy(record, predicted, legs, times, track) if declared else None  # only with a battery or wind declared
