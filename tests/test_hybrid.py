@@ -148,3 +148,91 @@ def test_cli_time_budget_errors_name_the_flag(tmp_path):
                            capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and "--time-budget" in r.stderr, r.stderr
         assert not (tmp_path / "o").exists()
+
+
+def test_seeding_out_of_time_starts_from_the_straight_line(make_scenario):
+    """With its deadline past, seeding plans no RRT* path and offers the straight line, at the
+    band's middle and at its top, instead of random points."""
+    import time
+
+    from gcs_planner.planning.hybrid import straight_candidates
+
+    problem = PathProblem(load_scenario(make_scenario()))
+    X = seed_candidates(problem, 8, np.random.default_rng(0), deadline=time.perf_counter() - 1.0)
+    np.testing.assert_array_equal(X, straight_candidates(problem))
+    W = problem.encoding.decode(X)
+    s = problem.scenario
+    line = s.start[:2] + np.linspace(0, 1, s.n_waypoints + 2)[:, None] * (s.goal[:2] - s.start[:2])
+    np.testing.assert_allclose(W[:, :, :2], np.stack([line, line]))
+    assert W[0, 1:-1, 2].tolist() == [s.limits.h_mid_m] * s.n_waypoints
+    assert W[1, 1:-1, 2].tolist() == [s.limits.h_max_m] * s.n_waypoints
+    assert problem.rrt_stats.plans == 0
+
+
+def test_no_flyable_route_is_a_typed_reason(make_scenario):
+    """A terrain wall higher than the band allows: no route can pass, at any budget; the outcome
+    says why in the sentence `plan` prints, with the worst limits of the best route found."""
+    terrain = np.zeros((301, 301))
+    terrain[:, 150] = 500.0
+
+    def edit(d):
+        d["route"] = {"start": [10.0, 150.0, 150.0], "goal": [290.0, 150.0, 150.0], "interior_waypoints": 4}
+        d["limits"]["terrain_clearance_m"] = 10.0
+        d["geo"] = {"origin_lat": 47.0, "origin_lon": 8.0}
+
+    out = plan_path(load_scenario(make_scenario(terrain=terrain, edit=edit)), time_budget_s=0.3)
+    assert out.violations and out.no_route is not None
+    assert out.no_route.violations == tuple(out.violations) and out.no_route.rrt_found_path
+    message = out.no_route.message
+    assert message.startswith("no flyable route found in 0.3 s: ") and "of the terrain" in message
+    assert message.endswith(f"(and {len(out.violations) - 1} more)") or len(out.violations) == 1
+    t = out.timings_s
+    assert set(t) == {"setup", "rrt_init", "optimise", "check", "total"}
+    assert t["setup"] + t["rrt_init"] + t["optimise"] + t["check"] == pytest.approx(t["total"], abs=1e-9)
+    fine = plan_path(load_scenario(make_scenario()), time_budget_s=0.3)
+    assert fine.violations == [] and fine.no_route is None
+
+
+def test_the_grid_seed_finds_the_one_gap_in_a_wall(make_scenario):
+    """A wall of threats across the whole area with one gap far from the straight line: the grid
+    route goes through the gap (every vertex and chord clear of the keep-outs), where the straight
+    line crosses the wall."""
+    from gcs_planner.cost.geometry import segment_distances
+    from gcs_planner.planning.grid_seed import grid_candidates, grid_route, spread
+
+    def edit(d):
+        d["route"] = {"start": [150.0, 20.0, 150.0], "goal": [150.0, 280.0, 150.0], "interior_waypoints": 6}
+        # discs of R = 10 every 20 m along y = 150, except around x = 250: the gap
+        d["threats"] = [{"center": [float(x), 150.0, 0.0], "radius_m": 10.0} for x in range(0, 301, 20) if abs(x - 250) > 15]
+
+    problem = PathProblem(load_scenario(make_scenario(edit=edit)))
+    route = grid_route(problem)
+    assert route is not None and np.array_equal(route[0], problem.scenario.start[:2])
+    crossing = route[np.argmin(np.abs(route[:, 1] - 150.0))]
+    assert abs(crossing[0] - 250.0) < 20.0  # through the gap, 100 m off the line
+    W = np.column_stack([route, np.full(len(route), 150.0)])
+    keep_out = problem.scenario.threats.radii + problem.scenario.limits.drone_size_m
+    assert (segment_distances(W, problem.scenario.threats.centers) > keep_out).all()
+    X = grid_candidates(problem)
+    assert X.shape == (2, 18) and problem.breakdown(X).feasible.all()
+    # spread: corners kept, the other waypoints shared out over the legs by length
+    pts = spread(np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 10.0]]), 4)
+    np.testing.assert_allclose(pts, [[0, 0], [10, 0], [20, 0], [30, 0], [30, 5], [30, 10]])
+
+
+def test_grid_corners_are_rounded_under_the_turn_limit():
+    """A right angle becomes three equal chords of a circular arc tangent to both legs, cut 5 m
+    inside the corner: turns of 15, 30, 30, 15 degrees (worked by hand: r = 5 / (sqrt 2 - 1))."""
+    from gcs_planner.planning.grid_seed import round_corners
+
+    R = round_corners(np.array([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]]), 5.0)
+    r = 5.0 / (np.sqrt(2.0) - 1.0)
+    assert len(R) == 6
+    np.testing.assert_allclose(R[1], [100.0 - r, 0.0])
+    np.testing.assert_allclose(R[-2], [100.0, r])
+    heading = np.degrees(np.arctan2(*np.diff(R, axis=0).T[::-1]))
+    np.testing.assert_allclose(np.diff(heading), [15.0, 30.0, 30.0, 15.0])
+    # the middle chord crosses the bisector 5 m inside the corner plus its sagitta r (1 - cos 15 deg)
+    assert np.hypot(*(R[2:4].mean(axis=0) - [100.0, 0.0])) == pytest.approx(5.0 + r * (1 - np.cos(np.radians(15.0))))
+    straight = np.array([[0.0, 0.0], [50.0, 10.0], [100.0, 0.0]])  # 22.6 deg: left alone
+    np.testing.assert_array_equal(round_corners(straight, 5.0), straight)

@@ -20,7 +20,7 @@ from gcs_planner.world.loader import load_scenario
 
 pytestmark = pytest.mark.skipif(not kernels.numba_available(), reason="numba is not importable")
 
-FIELDS = ("F1", "F2", "F3", "F4", "total", "violation", "limit_excess", "penalised")
+FIELDS = ("F1", "F2", "F3", "F4", "total", "violation", "limit_excess", "margin_excess", "penalised")
 
 
 def rough_terrain(rng: np.random.Generator) -> np.ndarray:
@@ -222,3 +222,39 @@ def test_numba_start_leaves_scipy_linalg_unimported_and_importable(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["True", "False", "scipy.linalg.cython_blas", "True"]
+
+
+def test_the_threat_grid_changes_no_bit(make_scenario):
+    """With many threats each leg visits only its grid cells' threats (`kernels.threat_grid`):
+    the same terms, bit for bit, as the loop over every threat, and the numpy reference's."""
+    rng = np.random.default_rng(11)
+
+    def edit(d):
+        d["route"]["interior_waypoints"] = 8
+        d["threats"] = [{"center": [float(x), float(y), 0.0], "radius_m": float(r)}
+                        for x, y, r in zip(rng.uniform(0, 300, 80), rng.uniform(40, 300, 80), rng.uniform(2, 12, 80))]
+
+    model = CostModel.from_scenario(load_scenario(make_scenario(edit=edit)), "numba")
+    W = random_paths(rng, (400,), 10)
+    inputs = model._numba_inputs
+    assert inputs[1][12] > 1  # the grid is in use: several columns
+    plain = list(inputs[1])
+    plain[8:] = kernels.threat_grid(np.zeros((0, 2)), np.zeros(0))
+    with_grid = kernels.numba_cost_terms(W, inputs)
+    np.testing.assert_array_equal(with_grid, kernels.numba_cost_terms(W, (inputs[0], tuple(plain), *inputs[2:])))
+    ref = dataclasses.replace(model, kernel="numpy").evaluate(W)
+    np.testing.assert_allclose(model.evaluate(W).penalised, ref.penalised, rtol=1e-9)
+    assert 0 < ref.feasible.mean() < 1
+
+
+def test_kernel_and_cost_choices_parse_once(make_scenario):
+    from gcs_planner.cost.choices import Kernel, Smoothness
+
+    assert kernels.resolve("numpy") is Kernel.NUMPY and kernels.resolve(Kernel.NUMBA) is Kernel.NUMBA
+    with pytest.raises(ValueError, match="expected one of auto, numpy, numba"):
+        kernels.resolve("fortran")
+    model = CostModel.from_scenario(load_scenario(make_scenario()), "numpy")
+    assert model.kernel is Kernel.NUMPY and model.smoothness is Smoothness.PAPER
+    bad = dataclasses.replace(model.settings, smoothness="wavy")
+    with pytest.raises(ValueError, match="smoothness 'wavy'; expected one of spso, paper"):
+        dataclasses.replace(model, settings=bad)

@@ -95,6 +95,8 @@ def test_every_leg_of_a_mission_in_every_frame_by_hand(ramp_scenario):
     assert [p.hold_s for p in route.cruise] == [0.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0]
     assert [p.stop for p in route.cruise] == [Stop.TAKEOFF, *[Stop.ITEM] * 5, Stop.LAND_APPROACH]
     assert route.target(8).z == pytest.approx(532.5) and route.target(9) is None
+    touchdown = route.target(8)
+    assert (touchdown.stop, touchdown.seq, touchdown.hold_s, touchdown.label) == (Stop.GROUND, 8, 0.0, "item 8")
     # the angle of a cruise leg, nothing for the vertical ones
     assert route.legs[2].angle_deg == pytest.approx(math.degrees(math.atan2(85.0, 100.0)), abs=0.01)
     assert route.legs[0].angle_deg is None and route.legs[-1].angle_deg is None
@@ -110,6 +112,8 @@ def test_rtl_returns_at_the_higher_of_here_and_rtl_alt(ramp_scenario, rtl_alt, z
     ])
     start, home = route.rtl_return
     assert (start.x, start.y, start.z) == pytest.approx((210, 210, z), abs=0.02) and home.z == z
+    assert (start.seq, home.seq, start.hold_s) == (8, 8, 0.0)
+    assert [(leg.end.seq, leg.end.hold_s, leg.end.label) for leg in route.legs_of(8)] == [(8, 0.0, "home"), (8, 0.0, "home")]
     assert start.label == "RTL (item 8) from item 7" and (start.stop, home.stop) == (Stop.RTL, Stop.RTL)
     assert (route.legs[-1].end.stop, route.legs[-1].end.seq, route.target(8)) == (Stop.GROUND, 8, route.legs[-1].end)
 
@@ -276,6 +280,9 @@ def test_the_simulator_flies_loiter_turns_round_the_circle(ramp_scenario):
     (2.7, -25.6, (25.0, 2, False)),  # whole turns and whole metres, as AP_Mission stores them; ccw
     (1.0, 0.0, (10.0, 1, True)),  # no radius: Copter's CIRCLE_RADIUS
     (300.0, 1234.0, (1230.0, 255, True)),  # over 255 m in tens of metres; turns a byte
+    (1.0, 255.0, (255.0, 1, True)),  # 255 m is still whole metres
+    (0.0, 256.0, (250.0, 0, True)),  # 256 m is tens; no turns: none flown
+    (1.0, 1.0, (1.0, 1, True)),  # 1 m is a radius, not "none"
 ])
 def test_a_loiter_turns_radius_and_turns_as_ardupilot_stores_them(param1, param3, expected):
     from gcs_planner.mission.route import Circle
@@ -287,10 +294,10 @@ def test_a_loiter_turns_radius_and_turns_as_ardupilot_stores_them(param1, param3
 def test_loiter_unlim_ends_the_route_and_the_simulator_holds_there(ramp_scenario):
     """Items after a LOITER_UNLIM are never flown: the route ends at it, and the simulated vehicle
     reaches nothing after item 6 (it loiters, armed, at item 6's point)."""
-    items = tuple(replace(it, command=m.CMD_NAV_LOITER_UNLIM, param1=0.0) if it.seq == 6 else it
+    items = tuple(replace(it, command=m.CMD_NAV_LOITER_UNLIM, param1=5.0) if it.seq == 6 else it
                   for it in _items(ramp_scenario))
     route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
-    assert route.flown_seqs == (1, 3, 4, 5, 6)
+    assert route.flown_seqs == (1, 3, 4, 5, 6) and route.target(6).hold_s == 0.0  # param1 is no hold time here
     assert (route.target(6).x, route.target(6).y, route.target(6).z) == pytest.approx((110, 210, 657.5), abs=0.02)
     from gcs_planner.mission.route import ground_amsl
     from gcs_planner.sim.flight_sim import FlightModel
@@ -309,16 +316,63 @@ def test_loiter_unlim_ends_the_route_and_the_simulator_holds_there(ramp_scenario
 
 
 def test_a_takeoff_below_the_vehicle_leaves_it_where_it_is(ramp_scenario):
-    """A second NAV_TAKEOFF to 20 m relative (427.5 AMSL) after item 5 at 550: no descent, a climb of 0."""
-    items = _items(ramp_scenario)[:6] + (m.MissionItem.at(6, m.CMD_NAV_TAKEOFF, 0.0, 0.0, 20.0),)
+    """A second NAV_TAKEOFF to 20 m relative (427.5 AMSL) after item 6 at 657.5: no descent, a climb
+    of 0, and no hold (item 6's 20 s are not the takeoff's)."""
+    items = _items(ramp_scenario)[:7] + (m.MissionItem.at(7, m.CMD_NAV_TAKEOFF, 0.0, 0.0, 20.0),)
     route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
     assert route.legs[-1].kind is LegKind.TAKEOFF and route.legs[-1].climb_m == 0.0
-    assert route.cruise[-1].z == pytest.approx(550.0)
+    top = route.cruise[-1]
+    assert (top.z, top.seq, top.hold_s, top.stop, top.label) == (pytest.approx(657.5), 7, 0.0, Stop.TAKEOFF, "item 7 (takeoff)")
+
+
+def test_a_terrain_frame_takeoff_climbs_above_the_ground_where_the_vehicle_stands(ramp_scenario):
+    """Taking off at (110, 110) (ground 482.5) to 200 m above terrain: 682.5, whatever the item's lat/lon."""
+    items = _items(ramp_scenario)[:5] + (m.MissionItem.at(5, m.CMD_NAV_TAKEOFF, 47.5, 8.5, 200.0,
+                                                          frame=m.FRAME_GLOBAL_TERRAIN_ALT),)
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    assert route.cruise[-1].z == pytest.approx(682.5, abs=0.01)
+
+
+def test_home_given_apart_from_item_0_and_a_start_elsewhere(ramp_scenario):
+    """The vehicle's home (HOME_POSITION) at (110, 10), 460 m AMSL, not item 0; the vehicle starts at
+    (10, 110) 500 m AMSL. Relative altitudes are above that home, RTL returns there, the first leg starts there."""
+    items = _items(ramp_scenario, "rtl")
+    (hlat, slat), (hlon, slon) = ramp_scenario.georef.to_wgs84(np.array([110.0, 10.0]), np.array([10.0, 110.0]))
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario), home=(float(hlat), float(hlon), 460.0),
+                        start=(float(slat), float(slon), 500.0))
+    first = route.legs[0]
+    assert (first.start.x, first.start.y, first.start.z, first.start.label) == (
+        pytest.approx(10.0, abs=0.02), pytest.approx(110.0, abs=0.02), 500.0, "start")
+    assert (first.start.lat, first.start.lon) == (float(slat), float(slon))
+    assert first.end.z == pytest.approx(500.0)  # the takeoff to 460 + 30 is below the start: no climb
+    assert route.target(3).z == pytest.approx(500.0)  # item 3, 40 m relative: 460 + 40
+    home = route.target(8)
+    assert (home.x, home.y, home.z, home.lat, home.lon) == (pytest.approx(110.0, abs=0.02), pytest.approx(10.0, abs=0.02),
+                                                             460.0, float(hlat), float(hlon))
+
+
+def test_a_home_item_not_in_amsl_is_the_ground_there(ramp_scenario):
+    """Item 0 in the relative frame says nothing of its own altitude: home is the DEM's 407.5 at (10, 10),
+    0 without a DEM."""
+    items = _items(ramp_scenario)
+    relative_home = (replace(items[0], frame=m.FRAME_GLOBAL_RELATIVE_ALT, z=0.0), *items[1:])
+    assert build_route(relative_home, RouteFrame.for_scenario(ramp_scenario)).home.z == pytest.approx(HOME, abs=0.01)
+    assert build_route(relative_home, RouteFrame.local(items[0].lat, items[0].lon)).home.z == 0.0
+
+
+def test_latitude_or_longitude_zero_alone_is_a_place():
+    """Only 0/0 together means "here": a waypoint on the prime meridian (Greenwich) is flown to."""
+    items = (m.home_item(51.4778, -0.0015, 50.0), m.MissionItem.at(1, m.CMD_NAV_TAKEOFF, 51.4778, -0.0015, 30.0),
+             m.MissionItem.at(2, m.CMD_NAV_WAYPOINT, 51.4778, 0.0, 30.0))
+    route = build_route(items, RouteFrame.local(51.4778, -0.0015))
+    # 0.0015 deg of longitude at 51.4778 N on WGS84: N cos(lat) dlon = 6391271 m x 0.62284 x 2.618e-5 rad
+    assert route.legs[-1].horizontal_m == pytest.approx(104.21, abs=0.01)
 
 
 @pytest.mark.parametrize("came_from, edge", [
     ((230.0, 140.0), (212.0, 116.0)),  # 50 m away along (0.6, 0.8): the edge 20 m from the centre that way
     ((200.0, 100.0), (220.0, 100.0)),  # at the centre: east, Copter's choice of no direction
+    ((200.0, 100.5), (200.0, 120.0)),  # half a metre north of it: north
 ])
 def test_a_circle_is_entered_at_the_edge_nearest_the_vehicle(ramp_scenario, came_from, edge):
     items = list(_circle_mission(ramp_scenario))
@@ -333,3 +387,35 @@ def test_a_frame_without_a_dem_knows_no_ground():
     assert frame.ground_at(47.001, 8.001) is None and frame.ground(0.0, 0.0) is None
     flat = RouteFrame.local(47.0, 8.0, ground_at=lambda lat, lon: 321.0)
     assert flat.ground_at(47.001, 8.001) == 321.0 and list(flat.ground([0.0, 10.0], [0.0, 10.0])) == [321.0, 321.0]
+
+
+def test_a_land_approach_keeps_the_altitude_and_a_landing_under_the_vehicle_has_none(ramp_scenario):
+    """NAV_LAND flies level whatever its altitude field says (here 10 m, not 0), east 20 m from the
+    circle's edge to (200, 100); landing where the vehicle is (0/0, or within 0.5 m) adds no approach."""
+    items = _circle_mission(ramp_scenario)
+    items = (*items[:4], replace(items[4], z=10.0))
+    route = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    approach, down = route.legs_of(4)
+    assert (approach.kind, approach.horizontal_m, approach.climb_m) == (LegKind.CRUISE, pytest.approx(20.0, abs=0.02), 0.0)
+    assert (approach.end.stop, down.kind, down.end.stop, down.end.z) == (Stop.LAND_APPROACH, LegKind.LANDING, Stop.GROUND,
+                                                                         pytest.approx(A * 200 + B * 100 + C, abs=0.01))
+    here = (*items[:3], m.MissionItem(seq=3, frame=m.FRAME_GLOBAL_RELATIVE_ALT, command=m.CMD_NAV_LAND, z=10.0))
+    assert [leg.kind for leg in build_route(here, RouteFrame.for_scenario(ramp_scenario)).legs_of(3)] == [LegKind.LANDING]
+
+
+def test_without_a_takeoff_home_is_no_cruise_point_unless_it_makes_the_only_leg(ramp_scenario):
+    """The gate holds the path limits on the cruise: from the first item when there are two or more
+    (home, on the ground, would make a climb of its own), from home when there is only one."""
+    items = _circle_mission(ramp_scenario)
+    two = build_route((items[0], replace(items[2], seq=1), replace(items[2], seq=2)), RouteFrame.for_scenario(ramp_scenario))
+    assert [p.label for p in two.checked_points()] == ["item 1", "item 2"]
+    one = build_route((items[0], replace(items[2], seq=1)), RouteFrame.for_scenario(ramp_scenario))
+    assert [p.label for p in one.checked_points()] == ["home", "item 1"]
+    with_takeoff = build_route(items, RouteFrame.for_scenario(ramp_scenario))
+    assert with_takeoff.checked_points() == with_takeoff.cruise and with_takeoff.cruise[0].stop is Stop.TAKEOFF
+
+
+def test_a_negative_radius_circles_counter_clockwise(ramp_scenario):
+    items = list(_circle_mission(ramp_scenario))
+    items[3] = replace(items[3], param3=-20.0)
+    assert build_route(items, RouteFrame.for_scenario(ramp_scenario)).circles[0].clockwise is False

@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 from ..checks.mission import DEFAULT_RTL_ALT_M, MissionCheck, check_mission
 from ..errors import LinkError
@@ -163,11 +163,12 @@ class Vehicle:
         in this class commands the vehicle."""
         self.link.start_mission()
 
-    def follow(self, record: FlightRecord, *, link_timeout_s: float = 3.0,
-               deadline: float | None = None) -> Iterator[Event]:
-        """The flight's events until it ends or `deadline` (time.monotonic) passes, filling
-        `record`; sends only GCS HEARTBEATs. A silence of `link_timeout_s` is a link loss, recorded."""
-        return self.link.follow(record, link_timeout=link_timeout_s, deadline=deadline)
+    def follow(self, record: FlightRecord, *, link_timeout_s: float = 3.0, deadline: float | None = None,
+               stop: Callable[[], bool] | None = None) -> Iterator[Event]:
+        """The flight's events until it ends, `deadline` (time.monotonic) passes or `stop()` says so
+        (`mavlink.flight.first_interrupt_stops`: Ctrl-C), filling `record`; sends only GCS
+        HEARTBEATs. A silence of `link_timeout_s` is a link loss, recorded."""
+        return self.link.follow(record, link_timeout=link_timeout_s, deadline=deadline, stop=stop)
 
 
 def flight_record(sent: UploadResult) -> FlightRecord:

@@ -65,6 +65,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    """A Python warning as one line of ours, not its source file, line and code (issue 21)."""
+    return f"gcs-planner: warning: {message}\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -102,7 +107,9 @@ def run() -> None:
     import atexit
     import os
     import threading
+    import warnings
 
+    warnings.formatwarning = _one_line_warning  # the process's own: in-process callers of main keep theirs
     code = main()
     watched = sys.getprofile() is not None or sys.gettrace() is not None or "pdb" in sys.modules
     if watched or any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):

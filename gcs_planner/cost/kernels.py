@@ -25,9 +25,11 @@ import warnings
 import numpy as np
 
 from ..world.scenario import CostSettings, Limits, Threats
+from .choices import Kernel, Smoothness, TerrainSampling, parse
+from .margin import GATE_MARGIN, GateMargin
 from ..world.terrain import Terrain
 
-CHOICES = ("auto", "numpy", "numba")
+CHOICES = tuple(Kernel)  # the names, for callers that list them
 # Batches at least this large are split over numba's threads. Below it one thread is faster on
 # the shared 2-core machine (a plan's 500-path population), and the threaded kernel, whose
 # cache takes ~0.4 s to load, is never loaded by a plain `plan`.
@@ -49,46 +51,92 @@ def _warn_missing_numba() -> None:
                   RuntimeWarning, stacklevel=3)
 
 
-def resolve(choice: str) -> str:
-    """The kernel a choice from CHOICES evaluates with: "numpy" or "numba"."""
-    if choice not in CHOICES:
-        raise ValueError(f"unknown cost kernel {choice!r}; expected one of {', '.join(CHOICES)}")
-    if choice == "numpy":
-        return "numpy"
+def resolve(choice: Kernel | str) -> Kernel:
+    """The kernel a `Kernel` (or its name) evaluates with: `Kernel.NUMPY` or `Kernel.NUMBA`."""
+    choice = parse(Kernel, choice, "cost kernel")
+    if choice is Kernel.NUMPY:
+        return Kernel.NUMPY
     if numba_available():
-        return "numba"
-    if choice == "numba":
+        return Kernel.NUMBA
+    if choice is Kernel.NUMBA:
         _warn_missing_numba()
-    return "numpy"
+    return Kernel.NUMPY
 
 
 def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
-                 keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64))) -> tuple:
+                 keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64)),
+                 area: tuple[float, float, float, float] | None = None, margin: GateMargin = GATE_MARGIN) -> tuple:
     """Everything the numba kernel reads besides the paths, in its argument order; `keep_outs` =
-    polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`).
+    polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`); `area` the
+    box interior waypoints keep inside (None: unbounded) and `margin` the gate margin.
 
     Built once per cost model (`CostModel`): rebuilding it per call cost ~15 us of a ~550 us
     500-path evaluation."""
     heights = np.ascontiguousarray(terrain.heights, dtype=float)
     pyramid, offsets, widths = max_pyramid(heights)
     grid = (heights, pyramid, offsets, widths, terrain.frame == "pixel", float(terrain.cell_size_m[0]),
-            float(terrain.cell_size_m[1]), settings.terrain_sampling == "nearest", float(terrain.sample_step()))
+            float(terrain.cell_size_m[1]), TerrainSampling(settings.terrain_sampling) is TerrainSampling.NEAREST,
+            float(terrain.sample_step()))
     inner = np.ascontiguousarray(threats.radii + limits.drone_size_m, dtype=float)
     outer = inner + limits.danger_distance_m
-    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, outer * outer * (1.0 + 1e-9),
+    reach = np.maximum(outer, inner + margin.distance)  # beyond it a leg adds no term at all
+    threat_data = (np.ascontiguousarray(threats.centers, dtype=float).reshape(-1, 2), inner, outer, reach * reach * (1.0 + 1e-9),
                    np.ascontiguousarray(keep_outs[0], dtype=float).reshape(-1, 4),
-                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m))
+                   np.ascontiguousarray(keep_outs[1], dtype=np.int64), float(limits.drone_size_m), reach,
+                   *threat_grid(np.asarray(threats.centers, dtype=float).reshape(-1, 2), reach))
+    bounds = (-np.inf, np.inf, -np.inf, np.inf) if area is None else area
     return (
         grid,
         threat_data,
         np.array([limits.h_min_m, limits.h_max_m, limits.h_mid_m]),
         np.array([limits.turn_max_deg, limits.climb_max_deg, settings.turn_weight, settings.climb_weight,
-                  _under_tan(limits.turn_max_deg), _under_tan(limits.climb_max_deg),
+                  _under_tan(limits.turn_max_deg - margin.angle_deg), _under_tan(limits.climb_max_deg - margin.angle_deg),
                   _under_tan(limits.climb_max_deg / 2.0)], dtype=float),
-        settings.smoothness == "spso",
+        Smoothness(settings.smoothness) is Smoothness.SPSO,
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
+        np.array([*bounds, margin.distance, margin.angle_deg, margin.height_m, margin.clearance_m], dtype=float),
     )
+
+
+GRID_MIN_THREATS = 32  # from this many threats on, each leg visits only the threats of its grid cells
+
+
+def threat_grid(centers: np.ndarray, reach: np.ndarray) -> tuple:
+    """Threats binned by the grid cells their reach box (centre +- reach, padded for rounding)
+    covers, for the kernel's per-leg look-up (`kernel_numba._grid_candidates`): (x0, y0, 1/cell
+    width, 1/cell height, columns, rows, first item of each cell (cells + 1,), threat indices in
+    increasing order within each cell). About one cell per threat over the threats' extent.
+    Columns = 0 (the kernel loops over every threat) below GRID_MIN_THREATS.
+
+    Why: a leg can only be touched by threats within reach of it; on a 100-km route with 300
+    threats a leg is near a dozen, and testing the other 290 was most of the kernel's time.
+    """
+    k = len(reach)
+    if k < GRID_MIN_THREATS:
+        return (0.0, 0.0, 1.0, 1.0, 0, 0, np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    pad = reach * (1.0 + 1e-9) + 1e-9 * (np.abs(centers).max(axis=1) + 1.0)
+    lo, hi = centers - pad[:, None], centers + pad[:, None]
+    x0, y0 = lo.min(axis=0)
+    width, height = np.maximum(hi.max(axis=0) - (x0, y0), 1e-9)
+    side = int(math.ceil(math.sqrt(k)))
+    cols = max(1, int(round(side * math.sqrt(width / height))))
+    rows = max(1, int(math.ceil(k / cols)))
+    inv_x, inv_y = cols / width, rows / height
+
+    def cell(v, origin, inverse, count):  # kernel_numba._cell, vectorised
+        return np.clip(np.floor((v - origin) * inverse), 0.0, count - 1.0).astype(np.int64)
+
+    c0, c1 = cell(lo[:, 0], x0, inv_x, cols), cell(hi[:, 0], x0, inv_x, cols)
+    r0, r1 = cell(lo[:, 1], y0, inv_y, rows), cell(hi[:, 1], y0, inv_y, rows)
+    members: list[list[int]] = [[] for _ in range(cols * rows)]
+    for i in range(k):  # in increasing threat order, so every cell's list is sorted
+        for r in range(r0[i], r1[i] + 1):
+            for c in range(c0[i], c1[i] + 1):
+                members[r * cols + c].append(i)
+    starts = np.concatenate([[0], np.cumsum([len(m) for m in members])]).astype(np.int64)
+    items = np.array([i for m in members for i in m], dtype=np.int64)
+    return (float(x0), float(y0), float(inv_x), float(inv_y), cols, rows, starts, items)
 
 
 def numba_cost_terms(W: np.ndarray, inputs: tuple) -> np.ndarray:

@@ -17,9 +17,9 @@ import numpy as np
 from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
-from .scenario import (ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
+from .scenario import (AUTO_MAX_WAYPOINTS, ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings, Weather)
-from .raster import LOCAL_FRAMES
+from .raster import CELL_RANGE_M, LOCAL_FRAMES
 from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
 
 
@@ -191,7 +191,9 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     route_t = root.table("route")
     start = _point(route_t, "start", georef, terrain)
     goal = _point(route_t, "goal", georef, terrain)
-    n_waypoints = route_t.integer("interior_waypoints", Scenario.n_waypoints, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
+    waypoints_auto = route_t.raw("interior_waypoints", Scenario.n_waypoints) == "auto"  # the planner chooses (planning.waypoints)
+    n_waypoints = AUTO_MAX_WAYPOINTS if waypoints_auto else route_t.integer(
+        "interior_waypoints", Scenario.n_waypoints, minimum=1, maximum=MAX_INTERIOR_WAYPOINTS)
     route_t.done()
     if np.array_equal(start[:2], goal[:2]):
         raise InputError(path, "route.goal", f"is directly above or at route.start {start[:2].tolist()}: "
@@ -199,6 +201,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     for key, point in (("start", start), ("goal", goal)):
         _check_endpoint(path, f"route.{key}", point, area, limits, threats)
         _check_endpoint_zones(path, f"route.{key}", point, limits, keep_outs, inclusions)
+    threats, keep_outs = _reachable_zones(threats, keep_outs, area, limits, start, goal)
 
     cost_t = root.table("cost", required=False)
     weights = cost_t.vector("weights", 4, list(CostSettings.weights))
@@ -246,6 +249,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         inclusions=tuple(inclusions),
         vehicle=vehicle,
         weather=weather,
+        waypoints_auto=waypoints_auto,
     )
 
 
@@ -306,6 +310,8 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
             raise InputError(path, field_name, f"no such DEM file {f}")
     frame = t.string("frame", "metric", choices=FRAMES)
     cell = t.number("cell_size_m", positive=True, maximum=MAX_DISTANCE_M) if t.has("cell_size_m") else None
+    if cell is not None and cell < CELL_RANGE_M[0]:
+        raise InputError(path, "terrain.cell_size_m", f"must be at least {CELL_RANGE_M[0]:g} m, got {cell}")
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
     local = t.string("local_frame", "auto", choices=LOCAL_FRAMES)
@@ -432,7 +438,10 @@ def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple
                 raise InputError(root.file, f"threats[{i}].lat", "latitude/longitude needs a DEM with a CRS or a [geo] origin")
             lat, lon = _lat_lon(t)
             x, y = georef.from_wgs84(np.array(lat), np.array(lon))
-            centers.append(np.array([float(x), float(y), t.number("alt_m", 0.0)]))
+            alt = t.number("alt_m", 0.0)
+            if abs(alt) > MAX_COORDINATE_M:
+                raise InputError(root.file, f"threats[{i}].alt_m", f"must be within ±{MAX_COORDINATE_M:g}, got {alt}")
+            centers.append(np.array([float(x), float(y), alt]))
         else:
             centers.append(t.vector("center", 3))
         radii.append(t.number("radius_m", positive=True, maximum=MAX_DISTANCE_M))
@@ -442,6 +451,18 @@ def _load_threats(root: _Table, georef: GeoReference | None, circles: list[tuple
         radii.append(r)
     c = np.array(centers).reshape(-1, 3)
     return Threats(centers=c[:, :2].copy(), z=c[:, 2].copy(), radii=np.array(radii))
+
+
+def _reachable_zones(threats: Threats, keep_outs: list[np.ndarray], area, limits: Limits, start: np.ndarray,
+                     goal: np.ndarray) -> tuple[Threats, list[np.ndarray]]:
+    """Only the zones a leg inside the area can meet, identical cylinders once, polygons simplified
+    without ever shrinking (`world.zones`): far zones cost nothing after this."""
+    from .zones import keep_outs_kept, threats_kept
+
+    keep, _, _ = threats_kept(threats.centers, threats.radii, area, limits.drone_size_m + limits.danger_distance_m)
+    if len(keep) < len(threats):
+        threats = Threats(centers=threats.centers[keep], z=threats.z[keep], radii=threats.radii[keep])
+    return threats, keep_outs_kept(keep_outs, area, limits.drone_size_m, start, goal)
 
 
 INCLUSION_CIRCLE_VERTICES = 72  # an inclusion circle as a polygon: 5 deg steps, inscribed (never wider)
