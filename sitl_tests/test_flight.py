@@ -32,6 +32,8 @@ from gcs_planner.mission.pathfile import load_path, save_path
 from gcs_planner.outputs.flight_report import ground_amsl
 from gcs_planner.world.loader import load_scenario
 
+from .helpers import Lines
+
 pytestmark = pytest.mark.timeout(120)
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "gcs_planner" / "data" / "scenarios" / "default.toml"
@@ -198,14 +200,20 @@ def test_link_loss_mid_flight_is_reported_and_the_record_stays_whole(tmp_path):
 
 
 def test_ctrl_c_leaves_the_mock_flying(tmp_path):
+    """Ctrl-C while fly follows the flight. It waits for fly's own word that it is following
+    ("at start: ..." comes from inside the follow loop) and for the vehicle past its take-off:
+    a Ctrl-C timed by the vehicle alone could land, on a loaded machine, while fly was still
+    starting the mission."""
     folder, out = short_plan(tmp_path, legs=5), tmp_path / "flight"
     sim = FlightModel(speedup=10)
     with MockVehicle(sim=sim) as vehicle:
         proc = start_fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(out), *FAST)
-        wait_for(lambda: sim.mission_running and sim.seq >= 2)
+        err = Lines(proc)
+        err.wait_for("at start: ", timeout=120)
+        wait_for(lambda: sim.mission_running and sim.seq >= 2, timeout=120)
         seen = len(sim.commands)
         proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=30)
+        stdout, stderr = err.finish(timeout=60)
         assert proc.returncode == 130, stderr
         assert "left as it is (armed, mode AUTO" in stderr and "no command was sent" in stderr
         time.sleep(0.3)
@@ -232,24 +240,32 @@ def test_nothing_arms_a_vehicle_without_arm(tmp_path):
 
 
 def test_monitor_follows_a_flight_started_elsewhere_and_alerts(tmp_path):
-    """monitor joins an armed vehicle (started here by another FlightLink, as an operator's GCS
-    would) flying through threat 0 of the default scenario: it alerts, and commands nothing."""
+    """monitor joins an armed vehicle (armed here by another FlightLink, as an operator's GCS
+    would) and follows it flying through threat 0 of the default scenario: it alerts, and commands
+    nothing. The operator starts the mission only once monitor says it is watching: started
+    before, a loaded machine could end the 25x flight before monitor's process was up."""
     scenario = load_scenario(SCENARIO)
     lat, lon = scenario.georef.to_wgs84(scenario.threats.centers[:1, 0], scenario.threats.centers[:1, 1])
     items = line_mission(3, lat0=float(lat[0]), lon0=float(lon[0]))
     sim = FlightModel(speedup=25)
-    with MockVehicle("tcpin:127.0.0.1:0", sim=sim) as vehicle:
+    plan = tmp_path / "p"
+    m.write_plan(plan / "mission.plan", m.Mission(items))
+    with MockVehicle(sim=sim) as vehicle:  # UDP: the vehicle answers both ground stations
         with FlightLink(vehicle.url, item_timeout=0.1, retries=10) as operator:
             operator.upload(items)
-            operator.start_mission()
-        plan = tmp_path / "p"
-        m.write_plan(plan / "mission.plan", m.Mission(items))
-        proc = fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--scenario", str(SCENARIO),
-                   "--out", str(tmp_path / "m"), "--json", *FAST)
-        assert proc.returncode == 0, proc.stderr
-        report = json.loads(proc.stdout)
+            operator.set_mode("GUIDED")
+            operator.arm()
+            operator.set_mode("AUTO")  # armed in AUTO on the ground: waiting for MISSION_START
+            proc = start_fly("monitor", "--connect", vehicle.url, "--plan", str(plan), "--scenario", str(SCENARIO),
+                             "--out", str(tmp_path / "m"), "--json", *FAST)
+            watch = Lines(proc)
+            watch.wait_for("watching system 1 (armed", timeout=120)
+            operator.command(mavlink.MAV_CMD_MISSION_START, 0, 0, what="mission start")
+        stdout, stderr = watch.finish(timeout=300)
+        assert proc.returncode == 0, stderr
+        report = json.loads(stdout)
         assert report["outcome"] == "landed" and not sim.armed
-        assert proc.stderr.count("ALERT") >= 1 and "inside threat 0's keep-out" in proc.stderr
+        assert stderr.count("ALERT") >= 1 and "inside threat 0's keep-out" in stderr
         assert any("threat 0's keep-out" in v for v in report["violations"])
         assert [c for c, _ in sim.commands].count(mavlink.MAV_CMD_COMPONENT_ARM_DISARM) == 1  # the operator's only
 
@@ -280,3 +296,19 @@ def test_fly_goes_through_uploads_mission_gate(tmp_path):
         assert proc.returncode == 1, proc.stderr
         assert "nothing sent" in proc.stderr and "Traceback" not in proc.stderr
         assert vehicle.mission() == () and sim.commands == [] and not vehicle.received
+
+
+def test_fly_never_arms_after_a_failed_upload(tmp_path):
+    """An upload refused at item 3 (after the vehicle took items 0-2): the vehicle's mission is
+    unknown, `fly` says so with what to do, and sends no arming, mode or start command."""
+    from gcs_planner.sim.vehicle import Faults
+
+    folder = short_plan(tmp_path, legs=4)
+    sim = FlightModel(speedup=10)
+    with MockVehicle(sim=sim, faults=Faults(nack_seq=3, nack_result=mavlink.MAV_MISSION_ERROR)) as vehicle:
+        proc = fly("fly", str(folder), "--connect", vehicle.url, "--arm", "--out", str(tmp_path / "f"), *FAST)
+        assert proc.returncode == 3, proc.stderr
+        assert "vehicle refused the mission upload: MAV_MISSION_ERROR" in proc.stderr
+        assert "the vehicle's mission is now unknown: it had taken 3 of the 7 new items" in proc.stderr
+        assert "`gcs-planner download`" in proc.stderr and "upload again before flying" in proc.stderr
+        assert sim.commands == [] and not sim.armed and sim.mode == "STABILIZE"

@@ -65,13 +65,14 @@ def _sim_from_args(args: argparse.Namespace) -> Any:
 def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     from ..mavlink.autopilots import Autopilot
     from ..mavlink.signing import load_signing_key
-    from ..sim.vehicle import Faults, MockVehicle
+    from ..sim.vehicle import Faults, MockVehicle, VehicleConfig
 
     key = load_signing_key(args.signing_key) if args.signing_key else None
     faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
                     delay_s=args.delay, seed=args.seed)
-    with MockVehicle(args.listen, faults=faults, signing_key=key, duration=args.duration, sim=_sim_from_args(args),
-                     autopilot=Autopilot(args.autopilot) if args.autopilot else None) as vehicle:
+    config = VehicleConfig(autopilot=Autopilot(args.autopilot) if args.autopilot else None, signing_key=key,
+                           duration=args.duration)
+    with MockVehicle(args.listen, config, faults=faults, sim=_sim_from_args(args)) as vehicle:
         text = f"mock vehicle listening; connect with --connect {vehicle.url}"
         print(json.dumps({"url": vehicle.url}) if args.json else text)
         sys.stdout.flush()  # a script reading the URL from a pipe must get it now

@@ -28,9 +28,9 @@ from typing import Any, Callable, Sequence
 
 from ..errors import (BadConnectionString, ConnectionFailed, InputError, LinkError, LinkTimeout, SigningFailure,
                       VehicleRejected)
-from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES, MissionItem, home_item,
-                             plain_frame, renumber)
-from .autopilots import GENERIC, autopilot_of, expected_readback, wants_home_item
+from ..mission.items import (GLOBAL_FRAMES, MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION,
+                             MISSION_TYPE_NAMES, MISSION_TYPE_RALLY, MissionItem, home_item, plain_frame, renumber)
+from .autopilots import GENERIC, PX4, autopilot_of, expected_readback, wants_home_item
 from .endpoints import parse_endpoint, resolve
 from .protocol import ITEM_TYPES, REQUEST_TYPES, item_from_message, result_name, send_item
 from .signing import enable_signing
@@ -44,6 +44,28 @@ _SERIAL = re.compile(r"^(?:serial:)?(?P<dev>/dev/[^,:]+|COM\d+)(?:[,:](?P<baud>\
 _NETWORK_PREFIXES = ("udpin:", "udpout:", "udp:", "tcp:", "tcpin:")
 _OTHER_TOOL_URL = re.compile(r"^(?P<scheme>[a-z]+)://(?P<rest>.*)$")
 DEFAULT_BAUD = 115200
+# MAV_MISSION_NO_SPACE this soon after the vehicle's boot (its SYSTEM_TIME.time_boot_ms) means its
+# mission storage is not up yet, not a mission too large: ArduPilot SITL answers so for its first
+# seconds, up to ~30 s on a loaded machine (../shared/sitl/README.md). Retried after these pauses
+# (wall seconds; bounded: ~40 s in all), then reported as a mission too large for the vehicle.
+BOOT_GRACE_S = 60.0
+NO_SPACE_BACKOFF_S = (0.5, 1.0, 2.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0)
+
+
+class ListLeftUnknown(LinkError):
+    """An upload that failed after the vehicle had begun taking it (it accepted MISSION_COUNT and
+    asked for items). ArduPilot writes mission and rally items into its storage as they arrive,
+    so the vehicle may now hold old and new items mixed: nothing about its list is known until
+    it is read back. `cause` is the failure itself (a timeout, a refused item, ...)."""
+
+    def __init__(self, cause: LinkError, mission_type: int, items_taken: int, items_sent: int) -> None:
+        name = MISSION_TYPE_NAMES[mission_type]
+        super().__init__(f"{cause}; the vehicle's {name} is now unknown: it had taken {items_taken} of the "
+                         f"{items_sent} new items, and ArduPilot writes items as they arrive, so it may hold old "
+                         f"and new ones mixed; read it with `gcs-planner download`, and upload again before flying")
+        self.cause = cause
+        self.mission_type = mission_type
+        self.items_taken = items_taken
 
 
 def pymavlink_spelling(url: str) -> str | None:
@@ -268,8 +290,29 @@ class MissionLink:
 
         Answers MISSION_REQUEST_INT and legacy MISSION_REQUEST (ArduPilot) with
         MISSION_ITEM_INT; done on MISSION_ACK accepted after the last item was sent.
+        MAV_MISSION_NO_SPACE within `BOOT_GRACE_S` of the vehicle's boot is retried (its storage
+        is still coming up), later it is a mission too large for the vehicle. A failure after
+        the vehicle began taking items is `ListLeftUnknown`: its list may be a mixture now.
         """
         items = renumber(items, mission_type)
+        name = MISSION_TYPE_NAMES[mission_type]
+        for pause in (*NO_SPACE_BACKOFF_S, None):
+            try:
+                return self._upload_once(items, mission_type, timeout, on_item)
+            except VehicleRejected as exc:
+                if exc.result != mavlink.MAV_MISSION_NO_SPACE:
+                    raise
+                uptime = self.uptime_s()
+                if pause is None or uptime is None or uptime >= BOOT_GRACE_S:
+                    booting = uptime is not None and uptime < BOOT_GRACE_S
+                    why = (f"still refused {len(NO_SPACE_BACKOFF_S)} retries later, {uptime:.0f} s after its boot"
+                           if booting else f"the {name} is too large for the vehicle: {len(items)} items")
+                    raise VehicleRejected(f"{exc}: {why}", exc.result, exc.result_name) from None
+                time.sleep(pause)
+
+    def _upload_once(self, items: tuple[MissionItem, ...], mission_type: int, timeout: float | None,
+                     on_item: Callable[[int], None] | None) -> None:
+        """One upload attempt: MISSION_COUNT, the items the vehicle asks for, its ACK."""
         name = MISSION_TYPE_NAMES[mission_type]
         deadline = self._deadline(timeout, len(items))
         self._drain()
@@ -289,6 +332,12 @@ class MissionLink:
             if kind in REQUEST_TYPES and max(requested, 0) <= msg.seq < len(items):
                 return msg  # a lower seq is a stale duplicate: requests only move forward
             if kind == "MISSION_ACK":
+                if msg.type == mavlink.MAV_MISSION_INVALID_SEQUENCE:
+                    # ArduPilot's answer to an item it did not ask for (MissionItemProtocol::
+                    # handle_mission_item), e.g. our late answer to its re-request of an item it
+                    # has since taken: it goes on asking for the one it wants (measured on Copter
+                    # SITL at speedup 30 on a loaded machine, where this used to end the upload)
+                    return None
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     raise VehicleRejected(f"vehicle refused the {name} upload: {result_name(msg.type)}"
                                           f"{_denied_hint(msg.type)}", msg.type, result_name(msg.type))
@@ -300,11 +349,18 @@ class MissionLink:
             waiting = "MISSION_ACK" if last_sent else f"request for {name} item {requested + 1}"
             try:
                 msg = self._exchange(send, accept, waiting, deadline)
-            except (LinkTimeout, KeyboardInterrupt):
-                # tell the vehicle we gave up (the protocol's cancel), so it stops refusing other
-                # transfers now rather than after its own upload timeout (ArduPilot: 8 s)
-                self._conn.mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type)
-                raise
+            except (LinkError, KeyboardInterrupt) as exc:
+                if isinstance(exc, (LinkTimeout, KeyboardInterrupt)):
+                    # tell the vehicle we gave up (the protocol's cancel), so it stops refusing other
+                    # transfers now rather than after its own upload timeout (ArduPilot: 8 s)
+                    self._conn.mav.mission_ack_send(*self._target, mavlink.MAV_MISSION_OPERATION_CANCELLED,
+                                                    mission_type)
+                swaps_whole = self.autopilot == PX4 and mission_type == MISSION_TYPE_MISSION
+                if requested < 0 or swaps_whole or not isinstance(exc, LinkError):
+                    # refused or unanswered at MISSION_COUNT: the list was not touched; PX4 writes a
+                    # mission into its other dataman slot and swaps on completion
+                    raise
+                raise ListLeftUnknown(exc, mission_type, requested, len(items)) from exc
             if msg.get_type() == "MISSION_ACK":
                 return
             requested = msg.seq
@@ -344,7 +400,20 @@ class MissionLink:
         return items
 
     def clear(self, mission_type: int = MISSION_TYPE_MISSION, *, timeout: float | None = None) -> None:
-        """MISSION_CLEAR_ALL for one type (or MAV_MISSION_TYPE_ALL), confirmed by MISSION_ACK."""
+        """MISSION_CLEAR_ALL for one type (or MAV_MISSION_TYPE_ALL), confirmed by MISSION_ACK.
+
+        ArduPilot has no protocol for MAV_MISSION_TYPE_ALL (`GCS_MAVLINK::handle_mission_clear_all`
+        answers MAV_MISSION_UNSUPPORTED, measured on Copter 4.7 SITL): then each list is cleared
+        in turn, mission, fence, rally."""
+        try:
+            self._clear_one(mission_type, timeout)
+        except VehicleRejected as exc:
+            if mission_type != MISSION_TYPE_ALL or exc.result != mavlink.MAV_MISSION_UNSUPPORTED:
+                raise
+            for each in (MISSION_TYPE_MISSION, MISSION_TYPE_FENCE, MISSION_TYPE_RALLY):
+                self._clear_one(each, timeout)
+
+    def _clear_one(self, mission_type: int, timeout: float | None) -> None:
         name = MISSION_TYPE_NAMES[mission_type]
 
         def accept(msg: Any) -> Any:
@@ -388,27 +457,47 @@ class MissionLink:
         self._drain()
         self._exchange(send, accept, f"MISSION_CURRENT {seq}", self._deadline(timeout, 0))
 
-    def home_position(self, *, timeout: float | None = None) -> MissionItem | None:
-        """The vehicle's HOME_POSITION as a home item (AMSL), asked for with MAV_CMD_REQUEST_MESSAGE;
-        None when the vehicle has none to give (no GPS fix yet) within a couple of retries."""
+    def _request_message(self, msg_id: int, kind: str, timeout: float | None) -> Any | None:
+        """One message the vehicle sends on MAV_CMD_REQUEST_MESSAGE; None when it refuses, or says
+        nothing within a couple of retries."""
         mav = self._conn.mav
 
-        def accept(m: Any) -> Any:  # the position, or the vehicle's refusal to give one
+        def accept(m: Any) -> Any:  # the message, or the vehicle's refusal to give one
             refused = (m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE
                        and m.result != mavlink.MAV_RESULT_ACCEPTED)
-            return m if m.get_type() == "HOME_POSITION" or refused else None
+            return m if m.get_type() == kind or refused else None
 
         self._drain()
         try:
             msg = self._exchange(
-                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                                              mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0),
-                accept, "HOME_POSITION", time.monotonic() + (timeout or 3 * self.item_timeout))
+                lambda: mav.command_long_send(*self._target, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, msg_id,
+                                              0, 0, 0, 0, 0, 0),
+                accept, kind, time.monotonic() + (timeout or 3 * self.item_timeout))
         except LinkError:
             return None
-        if msg.get_type() != "HOME_POSITION":
-            return None
-        return home_item(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+        return msg if msg.get_type() == kind else None
+
+    def home_position(self, *, timeout: float | None = None) -> MissionItem | None:
+        """The vehicle's HOME_POSITION as a home item (AMSL), asked for with MAV_CMD_REQUEST_MESSAGE;
+        None when the vehicle has none to give (no GPS fix yet) within a couple of retries."""
+        msg = self._request_message(mavlink.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION", timeout)
+        return None if msg is None else home_item(msg.latitude / 1e7, msg.longitude / 1e7, msg.altitude / 1000.0)
+
+    def uptime_s(self, *, timeout: float | None = None) -> float | None:
+        """Seconds since the vehicle booted (SYSTEM_TIME.time_boot_ms, asked for with
+        MAV_CMD_REQUEST_MESSAGE); None when it does not say within a couple of retries."""
+        msg = self._request_message(mavlink.MAVLINK_MSG_ID_SYSTEM_TIME, "SYSTEM_TIME", timeout)
+        return None if msg is None else msg.time_boot_ms / 1000.0
+
+    def request_telemetry(self) -> None:
+        """Ask for the position and status streams a flight is followed by, as MAVProxy and
+        Mission Planner do on connecting: REQUEST_DATA_STREAM, POSITION (GLOBAL_POSITION_INT) at
+        4 Hz and EXTENDED_STATUS (SYS_STATUS, MISSION_CURRENT) at 2 Hz. ArduPilot streams nothing
+        on a port until asked (measured on Copter 4.7 SITL: `fly` recorded no position at all); a
+        rate request is telemetry configuration, not a command to the vehicle, and the mocked
+        vehicle streams regardless."""
+        for stream, hz in ((mavlink.MAV_DATA_STREAM_POSITION, 4), (mavlink.MAV_DATA_STREAM_EXTENDED_STATUS, 2)):
+            self._conn.mav.request_data_stream_send(*self._target, stream, hz, 1)
 
     def verify(self, items: Sequence[MissionItem], mission_type: int = MISSION_TYPE_MISSION, *,
                timeout: float | None = None, skip_home: bool = True) -> list[str]:
