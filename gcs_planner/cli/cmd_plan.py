@@ -12,6 +12,7 @@ from ..fsutil import check_output_folder
 from ..mission.build import ALT_FRAMES, FINISHES, Finish
 from ..mission.items import AltFrame
 from ..optim import PAPER_ALGORITHMS
+from ..optim.choices import Algorithm
 from .environment import kernel_from_environment
 from ..progress import progress
 from ..checks.mission import DEFAULT_RTL_ALT_M
@@ -25,13 +26,21 @@ if TYPE_CHECKING:
 NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (repeatable)"
 
 
+def add_airframe_options(p: argparse.ArgumentParser) -> None:
+    """--vehicle and --wind (plan, check, upload): the scenario's [vehicle] and [weather] replaced."""
+    p.add_argument("--vehicle", metavar="FILE",
+                   help="replace the scenario's [vehicle] with this TOML file's (one airframe across scenarios; docs/energy.md)")
+    p.add_argument("--wind", type=options.wind, metavar="SPEED@FROM_DEG",
+                   help="replace the scenario's [weather]: m/s, and where it blows from, degrees clockwise from north")
+
+
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
     text = ("plan a path with the hybrid planner (or R*WOA, the paper's, or a baseline), check it and write "
             "mission files, report and pictures")
     p = sub.add_parser("plan", help=text, description=text)
     p.add_argument("scenario", nargs="?",
                    help="scenario TOML, or the name of a shipped one (`gcs-planner scenarios`; default: the shipped default)")
-    p.add_argument("--algo", choices=("hybrid", *PAPER_ALGORITHMS),
+    p.add_argument("--algo", choices=[a.value for a in (Algorithm.HYBRID, *PAPER_ALGORITHMS)],
                    help="optimiser (default: the scenario's, normally hybrid; rwoa is the paper's R*WOA)")
     p.add_argument("--time-budget", type=float, metavar="SECONDS",
                    help="hybrid only: plan for this wall time instead of the evaluation budget (anytime)")
@@ -41,6 +50,7 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
     p.add_argument("--iters", type=options.bounded_int(1, MAX_ITERATIONS), help="iterations (default: the scenario's)")
     p.add_argument("--dem", help="replace the scenario's terrain file")
     p.add_argument("--no-fly", action="append", default=[], metavar="FILE", help=NO_FLY_HELP)
+    add_airframe_options(p)
     p.add_argument("--out", help="output folder (default: out/<scenario name>)")
     p.add_argument("--alt-frame", choices=[f.value for f in ALT_FRAMES], default=AltFrame.RELATIVE.value,
                    help="mission altitudes: AMSL, relative to home (default), or above terrain")
@@ -57,7 +67,7 @@ def plan_options(args: argparse.Namespace) -> "PlanOptions":
     """The verb's flags as the API's options (the cost kernel from the environment)."""
     from ..api.planner import PlanOptions
 
-    return PlanOptions(algorithm=args.algo, population=args.pop, iterations=args.iters, seed=args.seed,
+    return PlanOptions(algorithm=Algorithm(args.algo) if args.algo else None, population=args.pop, iterations=args.iters, seed=args.seed,
                        time_budget_s=args.time_budget, alt_frame=AltFrame(args.alt_frame), finish=Finish(args.finish),
                        rtl_alt_m=args.rtl_alt, force=args.force, kernel=kernel_from_environment())
 
@@ -66,7 +76,7 @@ def run_plan(args: argparse.Namespace) -> int:
     from ..api.planner import check_plan_options, plan, write_plan
     from ..api.scenarios import load_scenario
 
-    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly))
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind)
     options = plan_options(args)
     check_plan_options(scenario, options)  # before any allocation: refused with the figure
     out = check_output_folder(args.out or Path("out") / scenario.source.stem)  # fail before planning, not after

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..version import __version__
 from ..checks.profile import tightest_clearance
+from ..mission.energy import energy_rows, energy_sentence
 from ..planning.pipeline import PlanOutcome
 from ..values import finite_or_none as _num
 
@@ -72,9 +73,18 @@ def plan_report_markdown(r: dict) -> str:
                   f"{'vertical' if g['angle_deg'] is None else format(g['angle_deg'], '.1f')} |" for g in gate["legs"]]
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in gate["violations"]]
         lines += [f"- assumption: {a}" for a in gate["assumptions"]]
+        if "energy" in gate:  # the scenario declares a battery or a wind (mission.energy)
+            lines += ["", *energy_markdown(gate["energy"])]
     lines += ["", "## Waypoints (x, y, h above terrain)", "", "| # | x | y | h |", "|---|---|---|---|"]
     lines += [f"| {i} | {x:.2f} | {y:.2f} | {h:.2f} |" for i, (x, y, h) in enumerate(r["waypoints"])]
     lines += ["", "Interactive 3-D view and altitude profile: [view.html](view.html)", "",
               "![3-D view](view3d.png)", "", "![Altitude profile](profile.png)", "", "![Top view](topview.png)", "",
               "![Convergence](convergence.png)", ""]
     return "\n".join(lines)
+
+
+def energy_markdown(e: dict) -> list[str]:
+    """The "Time and energy" section: every leg's time, energy and battery left, then the totals."""
+    rows = energy_rows(e)
+    return ["## Time and energy", "", energy_sentence(e), "", "| " + " | ".join(rows[0]) + " |",
+            "|" + "---|" * len(rows[0]), *("| " + " | ".join(r) + " |" for r in rows[1:])]

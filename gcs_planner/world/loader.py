@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -17,10 +18,11 @@ import numpy as np
 from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
-from .scenario import (AUTO_MAX_WAYPOINTS, ENCODINGS, SMOOTHNESS_MODES, CostSettings, Limits, OptimizerSettings, Scenario,
-                       Threats, VehicleSettings)
+from .scenario import (AUTO_MAX_WAYPOINTS, CostSettings, Limits, OptimizerSettings, Scenario,
+                       Threats, VehicleSettings, Weather)
 from .raster import CELL_RANGE_M, LOCAL_FRAMES
-from .terrain import FORMATS, FRAMES, SAMPLINGS, Terrain, load_terrain
+from .choices import Encoding, Smoothness, TerrainFrame, TerrainSampling
+from .terrain import FORMATS, Terrain, load_terrain
 
 
 # ----- documented ranges (docs/scenario.md, "Ranges") ------------------------------------
@@ -90,6 +92,10 @@ class _Table:
             raise InputError(self.file, self._field(key), f"unknown value {value!r}; expected one of {', '.join(choices)}")
         return value
 
+    def choice(self, key: str, default: Any, kind: type[StrEnum]) -> StrEnum:
+        """A string naming one of `kind`'s values, parsed once into the enum."""
+        return kind(self.string(key, default, choices=tuple(kind)))
+
     def boolean(self, key: str, default: Any = ...) -> bool:
         value = self.raw(key, default)
         if not isinstance(value, bool):
@@ -122,17 +128,34 @@ def load_scenario(path: str | Path, *, dem: str | Path | None = None, no_fly: tu
     """Read and validate a scenario; `dem` replaces the terrain file (the CLI's --dem) and
     `no_fly` adds zone files to the scenario's own `no_fly` list (the CLI's --no-fly)."""
     path = Path(path)
+    return scenario_from_data(_read_toml(path, "scenario file"), path, dem=dem, no_fly=no_fly)
+
+
+def _read_toml(path: Path, what: str) -> Any:
     if not path.is_file():
-        raise InputError(path, None, "no such scenario file")
+        raise InputError(path, None, f"no such {what}")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(path, None, f"not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise InputError(path, None, "not a UTF-8 text file") from None
-    except ValueError:  # Python's int() refuses a 4,300-digit literal: no scenario has such a number
+    except ValueError:  # Python's int() refuses a 4,300-digit literal: no scenario or vehicle file has such a number
         raise InputError(path, None, "not valid TOML: an integer of more than 4300 digits") from None
-    return scenario_from_data(data, path, dem=dem, no_fly=no_fly)
+
+
+def load_vehicle_file(path: str | Path) -> VehicleSettings:
+    """One airframe to reuse across scenarios (the CLI's --vehicle): a TOML file whose [vehicle]
+    table has a scenario's keys (docs/energy.md); `name` and `description` may say which it is."""
+    path = Path(path)
+    root = _Table(path, "", _read_toml(path, "vehicle file"))
+    root.string("name", "")
+    root.string("description", "")
+    if not root.has("vehicle"):
+        raise InputError(path, "vehicle", "missing required table")
+    vehicle = _load_vehicle(root)
+    root.done()
+    return vehicle
 
 
 def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
@@ -147,7 +170,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     clip = _wgs84_box(area_t)
     terrain_t = root.table("terrain")
     terrain = _load_terrain(path, terrain_t, dem, clip)
-    sampling = terrain_t.string("sampling", CostSettings.terrain_sampling, choices=SAMPLINGS)
+    sampling = terrain_t.choice("sampling", CostSettings.terrain_sampling, TerrainSampling)
     terrain_t.done()
 
     georef = _load_georef(path, root, terrain, terrain_t)
@@ -196,7 +219,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         weights=tuple(float(w) for w in weights),  # type: ignore[arg-type]
         turn_weight=cost_t.number("turn_weight", CostSettings.turn_weight, non_negative=True, maximum=MAX_WEIGHT),
         climb_weight=cost_t.number("climb_weight", CostSettings.climb_weight, non_negative=True, maximum=MAX_WEIGHT),
-        smoothness=cost_t.string("smoothness", CostSettings.smoothness, choices=SMOOTHNESS_MODES),
+        smoothness=cost_t.choice("smoothness", CostSettings.smoothness, Smoothness),
         terrain_sampling=sampling,
         leg_terrain_check=cost_t.boolean("leg_terrain_check", CostSettings.leg_terrain_check),
         limits_in_objective=cost_t.boolean("limits_in_objective", CostSettings.limits_in_objective),
@@ -209,11 +232,12 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         population=opt_t.integer("population", OptimizerSettings.population, minimum=2, maximum=MAX_POPULATION),
         iterations=opt_t.integer("iterations", OptimizerSettings.iterations, minimum=1, maximum=MAX_ITERATIONS),
         seed=opt_t.integer("seed", OptimizerSettings.seed, minimum=0, maximum=MAX_SEED),
-        encoding=opt_t.string("encoding", OptimizerSettings.encoding, choices=ENCODINGS),
+        encoding=opt_t.choice("encoding", OptimizerSettings.encoding, Encoding),
         params=dict(opt_t.table("params", required=False).data),
     )
     opt_t.done()
     vehicle = _load_vehicle(root)
+    weather = _load_weather(root)
     root.done()
     terrain.check_finite(area[:2], area[2:])
     return Scenario(
@@ -232,17 +256,43 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         keep_outs=tuple(keep_outs),
         inclusions=tuple(inclusions),
         vehicle=vehicle,
+        weather=weather,
         waypoints_auto=waypoints_auto,
     )
 
 
+MAX_WIND_M_S = 100.0  # beyond any wind a drone flies in (docs/scenario.md, "Ranges")
+MAX_POWER_W = 1e6  # a power, or watts per m/s of climb
+MAX_ENERGY_WH = 1e6  # a battery
+
+
 def _load_vehicle(root: _Table) -> VehicleSettings:
-    """[vehicle] cruise_m_s, climb_m_s: optional speeds, each a DO_CHANGE_SPEED in the mission."""
+    """[vehicle]: cruise_m_s, climb_m_s, optional speeds, each a DO_CHANGE_SPEED in the mission;
+    the energy model's performance and battery (docs/energy.md), each with its default."""
     t = root.table("vehicle", required=False)
     speeds = {key: t.number(key, positive=True, maximum=MAX_SPEED_M_S) if t.has(key) else None
               for key in ("cruise_m_s", "climb_m_s")}
+    d = VehicleSettings
+    vehicle = VehicleSettings(
+        **speeds,
+        descent_m_s=t.number("descent_m_s", d.descent_m_s, positive=True, maximum=MAX_SPEED_M_S),
+        cruise_w=t.number("cruise_w", d.cruise_w, positive=True, maximum=MAX_POWER_W),
+        hover_w=t.number("hover_w", d.hover_w, positive=True, maximum=MAX_POWER_W),
+        climb_w_per_m_s=t.number("climb_w_per_m_s", d.climb_w_per_m_s, non_negative=True, maximum=MAX_POWER_W),
+        battery_wh=t.number("battery_wh", positive=True, maximum=MAX_ENERGY_WH) if t.has("battery_wh") else None,
+        reserve_pct=t.number("reserve_pct", d.reserve_pct, non_negative=True, maximum=99.0),
+    )
     t.done()
-    return VehicleSettings(**speeds)
+    return vehicle
+
+
+def _load_weather(root: _Table) -> Weather:
+    """[weather] wind_m_s, wind_from_deg: one steady wind, where it blows from (docs/energy.md)."""
+    t = root.table("weather", required=False)
+    weather = Weather(wind_m_s=t.number("wind_m_s", Weather.wind_m_s, non_negative=True, maximum=MAX_WIND_M_S),
+                      wind_from_deg=t.number("wind_from_deg", Weather.wind_from_deg, non_negative=True, maximum=360.0))
+    t.done()
+    return weather
 
 
 def _string_list(t: _Table, key: str) -> list[str]:
@@ -266,7 +316,7 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     for f in files:
         if not f.exists():
             raise InputError(path, field_name, f"no such DEM file {f}")
-    frame = t.string("frame", "metric", choices=FRAMES)
+    frame = t.choice("frame", TerrainFrame.METRIC, TerrainFrame)
     cell = t.number("cell_size_m", positive=True, maximum=MAX_DISTANCE_M) if t.has("cell_size_m") else None
     if cell is not None and cell < CELL_RANGE_M[0]:
         raise InputError(path, "terrain.cell_size_m", f"must be at least {CELL_RANGE_M[0]:g} m, got {cell}")
@@ -276,7 +326,7 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     if crs is not None:
         _check_crs(path, crs)
     return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
-                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == "metric" else None, local_frame=local)
+                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local)
 
 
 def _check_crs(path: Path, crs: str) -> None:
@@ -298,7 +348,7 @@ def _load_georef(path: Path, root: _Table, terrain: Terrain, terrain_t: _Table) 
             raise InputError(terrain.source, "terrain.file", "the raster has no CRS and the scenario no [geo] origin: "
                              "give terrain.crs or [geo] origin_lat/origin_lon")
         return ref
-    if terrain.frame == "pixel":
+    if terrain.frame == TerrainFrame.PIXEL:
         raise InputError(path, "geo", "an origin needs the metric frame (pixel-frame y counts rows southward); "
                          "the pixel frame is georeferenced through the DEM's CRS")
     geo_t = root.table("geo")
@@ -313,7 +363,7 @@ def _load_georef(path: Path, root: _Table, terrain: Terrain, terrain_t: _Table) 
 
 
 def _needs_georef(t: _Table, key: str, georef: GeoReference | None, terrain: Terrain) -> GeoReference:
-    if terrain.frame == "pixel":
+    if terrain.frame == TerrainFrame.PIXEL:
         raise InputError(t.file, t._field(key), "latitude/longitude needs the metric frame (the pixel frame is the paper's)")
     if georef is None:
         raise InputError(t.file, t._field(key), "latitude/longitude needs a DEM with a CRS or a [geo] origin")
@@ -435,7 +485,7 @@ def _load_zones(path: Path, files: list[Path], terrain: Terrain, georef: GeoRefe
     circles, keep_outs, inclusions = [], [], []
     for f in files:
         zones = read_zones(f)
-        if terrain.frame == "pixel":
+        if terrain.frame == TerrainFrame.PIXEL:
             raise InputError(f, "no_fly", "no-fly zones need the metric frame (the pixel frame is the paper's)")
         if georef is None:
             raise InputError(f, "no_fly", "no-fly zones need a DEM with a CRS or a [geo] origin")

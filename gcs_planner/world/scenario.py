@@ -16,11 +16,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .choices import Encoding, Smoothness, TerrainSampling
 from .georef import GeoReference
 from .terrain import Terrain
 
-SMOOTHNESS_MODES = ("spso", "paper")
-ENCODINGS = ("line-offset", "absolute")  # decision-vector bases, see encoding.py
 # interior_waypoints = "auto": the planner chooses at most this many (planning.waypoints); until
 # it does, the scenario holds this count (an upper bound, e.g. for the memory check)
 AUTO_MAX_WAYPOINTS = 40
@@ -58,8 +57,8 @@ class CostSettings:
     weights: tuple[float, float, float, float] = (5.0, 1.0, 10.0, 1.0)  # b1..b4
     turn_weight: float = 1.0  # a1
     climb_weight: float = 1.0  # a2
-    smoothness: str = "spso"  # "spso" (only angles over the limit count) or "paper" (eq. 8 as written)
-    terrain_sampling: str = "bilinear"  # "nearest" (SPSO) or "bilinear"
+    smoothness: Smoothness = Smoothness.SPSO  # only angles over the limit count, or "paper" (eq. 8 as written)
+    terrain_sampling: TerrainSampling = TerrainSampling.BILINEAR  # or "nearest" (SPSO)
     leg_terrain_check: bool = True  # penalise legs that dip below the terrain clearance
     limits_in_objective: bool = True  # the optimiser treats over-limit turns/climbs as infeasible
 
@@ -70,17 +69,37 @@ class OptimizerSettings:
     population: int = 500
     iterations: int = 200
     seed: int = 1
-    encoding: str = "line-offset"  # "line-offset" or "absolute" (see encoding.py)
+    encoding: Encoding = Encoding.LINE_OFFSET  # or "absolute" (see encoding.py)
     params: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class VehicleSettings:
-    """Speeds the mission asks for ([vehicle] in the scenario); None leaves the vehicle's own
-    setting (ArduPilot WPNAV_SPEED / WPNAV_SPEED_UP, PX4 MPC_XY_CRUISE / MPC_Z_V_AUTO_UP)."""
+    """The airframe ([vehicle] in the scenario): the speeds the mission asks for, and the
+    performance and battery the energy model reads (`mission.energy`, docs/energy.md).
+
+    The speeds None leave the vehicle's own setting (ArduPilot WPNAV_SPEED / WPNAV_SPEED_UP,
+    PX4 MPC_XY_CRUISE / MPC_Z_V_AUTO_UP). The powers' defaults are a 1.5 kg quadcopter's;
+    without `battery_wh` there is no energy check.
+    """
 
     cruise_m_s: float | None = None
     climb_m_s: float | None = None
+    descent_m_s: float = 1.5  # ArduPilot WPNAV_SPEED_DN (150 cm/s)
+    cruise_w: float = 180.0  # electrical power in level flight at the cruise airspeed
+    hover_w: float = 200.0  # electrical power hovering (take-off, landing, holds)
+    climb_w_per_m_s: float = 30.0  # extra power per m/s of climb: m g / efficiency, joules per metre climbed
+    battery_wh: float | None = None  # usable energy of a full battery
+    reserve_pct: float = 20.0  # the share of battery_wh to land with
+
+
+@dataclass(frozen=True)
+class Weather:
+    """[weather]: one steady wind over the whole route, meteorological: where it blows from,
+    degrees clockwise from north."""
+
+    wind_m_s: float = 0.0
+    wind_from_deg: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -102,6 +121,7 @@ class Scenario:
     keep_outs: tuple[np.ndarray, ...] = ()
     inclusions: tuple[np.ndarray, ...] = ()
     vehicle: VehicleSettings = field(default_factory=VehicleSettings)
+    weather: Weather = field(default_factory=Weather)
     waypoints_auto: bool = False  # interior_waypoints = "auto": the planner chooses the count (planning.waypoints)
 
     @classmethod
