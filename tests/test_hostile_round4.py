@@ -88,3 +88,19 @@ def test_a_5000_digit_integer_in_a_zone_scenario_or_path_file_is_refused_naming_
     path.write_text('{"waypoints": [[' + HUGE_INT + ', 0, 100]]}')
     assert_refused(capsys, ["check", DEFAULT, str(path)], 2, f"{path}:", "more than 4300 digits")
     assert not (tmp_path / "o").exists()
+
+
+def test_a_terrain_file_that_is_a_device_is_called_not_a_regular_file():
+    from gcs_planner.errors import InputError
+    from gcs_planner.world.raster import expand_tiles
+
+    with pytest.raises(InputError, match="/dev/zero: terrain.file: not a regular file"):
+        expand_tiles("/dev/zero")
+    import tomllib
+
+    import gcs_planner
+
+    data = tomllib.loads(Path(DEFAULT).read_text())
+    data["terrain"]["file"] = "/dev/zero"
+    with pytest.raises(InputError, match="/dev/zero: terrain.file: not a regular file"):
+        gcs_planner.Scenario.from_dict(data)

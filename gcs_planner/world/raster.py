@@ -47,8 +47,8 @@ def expand_tiles(path: str | Path | list) -> list[Path]:
             if not found:
                 raise InputError(p, "terrain.file", f"the folder holds no raster ({', '.join(RASTER_SUFFIXES)})")
             files.extend(found)
-        elif not p.is_file():
-            raise InputError(p, "terrain.file", "no such file")
+        elif not p.is_file():  # a device or a fifo exists but is no raster: say so, not "no such file"
+            raise InputError(p, "terrain.file", "not a regular file" if p.exists() else "no such file")
         else:
             files.append(p)
     if not files:
