@@ -170,6 +170,8 @@ KML_CASES = {
                              "Polygon[0].coordinates[0]", "must be a finite number"),
     "a NaN longitude": ("<coordinates>nan,36.55 -84.29,36.55 -84.29,36.56</coordinates>",
                         "Polygon[0].coordinates[0]", "must be a finite number"),
+    "an underscore in a number": ("<coordinates>-84.3_0,36.55 -84.29,36.55 -84.29,36.56</coordinates>",
+                                  "Polygon[0].coordinates[0]", "must be lon,lat[,alt] numbers"),
     "two boundaries": ("<coordinates>-84.30,36.55 -84.29,36.55 -84.29,36.56</coordinates>"
                        "<coordinates>-84.30,36.55 -84.29,36.55 -84.29,36.56</coordinates>",
                        "Polygon[0]", "needs exactly one outerBoundaryIs"),

@@ -277,7 +277,7 @@ def _from_kml(path: Path, text: str) -> list[Zone]:
         for i, t in enumerate(coords[0].split()):
             parts = t.split(",")
             try:
-                values = [float(v) for v in parts]
+                values = [] if "_" in t else [float(v) for v in parts]  # Python's float takes 1_0; KML's numbers do not
             except ValueError:
                 values = []
             if len(values) not in (2, 3):
