@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fsutil import atomic_write_text
-from ..values import MAX_COORDINATE_M, is_finite_number
+from ..values import waypoint_rows
 
 
 def load_path(path: str | Path) -> np.ndarray:
@@ -29,18 +29,7 @@ def load_path(path: str | Path) -> np.ndarray:
         raise InputError(path, None, "not valid JSON: an integer of more than 4300 digits") from None
     if not isinstance(data, dict) or "waypoints" not in data:
         raise InputError(path, "waypoints", "missing required key")
-    points = data["waypoints"]
-    if not isinstance(points, list) or len(points) < 2:
-        raise InputError(path, "waypoints", "must be a list of at least 2 [x, y, h] points (start and goal)")
-    for i, p in enumerate(points):
-        if (
-            not isinstance(p, list)
-            or len(p) != 3
-            or not all(is_finite_number(v) and abs(v) <= MAX_COORDINATE_M for v in p)
-        ):
-            raise InputError(path, f"waypoints[{i}]",
-                             f"must be [x, y, h] with three finite numbers within ±{MAX_COORDINATE_M:g}, got {p!r}")
-    return np.array(points, dtype=float)
+    return np.array(waypoint_rows(data["waypoints"], path, "waypoints"), dtype=float)  # the API's arrays' rule too
 
 
 def save_path(path: str | Path, W: np.ndarray, **extra) -> None:
