@@ -203,14 +203,20 @@ class Sitl:
 
 
 def start_sitl(kind: str, home: tuple[float, float, float, float], workdir: Path, *,
-               speedup: float = DEFAULT_SPEEDUP) -> Sitl:
-    """Start SITL of this airframe at `home` in `workdir` (its own folder) on a free instance."""
+               speedup: float = DEFAULT_SPEEDUP, params: dict[str, float] | None = None) -> Sitl:
+    """Start SITL of this airframe at `home` in `workdir` (its own folder) on a free instance.
+    `params` (e.g. SIM_WIND_SPD) are defaults on top of the airframe's, in force from boot."""
     binary, model, defaults = AIRFRAMES[kind]
     workdir.mkdir(parents=True, exist_ok=True)
+    defaults = str(SITL_DIR / defaults)
+    if params:  # SITL reads a comma-separated list of default files, later ones winning
+        extra = workdir / "extra.parm"
+        extra.write_text("".join(f"{name} {value:g}\n" for name, value in params.items()))
+        defaults += f",{extra}"
     instance, lock = _claim_instance()
     lat, lon, alt, heading = home
     cmd = [str(SITL_DIR / binary), "--model", model, "--speedup", f"{speedup:g}", "-w", "-I", str(instance),
-           "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},{heading:g}", "--defaults", str(SITL_DIR / defaults)]
+           "--home", f"{lat:.7f},{lon:.7f},{alt:.2f},{heading:g}", "--defaults", defaults]
     with open(workdir / "sitl.log", "wb") as log:
         process = subprocess.Popen(cmd, cwd=workdir, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
                                    start_new_session=True,  # a Ctrl-C in the terminal reaches the tests, not SITL

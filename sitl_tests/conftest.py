@@ -38,13 +38,13 @@ def ardupilot(tmp_path: Path) -> Callable[..., Sitl]:
     started: list[Sitl] = []
 
     def start(kind: str = "copter", home: tuple[float, float, float, float] = (-35.3632621, 149.1652374, 584.09, 0),
-              *, speedup: float = DEFAULT_SPEEDUP) -> Sitl:
+              *, speedup: float = DEFAULT_SPEEDUP, params: dict[str, float] | None = None) -> Sitl:
         reason = sitl_missing_reason(kind)
         if reason is not None:
             if os.environ.get("GCS_REQUIRE_SITL") == "1":  # CI (.ci/run): SITL must be there
                 pytest.fail(reason)
             pytest.skip(reason)
-        sitl = start_sitl(kind, home, tmp_path / f"sitl-{kind}-{len(started)}", speedup=speedup)
+        sitl = start_sitl(kind, home, tmp_path / f"sitl-{kind}-{len(started)}", speedup=speedup, params=params)
         started.append(sitl)
         return sitl
 

@@ -36,9 +36,11 @@ def square_legs():
 
 
 # take-off: 50 m / 2.5 m/s = 20 s; 200 W x 20 s + 30 J/m x 50 m = 5500 J
-# landing: 50 m / 1.5 m/s = 33.33 s; 200 W x 33.33 s = 6666.7 J
+# landing: 40 m at 1.5 m/s, the last 10 m (LAND_ALT_LOW) at 0.5 m/s (LAND_SPEED): 26.67 + 20 =
+# 46.67 s; 200 W x 46.67 s = 9333.3 J
 TAKEOFF_S, TAKEOFF_J = 20.0, 5500.0
-LANDING_S, LANDING_J = 50.0 / 1.5, 200.0 * 50.0 / 1.5
+LANDING_S = 40.0 / 1.5 + 10.0 / 0.5
+LANDING_J = 200.0 * LANDING_S
 
 
 def test_square_in_still_air():
@@ -48,8 +50,8 @@ def test_square_in_still_air():
     # each 1 km side at 10 m/s: 100 s, 180 W x 100 s = 18000 J
     assert times == pytest.approx([TAKEOFF_S, 100, 100, 100, 100, LANDING_S])
     assert energies_j == pytest.approx([TAKEOFF_J, 18000, 18000, 18000, 18000, LANDING_J])
-    assert est.time_s == pytest.approx(20 + 400 + 33.3333, rel=1e-5)
-    assert est.energy_wh == pytest.approx((5500 + 72000 + 6666.667) / 3600, rel=1e-6)
+    assert est.time_s == pytest.approx(20 + 400 + 46.6667, rel=1e-5)
+    assert est.energy_wh == pytest.approx((5500 + 72000 + 9333.333) / 3600, rel=1e-6)
     assert [f.ground_speed_m_s for f in est.legs] == [None, 10, 10, 10, 10, None]
     assert est.battery_left_wh is None and est.reserve_crossed is None and not est.unflyable
 
@@ -108,15 +110,15 @@ def test_ground_speed_at_exactly_the_airspeed_crosswind_is_unflyable():
 
 def test_the_reserve_is_crossed_on_the_fourth_side():
     # 25 Wh battery, 20 % reserve = 5 Wh. Used: take-off 5500 J = 1.528 Wh, each side 18000 J = 5 Wh,
-    # landing 1.852 Wh. Left at each leg's end: 23.47, 18.47, 13.47, 8.47, 3.47 (below 5), 1.62.
+    # landing 2.593 Wh. Left at each leg's end: 23.47, 18.47, 13.47, 8.47, 3.47 (below 5), 0.88.
     est = estimate_flight(square_legs(), Performance(**{**PERF.__dict__, "battery_wh": 25.0, "reserve_pct": 20.0}))
     left = [25 - 5500 / 3600, 25 - 5500 / 3600 - 5, 25 - 5500 / 3600 - 10, 25 - 5500 / 3600 - 15,
             25 - 5500 / 3600 - 20, 25 - 5500 / 3600 - 20 - LANDING_J / 3600]
     assert [f.battery_left_wh for f in est.legs] == pytest.approx(left)
     assert est.performance.reserve_wh == pytest.approx(5.0)
     assert est.reserve_crossed is est.legs[4] and est.reserve_crossed.leg.where == "item 4 -> item 5"
-    roomy = estimate_flight(square_legs(), Performance(**{**PERF.__dict__, "battery_wh": 30.0}))
-    assert roomy.reserve_crossed is None  # 30 - 23.38 = 6.62 Wh left, above the 6 Wh reserve
+    roomy = estimate_flight(square_legs(), Performance(**{**PERF.__dict__, "battery_wh": 31.0}))
+    assert roomy.reserve_crossed is None  # 31 - 24.12 = 6.88 Wh left, above the 6.2 Wh reserve
 
 
 def test_a_climbing_leg_takes_the_longer_of_its_horizontal_and_vertical_times_and_holds_hover():
@@ -130,6 +132,21 @@ def test_a_climbing_leg_takes_the_longer_of_its_horizontal_and_vertical_times_an
     c = point(1000, 0, 120, "item 4")
     f = estimate_flight([Leg(LegKind.CRUISE, 4, point(0, 0, 150, "item 3"), c, "item 3 -> item 4")], PERF).legs[0]
     assert (f.time_s, f.energy_wh * 3600) == pytest.approx((100, 18000))
+
+
+def test_a_landing_descends_at_the_descent_rate_then_slows_for_the_last_ten_metres():
+    """ArduCopter's LAND: WPNAV_SPEED_DN down to LAND_ALT_LOW (10 m), LAND_SPEED (0.5 m/s) below:
+    measured on SITL, 60 m took 58.0 s (docs/energy.md), the model's 50 / 1.5 + 10 / 0.5 = 53.3 s."""
+    def landing(height, perf=PERF):
+        top, ground = point(0, 0, 100 + height, "item 5"), point(0, 0, 100, "item 6")
+        return estimate_flight([Leg(LegKind.LANDING, 6, top, ground, "item 6")], perf).legs[0]
+
+    assert landing(60).time_s == pytest.approx(50 / 1.5 + 10 / 0.5)
+    assert landing(60).energy_wh * 3600 == pytest.approx(200 * (50 / 1.5 + 20))
+    assert landing(6).time_s == pytest.approx(6 / 0.5)  # below LAND_ALT_LOW all the way
+    assert landing(0).time_s == 0
+    quick = Performance(**{**PERF.__dict__, "land_speed_m_s": 1.0, "land_alt_low_m": 5.0})
+    assert landing(60, quick).time_s == pytest.approx(55 / 1.5 + 5 / 1.0)
 
 
 def test_the_rtl_leg_climbs_first_then_flies_home():
@@ -168,10 +185,11 @@ def test_the_scenario_declares_the_airframe_and_the_wind(make_scenario):
     assert plain.vehicle.battery_wh is None
     s = load_scenario(make_scenario(edit=lambda d: d.update(
         vehicle={"cruise_m_s": 12.0, "descent_m_s": 2.0, "cruise_w": 300.0, "hover_w": 350.0, "climb_w_per_m_s": 50.0,
-                 "battery_wh": 222.0, "reserve_pct": 25.0},
+                 "battery_wh": 222.0, "reserve_pct": 25.0, "land_speed_m_s": 0.7, "land_alt_low_m": 5.0},
         weather={"wind_m_s": 7.5, "wind_from_deg": 250.0})))
     assert s.vehicle == VehicleSettings(cruise_m_s=12.0, climb_m_s=None, descent_m_s=2.0, cruise_w=300.0, hover_w=350.0,
-                                        climb_w_per_m_s=50.0, battery_wh=222.0, reserve_pct=25.0)
+                                        climb_w_per_m_s=50.0, battery_wh=222.0, reserve_pct=25.0, land_speed_m_s=0.7,
+                                        land_alt_low_m=5.0)
     assert s.weather == Weather(7.5, 250.0)
     p = Performance.of(s.vehicle)
     assert (p.airspeed_m_s, p.climb_m_s, p.reserve_wh) == (12.0, 2.5, 55.5)  # unset climb: WPNAV_SPEED_UP 2.5 m/s
@@ -184,6 +202,9 @@ def test_the_scenario_declares_the_airframe_and_the_wind(make_scenario):
     ("vehicle", "reserve_pct", -1.0, "must not be negative"),
     ("vehicle", "hover_w", "lots", "must be a finite number"),
     ("vehicle", "descent_m_s", 0.0, "must be positive"),
+    ("vehicle", "land_speed_m_s", 0.0, "must be positive"),
+    ("vehicle", "land_alt_low_m", 150.0, "must be at most 100"),
+    ("vehicle", "land_alt_low_m", -1.0, "must not be negative"),
     ("vehicle", "climb_w_per_m_s", -3.0, "must not be negative"),
     ("vehicle", "battery_mah", 5000, "unknown key"),
     ("weather", "wind_m_s", 101.0, "must be at most 100"),
@@ -236,7 +257,8 @@ def gate(path):
 
 # The mission: take-off 150 m (60 s; 200 W x 60 s + 30 x 150 = 16500 J = 4.583 Wh), a 0 m leg
 # to item 2 (the start), 1 km to item 3 and 1 km to item 4 (100 s and 18000 J = 5 Wh each in
-# still air), the landing 150 m (100 s, 20000 J = 5.556 Wh): 360 s, 20.139 Wh in all (to the
+# still air), the landing 150 m (140 m at 1.5 m/s and 10 m at 0.5 m/s: 93.33 + 20 = 113.33 s,
+# 200 W x 113.33 s = 22666.7 J = 6.296 Wh): 373.33 s, 20.880 Wh in all (to the
 # centimetre the items' 1e-7 degree positions keep: tolerances 0.01 s, 1e-4 Wh).
 
 
@@ -246,13 +268,13 @@ def test_the_gate_estimates_every_leg_when_a_battery_is_declared(make_scenario):
     f = check.flight
     assert [x.leg.where for x in f.legs] == ["item 1", "item 1 (takeoff) -> item 2", "item 2 -> item 3",
                                              "item 3 -> item 4", "item 5"]
-    assert [x.time_s for x in f.legs] == pytest.approx([60, 0, 100, 100, 100], abs=0.01)
-    assert f.time_s == pytest.approx(360, abs=0.01) and f.energy_wh == pytest.approx(72500 / 3600, abs=1e-4)
-    assert f.battery_left_wh == pytest.approx(100 - 72500 / 3600, abs=1e-4)
+    assert [x.time_s for x in f.legs] == pytest.approx([60, 0, 100, 100, 140 / 1.5 + 20], abs=0.01)
+    assert f.time_s == pytest.approx(373.333, abs=0.01) and f.energy_wh == pytest.approx(75166.67 / 3600, abs=1e-4)
+    assert f.battery_left_wh == pytest.approx(100 - 75166.67 / 3600, abs=1e-4)
     body = check.to_dict()["energy"]
-    assert body["time_s"] == pytest.approx(360, abs=0.01) and body["reserve_wh"] == 20.0
+    assert body["time_s"] == pytest.approx(373.333, abs=0.01) and body["reserve_wh"] == 20.0
     assert [leg["battery_left_wh"] for leg in body["legs"]] == pytest.approx(
-        [100 - 16500 / 3600, 100 - 16500 / 3600, 95 - 16500 / 3600, 90 - 16500 / 3600, 100 - 72500 / 3600], abs=1e-4)
+        [100 - 16500 / 3600, 100 - 16500 / 3600, 95 - 16500 / 3600, 90 - 16500 / 3600, 100 - 75166.67 / 3600], abs=1e-4)
 
 
 def test_no_battery_and_no_wind_no_energy_check(make_scenario):
@@ -263,15 +285,15 @@ def test_no_battery_and_no_wind_no_energy_check(make_scenario):
 
 def test_the_gate_refuses_landing_below_the_reserve_naming_the_leg(make_scenario):
     # 20 Wh, 50 % reserve = 10 Wh: left 15.42 after the take-off, 10.42 after item 3 (above 10),
-    # 5.42 after item 4 (below): crossed on leg item 3 -> item 4; it lands with 20 - 20.139 Wh.
+    # 5.42 after item 4 (below): crossed on leg item 3 -> item 4; it lands with 20 - 20.880 Wh.
     check = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 50.0}))
     assert [v.kind for v in check.violations] == ["reserve"]
     v = check.violations[0]
     assert v.where == "leg item 3 -> item 4" and v.at.seq == 4
-    assert v.limit == 10.0 and v.value == pytest.approx(20 - 72500 / 3600, abs=1e-4)
+    assert v.limit == 10.0 and v.value == pytest.approx(20 - 75166.67 / 3600, abs=1e-4)
     assert v.message == ("the battery falls below the reserve of 10.0 Wh on leg item 3 -> item 4: "
-                         "the mission would land with -0.1 Wh")
-    # 25 % reserve = 5 Wh: 5.42 left after item 4 is above it, -0.14 after the landing is not
+                         "the mission would land with -0.9 Wh")
+    # 25 % reserve = 5 Wh: 5.42 left after item 4 is above it, -0.88 after the landing is not
     low = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 25.0}))
     assert [v.where for v in low.violations] == ["the landing at item 5"]
     tight = gate(gate_scenario(make_scenario, vehicle={"battery_wh": 20.0, "reserve_pct": 0.0}))
@@ -331,8 +353,8 @@ def test_report_md_has_every_leg_and_the_totals(make_scenario):
     # eastbound in a 6 m/s north wind: 8 m/s over the ground, 125 s and 180 x 125 J = 6.25 Wh a leg
     assert lines[8] == "| cruise | item 2 -> item 3 | 8.0 | 125.0 | 6.25 | 89.17 |"  # 100 - 4.583 - 6.25
     assert lines[6] == "| takeoff | item 1 | n/a | 60.0 | 4.58 | 95.42 |"
-    # 60 + 250 + 100 s; 16500 + 2 x 22500 + 20000 J = 81500 J = 22.64 Wh, 77.36 Wh left
-    assert lines[-1] == "| **total** |  |  | 410.0 | 22.64 | 77.36 |"
+    # 60 + 250 + 113.33 s; 16500 + 2 x 22500 + 22666.7 J = 84166.7 J = 23.38 Wh, 76.62 Wh left
+    assert lines[-1] == "| **total** |  |  | 423.3 | 23.38 | 76.62 |"
     assert len(lines) == 6 + len(check.legs) + 1
 
 
@@ -399,8 +421,8 @@ def test_check_with_vehicle_file_and_wind_flags(make_scenario, tmp_path, capsys)
     roomy = tmp_path / "roomy.toml"
     roomy.write_text("[vehicle]\nbattery_wh = 100.0\n")
     assert main(["check", str(scenario), str(mission), "--vehicle", str(roomy)]) == 0
-    # 360 s, 72500 J = 20.14 Wh; 79.86 Wh left of 100 (reserve 20)
-    assert "time and energy: 360.0 s, 20.14 Wh; lands with 79.86 of 100 Wh (reserve 20.00 Wh)" in capsys.readouterr().out
+    # 373.33 s, 75166.7 J = 20.88 Wh; 79.12 Wh left of 100 (reserve 20)
+    assert "time and energy: 373.3 s, 20.88 Wh; lands with 79.12 of 100 Wh (reserve 20.00 Wh)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("args, reason", [
@@ -504,19 +526,19 @@ def test_the_flight_report_puts_predicted_and_flown_side_by_side(make_scenario):
                    5: Reached(5, 360.0)}
     r = flight_report(rec, s)
     legs = {g["to_seq"]: g for g in r["legs"]}
-    # predicted (the model, as in the gate test): take-off 60 s, 4.583 Wh; each km 100 s, 5 Wh; landing 100 s, 5.556 Wh
-    assert [legs[k]["planned_time_s"] for k in (1, 2, 3, 4, 5)] == pytest.approx([60, 0, 100, 100, 100], abs=0.05)
-    assert [legs[k]["planned_energy_wh"] for k in (1, 3, 5)] == pytest.approx([16500 / 3600, 5.0, 20000 / 3600], abs=1e-3)
+    # predicted (the model, as in the gate test): take-off 60 s, 4.583 Wh; each km 100 s, 5 Wh; landing 113.33 s, 6.296 Wh
+    assert [legs[k]["planned_time_s"] for k in (1, 2, 3, 4, 5)] == pytest.approx([60, 0, 100, 100, 113.33], abs=0.05)
+    assert [legs[k]["planned_energy_wh"] for k in (1, 3, 5)] == pytest.approx([16500 / 3600, 5.0, 22666.67 / 3600], abs=1e-3)
     # flown: 200 W x 60 s = 3.333 Wh, 200 W x 100 s = 5.556 Wh
     assert [legs[k]["time_s"] for k in (1, 2, 3, 4, 5)] == pytest.approx([60, 0, 100, 100, 100])
     assert [legs[k]["energy_wh"] for k in (1, 3, 4, 5)] == pytest.approx([12000 / 3600, 20000 / 3600, 20000 / 3600,
                                                                          20000 / 3600], abs=1e-3)
     assert r["energy"]["flown_wh"] == pytest.approx(200 * 360 / 3600, abs=0.01)
-    assert r["energy"]["planned_wh"] == pytest.approx(72500 / 3600, abs=0.01)
-    assert r["time"]["planned_s"] == pytest.approx(360, abs=0.05) and r["time"]["flown_s"] == 360
+    assert r["energy"]["planned_wh"] == pytest.approx(75166.67 / 3600, abs=0.01)
+    assert r["time"]["planned_s"] == pytest.approx(373.33, abs=0.05) and r["time"]["flown_s"] == 360
     md = flight_markdown(r)
     assert "| 2→3 waypoint | 100 | 100 | 5 | 5.556 |" in md
-    assert "| **total** | 360 | 360 | 20.14 | 20 |" in md
+    assert "| **total** | 373.3 | 360 | 20.88 | 20 |" in md
     # no battery or wind in the scenario: the report is as it was
     plain = flight_report(rec, load_scenario(gate_scenario(make_scenario)))
     assert "energy" not in plain and "planned_energy_wh" not in plain["legs"][0]
@@ -531,7 +553,7 @@ def test_battery_profile_of_a_plans_mission(make_scenario):
     after_takeoff = 100 - 16500 / 3600
     assert b.full_wh == 100.0 and b.after_takeoff_wh == pytest.approx(after_takeoff, abs=1e-4)
     assert b.at_waypoints_wh == pytest.approx([after_takeoff, after_takeoff - 5, after_takeoff - 10], abs=1e-4)
-    assert b.landed_wh == pytest.approx(100 - 72500 / 3600, abs=1e-4) and b.reserve_wh == 20.0
+    assert b.landed_wh == pytest.approx(100 - 75166.67 / 3600, abs=1e-4) and b.reserve_wh == 20.0
     assert battery_profile(energy, 4) is None  # not one cruise leg a waypoint: no line
     assert battery_profile(None, 3) is None
     windy = gate(gate_scenario(make_scenario, weather={"wind_m_s": 3.0})).to_dict()["energy"]
@@ -552,7 +574,7 @@ def test_view_profile_draws_the_battery_line(make_scenario):
     assert line["x"] == pytest.approx([0, 0, 0, 1, 2, 2], abs=1e-4)  # km along the path
     after_takeoff = 100 - 16500 / 3600
     assert line["y"] == pytest.approx([100, after_takeoff, after_takeoff, after_takeoff - 5, after_takeoff - 10,
-                                       100 - 72500 / 3600], abs=0.01)
+                                       100 - 75166.67 / 3600], abs=0.01)
     reserve = next(t for t in fig.data if t["meta"]["role"] == "battery-reserve")
     assert reserve["y"] == [20.0, 20.0] and fig.layout["yaxis3"]["range"] == [0.0, 105.0]
     plain = profile_figure(view_of_path(load_scenario(path), np.array(W_EAST), {}))

@@ -45,8 +45,9 @@ def test_cross_track_time_and_distance_of_a_known_flight():
     # takeoff was at the home point: the leg's planned start is where the takeoff ended (home, 50 m up)
     assert abs(leg["cross_track_max_m"] - 3.0) < 0.01 and abs(leg["cross_track_rms_m"] - 3.0) < 0.01
     assert r["distance"]["flown_m"] == 1000.0 and r["time"]["flown_s"] == 100.0
-    # planned: 50 m up at 2.5 m/s (20 s), 1000 m at 10 m/s (100 s), 50 m down at 1.5 m/s (33.3 s)
-    assert r["distance"]["planned_m"] == 1100.0 and r["time"]["planned_s"] == 153.3
+    # planned: 50 m up at 2.5 m/s (20 s), 1000 m at 10 m/s (100 s), 50 m down: 40 m at 1.5 m/s and
+    # the last 10 m at LAND_SPEED 0.5 m/s (26.7 + 20 s)
+    assert r["distance"]["planned_m"] == 1100.0 and r["time"]["planned_s"] == 166.7
     assert r["waypoints_reached"] == "3/3" and r["all_reached_in_order"]
     assert next(w for w in r["waypoints"] if w["seq"] == 2)["miss_m"] == 3.0
 
@@ -56,7 +57,8 @@ def test_planned_is_the_route_as_flown_rtl_home_and_here():
     relative, 1000 m north of home, a waypoint at lat/lon 0/0 (here) 30 m higher, then RTL
     (RTL_ALT 15 m < 80 m: no climb). By hand, in the local frame about that home: the takeoff
     at home 570 m, the waypoints at (0, 1000), RTL on the ground at home; planned 50 m up (20 s),
-    1000 m (100 s), 30 m up (12 s), 1000 m back (100 s) and 80 m down (53.3 s)."""
+    1000 m (100 s), 30 m up (12 s), 1000 m back (100 s) and 80 m down (70 m at 1.5 m/s, the last
+    10 m at 0.5 m/s: 66.7 s)."""
     home = to_latlon(500.0, 0.0)
 
     def north_of_home(d: float) -> tuple[float, float]:  # due north along the ellipsoid: (0, d) about home
@@ -74,7 +76,7 @@ def test_planned_is_the_route_as_flown_rtl_home_and_here():
     for seq, xyz in {1: (0.0, 0.0, 570.0), 2: (0.0, 1000.0, 570.0), 3: (0.0, 1000.0, 600.0), 4: (0.0, 0.0, 520.0)}.items():
         assert planned[seq] == pytest.approx(xyz, abs=0.01), seq
     r = flight_report(rec)
-    assert r["distance"]["planned_m"] == 2160.0 and r["time"]["planned_s"] == 285.3
+    assert r["distance"]["planned_m"] == 2160.0 and r["time"]["planned_s"] == 298.7
     # fly's progress: the distance to item 3 (lat/lon 0/0) is the distance to where item 2 left the vehicle
     rec.samples.append(Sample(0.0, *north_of_home(400.0), 580.0, 60.0, 0.0, 0.0, 0.0, 3, "AUTO", True))
     rec.seq = 3

@@ -245,6 +245,31 @@ def _threat_terms(k, centers, inner, outer, far, reach_r, g_dist, ax, ay, abx, a
 
 
 @njit(cache=True, inline="always")
+def _leg_energy(dx, dy, hor, dz, energy):
+    """`energy_term.EnergyTerm.path_terms` for one leg (`world.performance`'s physics), held to it
+    by tests/test_energy_objective.py: (metres of level still-air cruise, wind excess)."""
+    airspeed, climb_rate, descent_rate, cruise_w, hover_w, climb_w = energy[0], energy[1], energy[2], energy[3], energy[4], energy[5]
+    wind_e, wind_n, metres_per_joule, crawl = energy[6], energy[7], energy[8], energy[9]
+    t_h = 0.0
+    excess = 0.0
+    if hor > 0:
+        tx, ty = dx / hor, dy / hor
+        along = wind_e * tx + wind_n * ty
+        across = wind_e * ty - wind_n * tx
+        g = along + math.sqrt(max(airspeed * airspeed - across * across, 0.0))
+        if abs(across) < airspeed and g > 0:
+            t_h = hor / g
+        else:  # the wind forbids it: priced at the crawl, counted as over a limit
+            t_h = hor / crawl
+            needed = abs(across) if along >= 0 else math.hypot(along, across)
+            excess = 1.0 + max(needed - airspeed, 0.0)
+    t_v = dz / climb_rate if dz >= 0 else -dz / descent_rate
+    t = max(t_h, t_v)
+    joules = cruise_w * t_h + hover_w * (t - t_h) + climb_w * max(dz, 0.0)
+    return joules * metres_per_joule, excess
+
+
+@njit(cache=True, inline="always")
 def _cell(v, origin, inverse, count):
     """The grid column (or row) of coordinate v, clamped to the grid: `kernels.threat_grid`'s rule."""
     return int(min(max(math.floor((v - origin) * inverse), 0.0), count - 1.0))
@@ -290,7 +315,7 @@ def _grid_candidates(x0, y0, inv_x, inv_y, gx, gy, starts, items, x_lo, x_hi, y_
 
 
 @njit(cache=True)
-def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts,
+def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, energy, scratch, near, stack, ts,
                 stamp, candidates, out):
     """All terms of path W[b] (N, 3) into out[b] (TERMS,); the arguments are `cost_terms`'s.
 
@@ -327,7 +352,12 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, g
         lx[i], ly[i] = abx, aby
         dz[i] = z[i + 1] - z[i]
         hor[i] = math.hypot(abx, aby)
-        f1 += math.hypot(hor[i], dz[i])
+        if energy.shape[0] == 0:  # the paper's F1: the path's length
+            f1 += math.hypot(hor[i], dz[i])
+        else:  # [cost] objective = "energy"
+            metres, unflyable = _leg_energy(abx, aby, hor[i], dz[i], energy)
+            f1 += metres
+            excess += unflyable
         if spso and abs(dz[i]) < climb_tan * hor[i]:
             climb[i] = np.nan  # certainly under the limit: no excess; its atan2 only if a change needs it
         else:
@@ -421,7 +451,7 @@ def _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, g
 
 
 @njit(cache=True)
-def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, guards, out):
+def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, guards, energy, out):
     """Terms of paths lo .. hi - 1 of W into out; the work space is allocated once per call."""
     N = W.shape[1]
     scratch = np.empty((6, N))
@@ -433,12 +463,12 @@ def _paths(W, lo, hi, grid, threats, band, angles, spso, leg_check, clearance, g
     stamp[K] = 0
     candidates = np.empty(K, dtype=np.int64)
     for b in range(lo, hi):
-        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, scratch, near, stack, ts,
+        _path_terms(W, b, grid, threats, band, angles, spso, leg_check, clearance, guards, energy, scratch, near, stack, ts,
                     stamp, candidates, out)
 
 
 @njit(cache=True)
-def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, guards):
+def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, guards, energy):
     """Terms of every path in W (B, N, 3) as a (B, TERMS) array, on the calling thread.
 
     grid = (heights, max pyramid, level offsets, level widths, pixel frame?, cell dx, cell dy,
@@ -455,15 +485,16 @@ def cost_terms(W, grid, threats, band, angles, spso, leg_check, clearance, guard
     under half_tan a change under it, each without an atan2 (SPSO's mode counts none of them);
     turn_tan and climb_tan are taken at the limits less the gate margin, so a skipped angle adds
     no margin term either. guards = (x_min, x_max, y_min, y_max, and the gate margins: distance,
-    angle, height, clearance), `margin.GateMargin`.
+    angle, height, clearance), `margin.GateMargin`; energy = `EnergyTerm.kernel_args` (empty: F1
+    is the path's length).
     """
     out = np.empty((W.shape[0], TERMS))
-    _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, guards, out)
+    _paths(W, 0, W.shape[0], grid, threats, band, angles, spso, leg_check, clearance, guards, energy, out)
     return out
 
 
 @njit(cache=True, parallel=True)
-def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearance, guards, threads):
+def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearance, guards, energy, threads):
     """`cost_terms` with the batch cut into `threads` contiguous blocks run on numba's thread pool.
 
     The count is an argument, not numba.get_num_threads(), so that the function can be cached.
@@ -473,5 +504,5 @@ def cost_terms_threaded(W, grid, threats, band, angles, spso, leg_check, clearan
     blocks = max(min(B, threads), 1)
     for blk in prange(blocks):
         _paths(W, blk * B // blocks, (blk + 1) * B // blocks, grid, threats, band, angles, spso, leg_check, clearance, guards,
-               out)
+               energy, out)
     return out

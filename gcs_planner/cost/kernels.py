@@ -27,6 +27,7 @@ import numpy as np
 
 from ..world.scenario import CostSettings, Limits, Threats
 from .choices import Kernel, Smoothness, TerrainSampling, parse
+from .energy_term import LENGTH_OBJECTIVE
 from .margin import GATE_MARGIN, GateMargin
 from ..world.terrain import Terrain
 
@@ -66,10 +67,12 @@ def resolve(choice: Kernel | str) -> Kernel:
 
 def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
                  keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64)),
-                 area: tuple[float, float, float, float] | None = None, margin: GateMargin = GATE_MARGIN) -> tuple:
+                 area: tuple[float, float, float, float] | None = None, margin: GateMargin = GATE_MARGIN,
+                 energy: np.ndarray = LENGTH_OBJECTIVE) -> tuple:
     """Everything the numba kernel reads besides the paths, in its argument order; `keep_outs` =
     polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`); `area` the
-    box interior waypoints keep inside (None: unbounded) and `margin` the gate margin.
+    box interior waypoints keep inside (None: unbounded), `margin` the gate margin and `energy`
+    the energy objective's numbers (`EnergyTerm.kernel_args`; empty: F1 is the path's length).
 
     Built once per cost model (`CostModel`): rebuilding it per call cost ~15 us of a ~550 us
     500-path evaluation."""
@@ -97,6 +100,7 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
         np.array([*bounds, margin.distance, margin.angle_deg, margin.height_m, margin.clearance_m], dtype=float),
+        np.ascontiguousarray(energy, dtype=float),
     )
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from . import kernels
 from .choices import Kernel, Smoothness, TerrainSampling, parse
+from .energy_term import LENGTH_OBJECTIVE, EnergyTerm
 from .geometry import leg_terrain_margin, path_geometry, segment_distances
 from .keepout import polygon_edges, polygon_intrusion
 from .margin import GATE_MARGIN, GateMargin
@@ -86,6 +87,7 @@ class CostModel:
     keep_outs: tuple[np.ndarray, ...] = ()  # no-fly polygons (M, 2): hard zones like a threat's D + R
     area: tuple[float, float, float, float] | None = None  # x_min, x_max, y_min, y_max: waypoints keep inside
     margin: GateMargin = GATE_MARGIN  # how far inside each hard limit the ordering keeps a path
+    energy: EnergyTerm | None = None  # [cost] objective = "energy": F1 is the legs' energy in the wind
     smoothness: Smoothness = field(init=False, repr=False, compare=False)  # settings.smoothness, parsed
 
     def __post_init__(self) -> None:
@@ -98,13 +100,14 @@ class CostModel:
     @classmethod
     def from_scenario(cls, scenario: Scenario, kernel: Kernel | str = Kernel.AUTO) -> "CostModel":
         return cls(scenario.terrain, scenario.threats, scenario.limits, scenario.cost, kernel, scenario.keep_outs,
-                   tuple(float(v) for v in scenario.area))
+                   tuple(float(v) for v in scenario.area), energy=EnergyTerm.of(scenario))
 
     @functools.cached_property
     def _numba_inputs(self) -> tuple:
         """The compiled kernel's fixed arguments, built on first use (a frozen model never changes)."""
         return kernels.numba_inputs(self.terrain, self.threats, self.limits, self.settings, self.keep_out_edges(),
-                                    self.area, self.margin)
+                                    self.area, self.margin,
+                                    LENGTH_OBJECTIVE if self.energy is None else self.energy.kernel_args())
 
     def __getstate__(self) -> dict:
         """Pickled (to campaign workers) without the kernel's arguments: the receiver rebuilds them."""
@@ -131,7 +134,10 @@ class CostModel:
         s, lim = self.settings, self.limits
         geo = path_geometry(W, self.terrain, s.terrain_sampling)
 
-        F1 = geo.leg_len3.sum(axis=-1)
+        F1, excess = geo.leg_len3.sum(axis=-1), self.limit_excess(W, geo)
+        if self.energy is not None:  # the legs' energy in the wind, and the legs it forbids as over a limit
+            F1, unflyable = self.energy.path_terms(geo.leg_xy, geo.leg_dz)
+            excess = excess + unflyable
 
         d = segment_distances(W, self.threats.centers)  # (..., L, K)
         inner = self.threats.radii + lim.drone_size_m
@@ -163,7 +169,7 @@ class CostModel:
             band_out=band_out.sum(axis=-1),
             band_hit=(band_out > 0).any(axis=-1),
             F4=s.turn_weight * turn.sum(axis=-1) + s.climb_weight * climb_change.sum(axis=-1),
-            excess=self.limit_excess(W, geo),
+            excess=excess,
             margin=margin + self.margin_excess(W, geo),
         )
 

@@ -4,18 +4,13 @@ The model is deliberately small and physical (docs/energy.md says what each term
 default and how to read it from a flight log). It reads the legs of `mission.route` (take-off,
 cruise, circles, landing and the RTL return, all in metres AMSL) and a `Performance`:
 
-- **horizontal flight** at the cruise airspeed V, drawing the cruise power; the wind triangle
-  gives the ground speed along the leg's track: with the wind's components `a` along the track
-  and `c` across it, the aircraft crabs into the crosswind and makes `g = a + sqrt(V² - c²)`
-  over the ground. A track where `|c| >= V` or `g <= 0` cannot be flown (`LegFlight.flyable`);
-- **climbing** at the climb rate costs, on top of the power of whatever else is being done,
-  `climb_w_per_m_s` watts per m/s of climb: per metre climbed that is `climb_w_per_m_s` joules
-  (m g / efficiency), whatever the rate. A descent gets no energy back;
-- **vertical flight and holds** (take-off, landing, a waypoint's or loiter's hold time) draw
-  the hover power; a landing descends at the descent rate;
-- a cruise leg that climbs or descends takes the longer of its horizontal and vertical times
-  (the autopilot limits both speeds at once), hovering power for the part beyond the
-  horizontal time; the RTL return climbs first, then flies home (ArduCopter's RTL);
+- **cruise legs** by the physics of one leg in `world.performance` (the wind triangle, climbing
+  and descending, holds), the one home it shares with the energy objective of the cost model;
+  a track the aircraft cannot hold in the wind cannot be flown (`LegFlight.flyable`);
+- **vertical flight** (take-off, landing) draws the hover power; a landing descends at the
+  descent rate down to `land_alt_low_m` above the ground, then at `land_speed_m_s`
+  (ArduCopter's LAND_ALT_LOW and LAND_SPEED);
+- the RTL return climbs first, then flies home (ArduCopter's RTL);
 - a LOITER_TURNS circle sees the wind from every direction in turn: its time is the circle's
   length averaged over ground speeds at evenly spaced tracks.
 
@@ -31,56 +26,23 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from ..values import finite_or_none
-from ..world.scenario import Scenario, VehicleSettings, Weather
+from ..world.performance import (DEFAULT_CLIMB_M_S, DEFAULT_CRUISE_M_S, Performance, cruise_leg, ground_speed_on_track,
+                                 landing_s, track_wind, wind_vector)
+from ..world.scenario import Scenario, Weather
 from .route import Leg, LegKind
 
 __all__ = ["DEFAULT_CRUISE_M_S", "DEFAULT_CLIMB_M_S", "Performance", "LegFlight", "FlightEstimate", "BatteryProfile",
            "ground_speed", "estimate_flight", "estimate_of", "battery_profile", "energy_rows", "energy_sentence"]
 
-# The speeds an ArduPilot Copter flies when the mission does not set them (cm/s parameters):
-DEFAULT_CRUISE_M_S = 10.0  # WPNAV_SPEED 1000
-DEFAULT_CLIMB_M_S = 2.5  # WPNAV_SPEED_UP 250
 CIRCLE_TRACKS = 360  # tracks a circle's time is averaged over (1 degree apart)
-
-
-@dataclass(frozen=True)
-class Performance:
-    """The vehicle's speeds and powers, and its battery (None: no battery declared)."""
-
-    airspeed_m_s: float = DEFAULT_CRUISE_M_S
-    climb_m_s: float = DEFAULT_CLIMB_M_S
-    descent_m_s: float = VehicleSettings.descent_m_s
-    cruise_w: float = VehicleSettings.cruise_w
-    hover_w: float = VehicleSettings.hover_w
-    climb_w_per_m_s: float = VehicleSettings.climb_w_per_m_s
-    battery_wh: float | None = None
-    reserve_pct: float = VehicleSettings.reserve_pct
-
-    @classmethod
-    def of(cls, vehicle: VehicleSettings) -> Performance:
-        """The scenario's [vehicle]; unset speeds are the autopilot's own (ArduPilot's defaults)."""
-        return cls(airspeed_m_s=vehicle.cruise_m_s or DEFAULT_CRUISE_M_S, climb_m_s=vehicle.climb_m_s or DEFAULT_CLIMB_M_S,
-                   descent_m_s=vehicle.descent_m_s, cruise_w=vehicle.cruise_w, hover_w=vehicle.hover_w,
-                   climb_w_per_m_s=vehicle.climb_w_per_m_s, battery_wh=vehicle.battery_wh,
-                   reserve_pct=vehicle.reserve_pct)
-
-    @property
-    def reserve_wh(self) -> float | None:
-        return None if self.battery_wh is None else self.battery_wh * self.reserve_pct / 100.0
 
 
 def ground_speed(dx: float, dy: float, airspeed_m_s: float, weather: Weather) -> float | None:
     """Ground speed along the track (dx east, dy north) at this airspeed in this wind; None
     when the aircraft cannot hold the track (crosswind at least the airspeed) or makes no headway."""
-    n = math.hypot(dx, dy)
-    tx, ty = dx / n, dy / n
-    frm = math.radians(weather.wind_from_deg)
-    wx, wy = -weather.wind_m_s * math.sin(frm), -weather.wind_m_s * math.cos(frm)  # blowing towards from + 180
-    along, across = wx * tx + wy * ty, wx * ty - wy * tx
-    if abs(across) >= airspeed_m_s:
-        return None
-    g = along + math.sqrt(airspeed_m_s ** 2 - across ** 2)
-    return g if g > 0 else None
+    along, across = track_wind(dx, dy, math.hypot(dx, dy), *wind_vector(weather))
+    g, flyable = ground_speed_on_track(along, across, airspeed_m_s)
+    return float(g) if flyable else None
 
 
 @dataclass(frozen=True)
@@ -155,7 +117,7 @@ class FlightEstimate:
                 "battery_left_wh": None if self.battery_left_wh is None else finite_or_none(self.battery_left_wh),
                 "wind": {"speed_m_s": w.wind_m_s, "from_deg": w.wind_from_deg},
                 "vehicle": {"airspeed_m_s": p.airspeed_m_s, "climb_m_s": p.climb_m_s, "descent_m_s": p.descent_m_s,
-                            "cruise_w": p.cruise_w, "hover_w": p.hover_w, "climb_w_per_m_s": p.climb_w_per_m_s,
+                            "land_speed_m_s": p.land_speed_m_s, "land_alt_low_m": p.land_alt_low_m, "cruise_w": p.cruise_w, "hover_w": p.hover_w, "climb_w_per_m_s": p.climb_w_per_m_s,
                             "reserve_pct": p.reserve_pct}}
 
 
@@ -188,7 +150,7 @@ def _fly(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, floa
         t = climb / p.climb_m_s
         return t + hold_s, p.hover_w * (t + hold_s) + climb_j, None
     if leg.kind is LegKind.LANDING:
-        t = -min(leg.climb_m, 0.0) / p.descent_m_s
+        t = landing_s(-leg.climb_m, p)
         return t, p.hover_w * t, None
     if leg.kind is LegKind.CIRCLE:
         return _circle(leg, p, weather)
@@ -200,8 +162,8 @@ def _fly(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, floa
     t_v = climb / p.climb_m_s if leg.climb_m >= 0 else -leg.climb_m / p.descent_m_s
     if leg.kind is LegKind.RTL:  # climbs vertically to the RTL altitude, then flies home
         return t_v + t_h, p.hover_w * t_v + p.cruise_w * t_h + climb_j, g
-    t = max(t_h, t_v)
-    return t + hold_s, p.cruise_w * t_h + p.hover_w * (t - t_h + hold_s) + climb_j, g
+    t, joules = cruise_leg(t_h, leg.climb_m, p, hold_s)
+    return float(t), float(joules), g
 
 
 def _circle(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, None]:

@@ -32,6 +32,13 @@ class Smoothness(StrEnum):
     PAPER = "paper"  # eq. 8 as written
 
 
+class Objective(StrEnum):
+    """What the path-length term F1 measures ([cost] objective; docs/energy.md, docs/cost-model.md)."""
+
+    LENGTH = "length"  # the paper's F1: the path's 3-D length
+    ENERGY = "energy"  # the energy its legs take in the scenario's wind, in metres of level still-air cruise
+
+
 class Encoding(StrEnum):
     """The decision vector's basis (`cost.encoding`)."""
 

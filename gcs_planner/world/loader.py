@@ -21,7 +21,7 @@ from .georef import GeoReference
 from .scenario import (AUTO_MAX_WAYPOINTS, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings, Weather)
 from .raster import CELL_RANGE_M, LOCAL_FRAMES
-from .choices import Encoding, Smoothness, TerrainFrame, TerrainSampling
+from .choices import Encoding, Objective, Smoothness, TerrainFrame, TerrainSampling
 from .terrain import FORMATS, Terrain, load_terrain
 
 
@@ -223,6 +223,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         terrain_sampling=sampling,
         leg_terrain_check=cost_t.boolean("leg_terrain_check", CostSettings.leg_terrain_check),
         limits_in_objective=cost_t.boolean("limits_in_objective", CostSettings.limits_in_objective),
+        objective=cost_t.choice("objective", CostSettings.objective, Objective),
     )
     cost_t.done()
 
@@ -264,6 +265,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
 MAX_WIND_M_S = 100.0  # beyond any wind a drone flies in (docs/scenario.md, "Ranges")
 MAX_POWER_W = 1e6  # a power, or watts per m/s of climb
 MAX_ENERGY_WH = 1e6  # a battery
+MAX_LAND_ALT_LOW_M = 100.0  # ArduCopter's LAND_ALT_LOW range (0-10000 cm)
 
 
 def _load_vehicle(root: _Table) -> VehicleSettings:
@@ -276,6 +278,8 @@ def _load_vehicle(root: _Table) -> VehicleSettings:
     vehicle = VehicleSettings(
         **speeds,
         descent_m_s=t.number("descent_m_s", d.descent_m_s, positive=True, maximum=MAX_SPEED_M_S),
+        land_speed_m_s=t.number("land_speed_m_s", d.land_speed_m_s, positive=True, maximum=MAX_SPEED_M_S),
+        land_alt_low_m=t.number("land_alt_low_m", d.land_alt_low_m, non_negative=True, maximum=MAX_LAND_ALT_LOW_M),
         cruise_w=t.number("cruise_w", d.cruise_w, positive=True, maximum=MAX_POWER_W),
         hover_w=t.number("hover_w", d.hover_w, positive=True, maximum=MAX_POWER_W),
         climb_w_per_m_s=t.number("climb_w_per_m_s", d.climb_w_per_m_s, non_negative=True, maximum=MAX_POWER_W),

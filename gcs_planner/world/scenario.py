@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .choices import Encoding, Smoothness, TerrainSampling
+from .choices import Encoding, Objective, Smoothness, TerrainSampling
 from .georef import GeoReference
 from .terrain import Terrain
 
@@ -61,6 +61,7 @@ class CostSettings:
     terrain_sampling: TerrainSampling = TerrainSampling.BILINEAR  # or "nearest" (SPSO)
     leg_terrain_check: bool = True  # penalise legs that dip below the terrain clearance
     limits_in_objective: bool = True  # the optimiser treats over-limit turns/climbs as infeasible
+    objective: Objective = Objective.LENGTH  # F1 as the paper's length, or "energy" with the wind (cost.energy_term)
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,8 @@ class VehicleSettings:
     cruise_m_s: float | None = None
     climb_m_s: float | None = None
     descent_m_s: float = 1.5  # ArduPilot WPNAV_SPEED_DN (150 cm/s)
+    land_speed_m_s: float = 0.5  # the last land_alt_low_m of a landing: ArduCopter LAND_SPEED (50 cm/s)
+    land_alt_low_m: float = 10.0  # where a landing slows to land_speed_m_s: ArduCopter LAND_ALT_LOW (1000 cm)
     cruise_w: float = 180.0  # electrical power in level flight at the cruise airspeed
     hover_w: float = 200.0  # electrical power hovering (take-off, landing, holds)
     climb_w_per_m_s: float = 30.0  # extra power per m/s of climb: m g / efficiency, joules per metre climbed
