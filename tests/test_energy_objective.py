@@ -148,3 +148,28 @@ def test_an_unknown_objective_names_the_field(make_scenario):
     with pytest.raises(InputError) as exc:
         climb_scenario(make_scenario, objective="fuel", wind=0.0)
     assert "cost.objective" in str(exc.value) and "energy" in str(exc.value) and "length" in str(exc.value)
+
+
+def test_the_planner_flies_the_longer_detour_when_it_takes_less_energy(make_scenario):
+    """The same climb planned end to end (hybrid, seeded). By hand, the least energy of any path:
+    each leg costs 180 W x t_h + 200 W x max(0, t_v - t_h) + 30 J x its climb, falling 20 W per
+    second of t_h until t_h = t_v and rising 180 W after, so no path takes less than
+    30 x 100 + 180 x (100 m / 2.5 m/s) = 10200 J (566.67 energy-metres), reached when every leg's
+    horizontal time equals its climb time: with the waypoint at 150 m, legs of 20 s at 20 cos θ m/s,
+    |y - 300| = sqrt(5000 x 20 - 250²) = 193.6 m off the straight line. The length objective's
+    best is the straight line itself."""
+    from gcs_planner.api.planner import PlanOptions, plan
+
+    def geo(d):
+        d["geo"] = {"origin_lat": 36.5, "origin_lon": -84.2}  # the mission (and its energy estimate) needs one
+
+    options = PlanOptions(algorithm="hybrid", population=40, iterations=40, seed=1, force=True)
+    by_length = plan(climb_scenario(make_scenario, objective="length", wind=10.0, extra=geo), options)
+    by_energy = plan(climb_scenario(make_scenario, objective="energy", wind=10.0, extra=geo), options)
+    horizontal = [float(np.hypot(*np.diff(r.path[:, :2], axis=0).T).sum()) for r in (by_length, by_energy)]
+    assert horizontal[0] == pytest.approx(500.0, abs=1.0)  # straight
+    assert horizontal[1] > 1.15 * horizontal[0]  # the detour
+    assert 10200.0 * METRES_PER_JOULE <= float(by_energy.cost.F1) <= 1.01 * 10200.0 * METRES_PER_JOULE
+    assert abs(by_energy.path[1, 1] - 300.0) == pytest.approx(193.6, abs=25.0)
+    # and the mission's own estimate (mission.energy: take-off, legs, landing) agrees that it takes less
+    assert by_energy.mission_check.flight.energy_wh < by_length.mission_check.flight.energy_wh
