@@ -343,7 +343,7 @@ def test_home_given_apart_from_item_0_and_a_start_elsewhere(ramp_scenario):
     first = route.legs[0]
     assert (first.start.x, first.start.y, first.start.z, first.start.label) == (
         pytest.approx(10.0, abs=0.02), pytest.approx(110.0, abs=0.02), 500.0, "start")
-    assert (first.start.lat, first.start.lon, first.start.stop) == (float(slat), float(slon), Stop.HOME)
+    assert (first.start.lat, first.start.lon, first.start.stop) == (float(slat), float(slon), Stop.POSITION)
     assert first.end.z == pytest.approx(500.0)  # the takeoff to 460 + 30 is below the start: no climb
     assert route.target(3).z == pytest.approx(500.0)  # item 3, 40 m relative: 460 + 40
     home = route.target(8)

@@ -67,7 +67,7 @@ from .energy import energy_violations
 from .path import Violation, angle_violations, check_path, clearance_violations
 from .violation import Kind, Ref, Scope
 
-__all__ = ["DEFAULT_RTL_ALT_M", "MissionCheck", "check_mission", "check_well_formed"]
+__all__ = ["DEFAULT_RTL_ALT_M", "MissionCheck", "check_mission", "check_well_formed", "route_violations"]
 
 NAN_PARAM4_ALLOWED = frozenset({CMD_NAV_WAYPOINT, CMD_NAV_LOITER_UNLIM, CMD_NAV_LAND, CMD_NAV_TAKEOFF})
 DEFAULT_TURN_MAX_DEG = 45.0  # the project's limits when no scenario is given
@@ -168,7 +168,7 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
         assumptions.append(f"the RTL return flies at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
     if scenario is None and any(AltFrame.of_mav(it.frame) is AltFrame.TERRAIN for it in items):
         assumptions.append("terrain-frame altitudes are heights above home (no DEM given: pass a scenario to check them over terrain)")
-    violations = _route_violations(route, scenario)
+    violations = route_violations(route, scenario)
     flight = estimate_of(route.legs, scenario)
     if flight is not None:
         violations += energy_violations(flight)
@@ -177,8 +177,11 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
     return MissionCheck(list(route.legs), violations, assumptions, flight)
 
 
-def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation]:
-    """The path checks on the route's cruise points; with a scenario, clearance on the RTL return and round every circle."""
+def route_violations(route: Route, scenario: Scenario | None) -> list[Violation]:
+    """The path checks on the route's cruise points; with a scenario, clearance on the RTL return and round every circle.
+
+    The mission gate's check of a built route; `planning.replan` holds a flying vehicle's remaining
+    route (built from its position) to it too."""
     if scenario is None:
         points = route.cruise
         geo = absolute_path_geometry(np.array([[p.x, p.y] for p in points]), np.array([p.z for p in points]))

@@ -9,6 +9,11 @@ base point, laid out as (n, 3) row-major. Two bases are offered (`[optimizer] en
   mean "straighter, better centred" instead of "toward the map's corner".
 * ``absolute``: the base is (0, 0, 0), so the vector holds the waypoints' own (x, y, h): the
   paper's literal reading, kept to measure what the choice is worth (docs/results-maps.md).
+
+With the scenario's `approach` point (replanning in flight) the decoded path is
+``[approach, start, w1..wn, goal]``: the approach is a fixed point like start and goal, so every
+cost term and `checks.path.check_path` see the junction leg into `start` and the turn at `start`
+as an interior leg and turn; the decision vector is the same n interior waypoints either way.
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ class WaypointEncoding:
     base: np.ndarray  # (n, 3) the waypoints the origin of the decision space stands for
     lower: np.ndarray  # (3n,) bounds that keep waypoints in the area and the band
     upper: np.ndarray  # (3n,)
+    approach: np.ndarray | None = None  # (3,) the fixed point flown from into start, or None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, kind: str = "line-offset") -> "WaypointEncoding":
@@ -43,23 +49,31 @@ class WaypointEncoding:
         x_min, x_max, y_min, y_max = scenario.area
         lo = np.array([x_min, y_min, scenario.limits.h_min_m]) - base
         hi = np.array([x_max, y_max, scenario.limits.h_max_m]) - base
-        return cls(kind, scenario.start.copy(), scenario.goal.copy(), base, lo.reshape(-1), hi.reshape(-1))
+        approach = None if scenario.approach is None else np.array(scenario.approach, dtype=float)
+        return cls(kind, scenario.start.copy(), scenario.goal.copy(), base, lo.reshape(-1), hi.reshape(-1), approach)
 
     @property
     def dim(self) -> int:
         return self.base.size
 
     def decode(self, X: np.ndarray) -> np.ndarray:
-        """(..., 3n) decision vectors -> (..., n + 2, 3) waypoints with start and goal."""
+        """(..., 3n) decision vectors -> (..., n + 2, 3) waypoints with start and goal, or
+        (..., n + 3, 3) with the approach point first when there is one."""
         X = np.asarray(X, dtype=float)
         lead = X.shape[:-1]
-        W = np.empty((*lead, self.base.shape[0] + 2, 3))
-        W[..., 0, :] = self.start
+        first = 0 if self.approach is None else 1
+        W = np.empty((*lead, first + self.base.shape[0] + 2, 3))
+        if self.approach is not None:
+            W[..., 0, :] = self.approach
+        W[..., first, :] = self.start
         W[..., -1, :] = self.goal
-        W[..., 1:-1, :] = self.base + X.reshape(*lead, *self.base.shape)
+        W[..., first + 1:-1, :] = self.base + X.reshape(*lead, *self.base.shape)
         return W
 
     def encode(self, W: np.ndarray) -> np.ndarray:
-        """(..., n + 2, 3) waypoints -> (..., 3n) decision vectors (start and goal dropped)."""
+        """(..., n + 2, 3) waypoints start..goal, or (..., n + 3, 3) approach..goal, -> (..., 3n)
+        decision vectors: the n points before the goal (the fixed points dropped). Seeders build
+        start->goal paths; a decoded path carries the approach too; both encode alike."""
         W = np.asarray(W, dtype=float)
-        return (W[..., 1:-1, :] - self.base).reshape(*W.shape[:-2], -1)
+        n = self.base.shape[0]
+        return (W[..., -n - 1:-1, :] - self.base).reshape(*W.shape[:-2], -1)

@@ -76,6 +76,7 @@ class Stop(StrEnum):
     CIRCLE_EDGE = "circle edge"  # where a LOITER_TURNS circle is entered and left
     LAND_APPROACH = "land approach"  # above a NAV_LAND's position, at the altitude flown there
     RTL = "rtl"  # the top of an RTL climb, and home at the RTL altitude
+    POSITION = "position"  # where a vehicle in the air starts the route (`build_route`'s start): a cruise point
     GROUND = "ground"  # a touchdown
 
 
@@ -251,7 +252,8 @@ class Route:
 
     def checked_points(self) -> tuple[RoutePoint, ...]:
         """The cruise points the path checks hold: without a takeoff the route starts at home on
-        the ground, which is no cruise point (kept only when it is needed to make a leg)."""
+        the ground, which is no cruise point (kept only when it is needed to make a leg); a
+        vehicle's position in the air (`Stop.POSITION`) is one."""
         if self.cruise[0].stop is Stop.HOME and len(self.cruise) > 2:
             return self.cruise[1:]
         return self.cruise
@@ -376,7 +378,7 @@ def build_route(items: Sequence[MissionItem], frame: RouteFrame, *, rtl_alt_m: f
         home = (item0.lat, item0.lon, alt)
     home_point = RoutePoint(float(xs[0]), float(ys[0]), float(home[2]), home[0], home[1], Stop.HOME)
     begin = home_point if start is None else RoutePoint(float(xs[1]), float(ys[1]), float(start[2]), start[0], start[1],
-                                                        Stop.HOME, label="start")
+                                                        Stop.POSITION, label="start")
     b = _Builder(frame, home_point, begin, {it.seq: (float(x), float(y)) for it, x, y in zip(flown, xs[2:], ys[2:])})
     for it in flown:
         if it.command == CMD_NAV_TAKEOFF:

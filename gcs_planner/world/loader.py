@@ -506,6 +506,18 @@ def _load_zones(path: Path, files: list[Path], terrain: Terrain, georef: GeoRefe
     return circles, keep_outs, inclusions
 
 
+def load_zone_files(scenario: Scenario, files: list[Path]) -> tuple[Threats, tuple[np.ndarray, ...]]:
+    """Zones added to a scenario in flight (`fly --watch`): the exclusion circles and polygons of
+    zone files, read as `no_fly` reads them, in the scenario's planning frame. An inclusion fence
+    is refused (it would move the search area under a flying vehicle)."""
+    circles, keep_outs, inclusions = _load_zones(scenario.source, files, scenario.terrain, scenario.georef)
+    if inclusions:
+        raise InputError(files[0] if len(files) == 1 else ", ".join(map(str, files)), "no_fly",
+                         "an inclusion fence cannot be added in flight, only no-fly zones")
+    c = np.array(circles, dtype=float).reshape(-1, 3)
+    return Threats(centers=c[:, :2].copy(), z=np.zeros(len(c)), radii=c[:, 2].copy()), tuple(keep_outs)
+
+
 def _clip_area(path: Path, area, inclusions: list[np.ndarray]) -> tuple[float, float, float, float]:
     """Inclusion fences bound the search: the area shrinks to their common bounding box."""
     x0 = max([area[0]] + [float(r[:, 0].min()) for r in inclusions])

@@ -123,6 +123,11 @@ class Scenario:
     vehicle: VehicleSettings = field(default_factory=VehicleSettings)
     weather: Weather = field(default_factory=Weather)
     waypoints_auto: bool = False  # interior_waypoints = "auto": the planner chooses the count (planning.waypoints)
+    # (3,) x, y, h of the point a vehicle already in the air flies from into `start` (replanning in
+    # flight, `planning.replan`): the path becomes approach -> start -> ... -> goal, so the turn at
+    # `start` and the junction leg are held to the limits like any interior turn and leg. None: the
+    # path begins at `start`, as before take-off.
+    approach: np.ndarray | None = None
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, base_dir: str | Path = ".", dem: str | Path | None = None,

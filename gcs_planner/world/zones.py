@@ -20,7 +20,11 @@ none of which lets a leg closer to any zone than the original allowed:
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+
+from .scenario import Scenario, Threats
 
 SIMPLIFY_MIN_TOLERANCE_M = 1.0  # below any GNSS fix's error; a keep-out grows by at most ~twice this
 SIMPLIFY_DISTANCE_FRACTION = 0.01  # farther zones: 1 % of their distance from the start-goal line
@@ -84,3 +88,17 @@ def _simplified(poly, ring: np.ndarray, tolerance: float, shapely) -> np.ndarray
     out = np.asarray(grown.exterior.coords)[:-1].copy()
     out.setflags(write=False)
     return out
+
+
+def with_zones(scenario: Scenario, threats: Threats, keep_outs: tuple[np.ndarray, ...] = ()) -> Scenario:
+    """`scenario` with more threat cylinders and no-fly polygons (planning frame), cut down as the
+    loader cuts the scenario's own: what no leg in the area can meet is dropped, polygons simplified
+    without shrinking. Nothing is checked about start and goal: a new zone may cover them, which is
+    the caller's to say (`planning.replan`)."""
+    lim = scenario.limits
+    keep, _, _ = threats_kept(threats.centers, threats.radii, scenario.area, lim.drone_size_m + lim.danger_distance_m)
+    rings = keep_outs_kept(list(keep_outs), scenario.area, lim.drone_size_m, scenario.start, scenario.goal)
+    old = scenario.threats
+    merged = Threats(centers=np.concatenate([old.centers, threats.centers[keep]]).reshape(-1, 2),
+                     z=np.concatenate([old.z, threats.z[keep]]), radii=np.concatenate([old.radii, threats.radii[keep]]))
+    return replace(scenario, threats=merged, keep_outs=scenario.keep_outs + tuple(rings))

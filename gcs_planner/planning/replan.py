@@ -1,0 +1,288 @@
+"""Replanning in flight: a new zone appeared; does the vehicle's remaining route still pass, and
+if not, which route from where it is to the goal does?
+
+`replan_from` is the planning half of `fly --watch` (issue 22); the flight side (watching the
+files, the in-flight upload, MISSION_SET_CURRENT, the fail-safe hold) calls it and acts on the
+typed decision it returns:
+
+1. **Decide.** The remaining route, as `mission.route` flies it from the vehicle's position
+   through the current item on, is held to every limit of the scenario with the new zones
+   (`checks.mission.route_violations`, the mission gate's own check). No violation: `Unchanged`.
+2. **Where the new route starts.** The vehicle does not stop while the ground plans and uploads:
+   it flies on along its route for the planning budget plus `lead_s` (upload, verify, set
+   current). The new route starts at that *lead point*; the stretch up to it is flown as planned
+   and is checked against the new zones first (a zone that close cannot be avoided by a new
+   route: `NoRoute`). The point before the lead point on that stretch is the scenario's
+   `approach`: the planner sees ``[approach, lead, w1..wn, goal]`` and holds the turn at the lead
+   point to the turn limit like any interior turn (the junction with the leg being flown).
+3. **Replan.** The anytime planner (`pipeline.plan_path`, hybrid, wall-time budget) from the
+   lead point to the original goal; its route passed `check_path` (with the junction) or it is
+   `NoRoute` with the reason.
+
+Obvious impossibilities (the goal inside a new keep-out, the lead stretch through one) are said
+before any planning, in microseconds rather than a budget.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from enum import StrEnum
+
+import numpy as np
+
+from ..checks.mission import route_violations
+from ..checks.path import Violation, clearance_violations
+from ..checks.violation import Kind
+from ..cost.margin import GATE_MARGIN
+from ..cost.model import CostBreakdown
+from ..errors import GoalUnreachable
+from ..mission.route import Route, Stop
+from ..world.scenario import Scenario, Threats
+from ..world.zones import with_zones
+from .pipeline import PlanOutcome, plan_path
+
+__all__ = ["DEFAULT_BUDGET_S", "DEFAULT_LEAD_S", "HOVER_SPEED_M_S", "VehicleState", "Timings", "NoRouteCause",
+           "Unchanged", "NewRoute", "NoRoute", "ReplanDecision", "LeadPoint", "lead_point", "remaining_violations", "replan_from"]
+
+DEFAULT_BUDGET_S = 1.0  # `fly --replan-budget`'s default: the planning wall time
+DEFAULT_LEAD_S = 1.0  # upload + verify + set current on a local link (replan-fly measures it: bench_replan)
+HOVER_SPEED_M_S = 0.5  # below this ground speed the vehicle has no course to keep: no junction turn
+UNCHANGED_REASON = "remaining route clear of the new zones"
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """Where the vehicle is and how it moves, in the scenario's planning frame.
+
+    `course_deg` is the direction of travel over the ground, degrees clockwise from the frame's
+    +y axis (grid north), as MAVLink's `cog`; `seq` is MISSION_CURRENT's item. The altitude is
+    AMSL, as GLOBAL_POSITION_INT reports it; `h_m` turns it into the scenario's height above terrain.
+    """
+
+    x_m: float
+    y_m: float
+    alt_amsl_m: float
+    course_deg: float
+    ground_speed_m_s: float
+    seq: int
+
+    def h_m(self, scenario: Scenario) -> float:
+        """Height above the scenario's terrain at the vehicle's position."""
+        ground = scenario.terrain.height(np.array([self.x_m]), np.array([self.y_m]), scenario.cost.terrain_sampling)
+        return self.alt_amsl_m - float(ground[0])
+
+
+@dataclass(frozen=True)
+class Timings:
+    """Wall time of one replan, seconds: the decision, the planner (its check of the new route
+    included), that check alone, and the whole call."""
+
+    decide_s: float
+    plan_s: float = 0.0
+    gate_s: float = 0.0
+    total_s: float = 0.0
+
+
+class NoRouteCause(StrEnum):
+    """Why no new route was returned (the flight side holds the vehicle in every case)."""
+
+    GOAL_IN_ZONE = "goal in zone"  # the goal lies inside a keep-out: no route can end there
+    LEAD_IN_ZONE = "lead in zone"  # the vehicle meets a keep-out before a new route can be in place
+    LEAD_PAST_ROUTE = "lead past route"  # the vehicle reaches the end of its route before then
+    UNREACHABLE = "unreachable"  # the keep-outs ring the goal off from the lead point
+    NO_FLYABLE_ROUTE = "no flyable route"  # the planner's best route in the budget breaks a limit
+
+
+@dataclass(frozen=True)
+class Unchanged:
+    """The remaining route passes every limit with the new zones: fly on, upload nothing."""
+
+    reason: str
+    timings: Timings
+
+
+@dataclass(frozen=True)
+class NewRoute:
+    """A route from the lead point to the goal that passed every hard limit, the junction turn included.
+
+    `waypoints` (n + 2, 3) x, y, h above terrain, lead point first and goal last, as the new
+    mission stores them (the mission to upload is built from these); `approach` the fixed point
+    flown from into the lead point; `scenario` the one planned on (new zones, lead point as start,
+    approach) for gating and drawing; `blocked_by` what the remaining route broke.
+    """
+
+    waypoints: np.ndarray
+    approach: np.ndarray | None
+    cost: CostBreakdown
+    outcome: PlanOutcome
+    scenario: Scenario
+    blocked_by: tuple[Violation, ...]
+    timings: Timings
+
+    @property
+    def reason(self) -> str:
+        """Why the route changed, for the flight record: the first limit the old route broke."""
+        if not self.blocked_by:
+            return "no remaining route was given"
+        more = f" (and {len(self.blocked_by) - 1} more)" if len(self.blocked_by) > 1 else ""
+        return f"remaining route: {self.blocked_by[0].message}{more}"
+
+
+@dataclass(frozen=True)
+class NoRoute:
+    """No route passes: the flight side must hold (issue 22, fail safe). `reason` is one line."""
+
+    cause: NoRouteCause
+    reason: str
+    blocked_by: tuple[Violation, ...]
+    timings: Timings
+
+
+ReplanDecision = Unchanged | NewRoute | NoRoute
+
+
+@dataclass(frozen=True)
+class LeadPoint:
+    """Where the new route starts and what the vehicle flies until then.
+
+    `stretch` (k, 3) x, y, AMSL: the vehicle's position, every route point it passes, and the lead
+    point (the last row). The row before the lead point is the approach, the point the vehicle
+    flies from into the lead point; a hovering vehicle (one row) has none: it can turn any way."""
+
+    stretch: np.ndarray
+    past_route: bool = False  # the route ends before the lead distance is flown
+
+    @property
+    def xy(self) -> np.ndarray:
+        return self.stretch[-1, :2]
+
+    @property
+    def alt_amsl_m(self) -> float:
+        return float(self.stretch[-1, 2])
+
+    @property
+    def approach(self) -> np.ndarray | None:
+        """(3,) x, y, AMSL of the point flown from into the lead point, or None."""
+        return self.stretch[-2] if len(self.stretch) > 1 else None
+
+
+def lead_point(state: VehicleState, remaining: Route | None, lead_time_s: float) -> LeadPoint:
+    """Where the vehicle is after `lead_time_s` more seconds at its ground speed: along its
+    remaining route's cruise polyline when there is one (it keeps flying its mission), else
+    straight on along its course at its altitude."""
+    here = np.array([state.x_m, state.y_m, state.alt_amsl_m])
+    if state.ground_speed_m_s < HOVER_SPEED_M_S:
+        return LeadPoint(here[None])
+    left = state.ground_speed_m_s * max(lead_time_s, 0.0)
+    if remaining is None:
+        c = math.radians(state.course_deg)
+        return LeadPoint(np.stack([here, here + left * np.array([math.sin(c), math.cos(c), 0.0])]))
+    points = [here] + [np.array([p.x, p.y, p.z]) for p in remaining.cruise[1:]]
+    stretch = [here]
+    for a, b in zip(points, points[1:]):
+        length = float(np.hypot(*(b[:2] - a[:2])))
+        if length <= 0.0:
+            continue
+        if left <= length:
+            stretch.append(a + (left / length) * (b - a))
+            return LeadPoint(np.stack(stretch))
+        left -= length
+        stretch.append(b)
+    return LeadPoint(np.stack(stretch), past_route=True)
+
+
+def remaining_violations(remaining: Route, scenario: Scenario) -> list[Violation]:
+    """The mission gate's violations of the remaining route (`checks.mission.route_violations`),
+    but for the band at the vehicle's own position: a vehicle between two waypoints is where the
+    gated leg puts it, and the band bounds the waypoints a plan chooses, not every point of a leg
+    (over a valley a gated leg is higher above the ground than at its ends)."""
+    found = route_violations(remaining, scenario)
+    if remaining.cruise[0].stop is not Stop.POSITION:
+        return found
+    return [v for v in found if not (v.kind is Kind.ALTITUDE and v.at.waypoint == 0)]
+
+
+def _height(scenario: Scenario, xy: np.ndarray, alt_amsl_m: float) -> float:
+    """AMSL -> height above the scenario's terrain, held inside the band (by the gate's margin)."""
+    ground = float(scenario.terrain.height(np.array([xy[0]]), np.array([xy[1]]), scenario.cost.terrain_sampling)[0])
+    lim = scenario.limits
+    return float(np.clip(alt_amsl_m - ground, lim.h_min_m + GATE_MARGIN.height_m, lim.h_max_m - GATE_MARGIN.height_m))
+
+
+def _goal_in_zone(scenario: Scenario) -> str | None:
+    """A line naming the keep-out the goal lies in, or None."""
+    from shapely.geometry import Point, Polygon
+
+    g = scenario.goal[:2]
+    lim = scenario.limits
+    dist = np.hypot(*(scenario.threats.centers - g).T)
+    inside = np.flatnonzero(dist <= scenario.threats.radii + lim.drone_size_m)
+    if inside.size:
+        k = int(inside[0])
+        return (f"goal inside threat {k}'s keep-out (distance {dist[k]:.1f} m <= radius + drone size "
+                f"{scenario.threats.radii[k] + lim.drone_size_m:.1f} m)")
+    for k, ring in enumerate(scenario.keep_outs):
+        d = Polygon(ring).distance(Point(float(g[0]), float(g[1])))
+        if d <= lim.drone_size_m:
+            return f"goal inside no-fly polygon {k}'s keep-out (distance {d:.1f} m <= drone size {lim.drone_size_m:g} m)"
+    return None
+
+
+def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | None,
+                new_threats: Threats = Threats(), new_keep_outs: tuple[np.ndarray, ...] = (),
+                budget_s: float = DEFAULT_BUDGET_S, lead_s: float = DEFAULT_LEAD_S,
+                seed: int | None = None) -> ReplanDecision:
+    """Decide whether the vehicle's remaining route still passes with the new zones, else plan a
+    new one from the lead point to the goal within `budget_s` of wall time (this call's whole
+    time; `seed` None is the scenario's seed: same seed, same state, same route).
+
+    `remaining` is the route as flown from the vehicle's position through MISSION_CURRENT on
+    (`mission.route.build_route(items, RouteFrame.for_scenario(scenario), first_seq=state.seq,
+    start=(lat, lon, AMSL))`); None plans without deciding. The lead point lies
+    ``ground_speed * (budget_s + lead_s)`` metres on along it: `lead_s` is the time after planning
+    until the new mission is current (upload, verify, MISSION_SET_CURRENT).
+    """
+    t0 = time.perf_counter()
+    zoned = with_zones(scenario, new_threats, new_keep_outs)
+    blocked: tuple[Violation, ...] = ()
+    if remaining is not None:
+        blocked = tuple(remaining_violations(remaining, zoned))
+        if not blocked:
+            return Unchanged(UNCHANGED_REASON, Timings(decide_s=time.perf_counter() - t0, total_s=time.perf_counter() - t0))
+
+    def refuse(cause: NoRouteCause, reason: str, plan_s: float = 0.0, gate_s: float = 0.0) -> NoRoute:
+        now = time.perf_counter()
+        return NoRoute(cause, reason, blocked, Timings(t_decided - t0, plan_s, gate_s, now - t0))
+
+    t_decided = time.perf_counter()
+    in_zone = _goal_in_zone(zoned)
+    if in_zone is not None:
+        return refuse(NoRouteCause.GOAL_IN_ZONE, in_zone)
+    lead = lead_point(state, remaining, budget_s + lead_s)
+    if lead.past_route:
+        return refuse(NoRouteCause.LEAD_PAST_ROUTE, "the vehicle reaches the end of its route before a new one can be uploaded")
+    if len(lead.stretch) > 1:
+        ground = zoned.terrain.height(lead.stretch[:, 0], lead.stretch[:, 1], zoned.cost.terrain_sampling)
+        hit = clearance_violations(zoned, np.column_stack([lead.stretch[:, :2], lead.stretch[:, 2] - ground]))
+        if hit:
+            return refuse(NoRouteCause.LEAD_IN_ZONE, "the vehicle meets a keep-out before a new route can be uploaded: "
+                          f"{hit[0].message}")
+    start = np.array([*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)])
+    a = lead.approach
+    approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]))])
+    planned = replace(zoned, start=start, approach=approach)
+    left = budget_s - (time.perf_counter() - t0)
+    if left <= 0.0:
+        return refuse(NoRouteCause.NO_FLYABLE_ROUTE, f"no time left to plan in {budget_s:g} s")
+    try:
+        outcome = plan_path(planned, algorithm="hybrid", seed=seed, time_budget_s=left)
+    except GoalUnreachable as exc:
+        return refuse(NoRouteCause.UNREACHABLE, str(exc))
+    plan_s, gate_s = outcome.timings_s["total"], outcome.timings_s["check"]
+    if outcome.no_route is not None:
+        return refuse(NoRouteCause.NO_FLYABLE_ROUTE, outcome.no_route.message, plan_s, gate_s)
+    W = outcome.waypoints[0 if approach is None else 1:]
+    timings = Timings(t_decided - t0, plan_s, gate_s, time.perf_counter() - t0)
+    return NewRoute(W, approach, outcome.cost, outcome, outcome.scenario, blocked, timings)
