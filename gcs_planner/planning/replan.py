@@ -233,7 +233,7 @@ def _goal_in_zone(scenario: Scenario) -> str | None:
 def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | None,
                 new_threats: Threats = Threats(), new_keep_outs: tuple[np.ndarray, ...] = (),
                 budget_s: float = DEFAULT_BUDGET_S, lead_s: float = DEFAULT_LEAD_S,
-                seed: int | None = None) -> ReplanDecision:
+                seed: int | None = None, iterations: int | None = None) -> ReplanDecision:
     """Decide whether the vehicle's remaining route still passes with the new zones, else plan a
     new one from the lead point to the goal within `budget_s` of wall time (this call's whole
     time; `seed` None is the scenario's seed: same seed, same state, same route).
@@ -243,6 +243,10 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     start=(lat, lon, AMSL))`); None plans without deciding. The lead point lies
     ``ground_speed * (budget_s + lead_s)`` metres on along it: `lead_s` is the time after planning
     until the new mission is current (upload, verify, MISSION_SET_CURRENT).
+
+    `iterations` replaces the wall-time budget by the scenario's population for that many
+    iterations: the same route on any machine, however loaded (tests, comparisons); a flight
+    plans against the clock. The lead point is placed by `budget_s` either way.
     """
     t0 = time.perf_counter()
     zoned = with_zones(scenario, new_threats, new_keep_outs)
@@ -274,10 +278,11 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]))])
     planned = replace(zoned, start=start, approach=approach)
     left = budget_s - (time.perf_counter() - t0)
-    if left <= 0.0:
+    if left <= 0.0 and iterations is None:
         return refuse(NoRouteCause.NO_FLYABLE_ROUTE, f"no time left to plan in {budget_s:g} s")
     try:
-        outcome = plan_path(planned, algorithm="hybrid", seed=seed, time_budget_s=left)
+        outcome = plan_path(planned, algorithm="hybrid", seed=seed, iters=iterations,
+                            time_budget_s=None if iterations is not None else left)
     except GoalUnreachable as exc:
         return refuse(NoRouteCause.UNREACHABLE, str(exc))
     plan_s, gate_s = outcome.timings_s["total"], outcome.timings_s["check"]

@@ -1,0 +1,91 @@
+"""Replanning in flight, the new route (issue 22 item 3): from the lead point, through the junction
+with the leg being flown, clear of the new zone, to the original goal. Expected values by hand
+geometry on the flat scenario of test_replan_decide (ground 0 m AMSL, route y = 500)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gcs_planner.checks.path import check_path
+from gcs_planner.planning.replan import NewRoute, VehicleState, replan_from
+from test_replan_decide import cylinder, east, flat, remaining_from  # noqa: F401 (the fixture)
+
+ITERATIONS = 40  # a fixed evaluation budget: the same route on any machine (replan_from's `iterations`)
+
+
+def point_segment_distance(p, a, b) -> float:
+    """Distance from point p to segment ab in the plane, by projection."""
+    p, a, b = (np.asarray(v, dtype=float)[:2] for v in (p, a, b))
+    ab = b - a
+    t = 0.0 if not ab.any() else min(1.0, max(0.0, float((p - a) @ ab / (ab @ ab))))
+    return float(np.hypot(*(a + t * ab - p)))
+
+
+def heading_change_deg(course_deg: float, a, b) -> float:
+    """Angle between a course (degrees clockwise from +y) and the direction a -> b."""
+    d = np.asarray(b, dtype=float)[:2] - np.asarray(a, dtype=float)[:2]
+    leg = math.degrees(math.atan2(d[0], d[1]))
+    return abs((leg - course_deg + 180.0) % 360.0 - 180.0)
+
+
+@pytest.fixture(scope="module")
+def detour(flat):
+    """A cylinder of 100 m on the remaining route at x = 1200, 20 m past item 5 (x = 1180)."""
+    return replan_from(flat, east(), remaining=remaining_from(flat), new_threats=cylinder(1200.0, 500.0, 100.0),
+                       budget_s=1.0, lead_s=1.0, seed=5, iterations=ITERATIONS)
+
+
+def test_a_cylinder_on_the_route_gives_a_new_route(detour):
+    assert isinstance(detour, NewRoute)
+    # the leg into item 5 ends 20 m from the centre, the leg out of it starts there: two violations
+    assert detour.reason == ("remaining route: leg item 4 -> item 5 passes 20.0 m from threat 0's centre, "
+                             "within radius + drone size 102 m (and 1 more)")
+
+
+def test_every_leg_clears_the_new_keep_out(detour):
+    W = detour.waypoints
+    keep_out = 100.0 + 2.0  # R + D
+    distances = [point_segment_distance((1200.0, 500.0), a, b) for a, b in zip(W, W[1:])]
+    assert min(distances) > keep_out
+
+
+def test_the_new_route_starts_at_the_lead_point_and_ends_at_the_goal(detour):
+    # 10 m/s x (1 s budget + 1 s lead) = 20 m east of x = 600 along the leg being flown
+    assert detour.waypoints[0] == pytest.approx([620.0, 500.0, 150.0], abs=0.02)
+    assert detour.approach == pytest.approx([600.0, 500.0, 150.0], abs=0.02)
+    assert detour.waypoints[-1] == pytest.approx([1900.0, 500.0, 150.0], abs=0.02)
+
+
+def test_the_first_leg_turns_at_most_45_degrees_from_the_course(detour):
+    W = detour.waypoints
+    assert heading_change_deg(90.0, W[0], W[1]) <= 45.0
+
+
+def test_the_planned_path_with_its_junction_passes_the_checks(detour):
+    assert check_path(detour.scenario, np.vstack([detour.approach, detour.waypoints])) == []
+    assert detour.outcome.waypoints.shape[0] == detour.waypoints.shape[0] + 1  # the approach is row 0
+
+
+def test_the_junction_turn_holds_where_the_goal_is_square_to_the_course(flat):
+    """Flying north (course 0) at (1000, 200), no route given: the goal (1900, 500) lies 71.6 deg
+    to the right of the course from the lead point (1000, 220) (atan2(900, 280)). Planned from
+    the lead point alone, the first leg would head for it; with the junction it may turn 45 deg."""
+    state = VehicleState(1000.0, 200.0, 150.0, course_deg=0.0, ground_speed_m_s=10.0, seq=4)
+    decision = replan_from(flat, state, remaining=None, new_threats=cylinder(1500.0, 900.0, 20.0), seed=2,
+                           iterations=ITERATIONS)
+    assert isinstance(decision, NewRoute)
+    W = decision.waypoints
+    assert W[0] == pytest.approx([1000.0, 220.0, 150.0], abs=0.02)
+    assert math.degrees(math.atan2(900.0, 280.0)) == pytest.approx(72.72, abs=0.01)
+    assert heading_change_deg(0.0, W[0], W[1]) <= 45.0
+
+
+def test_the_same_seed_gives_the_same_route(flat):
+    runs = [replan_from(flat, east(), remaining=remaining_from(flat), new_threats=cylinder(1200.0, 500.0, 100.0),
+                        seed=9, iterations=ITERATIONS) for _ in range(2)]
+    assert all(isinstance(r, NewRoute) for r in runs)
+    assert np.array_equal(runs[0].waypoints, runs[1].waypoints)
+    assert runs[0].cost.total == runs[1].cost.total
