@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gcs_planner.checks.path import check_path
-from gcs_planner.planning.replan import NewRoute, VehicleState, replan_from
+from gcs_planner.planning.replan import NewRoute, NoRoute, NoRouteCause, VehicleState, replan_from
 from test_replan_decide import cylinder, east, flat, remaining_from  # noqa: F401 (the fixture)
 
 ITERATIONS = 40  # a fixed evaluation budget: the same route on any machine (replan_from's `iterations`)
@@ -89,3 +89,32 @@ def test_the_same_seed_gives_the_same_route(flat):
     assert all(isinstance(r, NewRoute) for r in runs)
     assert np.array_equal(runs[0].waypoints, runs[1].waypoints)
     assert runs[0].cost.total == runs[1].cost.total
+
+
+def test_a_vehicle_below_the_band_starts_its_new_route_inside_it(flat):
+    """At 90 m (band 100-200, a gated leg over a dip) the lead point's waypoint is put at the
+    band's floor plus the gate's 0.01 m margin, and the approach at that height too: the band
+    bounds the points a plan chooses, and the vehicle's own height is not one (planned at 90 m
+    the start would break the band and no route would ever be found)."""
+    low = (600.0, 500.0, 90.0)
+    decision = replan_from(flat, east(low), remaining=remaining_from(flat, low), new_threats=cylinder(1200.0, 500.0, 100.0),
+                           seed=5, iterations=ITERATIONS)
+    assert isinstance(decision, NewRoute)
+    assert decision.waypoints[0][2] == pytest.approx(100.01)
+    assert decision.approach[2] == pytest.approx(100.01)
+
+
+def test_keep_outs_that_wall_the_goal_off_are_no_route(flat):
+    wall = np.array([[1300.0, -10.0], [1320.0, -10.0], [1320.0, 1010.0], [1300.0, 1010.0]])
+    decision = replan_from(flat, east(), remaining=remaining_from(flat), new_keep_outs=(wall,), iterations=ITERATIONS)
+    assert isinstance(decision, NoRoute) and decision.cause is NoRouteCause.UNREACHABLE
+    assert "route.goal is unreachable" in decision.reason
+
+
+def test_a_junction_no_route_can_keep_is_no_route(flat):
+    """Flying north at 2.5 m/s, 5 m from the area's north edge (y = 1000): the lead point is on the
+    edge (2.5 x 2 s), and every first leg within 45 deg of north leaves the area."""
+    state = VehicleState(1000.0, 995.0, 150.0, course_deg=0.0, ground_speed_m_s=2.5, seq=4)
+    decision = replan_from(flat, state, remaining=None, new_threats=cylinder(1500.0, 500.0, 20.0), iterations=ITERATIONS)
+    assert isinstance(decision, NoRoute) and decision.cause is NoRouteCause.NO_FLYABLE_ROUTE
+    assert decision.reason.startswith("no flyable route found in")
