@@ -173,3 +173,10 @@ def test_the_planner_flies_the_longer_detour_when_it_takes_less_energy(make_scen
     assert abs(by_energy.path[1, 1] - 300.0) == pytest.approx(193.6, abs=25.0)
     # and the mission's own estimate (mission.energy: take-off, legs, landing) agrees that it takes less
     assert by_energy.mission_check.flight.energy_wh < by_length.mission_check.flight.energy_wh
+    # the plan report says which F1 it is, and says nothing new under the paper's objective
+    from gcs_planner.outputs.report import plan_report_dict, plan_report_markdown
+
+    reports = [plan_report_dict(r.outcome, alt_frame="relative", finish="land") for r in (by_length, by_energy)]
+    assert "objective" not in reports[0]["cost"] and reports[1]["cost"]["objective"] == "energy"
+    assert "| F1 length |" in plan_report_markdown(reports[0])
+    assert "| F1 energy (m of still-air cruise) |" in plan_report_markdown(reports[1])

@@ -10,6 +10,7 @@ from ..version import __version__
 from ..checks.profile import tightest_clearance
 from ..mission.energy import energy_rows, energy_sentence
 from ..planning.pipeline import PlanOutcome
+from ..world.choices import Objective
 from ..values import finite_or_none as _num
 
 
@@ -24,7 +25,9 @@ def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> di
         "settings": {k: v for k, v in outcome.settings.items() if isinstance(v, (int, float, str, bool, type(None)))},
         "seed": outcome.seed,
         "cost": {"F1": _num(c.F1), "F2": _num(c.F2), "F3": _num(c.F3), "F4": _num(c.F4), "total": _num(c.total),
-                 "feasible": bool(c.feasible), "weights": list(s.cost.weights)},
+                 "feasible": bool(c.feasible), "weights": list(s.cost.weights),
+                 # F1 is the energy objective's (docs/energy.md) only when asked for: else as it was
+                 **({"objective": str(s.cost.objective)} if s.cost.objective is not Objective.LENGTH else {})},
         "checks": {"passed": not outcome.violations, "violations": [v.to_dict() for v in outcome.violations]},
         "evaluations": outcome.result.evaluations,
         "timings_s": {k: round(v, 4) for k, v in outcome.timings_s.items()},
@@ -53,7 +56,8 @@ def plan_report_markdown(r: dict) -> str:
         "",
         "## Cost (paper §2)",
         "",
-        "| F1 length | F2 threat | F3 altitude | F4 smoothness | total | feasible |",
+        f"| F1 {'energy (m of still-air cruise)' if c.get('objective') == Objective.ENERGY else 'length'} | F2 threat | "
+        "F3 altitude | F4 smoothness | total | feasible |",
         "|---|---|---|---|---|---|",
         f"| {fmt(c['F1'])} | {fmt(c['F2'])} | {fmt(c['F3'])} | {fmt(c['F4'])} | {fmt(c['total'])} | {'yes' if c['feasible'] else 'no'} |",
         "",
