@@ -103,9 +103,29 @@ def test_a_wind_stronger_than_the_airspeed_makes_legs_unflyable():
 
 
 def test_ground_speed_at_exactly_the_airspeed_crosswind_is_unflyable():
-    assert ground_speed(1.0, 0.0, 10.0, Weather(10.0, 0.0)) is None  # all crab, no headway
-    assert ground_speed(0.0, -1.0, 10.0, Weather(10.0, 0.0)) == pytest.approx(20.0)
-    assert ground_speed(0.0, 1.0, 10.0, Weather(0.0, 0.0)) == pytest.approx(10.0)
+    assert ground_speed(1.0, 0.0, PERF, Weather(10.0, 0.0)) is None  # all crab, no headway
+    assert ground_speed(0.0, -1.0, PERF, Weather(10.0, 0.0)) == pytest.approx(20.0)
+    assert ground_speed(0.0, 1.0, PERF, Weather(0.0, 0.0)) == pytest.approx(10.0)
+
+
+# A copter (max_airspeed_m_s set): it aims at 10 m/s over the ground and leans into the wind up to
+# 13 m/s of airspeed. Into a 4 m/s headwind -4 + 13 = 9 m/s; with it 4 + 13 = 17, held to 10; 5 m/s
+# across, sqrt(13² - 5²) = 12, held to 10; a 13 m/s headwind leaves nothing, a 13 m/s crosswind too.
+COPTER = Performance(**{**PERF.__dict__, "max_airspeed_m_s": 13.0})
+
+
+def test_a_copter_holds_its_cruise_over_the_ground_while_its_lean_allows():
+    assert ground_speed(0.0, 1.0, COPTER, Weather(4.0, 0.0)) == pytest.approx(9.0)  # north, wind from the north
+    assert ground_speed(0.0, -1.0, COPTER, Weather(4.0, 0.0)) == pytest.approx(10.0)
+    assert ground_speed(1.0, 0.0, COPTER, Weather(5.0, 0.0)) == pytest.approx(10.0)
+    assert ground_speed(0.0, 1.0, COPTER, Weather(13.0, 0.0)) is None
+    assert ground_speed(1.0, 0.0, COPTER, Weather(13.0, 0.0)) is None
+    # the square in 6 m/s from the north: 1000 / (13 - 6) s north, 100 s on the other three sides
+    # (sqrt(13² - 6²) = 11.5 across and 19 with it, both held to 10); cruise power all the way
+    est = estimate_flight(square_legs(), COPTER, Weather(6.0, 0.0))
+    assert [f.time_s for f in est.legs[1:5]] == pytest.approx([1000 / 7, 100, 100, 100])
+    assert [f.energy_wh * 3600 for f in est.legs[1:5]] == pytest.approx([180 * 1000 / 7, 18000, 18000, 18000])
+    assert [f.ground_speed_m_s for f in est.legs[1:5]] == pytest.approx([7, 10, 10, 10])
 
 
 def test_the_reserve_is_crossed_on_the_fourth_side():
@@ -185,11 +205,12 @@ def test_the_scenario_declares_the_airframe_and_the_wind(make_scenario):
     assert plain.vehicle.battery_wh is None
     s = load_scenario(make_scenario(edit=lambda d: d.update(
         vehicle={"cruise_m_s": 12.0, "descent_m_s": 2.0, "cruise_w": 300.0, "hover_w": 350.0, "climb_w_per_m_s": 50.0,
-                 "battery_wh": 222.0, "reserve_pct": 25.0, "land_speed_m_s": 0.7, "land_alt_low_m": 5.0},
+                 "battery_wh": 222.0, "reserve_pct": 25.0, "land_speed_m_s": 0.7, "land_alt_low_m": 5.0,
+                 "max_airspeed_m_s": 15.0},
         weather={"wind_m_s": 7.5, "wind_from_deg": 250.0})))
     assert s.vehicle == VehicleSettings(cruise_m_s=12.0, climb_m_s=None, descent_m_s=2.0, cruise_w=300.0, hover_w=350.0,
                                         climb_w_per_m_s=50.0, battery_wh=222.0, reserve_pct=25.0, land_speed_m_s=0.7,
-                                        land_alt_low_m=5.0)
+                                        land_alt_low_m=5.0, max_airspeed_m_s=15.0)
     assert s.weather == Weather(7.5, 250.0)
     p = Performance.of(s.vehicle)
     assert (p.airspeed_m_s, p.climb_m_s, p.reserve_wh) == (12.0, 2.5, 55.5)  # unset climb: WPNAV_SPEED_UP 2.5 m/s
@@ -205,6 +226,7 @@ def test_the_scenario_declares_the_airframe_and_the_wind(make_scenario):
     ("vehicle", "land_speed_m_s", 0.0, "must be positive"),
     ("vehicle", "land_alt_low_m", 150.0, "must be at most 100"),
     ("vehicle", "land_alt_low_m", -1.0, "must not be negative"),
+    ("vehicle", "max_airspeed_m_s", 0.0, "must be positive"),
     ("vehicle", "climb_w_per_m_s", -3.0, "must not be negative"),
     ("vehicle", "battery_mah", 5000, "unknown key"),
     ("weather", "wind_m_s", 101.0, "must be at most 100"),

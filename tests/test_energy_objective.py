@@ -113,19 +113,22 @@ def random_paths(rng: np.random.Generator, count: int, n_points: int) -> np.ndar
 
 
 @pytest.mark.skipif(not kernels.numba_available(), reason="numba is not importable")
-@pytest.mark.parametrize("wind, wind_from", [(0.0, 0.0), (6.0, 300.0), (12.0, 45.0)])
-def test_numba_matches_numpy_with_the_energy_objective(make_scenario, wind, wind_from):
+@pytest.mark.parametrize("wind, wind_from, max_airspeed", [(0.0, 0.0, None), (6.0, 300.0, None), (12.0, 45.0, None),
+                                                           (6.0, 300.0, 11.0), (12.0, 45.0, 11.0)])
+def test_numba_matches_numpy_with_the_energy_objective(make_scenario, wind, wind_from, max_airspeed):
     def extra(d):
         d["weather"]["wind_from_deg"] = wind_from
         d["vehicle"] = {"cruise_m_s": 9.0, "climb_m_s": 3.0, "descent_m_s": 2.0, "cruise_w": 150.0, "hover_w": 210.0,
                         "climb_w_per_m_s": 25.0}
+        if max_airspeed is not None:  # a copter: 9 m/s over the ground while it can, up to 11 m/s of airspeed
+            d["vehicle"]["max_airspeed_m_s"] = max_airspeed
 
     model = CostModel.from_scenario(climb_scenario(make_scenario, objective="energy", wind=wind, extra=extra))
     W = random_paths(np.random.default_rng(4), 60, 7)
     W[:10, :, :2] = np.linspace(550.0, 50.0, 7)[:, None]  # south-west along the diagonal: downwind of 45 deg
     ref = dataclasses.replace(model, kernel="numpy").evaluate(W)
     fast = dataclasses.replace(model, kernel="numba").evaluate(W)
-    if wind > 9.0:  # stronger than the airspeed: some paths have unflyable legs, some do not
+    if wind > 11.0:  # stronger than the airspeed: some paths have unflyable legs, some do not
         _, unflyable = model.energy.path_terms(np.diff(W[..., :2], axis=1), np.diff(W[..., 2], axis=1))  # flat ground at 0
         assert (unflyable > 0).any() and (unflyable == 0).any()
     for key in ("F1", "F2", "F3", "F4", "total", "limit_excess", "margin_excess", "penalised"):

@@ -26,7 +26,7 @@ def energy_violations(flight: FlightEstimate) -> list[Violation]:
     """Every leg the aircraft cannot fly in the wind, in order; then the leg on which the battery
     falls below the reserve (unless that leg is one of the former: its estimate is meaningless)."""
     p = flight.performance
-    out = [Violation(Kind.WIND, leg_ref(f.leg), flight.weather.wind_m_s, p.airspeed_m_s) for f in flight.unflyable]
+    out = [Violation(Kind.WIND, leg_ref(f.leg), flight.weather.wind_m_s, p.wind_airspeed_m_s) for f in flight.unflyable]
     crossed = flight.reserve_crossed
     if crossed is not None and crossed.flyable:
         out.append(Violation(Kind.RESERVE, leg_ref(crossed.leg), flight.battery_left_wh, p.reserve_wh))

@@ -64,19 +64,20 @@ class EnergyTerm:
         horizontal = np.hypot(dx, dy)
         moving = horizontal > 0
         along, across = track_wind(dx, dy, np.where(moving, horizontal, 1.0), self.wind_east_m_s, self.wind_north_m_s)
-        g, flyable = ground_speed_on_track(along, across, p.airspeed_m_s)
+        g, flyable = ground_speed_on_track(along, across, p)
         flyable = flyable | ~moving  # a vertical leg has no track to hold
         speed = np.where(flyable, g, UNFLYABLE_SPEED_SHARE * p.airspeed_m_s)
         t_horizontal = np.where(moving, horizontal / speed, 0.0)
         _, joules = cruise_leg(t_horizontal, leg_dz, p)
         # the airspeed that would fly the track: the crosswind downwind, the whole wind upwind
         needed = np.where(along >= 0, np.abs(across), np.hypot(along, across))
-        excess = np.where(flyable, 0.0, 1.0 + np.maximum(needed - p.airspeed_m_s, 0.0))
+        excess = np.where(flyable, 0.0, 1.0 + np.maximum(needed - p.wind_airspeed_m_s, 0.0))
         return (joules * self.metres_per_joule).sum(axis=-1), excess.sum(axis=-1)
 
     def kernel_args(self) -> np.ndarray:
         """The compiled kernel's copy of this term (`kernel_numba._leg_energy`) reads these, in order."""
         p = self.performance
-        return np.array([p.airspeed_m_s, p.climb_m_s, p.descent_m_s, p.cruise_w, p.hover_w, p.climb_w_per_m_s,
+        return np.array([p.climb_m_s, p.descent_m_s, p.cruise_w, p.hover_w, p.climb_w_per_m_s,
                          self.wind_east_m_s, self.wind_north_m_s, self.metres_per_joule,
-                         UNFLYABLE_SPEED_SHARE * p.airspeed_m_s], dtype=float)
+                         UNFLYABLE_SPEED_SHARE * p.airspeed_m_s, p.wind_airspeed_m_s,
+                         np.inf if p.max_airspeed_m_s is None else p.airspeed_m_s], dtype=float)

@@ -248,8 +248,9 @@ def _threat_terms(k, centers, inner, outer, far, reach_r, g_dist, ax, ay, abx, a
 def _leg_energy(dx, dy, hor, dz, energy):
     """`energy_term.EnergyTerm.path_terms` for one leg (`world.performance`'s physics), held to it
     by tests/test_energy_objective.py: (metres of level still-air cruise, wind excess)."""
-    airspeed, climb_rate, descent_rate, cruise_w, hover_w, climb_w = energy[0], energy[1], energy[2], energy[3], energy[4], energy[5]
-    wind_e, wind_n, metres_per_joule, crawl = energy[6], energy[7], energy[8], energy[9]
+    climb_rate, descent_rate, cruise_w, hover_w, climb_w = energy[0], energy[1], energy[2], energy[3], energy[4]
+    wind_e, wind_n, metres_per_joule, crawl = energy[5], energy[6], energy[7], energy[8]
+    airspeed, ground_cap = energy[9], energy[10]  # the wind triangle's airspeed; a copter's cruise over the ground
     t_h = 0.0
     excess = 0.0
     if hor > 0:
@@ -258,7 +259,7 @@ def _leg_energy(dx, dy, hor, dz, energy):
         across = wind_e * ty - wind_n * tx
         g = along + math.sqrt(max(airspeed * airspeed - across * across, 0.0))
         if abs(across) < airspeed and g > 0:
-            t_h = hor / g
+            t_h = hor / min(g, ground_cap)
         else:  # the wind forbids it: priced at the crawl, counted as over a limit
             t_h = hor / crawl
             needed = abs(across) if along >= 0 else math.hypot(along, across)

@@ -37,11 +37,11 @@ __all__ = ["DEFAULT_CRUISE_M_S", "DEFAULT_CLIMB_M_S", "Performance", "LegFlight"
 CIRCLE_TRACKS = 360  # tracks a circle's time is averaged over (1 degree apart)
 
 
-def ground_speed(dx: float, dy: float, airspeed_m_s: float, weather: Weather) -> float | None:
-    """Ground speed along the track (dx east, dy north) at this airspeed in this wind; None
+def ground_speed(dx: float, dy: float, p: Performance, weather: Weather) -> float | None:
+    """Ground speed along the track (dx east, dy north) in this wind (`world.performance`); None
     when the aircraft cannot hold the track (crosswind at least the airspeed) or makes no headway."""
     along, across = track_wind(dx, dy, math.hypot(dx, dy), *wind_vector(weather))
-    g, flyable = ground_speed_on_track(along, across, airspeed_m_s)
+    g, flyable = ground_speed_on_track(along, across, p)
     return float(g) if flyable else None
 
 
@@ -117,7 +117,8 @@ class FlightEstimate:
                 "battery_left_wh": None if self.battery_left_wh is None else finite_or_none(self.battery_left_wh),
                 "wind": {"speed_m_s": w.wind_m_s, "from_deg": w.wind_from_deg},
                 "vehicle": {"airspeed_m_s": p.airspeed_m_s, "climb_m_s": p.climb_m_s, "descent_m_s": p.descent_m_s,
-                            "land_speed_m_s": p.land_speed_m_s, "land_alt_low_m": p.land_alt_low_m, "cruise_w": p.cruise_w, "hover_w": p.hover_w, "climb_w_per_m_s": p.climb_w_per_m_s,
+                            "land_speed_m_s": p.land_speed_m_s, "land_alt_low_m": p.land_alt_low_m,
+                            "max_airspeed_m_s": p.max_airspeed_m_s, "cruise_w": p.cruise_w, "hover_w": p.hover_w, "climb_w_per_m_s": p.climb_w_per_m_s,
                             "reserve_pct": p.reserve_pct}}
 
 
@@ -155,7 +156,7 @@ def _fly(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, floa
     if leg.kind is LegKind.CIRCLE:
         return _circle(leg, p, weather)
     dx, dy = leg.end.x - leg.start.x, leg.end.y - leg.start.y
-    g = ground_speed(dx, dy, p.airspeed_m_s, weather) if leg.horizontal_m > 0 else None
+    g = ground_speed(dx, dy, p, weather) if leg.horizontal_m > 0 else None
     if leg.horizontal_m > 0 and g is None:
         return math.inf, math.inf, None
     t_h = leg.horizontal_m / g if g else 0.0
@@ -170,7 +171,7 @@ def _circle(leg: Leg, p: Performance, weather: Weather) -> tuple[float, float, N
     seconds_per_m = 0.0
     for k in range(CIRCLE_TRACKS):
         a = 2.0 * math.pi * k / CIRCLE_TRACKS
-        g = ground_speed(math.sin(a), math.cos(a), p.airspeed_m_s, weather)
+        g = ground_speed(math.sin(a), math.cos(a), p, weather)
         if g is None:
             return math.inf, math.inf, None
         seconds_per_m += 1.0 / g / CIRCLE_TRACKS

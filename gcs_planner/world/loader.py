@@ -280,6 +280,7 @@ def _load_vehicle(root: _Table) -> VehicleSettings:
         descent_m_s=t.number("descent_m_s", d.descent_m_s, positive=True, maximum=MAX_SPEED_M_S),
         land_speed_m_s=t.number("land_speed_m_s", d.land_speed_m_s, positive=True, maximum=MAX_SPEED_M_S),
         land_alt_low_m=t.number("land_alt_low_m", d.land_alt_low_m, non_negative=True, maximum=MAX_LAND_ALT_LOW_M),
+        max_airspeed_m_s=t.number("max_airspeed_m_s", positive=True, maximum=MAX_SPEED_M_S) if t.has("max_airspeed_m_s") else None,
         cruise_w=t.number("cruise_w", d.cruise_w, positive=True, maximum=MAX_POWER_W),
         hover_w=t.number("hover_w", d.hover_w, positive=True, maximum=MAX_POWER_W),
         climb_w_per_m_s=t.number("climb_w_per_m_s", d.climb_w_per_m_s, non_negative=True, maximum=MAX_POWER_W),

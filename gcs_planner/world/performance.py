@@ -7,10 +7,13 @@ once. So every function here takes floats or numpy arrays alike (numpy's ufuncs 
 caller with floats converts the result with float()); the compiled cost kernel's copy of
 `cruise_leg` (`cost.kernel_numba._leg_energy`) is held to it by tests/test_kernels.py.
 
-- **horizontal flight** at the cruise airspeed V draws the cruise power. With the wind's
-  components `along` the track and `across` it, the aircraft crabs into the crosswind and makes
+- **horizontal flight** draws the cruise power. With the wind's components `along` the track and
+  `across` it, an aircraft flying at airspeed V crabs into the crosswind and makes
   `g = along + sqrt(V² - across²)` over the ground; a track where `|across| >= V` or `g <= 0`
-  cannot be flown;
+  cannot be flown. A plane holds its cruise airspeed (V = cruise). A multicopter in AUTO aims at
+  its cruise speed *over the ground* (ArduCopter's WPNAV_SPEED) and leans into the wind as far as
+  its angle limit lets it, up to the airspeed `max_airspeed_m_s`: then V = that airspeed and g is
+  at most the cruise speed (`Performance.max_airspeed_m_s` set);
 - **climbing** costs `climb_w_per_m_s` watts per m/s of climb on top of whatever else is drawn:
   per metre climbed that many joules (m g / efficiency), whatever the rate. A descent gets
   nothing back;
@@ -48,6 +51,7 @@ class Performance:
     descent_m_s: float = VehicleSettings.descent_m_s
     land_speed_m_s: float = VehicleSettings.land_speed_m_s
     land_alt_low_m: float = VehicleSettings.land_alt_low_m
+    max_airspeed_m_s: float | None = None  # None: holds airspeed_m_s; set: holds airspeed_m_s over the ground, leaning up to this
     cruise_w: float = VehicleSettings.cruise_w
     hover_w: float = VehicleSettings.hover_w
     climb_w_per_m_s: float = VehicleSettings.climb_w_per_m_s
@@ -59,9 +63,16 @@ class Performance:
         """The scenario's [vehicle]; unset speeds are the autopilot's own (ArduPilot's defaults)."""
         return cls(airspeed_m_s=vehicle.cruise_m_s or DEFAULT_CRUISE_M_S, climb_m_s=vehicle.climb_m_s or DEFAULT_CLIMB_M_S,
                    descent_m_s=vehicle.descent_m_s, land_speed_m_s=vehicle.land_speed_m_s,
-                   land_alt_low_m=vehicle.land_alt_low_m, cruise_w=vehicle.cruise_w, hover_w=vehicle.hover_w,
+                   land_alt_low_m=vehicle.land_alt_low_m, max_airspeed_m_s=vehicle.max_airspeed_m_s,
+                   cruise_w=vehicle.cruise_w, hover_w=vehicle.hover_w,
                    climb_w_per_m_s=vehicle.climb_w_per_m_s, battery_wh=vehicle.battery_wh,
                    reserve_pct=vehicle.reserve_pct)
+
+    @property
+    def wind_airspeed_m_s(self) -> float:
+        """The airspeed the wind triangle is solved at: the most the aircraft can make good
+        against the wind (its cruise airspeed, or a copter's lean-limited one)."""
+        return self.airspeed_m_s if self.max_airspeed_m_s is None else self.max_airspeed_m_s
 
     @property
     def reserve_wh(self) -> float | None:
@@ -81,11 +92,16 @@ def track_wind(dx, dy, horizontal, wind_east: float, wind_north: float):
     return wind_east * tx + wind_north * ty, wind_east * ty - wind_north * tx
 
 
-def ground_speed_on_track(along, across, airspeed_m_s: float):
-    """(ground speed, flyable): g = along + sqrt(V² - across²); not flyable where the crosswind
-    is at least the airspeed or g <= 0 (g is then only a finite continuation)."""
+def ground_speed_on_track(along, across, p: Performance):
+    """(ground speed, flyable): g = along + sqrt(V² - across²) at V = `p.wind_airspeed_m_s`, at
+    most the cruise speed when the aircraft holds that over the ground; not flyable where the
+    crosswind is at least V or g <= 0 (g is then only a finite continuation)."""
+    airspeed_m_s = p.wind_airspeed_m_s
     g = along + np.sqrt(np.maximum(airspeed_m_s ** 2 - across ** 2, 0.0))
-    return g, (np.abs(across) < airspeed_m_s) & (g > 0)
+    flyable = (np.abs(across) < airspeed_m_s) & (g > 0)
+    if p.max_airspeed_m_s is not None:  # a copter: the autopilot's target over the ground caps it
+        g = np.minimum(g, p.airspeed_m_s)
+    return g, flyable
 
 
 def cruise_leg(t_horizontal, climb_m, p: Performance, hold_s=0.0):

@@ -89,6 +89,7 @@ class VehicleSettings:
     descent_m_s: float = 1.5  # ArduPilot WPNAV_SPEED_DN (150 cm/s)
     land_speed_m_s: float = 0.5  # the last land_alt_low_m of a landing: ArduCopter LAND_SPEED (50 cm/s)
     land_alt_low_m: float = 10.0  # where a landing slows to land_speed_m_s: ArduCopter LAND_ALT_LOW (1000 cm)
+    max_airspeed_m_s: float | None = None  # set: a copter holding cruise speed over the ground, leaning up to this airspeed
     cruise_w: float = 180.0  # electrical power in level flight at the cruise airspeed
     hover_w: float = 200.0  # electrical power hovering (take-off, landing, holds)
     climb_w_per_m_s: float = 30.0  # extra power per m/s of climb: m g / efficiency, joules per metre climbed
