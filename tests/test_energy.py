@@ -126,6 +126,8 @@ def test_a_copter_holds_its_cruise_over_the_ground_while_its_lean_allows():
     assert [f.time_s for f in est.legs[1:5]] == pytest.approx([1000 / 7, 100, 100, 100])
     assert [f.energy_wh * 3600 for f in est.legs[1:5]] == pytest.approx([180 * 1000 / 7, 18000, 18000, 18000])
     assert [f.ground_speed_m_s for f in est.legs[1:5]] == pytest.approx([7, 10, 10, 10])
+    assert COPTER.speed_phrase == "10 m/s over the ground (at most 13 m/s airspeed)"
+    assert PERF.speed_phrase == "10 m/s airspeed"
 
 
 def test_the_reserve_is_crossed_on_the_fourth_side():

@@ -172,7 +172,7 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
     flight = estimate_of(route.legs, scenario)
     if flight is not None:
         violations += energy_violations(flight)
-        assumptions.append(f"the energy estimate flies at {flight.performance.airspeed_m_s:g} m/s airspeed in a steady "
+        assumptions.append(f"the energy estimate flies at {flight.performance.speed_phrase} in a steady "
                            f"{flight.weather.wind_m_s:g} m/s wind from {flight.weather.wind_from_deg:g} deg (docs/energy.md)")
     return MissionCheck(list(route.legs), violations, assumptions, flight)
 

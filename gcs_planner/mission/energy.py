@@ -214,7 +214,10 @@ def _cell(value: float | None, spec: str) -> str:
 def energy_sentence(e: dict) -> str:
     """What an estimate (`FlightEstimate.to_dict`) assumed, in one sentence for report.md and view.html."""
     w = e["wind"]
-    return (f"Airspeed {e['vehicle']['airspeed_m_s']:g} m/s, wind {w['speed_m_s']:g} m/s from {w['from_deg']:g} deg; "
+    v = e["vehicle"]
+    speed = (f"Airspeed {v['airspeed_m_s']:g} m/s" if v.get("max_airspeed_m_s") is None else
+             f"Cruise {v['airspeed_m_s']:g} m/s over the ground, airspeed at most {v['max_airspeed_m_s']:g} m/s")
+    return (f"{speed}, wind {w['speed_m_s']:g} m/s from {w['from_deg']:g} deg; "
             f"battery {_cell(e['battery_wh'], '.1f')} Wh, reserve {_cell(e['reserve_wh'], '.1f')} Wh (docs/energy.md).")
 
 

@@ -75,6 +75,13 @@ class Performance:
         return self.airspeed_m_s if self.max_airspeed_m_s is None else self.max_airspeed_m_s
 
     @property
+    def speed_phrase(self) -> str:
+        """How the estimate flies horizontally, for the notes `check` and the reports print."""
+        if self.max_airspeed_m_s is None:
+            return f"{self.airspeed_m_s:g} m/s airspeed"
+        return f"{self.airspeed_m_s:g} m/s over the ground (at most {self.max_airspeed_m_s:g} m/s airspeed)"
+
+    @property
     def reserve_wh(self) -> float | None:
         return None if self.battery_wh is None else self.battery_wh * self.reserve_pct / 100.0
 
