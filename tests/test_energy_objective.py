@@ -183,3 +183,8 @@ def test_the_planner_flies_the_longer_detour_when_it_takes_less_energy(make_scen
     assert "objective" not in reports[0]["cost"] and reports[1]["cost"]["objective"] == "energy"
     assert "| F1 length |" in plan_report_markdown(reports[0])
     assert "| F1 energy (m of still-air cruise) |" in plan_report_markdown(reports[1])
+    from gcs_planner.view.panels import cost_table
+    from gcs_planner.view.plan_page import view_of_path
+
+    assert "F1 energy (m of still-air cruise)" in cost_table(view_of_path(by_energy.scenario, by_energy.path, {}))
+    assert "F1 length" in cost_table(view_of_path(by_length.scenario, by_length.path, {}))

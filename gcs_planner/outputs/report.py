@@ -56,8 +56,7 @@ def plan_report_markdown(r: dict) -> str:
         "",
         "## Cost (paper §2)",
         "",
-        f"| F1 {'energy (m of still-air cruise)' if c.get('objective') == Objective.ENERGY else 'length'} | F2 threat | "
-        "F3 altitude | F4 smoothness | total | feasible |",
+        f"| {Objective(c.get('objective', Objective.LENGTH)).f1_label} | F2 threat | F3 altitude | F4 smoothness | total | feasible |",
         "|---|---|---|---|---|---|",
         f"| {fmt(c['F1'])} | {fmt(c['F2'])} | {fmt(c['F3'])} | {fmt(c['F4'])} | {fmt(c['total'])} | {'yes' if c['feasible'] else 'no'} |",
         "",

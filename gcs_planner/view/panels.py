@@ -40,7 +40,7 @@ def cost_table(view: "PlanView") -> str:
     c, w = view.cost, view.scenario.cost.weights
     fmt = lambda v: "inf" if not np.isfinite(v) else f"{v:,.2f}"  # noqa: E731
     rows = [["term", "value", "weight", "weighted"]]
-    for k, label in enumerate(("F1 length", "F2 threat", "F3 altitude", "F4 smoothness")):
+    for k, label in enumerate((view.scenario.cost.objective.f1_label, "F2 threat", "F3 altitude", "F4 smoothness")):
         value = float(getattr(c, f"F{k + 1}"))
         rows.append([label, fmt(value), f"{w[k]:g}", fmt(w[k] * value)])
     rows.append(["total", "", "", fmt(float(c.total))])

@@ -38,6 +38,11 @@ class Objective(StrEnum):
     LENGTH = "length"  # the paper's F1: the path's 3-D length
     ENERGY = "energy"  # the energy its legs take in the scenario's wind, in metres of level still-air cruise
 
+    @property
+    def f1_label(self) -> str:
+        """F1's name in report.md's and view.html's cost tables."""
+        return "F1 length" if self is Objective.LENGTH else "F1 energy (m of still-air cruise)"
+
 
 class Encoding(StrEnum):
     """The decision vector's basis (`cost.encoding`)."""
