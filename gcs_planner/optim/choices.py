@@ -3,7 +3,8 @@ inertia weight (issue 19 item 4).
 
 `StrEnum`s, so the names scenario files, the CLI and callers pass ("rwoa", "hybrid", "rrt",
 "rising") still work and compare equal, and settings written as JSON read as before. Each is
-parsed once where it enters: `make_algorithm` for the algorithm, the optimiser's own
+parsed once where it enters: the scenario loader and `make_algorithm` for the algorithm (whose
+home is the foundation's `gcs_planner.choices`, since a scenario names one), the optimiser's own
 ``__post_init__`` for its parameters.
 """
 
@@ -11,20 +12,9 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from ..choices import Algorithm  # the scenario names one too: its home is the foundation
 
-class Algorithm(StrEnum):
-    """The registered optimisers (`optim.ALGORITHMS`), with the R*WOA ablation variants."""
-
-    RWOA = "rwoa"  # the paper's R*WOA
-    WOA = "woa"
-    HHO = "hho"
-    GA = "ga"
-    WOA_RRT = "woa+rrt"
-    WOA_COS = "woa+cos"
-    WOA_W_RISING = "woa+w_rising"
-    WOA_W_FALLING = "woa+w_falling"
-    RWOA_FALLING = "rwoa_falling"
-    HYBRID = "hybrid"  # the product default (issue 14)
+__all__ = ["Algorithm", "Init", "Inertia"]
 
 
 class Init(StrEnum):

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from ..choices import Algorithm
 from ..errors import InputError
 from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
@@ -228,7 +229,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
 
     opt_t = root.table("optimizer", required=False)
     optimizer = OptimizerSettings(
-        algorithm=opt_t.string("algorithm", OptimizerSettings.algorithm),
+        algorithm=opt_t.choice("algorithm", OptimizerSettings.algorithm, Algorithm),
         population=opt_t.integer("population", OptimizerSettings.population, minimum=2, maximum=MAX_POPULATION),
         iterations=opt_t.integer("iterations", OptimizerSettings.iterations, minimum=1, maximum=MAX_ITERATIONS),
         seed=opt_t.integer("seed", OptimizerSettings.seed, minimum=0, maximum=MAX_SEED),

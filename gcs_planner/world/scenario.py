@@ -16,6 +16,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..choices import Algorithm
 from .choices import Encoding, Smoothness, TerrainSampling
 from .georef import GeoReference
 from .terrain import Terrain
@@ -65,7 +66,7 @@ class CostSettings:
 
 @dataclass(frozen=True)
 class OptimizerSettings:
-    algorithm: str = "hybrid"
+    algorithm: Algorithm = Algorithm.HYBRID  # refused at load when unknown (one home: gcs_planner.choices)
     population: int = 500
     iterations: int = 200
     seed: int = 1
@@ -130,7 +131,8 @@ class Scenario:
         """A scenario from the tables a scenario file holds, validated as the file would be.
 
         `data` has the TOML's shape (docs/scenario.md): `terrain`, `route` and `limits` are
-        required, everything else has the file's defaults; tuples stand for lists. Relative
+        required, everything else has the file's defaults; tuples stand for lists, and numpy's
+        real scalars (np.float32(5.0), np.int64(3)) for the Python numbers they hold. Relative
         file names (the DEM, no-fly files) resolve against `base_dir`; errors name the field
         as `<dict>: limits.h_max_m: ...`. `dem` and `no_fly` are `load_scenario`'s.
 
@@ -140,7 +142,7 @@ class Scenario:
         ...     "route": {"start": {"lat": 36.5183, "lon": -84.1903, "agl": 100.0},
         ...               "goal": {"lat": 36.5904, "lon": -84.3244, "agl": 100.0}},
         ...     "limits": {"h_min_m": 60.0, "h_max_m": 200.0}})
-        >>> s.limits == Limits(h_min_m=60.0, h_max_m=200.0), s.n_waypoints, s.optimizer.algorithm
+        >>> s.limits == Limits(h_min_m=60.0, h_max_m=200.0), s.n_waypoints, str(s.optimizer.algorithm)
         (True, 10, 'hybrid')
         """
         from .loader import scenario_from_data  # the loader imports these types: import it when called
@@ -148,8 +150,22 @@ class Scenario:
         return scenario_from_data(_as_toml_tables(data), Path(base_dir) / "<dict>", dem=dem, no_fly=no_fly)
 
 
+# numpy's real scalars and the Python type each stands for (float(), not .item(): a longdouble's
+# .item() is a longdouble again)
+_NUMPY_SCALARS = ((np.bool_, bool), (np.integer, int), (np.floating, float))
+
+
 def _as_toml_tables(value: Any) -> Any:
-    """`data` as tomllib would have returned it: tuples as lists, paths as strings, mappings as dicts."""
+    """`data` as tomllib would have returned it: tuples as lists, paths as strings, mappings as dicts,
+    numpy's integer, floating and bool scalars as Python's int, float and bool.
+
+    Only the type changes, so the file's rules still hold on the value: np.float32(nan) is a NaN
+    and np.bool_(True) a bool, refused where a number goes, as in the file; a complex or a
+    string is passed on as it is, and refused there too.
+    """
+    for numpy_kind, python_kind in _NUMPY_SCALARS:
+        if isinstance(value, numpy_kind):
+            return python_kind(value)
     if isinstance(value, Mapping):
         return {str(k): _as_toml_tables(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
