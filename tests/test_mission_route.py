@@ -138,7 +138,12 @@ def test_the_gate_checks_this_route(ramp_scenario):
     mission = m.Mission(_items(ramp_scenario))
     check = check_mission(mission, scenario=ramp_scenario)
     assert [(str(leg.kind), leg.where) for leg in check.legs] == [(str(k), w) for k, _, w, *_ in LAND_LEGS]
-    assert check.violations == []
+    # every limit holds; but the mission does not run the scenario's start (10, 10) -> goal (210, 10): the
+    # first place it flies to is item 3 (10, 110) (the takeoff climbs at home whatever its lat/lon), the
+    # last item 8's land approach (210, 110), each 100 m off
+    ends = [(str(v.kind), v.where, str(v.end), v.at.seq) for v in check.violations]
+    assert ends == [("endpoint", "item 3", "start", 3), ("endpoint", "item 8 (land approach)", "goal", 8)]
+    assert [v.value for v in check.violations] == pytest.approx([100.0, 100.0], abs=0.02)
     strict = replace(ramp_scenario, limits=replace(ramp_scenario.limits, turn_max_deg=80.0))
     tight = check_mission(mission, scenario=strict)
     turns = [(v.where, round(v.value, 1), v.at.seq) for v in tight.violations if v.kind == "turn"]
@@ -184,7 +189,8 @@ def test_a_circle_is_flown_from_its_nearest_edge_and_checked_all_round(ramp_scen
     assert ring[[0, 18, 36, 54], :2] == pytest.approx(np.array([[180, 100], [200, 120], [220, 100], [200, 80]]), abs=0.03)
     ccw = replace(circle, clockwise=False).ring(vertices=4)
     assert ccw[:, :2] == pytest.approx(np.array([[180, 100], [200, 80], [220, 100], [200, 120], [180, 100]]), abs=0.03)
-    threatened = replace(s, threats=replace(s.threats, centers=np.array([[200.0, 75.0]]), z=np.zeros(1), radii=np.array([5.0])))
+    threatened = replace(s, start=np.array([100.0, 100.0, 100.0]), goal=np.array([200.0, 100.0, 100.0]),  # the mission's ends
+                         threats=replace(s.threats, centers=np.array([[200.0, 75.0]]), z=np.zeros(1), radii=np.array([5.0])))
     v = check_mission(m.Mission(items), scenario=threatened).violations
     assert [(x.kind, x.where, x.subject, x.at.seq) for x in v] == [("threat", "circle of item 3", 0, 3)]
     assert v[0].value == pytest.approx(5.0, abs=0.05)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -113,7 +114,9 @@ def test_evaluate_json_and_check_exit_codes(make_scenario, tmp_path):
     r = run_cli("check", str(scenario), str(sharp), "--json")
     body = json.loads(r.stdout)
     assert r.returncode == 1
-    assert [v["kind"] for v in body["violations"]] == ["turn"] and body["violations"][0]["where"] == "waypoint 1"
+    # back towards the start: the turn at waypoint 1, and the last waypoint (10, 20) is not the goal (210, 10)
+    assert [(v["kind"], v["where"]) for v in body["violations"]] == [("endpoint", "waypoint 2"), ("turn", "waypoint 1")]
+    assert body["violations"][0]["value"] == pytest.approx(math.hypot(200.0, 10.0))
 
     low = tmp_path / "low.json"
     low.write_text(json.dumps({"waypoints": [[10, 10, 150], [110, 10, 50], [210, 10, 150]]}))

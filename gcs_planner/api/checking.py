@@ -1,8 +1,8 @@
 """Check a path or a mission against the hard limits, as `gcs-planner evaluate`/`check` do.
 
-`check_path` scores a path (F1-F4, total) and lists its broken hard limits; `check_mission` is
-the mission gate `plan` and every upload run: the mission as the vehicle will fly it, leg by
-leg, the RTL return included.
+`check_path` scores a path (F1-F4, total) and lists its broken hard limits, a path that does not
+run from the scenario's start to its goal among them; `check_mission` is the mission gate `plan`
+and every upload run: the mission as the vehicle will fly it, leg by leg, the RTL return included.
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ import numpy as np
 from ..checks.mission import DEFAULT_RTL_ALT_M, MissionCheck
 from ..checks.mission import check_mission as _gate
 from ..checks.path import check_path as _path_limits
-from ..checks.violation import Violation
+from ..checks.path import start_goal_violations
+from ..checks.violation import Kind, Violation
 from ..cost.model import CostBreakdown, CostModel
 from ..errors import InputError
 from ..mission.files import read_mission
@@ -33,12 +34,26 @@ COST_TERMS = ("F1", "F2", "F3", "F4", "total")
 class PathCheck:
     """A path's cost breakdown and its broken hard limits.
 
+    `violations` answers "may this path be flown for this scenario?": a path whose first point
+    is not the start or last not the goal (`Kind.ENDPOINT`, listed first) fails it like a broken
+    limit along the path, since the legs from the start and to the goal were never checked.
+    Research scoring (`evaluate`) reads `along_path` and `endpoints` apart: it scores any path.
     `feasible` is the cost model's finite total and the path on the DEM: off the DEM the
     terrain is unknown, so no clearance there is proven, whatever the model extrapolated.
     """
 
     cost: CostBreakdown
     violations: list[Violation]
+
+    @property
+    def endpoints(self) -> list[Violation]:
+        """The ends that are not the scenario's start and goal (empty when the path runs start to goal)."""
+        return [v for v in self.violations if v.kind is Kind.ENDPOINT]
+
+    @property
+    def along_path(self) -> list[Violation]:
+        """The limits broken along the path itself, whatever its ends."""
+        return [v for v in self.violations if v.kind is not Kind.ENDPOINT]
 
     @property
     def feasible(self) -> bool:
@@ -50,16 +65,26 @@ class PathCheck:
         return not self.violations
 
     def to_dict(self) -> dict:
-        """As `gcs-planner evaluate --json` prints it: F1-F4, total (None for inf), feasible, violations."""
+        """As `gcs-planner check --json` prints it: F1-F4, total (None for inf), feasible, violations."""
         body = {key: finite_or_none(getattr(self.cost, key)) for key in COST_TERMS}
         body["feasible"] = self.feasible
         body["violations"] = [v.to_dict() for v in self.violations]
         return body
 
+    def scored_dict(self) -> dict:
+        """As `gcs-planner evaluate --json` prints it: `to_dict` with the violations along the path,
+        and the ends that are not start and goal as "endpoints" (only when there are any)."""
+        body = {**self.to_dict(), "violations": [v.to_dict() for v in self.along_path]}
+        if self.endpoints:
+            body["endpoints"] = [v.to_dict() for v in self.endpoints]
+        return body
+
 
 def check_path(scenario: Scenario, path: np.ndarray | str | Path, *, kernel: str = "auto") -> PathCheck:
     """Score `path` ((N, 3) waypoints x, y, h, start and goal included; or a path JSON file) and
-    check its hard limits: turn, climb, altitude band, threat, terrain and no-fly clearance.
+    check its hard limits: that it runs from the start to the goal (within
+    `checks.violation.ENDPOINT_TOLERANCE_M`), turn, climb, altitude band, threat, terrain and
+    no-fly clearance.
 
     >>> import numpy as np
     >>> from gcs_planner import load_scenario
@@ -71,7 +96,7 @@ def check_path(scenario: Scenario, path: np.ndarray | str | Path, *, kernel: str
     """
     W = load_path(path) if isinstance(path, (str, Path)) else path_array(path)
     cost = CostModel.from_scenario(scenario, kernel).evaluate(W)
-    return PathCheck(cost, _path_limits(scenario, W))
+    return PathCheck(cost, start_goal_violations(scenario, W) + _path_limits(scenario, W))
 
 
 def check_mission(mission: Mission | str | Path, *, scenario: Scenario | None = None,

@@ -14,10 +14,11 @@ import numpy as np
 
 from ..cost.geometry import PathGeometry, leg_terrain_margin, path_geometry, segment_distances
 from ..world.scenario import Scenario
-from .violation import (Kind, Refs, Violation, band_violations, keep_out_radii, no_fly_violations,
-                        terrain_violations, threat_violations)
+from .violation import (Kind, Refs, Violation, band_violations, endpoint_violations, keep_out_radii,
+                        no_fly_violations, terrain_violations, threat_violations)
 
-__all__ = ["Violation", "check_path", "angle_violations", "clearance_violations", "zone_violations"]
+__all__ = ["Violation", "check_path", "angle_violations", "clearance_violations", "zone_violations",
+           "start_goal_violations"]
 
 
 def check_path(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None = None,
@@ -44,6 +45,16 @@ def check_path(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None =
     out += angle_violations(geo, lim.turn_max_deg, lim.climb_max_deg, labels, seqs)
     out += band_violations(W[:, 2], lim.h_min_m, lim.h_max_m, refs.point)
     return out + clearance_violations(scenario, W, labels, seqs)
+
+
+def start_goal_violations(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None = None,
+                          seqs: Sequence[int | None] | None = None) -> list[Violation]:
+    """The path W (N, 2+) against the scenario's start and goal (`violation.endpoint_violations`):
+    its first point must be the start and its last the goal, or the legs from the start and to the
+    goal were never checked. Not part of `check_path`, which also holds routes that begin at a
+    takeoff (the mission gate) and the research paths `evaluate` scores; the gates add it."""
+    return endpoint_violations(np.asarray(W, dtype=float)[:, :2], scenario.start, scenario.goal, None,
+                               Refs(labels, seqs).point)
 
 
 def angle_violations(geo: PathGeometry, turn_max_deg: float, climb_max_deg: float,

@@ -18,6 +18,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+# How far (horizontally, in the planning frame's metres) a route's first and last positions may lie
+# from the scenario's start and goal and still be them, and why (the sentence `check` prints).
+ENDPOINT_TOLERANCE_M = 1.0
+ENDPOINT_TOLERANCE_WHY = ("a mission file's 1e-7-degree positions and frame conversions move a point by about a "
+                          "centimetre; ArduPilot counts a waypoint reached within 2 m, its default radius")
+
 
 class Kind(StrEnum):
     """Which hard limit (the values are the names report.json and the CLI print)."""
@@ -32,6 +38,14 @@ class Kind(StrEnum):
     TERRAIN = "terrain"  # closer to the terrain than the clearance
     WIND = "wind"  # a leg the aircraft cannot fly against the wind (mission.energy)
     RESERVE = "reserve"  # the mission would land below the battery reserve
+    ENDPOINT = "endpoint"  # the route does not begin at the scenario's start or end at its goal (`checks.endpoints`)
+
+
+class End(StrEnum):
+    """Which end of a route an endpoint violation is about."""
+
+    START = "start"
+    GOAL = "goal"
 
 
 class Scope(StrEnum):
@@ -97,6 +111,8 @@ class Violation:
     axis: int | None = None  # the flight area: 0 for x, 1 for y
     position: tuple[float, float] | None = None  # the flight area: the point outside it
     entered: bool = False  # a no-fly polygon: the track goes into it (value 0)
+    end: End | None = None  # an endpoint: which end; `position` is the route's point there, `target` the scenario's
+    target: tuple[float, float] | None = None
 
     @property
     def where(self) -> str:
@@ -137,6 +153,10 @@ def _route_sentence(v: Violation) -> str:
     if v.kind is Kind.WIND:
         return (f"{w} cannot be flown against the wind: {v.value:g} m/s is more than the airspeed "
                 f"{v.limit:g} m/s can hold on this track")
+    if v.kind is Kind.ENDPOINT:
+        (x, y), (tx, ty) = v.position, v.target
+        return (f"{w} at ({x:.1f}, {y:.1f}) is {v.value:.1f} m from the scenario's {v.end} ({tx:.1f}, {ty:.1f}), "
+                f"more than the tolerance {v.limit:g} m ({ENDPOINT_TOLERANCE_WHY}): the route must run from the start to the goal")
     if v.kind is Kind.RESERVE:
         return (f"the battery falls below the reserve of {v.limit:.1f} Wh on {w}: "
                 f"the mission would land with {v.value:.1f} Wh")
@@ -207,6 +227,29 @@ def band_violations(height_m: Sequence[float], h_min_m: float, h_max_m: float,
         if not h_min_m <= h <= h_max_m:
             out.append(Violation(Kind.ALTITUDE, ref(j), float(h), h_min_m if h < h_min_m else h_max_m,
                                  bounds=(h_min_m, h_max_m)))
+    return out
+
+
+def endpoint_violations(points_xy: np.ndarray, start_xy: Sequence[float], goal_xy: Sequence[float],
+                        approach_xy: Sequence[float] | None, ref: Callable[[int], Ref]) -> list[Violation]:
+    """A route that does not run from the start to the goal: `points_xy` (N, 2), the positions the
+    route flies to in order, must begin within ENDPOINT_TOLERANCE_M of `start_xy` (or, when the
+    scenario has an approach point, may begin at `approach_xy` and go on to the start) and end
+    within it of `goal_xy`. Otherwise the leg from where the vehicle is to the route's first
+    point, or from its last to the goal, was never checked. Horizontal only: the height at
+    each end is held by the altitude band like every other point's."""
+    P = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    start, goal = np.asarray(start_xy, dtype=float)[:2], np.asarray(goal_xy, dtype=float)[:2]
+    first = 0
+    if (approach_xy is not None and len(P) > 2
+            and np.hypot(*(P[0] - np.asarray(approach_xy, dtype=float)[:2])) <= ENDPOINT_TOLERANCE_M):
+        first = 1  # flown in from the approach: the next point must be the start
+    out = []
+    for end, j, target in ((End.START, first, start), (End.GOAL, len(P) - 1, goal)):
+        off = float(np.hypot(*(P[j] - target)))
+        if not off <= ENDPOINT_TOLERANCE_M:
+            out.append(Violation(Kind.ENDPOINT, ref(j), off, ENDPOINT_TOLERANCE_M, end=end,
+                                 position=(float(P[j, 0]), float(P[j, 1])), target=(float(target[0]), float(target[1]))))
     return out
 
 

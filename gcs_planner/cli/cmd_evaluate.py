@@ -6,7 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-from ..api.checking import check_mission, check_path
+from ..api.checking import PathCheck, check_mission, check_path
 from ..api.scenarios import load_scenario
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..checks.path import Violation
@@ -18,7 +18,7 @@ from .cmd_plan import NO_FLY_HELP, add_airframe_options
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
     for verb, func, text in (
         ("evaluate", run_evaluate, "print the cost breakdown (F1-F4, total) and the hard-limit violations of a path"),
-        ("check", run_check, "exit 1 when a path breaks a hard limit (turn, climb, altitude band, threat, terrain)"),
+        ("check", run_check, "exit 1 when a path breaks a hard limit (start -> goal, turn, climb, altitude band, threat, terrain)"),
     ):
         p = sub.add_parser(verb, help=text, description=text)
         p.add_argument("scenario", help="scenario TOML file")
@@ -34,10 +34,9 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
         p.set_defaults(func=func)
 
 
-def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
+def _checked(args: argparse.Namespace) -> PathCheck:
     scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly))
-    result = check_path(scenario, Path(args.path), kernel=kernel_from_environment())
-    return result.to_dict(), result.violations
+    return check_path(scenario, Path(args.path), kernel=kernel_from_environment())
 
 
 def _print_text(body: dict) -> None:
@@ -53,9 +52,22 @@ def _print_text(body: dict) -> None:
         print("hard limits: all pass")
 
 
+def _not_start_to_goal(endpoints: list[Violation]) -> str:
+    """`evaluate`'s one line for a path whose ends are not the scenario's start and goal."""
+    ends = ", ".join(f"{v.where} is {v.value:.1f} m from the {v.end}" for v in endpoints)
+    return (f"start -> goal: no: {ends} (tolerance {endpoints[0].limit:g} m); "
+            "scored as given, `check` refuses it")
+
+
 def run_evaluate(args: argparse.Namespace) -> int:
-    body, _ = _report(args)
-    print(json.dumps(body)) if args.json else _print_text(body)
+    """Research scoring: any path is scored; one line says when it does not run start -> goal."""
+    result = _checked(args)
+    if args.json:
+        print(json.dumps(result.scored_dict()))
+        return 0
+    _print_text(result.scored_dict())
+    if result.endpoints:
+        print(_not_start_to_goal(result.endpoints))
     return 0
 
 
@@ -86,6 +98,6 @@ def _check_mission_file(args: argparse.Namespace) -> int:
 def run_check(args: argparse.Namespace) -> int:
     if _is_mission(args.path):
         return _check_mission_file(args)
-    body, violations = _report(args)
-    print(json.dumps(body)) if args.json else _print_text(body)
-    return 1 if violations else 0
+    result = _checked(args)
+    print(json.dumps(result.to_dict())) if args.json else _print_text(result.to_dict())
+    return 0 if result.passed else 1
