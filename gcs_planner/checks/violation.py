@@ -38,7 +38,7 @@ class Kind(StrEnum):
     TERRAIN = "terrain"  # closer to the terrain than the clearance
     WIND = "wind"  # a leg the aircraft cannot fly against the wind (mission.energy)
     RESERVE = "reserve"  # the mission would land below the battery reserve
-    ENDPOINT = "endpoint"  # the route does not begin at the scenario's start or end at its goal (`checks.endpoints`)
+    ENDPOINT = "endpoint"  # the route does not begin at the scenario's start or end at its goal (`endpoint_violations`)
 
 
 class End(StrEnum):
