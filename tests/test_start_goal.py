@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -190,3 +191,35 @@ def test_the_gate_refuses_a_mission_that_lands_or_returns_short_of_the_goal(scen
 def test_without_a_scenario_the_gate_has_no_start_or_goal_to_hold(scenario_file):
     s = load_scenario(scenario_file)
     assert gp.check_mission(_mission(s, (50.0, 10.0), (90.0, 10.0))).passed
+
+
+# ----------------------------------------------------------------------------- replanned in flight: the approach point
+
+
+def test_with_an_approach_a_path_may_fly_in_from_it_to_the_start(scenario_file):
+    """`Scenario.approach` (the point a vehicle in the air flies from into the start): the planner's
+    path is approach -> start -> ... -> goal, which passes; a path from the approach to anywhere but
+    the start is refused at its second point, and one from a point that is neither, at its first."""
+    s = replace(gp.load_scenario(scenario_file), approach=np.array([4.0, 10.0, 150.0]))
+    assert gp.check_path(s, np.array([[4.0, 10.0, 150.0], [10.0, 10.0, 150.0], MIDDLE, [210.0, 10.0, 150.0]])).passed
+    assert gp.check_path(s, np.array([[10.0, 10.0, 150.0], MIDDLE, [210.0, 10.0, 150.0]])).passed
+    astray = gp.check_path(s, np.array([[4.0, 10.0, 150.0], [10.0, 30.0, 150.0], MIDDLE, [210.0, 10.0, 150.0]]))
+    assert [(v.end, v.where, v.value) for v in astray.endpoints] == [(End.START, "waypoint 1", 20.0)]
+    elsewhere = gp.check_path(s, np.array([[50.0, 60.0, 150.0], [10.0, 10.0, 150.0], MIDDLE, [210.0, 10.0, 150.0]]))
+    assert [(v.end, v.where) for v in elsewhere.endpoints] == [(End.START, "waypoint 0")]
+    assert elsewhere.endpoints[0].value == pytest.approx(math.hypot(40.0, 50.0))
+
+
+def test_with_an_approach_a_spliced_mission_joins_at_the_start(scenario_file):
+    """A mission replanned in flight is the items flown before the junction, then the new route from
+    the replan's start (the lead point): gated against the replan's scenario (start = lead point,
+    with an approach) it passes; against one without an approach its first place is not the start."""
+    s = load_scenario(scenario_file)
+    spliced = _mission(s, (10.0, 10.0), (60.0, 10.0), (110.0, 10.0), (160.0, 10.0), (210.0, 10.0))
+    replanned = replace(s, start=np.array([110.0, 10.0, 150.0]), approach=np.array([60.0, 10.0, 150.0]))
+    assert gp.check_mission(spliced, scenario=replanned).passed
+    [v] = gp.check_mission(spliced, scenario=replace(replanned, approach=None)).violations
+    assert (v.end, v.where, round(v.value, 1)) == (End.START, "item 2", 100.0)
+    # joining is at the start: a mission that never reaches it is refused at its first place
+    [v] = gp.check_mission(_mission(s, (10.0, 10.0), (60.0, 10.0), (210.0, 10.0)), scenario=replanned).violations
+    assert (v.end, v.where, round(v.value, 1)) == (End.START, "item 2", 100.0)

@@ -39,11 +39,12 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    above home, and say so).
 
    With a scenario the mission must also fly from its start to its goal (`Kind.ENDPOINT`): the
-   first place a navigation item sends the vehicle must be the start (or the scenario's
-   approach point, then the start) and the last the goal, within
-   `checks.violation.ENDPOINT_TOLERANCE_M` horizontally. A takeoff at home is not a place (the
-   vehicle climbs where it stands) and an RTL after the goal is the finish, so the planner's
-   missions (takeoff, start, ..., goal, land or RTL) pass.
+   first place a navigation item sends the vehicle must be the start and the last the goal,
+   within `checks.violation.ENDPOINT_TOLERANCE_M` horizontally. A takeoff at home is not a
+   place (the vehicle climbs where it stands) and an RTL after the goal is the finish, so the
+   planner's missions (takeoff, start, ..., goal, land or RTL) pass. When the scenario has an
+   approach point (replanned in flight, `Scenario.approach`), the mission may reach the start
+   after other places: the items flown before the new route joins the mission at its start.
 
 3. **Energy** (only when the scenario declares `[vehicle] battery_wh` or a `[weather]` wind):
    `mission.energy` estimates every leg's time, energy and the battery left; a leg the aircraft
@@ -68,8 +69,8 @@ from ..mission.items import (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FEN
                              CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FENCE_CIRCLES, GLOBAL_FRAMES, AltFrame, Mission, MissionItem)
 from ..mission.energy import FlightEstimate, estimate_of
-from ..mission.route import (DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, LegKind, Route, RouteFrame,
-                             RoutePoint, Stop, build_route)
+from ..mission.route import (DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, LegKind, Route, RouteFrame, Stop,
+                             build_route)
 from ..world.scenario import Scenario
 from .energy import energy_violations
 from .path import Violation, angle_violations, check_path, clearance_violations, start_goal_violations
@@ -176,7 +177,8 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
         assumptions.append(f"the RTL return flies at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
     if scenario is None and any(AltFrame.of_mav(it.frame) is AltFrame.TERRAIN for it in items):
         assumptions.append("terrain-frame altitudes are heights above home (no DEM given: pass a scenario to check them over terrain)")
-    violations = route_violations(route, scenario)
+    violations = [] if scenario is None else _start_goal(route, scenario)
+    violations += route_violations(route, scenario)
     flight = estimate_of(route.legs, scenario)
     if flight is not None:
         violations += energy_violations(flight)
@@ -195,11 +197,8 @@ def route_violations(route: Route, scenario: Scenario | None) -> list[Violation]
         geo = absolute_path_geometry(np.array([[p.x, p.y] for p in points]), np.array([p.z for p in points]))
         return angle_violations(geo, DEFAULT_TURN_MAX_DEG, DEFAULT_CLIMB_MAX_DEG, [p.label for p in points],
                                 [p.seq for p in points])
-    ends = _flown_positions(route)
-    violations = start_goal_violations(scenario, np.array([[p.x, p.y] for p in ends]), [p.label for p in ends],
-                                       [p.seq for p in ends])
     points = route.checked_points()
-    violations += check_path(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in points]),
+    violations = check_path(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in points]),
                             [p.label for p in points], [p.seq for p in points])
     if route.rtl_return is not None:
         start, home = route.rtl_return
@@ -210,14 +209,18 @@ def route_violations(route: Route, scenario: Scenario | None) -> list[Violation]
     return violations
 
 
-def _flown_positions(route: Route) -> list[RoutePoint]:
-    """The places the mission's navigation items send the vehicle, in order: where the start -> goal
-    rule looks. A takeoff's top is not one (Copter climbs where it stands, home, whatever the
-    item's lat/lon), nor is the RTL's home; a circle's is its centre. A mission that flies to
-    no place is measured at where its climb ends."""
-    out = [leg.circle.centre if leg.kind is LegKind.CIRCLE else leg.end for leg in route.legs
-           if leg.kind is LegKind.CIRCLE or (leg.kind is LegKind.CRUISE and leg.end.stop in (Stop.ITEM, Stop.LAND_APPROACH))]
-    return out or [route.cruise[-1]]
+def _start_goal(route: Route, scenario: Scenario) -> list[Violation]:
+    """The whole mission against the scenario's start and goal (`checks.path.start_goal_violations`),
+    at the places its navigation items send the vehicle, in order. A takeoff's top is not one
+    (Copter climbs where it stands, home, whatever the item's lat/lon), nor is the RTL's home; a
+    circle's is its centre; a mission that flies to no place is measured where its climb ends.
+    Not part of `route_violations`: replanning holds a flying vehicle's remaining route to that,
+    which begins wherever the vehicle is."""
+    ends = [leg.circle.centre if leg.kind is LegKind.CIRCLE else leg.end for leg in route.legs
+            if leg.kind is LegKind.CIRCLE or (leg.kind is LegKind.CRUISE and leg.end.stop in (Stop.ITEM, Stop.LAND_APPROACH))]
+    ends = ends or [route.cruise[-1]]
+    return start_goal_violations(scenario, np.array([[p.x, p.y] for p in ends]), [p.label for p in ends],
+                                 [p.seq for p in ends], joined_in_flight=True)
 
 
 def _round_circle(found: list[Violation], circle: Circle) -> list[Violation]:

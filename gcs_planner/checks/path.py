@@ -48,13 +48,17 @@ def check_path(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None =
 
 
 def start_goal_violations(scenario: Scenario, W: np.ndarray, labels: Sequence[str] | None = None,
-                          seqs: Sequence[int | None] | None = None) -> list[Violation]:
+                          seqs: Sequence[int | None] | None = None, *, joined_in_flight: bool = False) -> list[Violation]:
     """The path W (N, 2+) against the scenario's start and goal (`violation.endpoint_violations`):
-    its first point must be the start and its last the goal, or the legs from the start and to the
-    goal were never checked. Not part of `check_path`, which also holds routes that begin at a
-    takeoff (the mission gate) and the research paths `evaluate` scores; the gates add it."""
-    return endpoint_violations(np.asarray(W, dtype=float)[:, :2], scenario.start, scenario.goal, None,
-                               Refs(labels, seqs).point)
+    its first point must be the start (or, with `Scenario.approach`, the approach and then the
+    start) and its last the goal, or the legs from the start and to the goal were never checked.
+    `joined_in_flight` (a mission gated against a scenario with an approach) lets the start come
+    after other points: the items flown before the replanned route joins. Not part of
+    `check_path`, which also holds routes that begin at a takeoff (the mission gate) and the
+    research paths `evaluate` scores; the gates add it."""
+    approach = None if scenario.approach is None else scenario.approach[:2]
+    return endpoint_violations(np.asarray(W, dtype=float)[:, :2], scenario.start, scenario.goal, Refs(labels, seqs).point,
+                               approach_xy=approach, joined_in_flight=joined_in_flight and approach is not None)
 
 
 def angle_violations(geo: PathGeometry, turn_max_deg: float, climb_max_deg: float,

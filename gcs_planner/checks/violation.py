@@ -231,18 +231,23 @@ def band_violations(height_m: Sequence[float], h_min_m: float, h_max_m: float,
 
 
 def endpoint_violations(points_xy: np.ndarray, start_xy: Sequence[float], goal_xy: Sequence[float],
-                        approach_xy: Sequence[float] | None, ref: Callable[[int], Ref]) -> list[Violation]:
+                        ref: Callable[[int], Ref], *, approach_xy: Sequence[float] | None = None,
+                        joined_in_flight: bool = False) -> list[Violation]:
     """A route that does not run from the start to the goal: `points_xy` (N, 2), the positions the
-    route flies to in order, must begin within ENDPOINT_TOLERANCE_M of `start_xy` (or, when the
-    scenario has an approach point, may begin at `approach_xy` and go on to the start) and end
-    within it of `goal_xy`. Otherwise the leg from where the vehicle is to the route's first
-    point, or from its last to the goal, was never checked. Horizontal only: the height at
-    each end is held by the altitude band like every other point's."""
+    route flies to in order, must begin within ENDPOINT_TOLERANCE_M of `start_xy` and end within
+    it of `goal_xy`; otherwise the leg from where the vehicle is to the route's first point, or
+    from its last to the goal, was never checked. A route may begin at `approach_xy` (a vehicle
+    in the air flies from it into the start) and go on to the start; with `joined_in_flight` the
+    start may come after any points (a mission replanned in flight: the items flown before the
+    new route joins it). Horizontal only: the height at each end is held by the altitude band
+    like every other point's."""
     P = np.asarray(points_xy, dtype=float).reshape(-1, 2)
     start, goal = np.asarray(start_xy, dtype=float)[:2], np.asarray(goal_xy, dtype=float)[:2]
-    first = 0
-    if (approach_xy is not None and len(P) > 2
-            and np.hypot(*(P[0] - np.asarray(approach_xy, dtype=float)[:2])) <= ENDPOINT_TOLERANCE_M):
+    at_start = np.flatnonzero(np.hypot(*(P - start).T) <= ENDPOINT_TOLERANCE_M)
+    first = 0  # the point that must be the start
+    if joined_in_flight and len(at_start):
+        first = int(at_start[0])
+    elif approach_xy is not None and len(P) > 2 and np.hypot(*(P[0] - np.asarray(approach_xy, dtype=float)[:2])) <= ENDPOINT_TOLERANCE_M:
         first = 1  # flown in from the approach: the next point must be the start
     out = []
     for end, j, target in ((End.START, first, start), (End.GOAL, len(P) - 1, goal)):
