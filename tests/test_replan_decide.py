@@ -155,3 +155,11 @@ def test_a_route_ending_before_the_lead_point_is_no_route(flat):
     decision = replan_from(flat, east(speed=100.0), remaining=remaining_from(flat), new_threats=cylinder(1200.0, 500.0, 50.0),
                            budget_s=1.0, lead_s=19.0)
     assert isinstance(decision, NoRoute) and decision.cause is NoRouteCause.LEAD_PAST_ROUTE
+
+
+def test_a_lead_point_outside_the_area_is_no_route(flat):
+    """Flying north at 10 m/s from y = 990: 20 m on is y = 1010, beyond the area's edge (1000)."""
+    state = VehicleState(1000.0, 990.0, 150.0, course_deg=0.0, ground_speed_m_s=10.0, seq=4)
+    decision = replan_from(flat, state, remaining=None, new_threats=cylinder(1500.0, 500.0, 20.0))
+    assert isinstance(decision, NoRoute) and decision.cause is NoRouteCause.LEAD_OUTSIDE_AREA
+    assert decision.reason.startswith("the vehicle will be at (1000.0, 1010.0)")

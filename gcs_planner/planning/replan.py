@@ -91,6 +91,7 @@ class NoRouteCause(StrEnum):
     GOAL_IN_ZONE = "goal in zone"  # the goal lies inside a keep-out: no route can end there
     LEAD_IN_ZONE = "lead in zone"  # the vehicle meets a keep-out before a new route can be in place
     LEAD_PAST_ROUTE = "lead past route"  # the vehicle reaches the end of its route before then
+    LEAD_OUTSIDE_AREA = "lead outside area"  # the vehicle will be outside the search area by then
     UNREACHABLE = "unreachable"  # the keep-outs ring the goal off from the lead point
     NO_FLYABLE_ROUTE = "no flyable route"  # the planner's best route in the budget breaks a limit
 
@@ -267,6 +268,10 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     lead = lead_point(state, remaining, budget_s + lead_s)
     if lead.past_route:
         return refuse(NoRouteCause.LEAD_PAST_ROUTE, "the vehicle reaches the end of its route before a new one can be uploaded")
+    x_min, x_max, y_min, y_max = zoned.area
+    if not (x_min <= lead.xy[0] <= x_max and y_min <= lead.xy[1] <= y_max):
+        return refuse(NoRouteCause.LEAD_OUTSIDE_AREA, f"the vehicle will be at ({lead.xy[0]:.1f}, {lead.xy[1]:.1f}) when a "
+                      f"new route can be uploaded, outside the search area x {[x_min, x_max]}, y {[y_min, y_max]}")
     if len(lead.stretch) > 1:
         ground = zoned.terrain.height(lead.stretch[:, 0], lead.stretch[:, 1], zoned.cost.terrain_sampling)
         hit = clearance_violations(zoned, np.column_stack([lead.stretch[:, :2], lead.stretch[:, 2] - ground]))
