@@ -132,10 +132,12 @@ def test_the_lead_point_along_the_route_by_hand(flat):
     assert lead.xy == pytest.approx([620.0, 500.0], abs=0.02)
     assert lead.alt_amsl_m == pytest.approx(150.0)
     assert lead.approach == pytest.approx([600.0, 500.0, 150.0], abs=0.02)
+    assert lead.seq == 4  # still flying to item 4: the new route joins the mission there
     # 30 m/s x 10 s = 300 m: past item 4 (220 m on) and 80 m along the next leg, which it flies from item 4
     far = lead_point(east(speed=30.0), remaining_from(flat), 10.0)
     assert far.xy == pytest.approx([900.0, 500.0], abs=0.05)
     assert far.approach == pytest.approx([820.0, 500.0, 150.0], abs=0.05)
+    assert far.seq == 5 and len(far.stretch) == 3  # here, item 4, the lead point on the leg to item 5
 
 
 def test_the_lead_point_without_a_route_follows_the_course():
@@ -143,6 +145,7 @@ def test_the_lead_point_without_a_route_follows_the_course():
     lead = lead_point(state, None, 5.0)  # 20 m at 30 deg from north: (10, 17.32) on
     assert lead.xy == pytest.approx([110.0, 200.0 + 20.0 * np.sqrt(3) / 2])
     assert lead.approach == pytest.approx([100.0, 200.0, 300.0])
+    assert lead.seq == 2  # MISSION_CURRENT
 
 
 def test_a_hovering_vehicle_has_no_approach():

@@ -57,6 +57,7 @@ def test_the_new_route_starts_at_the_lead_point_and_ends_at_the_goal(detour):
     assert detour.waypoints[0] == pytest.approx([620.0, 500.0, 150.0], abs=0.02)
     assert detour.approach == pytest.approx([600.0, 500.0, 150.0], abs=0.02)
     assert detour.waypoints[-1] == pytest.approx([1900.0, 500.0, 150.0], abs=0.02)
+    assert detour.lead.seq == 4 and detour.lead.xy == pytest.approx(detour.waypoints[0][:2], abs=0.02)  # as stored: mm
 
 
 def test_the_first_leg_turns_at_most_45_degrees_from_the_course(detour):

@@ -121,6 +121,7 @@ class NewRoute:
     scenario: Scenario
     blocked_by: tuple[Violation, ...]
     timings: Timings
+    lead: LeadPoint | None = None  # where the route starts, what is flown until then, the item it joins at
 
     @property
     def reason(self) -> str:
@@ -153,6 +154,7 @@ class LeadPoint:
     flies from into the lead point; a hovering vehicle (one row) has none: it can turn any way."""
 
     stretch: np.ndarray
+    seq: int  # the mission item the vehicle flies to at the lead point: where the new route joins the mission
     past_route: bool = False  # the route ends before the lead distance is flown
 
     @property
@@ -175,23 +177,21 @@ def lead_point(state: VehicleState, remaining: Route | None, lead_time_s: float)
     straight on along its course at its altitude."""
     here = np.array([state.x_m, state.y_m, state.alt_amsl_m])
     if state.ground_speed_m_s < HOVER_SPEED_M_S:
-        return LeadPoint(here[None])
+        return LeadPoint(here[None], state.seq)
     left = state.ground_speed_m_s * max(lead_time_s, 0.0)
     if remaining is None:
         c = math.radians(state.course_deg)
-        return LeadPoint(np.stack([here, here + left * np.array([math.sin(c), math.cos(c), 0.0])]))
-    points = [here] + [np.array([p.x, p.y, p.z]) for p in remaining.cruise[1:]]
+        return LeadPoint(np.stack([here, here + left * np.array([math.sin(c), math.cos(c), 0.0])]), state.seq)
     stretch = [here]
-    for a, b in zip(points, points[1:]):
+    for target in remaining.cruise[1:]:  # stretch[k] is cruise[k]: the points passed, in order
+        a, b = stretch[-1], np.array([target.x, target.y, target.z])
         length = float(np.hypot(*(b[:2] - a[:2])))
-        if length <= 0.0:
-            continue
-        if left <= length:
+        if left <= length and length > 0.0:
             stretch.append(a + (left / length) * (b - a))
-            return LeadPoint(np.stack(stretch))
+            return LeadPoint(np.stack(stretch), target.seq)
         left -= length
         stretch.append(b)
-    return LeadPoint(np.stack(stretch), past_route=True)
+    return LeadPoint(np.stack(stretch), remaining.cruise[-1].seq, past_route=True)
 
 
 def remaining_violations(remaining: Route, scenario: Scenario) -> list[Violation]:
@@ -295,4 +295,4 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
         return refuse(NoRouteCause.NO_FLYABLE_ROUTE, outcome.no_route.message, plan_s, gate_s)
     W = outcome.waypoints[0 if approach is None else 1:]
     timings = Timings(t_decided - t0, plan_s, gate_s, time.perf_counter() - t0)
-    return NewRoute(W, approach, outcome.cost, outcome, outcome.scenario, blocked, timings)
+    return NewRoute(W, approach, outcome.cost, outcome, outcome.scenario, blocked, timings, lead)
