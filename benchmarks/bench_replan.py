@@ -1,6 +1,6 @@
 """Replanning in flight (issue 22): how long from "a new zone is known" to "a new route passed the checks".
 
-    python -m benchmarks.bench_replan            # from the repo root; --runs, --seed, --budget (repeatable)
+    python -m benchmarks.bench_replan            # from the repo root; --runs, --seed, --budget (repeatable), --cold
 
 The default scenario's route (planned once, evaluation budget), flown at 10 m/s (ArduPilot's
 WPNAV_SPEED default); at a third of its length a 300 m cylinder appears on the remaining route,
@@ -18,7 +18,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import pickle
 import statistics
+import subprocess
+import sys
+import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +33,7 @@ from gcs_planner.mission.build import path_to_mission
 from gcs_planner.mission.items import Mission
 from gcs_planner.mission.route import Route, RouteFrame, build_route
 from gcs_planner.planning.pipeline import plan_path
-from gcs_planner.planning.replan import DEFAULT_BUDGET_S, DEFAULT_LEAD_S, NewRoute, VehicleState, replan_from
+from gcs_planner.planning.replan import DEFAULT_BUDGET_S, DEFAULT_LEAD_S, NewRoute, VehicleState, replan_from, warm_up
 from gcs_planner.world.loader import load_scenario
 from gcs_planner.world.scenario import Scenario, Threats
 
@@ -111,16 +116,50 @@ def report_planning(case: ReplanCase, runs: int, seed: int, budget_s: float = DE
     return routes
 
 
+def _cold_child(case_file: str, warm: bool) -> None:
+    """In a fresh process: (optionally `warm_up`, then) one replan; prints what it took."""
+    started = time.perf_counter()
+    with open(case_file, "rb") as f:
+        case = pickle.load(f)
+    warm_s = warm_up(case.scenario) if warm else 0.0
+    d = replan_from(case.scenario, case.state, remaining=case.remaining, new_threats=case.zone, seed=1)
+    print(f"{type(d).__name__} {d.timings.total_s:.3f} {warm_s:.3f} {time.perf_counter() - started:.3f}")
+
+
+def report_cold(case: ReplanCase, runs: int) -> None:
+    """The first replan in a fresh process, without and with `warm_up` before it."""
+    print(f"\ncold: the first replan in a fresh process (1 s budget), {runs} processes each")
+    with tempfile.TemporaryDirectory() as folder:
+        case_file = str(Path(folder) / "case.pkl")
+        with open(case_file, "wb") as f:
+            pickle.dump(case, f)
+        for warm in (False, True):
+            lines = [subprocess.run([sys.executable, "-m", "benchmarks.bench_replan", "--cold-child", case_file]
+                                    + (["--warm-up"] if warm else []), capture_output=True, text=True, cwd=REPO,
+                                    check=True).stdout.split() for _ in range(runs)]
+            kinds = [line[0] for line in lines]
+            print(f"  {'after warm_up' if warm else 'no warm-up':13s} replan {_spread([float(x[1]) for x in lines])} s; "
+                  f"warm_up {_spread([float(x[2]) for x in lines])} s; new routes {kinds.count('NewRoute')}/{runs} "
+                  f"(load {os.getloadavg()[0]:.2f})")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=12, help="replans behind each median (at least 10)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--budget", type=float, action="append", help=f"planning budget, s (repeatable; default {DEFAULT_BUDGET_S:g})")
+    parser.add_argument("--cold", type=int, default=3, help="fresh processes for the cold first replan (0: skip)")
+    parser.add_argument("--cold-child", help=argparse.SUPPRESS)
+    parser.add_argument("--warm-up", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.cold_child:
+        return _cold_child(args.cold_child, args.warm_up)
     print(describe())
     case = default_case()
     for budget in args.budget or [DEFAULT_BUDGET_S]:
         report_planning(case, args.runs, args.seed, budget)
+    if args.cold:
+        report_cold(case, args.cold)
 
 
 if __name__ == "__main__":

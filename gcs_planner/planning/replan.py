@@ -36,15 +36,17 @@ from ..checks.mission import route_violations
 from ..checks.path import Violation, clearance_violations
 from ..checks.violation import Kind
 from ..cost.margin import GATE_MARGIN
-from ..cost.model import CostBreakdown
+from ..cost.model import CostBreakdown, CostModel
 from ..errors import GoalUnreachable
 from ..mission.route import Route, Stop
 from ..world.scenario import Scenario, Threats
 from ..world.zones import with_zones
 from .pipeline import PlanOutcome, plan_path
+from .stored import as_stored
+from .turn_in import turn_in
 
 __all__ = ["DEFAULT_BUDGET_S", "DEFAULT_LEAD_S", "HOVER_SPEED_M_S", "VehicleState", "Timings", "NoRouteCause",
-           "Unchanged", "NewRoute", "NoRoute", "ReplanDecision", "LeadPoint", "lead_point", "remaining_violations", "replan_from"]
+           "Unchanged", "NewRoute", "NoRoute", "ReplanDecision", "LeadPoint", "lead_point", "remaining_violations", "replan_from", "warm_up"]
 
 DEFAULT_BUDGET_S = 1.0  # `fly --replan-budget`'s default: the planning wall time
 DEFAULT_LEAD_S = 1.0  # upload + verify + set current on a local link (replan-fly measures it: bench_replan)
@@ -231,6 +233,19 @@ def _goal_in_zone(scenario: Scenario) -> str | None:
     return None
 
 
+def warm_up(scenario: Scenario, budget_s: float = 0.2) -> float:
+    """Plan once, briefly, before take-off; the seconds it took.
+
+    Why: the first plan in a process imports numba and loads the compiled cost kernel inside its
+    budget (about 1 s of it here, with six other engineers on two cores), leaving the search little
+    time: cold, 2 of 3 fresh processes found a route in the 1 s budget, the third came back
+    `NoRoute`; after `warm_up`, 3 of 3 (benchmarks/bench_replan.py, "cold"). The flight side calls
+    it before the first replan can be needed (before arming)."""
+    started = time.perf_counter()
+    plan_path(scenario, algorithm="hybrid", time_budget_s=budget_s)
+    return time.perf_counter() - started
+
+
 def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | None,
                 new_threats: Threats = Threats(), new_keep_outs: tuple[np.ndarray, ...] = (),
                 budget_s: float = DEFAULT_BUDGET_S, lead_s: float = DEFAULT_LEAD_S,
@@ -278,10 +293,14 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
         if hit:
             return refuse(NoRouteCause.LEAD_IN_ZONE, "the vehicle meets a keep-out before a new route can be uploaded: "
                           f"{hit[0].message}")
-    start = np.array([*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)])
+    start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)]]))[0]  # as its mission item holds it
     a = lead.approach
     approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]))])
-    planned = replace(zoned, start=start, approach=approach)
+    fixed = np.zeros((0, 3)) if approach is None else turn_in(zoned, approach, start)
+    if fixed is None:  # turning in on either side meets a limit: the planner tries from the lead point
+        fixed = np.zeros((0, 3))
+    joined = np.vstack([start, fixed])  # the fixed points; the plan starts at the last, flown into from the one before
+    planned = replace(zoned, start=joined[-1], approach=joined[-2] if len(joined) > 1 else approach)
     left = budget_s - (time.perf_counter() - t0)
     if left <= 0.0 and iterations is None:
         return refuse(NoRouteCause.NO_FLYABLE_ROUTE, f"no time left to plan in {budget_s:g} s")
@@ -293,6 +312,10 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     plan_s, gate_s = outcome.timings_s["total"], outcome.timings_s["check"]
     if outcome.no_route is not None:
         return refuse(NoRouteCause.NO_FLYABLE_ROUTE, outcome.no_route.message, plan_s, gate_s)
-    W = outcome.waypoints[0 if approach is None else 1:]
+    # the turn-in's legs passed check_path (turn_in), the plan's from the last turn-in point on
+    # passed it in plan_path, every point as its mission stores it: together, the whole route
+    W = np.vstack([joined[:-1], outcome.waypoints[0 if planned.approach is None else 1:]])
+    route = replace(outcome.scenario, start=W[0], approach=approach, n_waypoints=len(W) - 2)
+    cost = CostModel.from_scenario(route).evaluate(W if approach is None else np.vstack([approach, W])) if len(fixed) else outcome.cost
     timings = Timings(t_decided - t0, plan_s, gate_s, time.perf_counter() - t0)
-    return NewRoute(W, approach, outcome.cost, outcome, outcome.scenario, blocked, timings, lead)
+    return NewRoute(W, approach, cost, outcome, route, blocked, timings, lead)

@@ -1,0 +1,80 @@
+"""Turning a vehicle that flies away from its goal round within the turn limit (planning.turn_in),
+on the flat scenario of test_replan_decide (area 2 km x 1 km, goal (1900, 500), turn limit 45 deg)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from gcs_planner.checks.path import check_path
+from gcs_planner.planning.replan import NewRoute, VehicleState, replan_from
+from gcs_planner.planning.turn_in import turn_in
+from test_replan_decide import cylinder, flat  # noqa: F401 (the fixture)
+from test_replan_route import ITERATIONS, heading_change_deg
+
+
+def turns_deg(P: np.ndarray) -> list[float]:
+    """The turn at every interior point of a polyline, from the legs' directions."""
+    out = []
+    for a, b, c in zip(P, P[1:], P[2:]):
+        h1 = math.degrees(math.atan2(b[1] - a[1], b[0] - a[0]))
+        h2 = math.degrees(math.atan2(c[1] - b[1], c[0] - b[0]))
+        out.append(abs((h2 - h1 + 180.0) % 360.0 - 180.0))
+    return out
+
+
+def test_no_turn_in_when_the_goal_is_within_the_limit(flat):
+    # heading east at (1000, 500): the goal is straight ahead
+    assert turn_in(flat, np.array([900.0, 500.0, 150.0]), np.array([1000.0, 500.0, 150.0])).shape == (0, 3)
+
+
+def test_heading_away_from_the_goal_turns_round_in_35_degree_steps(flat):
+    """Heading west at (1000, 500), the goal 900 m east: legs of 90 m (a tenth of 900), each turning
+    35 deg (the 45 deg limit less the 10 deg margin), until the goal lies within 35 deg of the heading."""
+    approach, start = np.array([1100.0, 500.0, 150.0]), np.array([1000.0, 500.0, 150.0])
+    points = turn_in(flat, approach, start)
+    P = np.vstack([approach, start, points])
+    assert len(points) >= 1
+    assert np.hypot(*np.diff(P[1:, :2], axis=0).T) == pytest.approx(90.0, abs=0.02)  # stored: mm
+    assert turns_deg(P) == pytest.approx([35.0] * len(points), abs=0.05)
+    to_goal = lambda p, q: heading_change_deg(math.degrees(math.atan2(q[0] - p[0], q[1] - p[1])), q, flat.goal)  # noqa: E731
+    assert to_goal(P[-2], P[-1]) <= 35.0  # it stops once the goal is within a step ...
+    assert to_goal(P[-3], P[-2]) > 35.0  # ... and not before
+    assert (points[:, 2] == 150.0).all()
+
+
+def test_turning_in_goes_the_other_way_round_when_a_zone_is_on_the_near_side(flat):
+    """Heading west at (1000, 500) with the goal due east, the turn goes right (north) first; a
+    cylinder north of the start makes it go left (south) instead."""
+    approach, start = np.array([1100.0, 500.0, 150.0]), np.array([1000.0, 500.0, 150.0])
+    first = turn_in(flat, approach, start)
+    assert first[0][1] > 500.0  # right of a westward heading is north
+    blocked = dataclasses.replace(flat, threats=cylinder(926.0, 552.0, 30.0))  # on the first northward leg
+    other = turn_in(blocked, approach, start)
+    assert other[0][1] < 500.0
+    assert check_path(blocked, np.vstack([start, other])) == []
+
+
+def test_a_vehicle_flying_away_from_its_goal_gets_a_route_within_the_turn_limit(flat):
+    state = VehicleState(1000.0, 500.0, 150.0, course_deg=270.0, ground_speed_m_s=10.0, seq=4)
+    for seed in (1, 2, 3):
+        decision = replan_from(flat, state, remaining=None, new_threats=cylinder(1500.0, 900.0, 20.0), seed=seed,
+                               iterations=ITERATIONS)
+        assert isinstance(decision, NewRoute)
+        W = decision.waypoints
+        assert W[0] == pytest.approx([980.0, 500.0, 150.0], abs=0.02)  # 10 m/s x 2 s west
+        assert heading_change_deg(270.0, W[0], W[1]) <= 45.0
+        assert max(turns_deg(np.vstack([decision.approach, W]))) <= 45.0
+        assert W[-1] == pytest.approx(flat.goal, abs=0.02)
+
+
+def test_no_turn_in_within_the_limit_even_beyond_a_step(flat):
+    """Heading 40 deg left of the goal: more than a turn-in step (35 deg), within the limit (45
+    deg): the planner turns at the lead point itself."""
+    start = np.array([1000.0, 500.0, 150.0])
+    a = math.radians(40.0)
+    approach = start - 100.0 * np.array([math.cos(a), math.sin(a), 0.0])
+    assert turn_in(flat, approach, start).shape == (0, 3)
