@@ -17,10 +17,12 @@ typed decision it returns:
    point to the turn limit like any interior turn (the junction with the leg being flown).
 3. **Replan.** The anytime planner (`pipeline.plan_path`, hybrid, wall-time budget) from the
    lead point to the original goal; its route passed `check_path` (with the junction) or it is
-   `NoRoute` with the reason.
+   `NoRoute` with the reason. A vehicle flying away from its goal is first turned round in fixed
+   steps within the turn limit (`turn_in`): the planner's seeds know nothing of the heading.
 
 Obvious impossibilities (the goal inside a new keep-out, the lead stretch through one) are said
-before any planning, in microseconds rather than a budget.
+before any planning, in microseconds rather than a budget. The first plan in a process is slow
+(numba loads): `warm_up` before take-off. docs/algorithms.md, "Replanning from the air".
 """
 
 from __future__ import annotations
@@ -233,6 +235,28 @@ def _goal_in_zone(scenario: Scenario) -> str | None:
     return None
 
 
+def _obvious_no_route(zoned: Scenario, lead: LeadPoint) -> tuple[NoRouteCause, str] | None:
+    """Why no new route can exist, seen without planning: the goal in a keep-out, the lead point
+    past the route's end or outside the area, the stretch flown until then through a keep-out or
+    too near the terrain (it is flown as planned, whatever is uploaded); None if none of these."""
+    in_zone = _goal_in_zone(zoned)
+    if in_zone is not None:
+        return NoRouteCause.GOAL_IN_ZONE, in_zone
+    if lead.past_route:
+        return NoRouteCause.LEAD_PAST_ROUTE, "the vehicle reaches the end of its route before a new one can be uploaded"
+    x_min, x_max, y_min, y_max = zoned.area
+    if not (x_min <= lead.xy[0] <= x_max and y_min <= lead.xy[1] <= y_max):
+        return NoRouteCause.LEAD_OUTSIDE_AREA, (f"the vehicle will be at ({lead.xy[0]:.1f}, {lead.xy[1]:.1f}) when a new "
+                                               f"route can be uploaded, outside the search area x {[x_min, x_max]}, "
+                                               f"y {[y_min, y_max]}")
+    if len(lead.stretch) > 1:
+        ground = zoned.terrain.height(lead.stretch[:, 0], lead.stretch[:, 1], zoned.cost.terrain_sampling)
+        hit = clearance_violations(zoned, np.column_stack([lead.stretch[:, :2], lead.stretch[:, 2] - ground]))
+        if hit:
+            return NoRouteCause.LEAD_IN_ZONE, f"the vehicle meets a keep-out before a new route can be uploaded: {hit[0].message}"
+    return None
+
+
 def warm_up(scenario: Scenario, budget_s: float = 0.2) -> float:
     """Plan once, briefly, before take-off; the seconds it took.
 
@@ -277,22 +301,10 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
         return NoRoute(cause, reason, blocked, Timings(t_decided - t0, plan_s, gate_s, now - t0))
 
     t_decided = time.perf_counter()
-    in_zone = _goal_in_zone(zoned)
-    if in_zone is not None:
-        return refuse(NoRouteCause.GOAL_IN_ZONE, in_zone)
     lead = lead_point(state, remaining, budget_s + lead_s)
-    if lead.past_route:
-        return refuse(NoRouteCause.LEAD_PAST_ROUTE, "the vehicle reaches the end of its route before a new one can be uploaded")
-    x_min, x_max, y_min, y_max = zoned.area
-    if not (x_min <= lead.xy[0] <= x_max and y_min <= lead.xy[1] <= y_max):
-        return refuse(NoRouteCause.LEAD_OUTSIDE_AREA, f"the vehicle will be at ({lead.xy[0]:.1f}, {lead.xy[1]:.1f}) when a "
-                      f"new route can be uploaded, outside the search area x {[x_min, x_max]}, y {[y_min, y_max]}")
-    if len(lead.stretch) > 1:
-        ground = zoned.terrain.height(lead.stretch[:, 0], lead.stretch[:, 1], zoned.cost.terrain_sampling)
-        hit = clearance_violations(zoned, np.column_stack([lead.stretch[:, :2], lead.stretch[:, 2] - ground]))
-        if hit:
-            return refuse(NoRouteCause.LEAD_IN_ZONE, "the vehicle meets a keep-out before a new route can be uploaded: "
-                          f"{hit[0].message}")
+    obvious = _obvious_no_route(zoned, lead)
+    if obvious is not None:
+        return refuse(*obvious)
     start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)]]))[0]  # as its mission item holds it
     a = lead.approach
     approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]))])
