@@ -61,8 +61,9 @@ class VehicleState:
     """Where the vehicle is and how it moves, in the scenario's planning frame.
 
     `course_deg` is the direction of travel over the ground, degrees clockwise from the frame's
-    +y axis (grid north), as MAVLink's `cog`; `seq` is MISSION_CURRENT's item. The altitude is
-    AMSL, as GLOBAL_POSITION_INT reports it; `h_m` turns it into the scenario's height above terrain.
+    +y axis (grid north), as MAVLink's `cog` (the lead point follows it when no remaining route is
+    given, else the route); `seq` is MISSION_CURRENT's item. The altitude is
+    AMSL, as GLOBAL_POSITION_INT reports it (the planner turns it into height above the terrain).
     """
 
     x_m: float
@@ -71,11 +72,6 @@ class VehicleState:
     course_deg: float
     ground_speed_m_s: float
     seq: int
-
-    def h_m(self, scenario: Scenario) -> float:
-        """Height above the scenario's terrain at the vehicle's position."""
-        ground = scenario.terrain.height(np.array([self.x_m]), np.array([self.y_m]), scenario.cost.terrain_sampling)
-        return self.alt_amsl_m - float(ground[0])
 
 
 @dataclass(frozen=True)
