@@ -72,3 +72,16 @@ def test_check_path_refuses_a_sharp_junction(flat):
     W = WaypointEncoding.from_scenario(s).decode(np.zeros(12))
     turns = [v for v in check_path(s, W) if v.kind == "turn"]
     assert [(v.at.waypoint, round(v.value, 6)) for v in turns] == [(1, 90.0)]  # waypoint 1 is the start
+
+
+@pytest.mark.parametrize("kernel", ["numpy", "numba"])
+def test_without_an_approach_the_problem_costs_exactly_the_path_it_always_did(flat, kernel):
+    """The optimiser's objective on decision vectors, through the encoding, is bit for bit the cost
+    of the start -> waypoints -> goal path built by hand: approach None changes no number."""
+    from gcs_planner.planning.problem import PathProblem
+
+    problem = PathProblem(flat, kernel)
+    X = np.random.default_rng(7).normal(scale=30.0, size=(8, 12))
+    by_hand = np.concatenate([np.broadcast_to([100.0, 500.0, 150.0], (8, 1, 3)), _line() + X.reshape(8, 4, 3),
+                              np.broadcast_to([1900.0, 500.0, 150.0], (8, 1, 3))], axis=1)
+    assert np.array_equal(problem.evaluate(X), CostModel.from_scenario(flat, kernel).evaluate(by_hand).penalised)
