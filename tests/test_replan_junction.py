@@ -1,6 +1,6 @@
 """The approach point (Scenario.approach): the junction of a new route with the leg being flown is
 an interior turn and leg for the encoding, both cost kernels and check_path; without it nothing
-changes. Flat scenario of test_replan_decide: start (100, 500, 150), goal (1900, 500, 150), four
+changes. Flat scenario of tests/replan_case.py: start (100, 500, 150), goal (1900, 500, 150), four
 interior waypoints on the line at mid-band (150 m)."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import pytest
 from gcs_planner.checks.path import check_path
 from gcs_planner.cost.encoding import WaypointEncoding
 from gcs_planner.cost.model import CostModel
-from test_replan_decide import flat  # noqa: F401 (the fixture)
+from replan_case import flat  # noqa: F401 (the fixture)
 
 SOUTH = np.array([100.0, 400.0, 150.0])  # 100 m south of the start: arriving northbound, leaving east is a 90 deg turn
 WEST = np.array([0.0, 500.0, 150.0])  # 100 m west: straight on

@@ -1,6 +1,6 @@
 """Replanning in flight, the new route (issue 22 item 3): from the lead point, through the junction
 with the leg being flown, clear of the new zone, to the original goal. Expected values by hand
-geometry on the flat scenario of test_replan_decide (ground 0 m AMSL, route y = 500)."""
+geometry on the flat scenario of tests/replan_case.py (ground 0 m AMSL, route y = 500)."""
 
 from __future__ import annotations
 
@@ -11,24 +11,7 @@ import pytest
 
 from gcs_planner.checks.path import check_path
 from gcs_planner.planning.replan import NewRoute, NoRoute, NoRouteCause, VehicleState, replan_from
-from test_replan_decide import cylinder, east, flat, remaining_from  # noqa: F401 (the fixture)
-
-ITERATIONS = 40  # a fixed evaluation budget: the same route on any machine (replan_from's `iterations`)
-
-
-def point_segment_distance(p, a, b) -> float:
-    """Distance from point p to segment ab in the plane, by projection."""
-    p, a, b = (np.asarray(v, dtype=float)[:2] for v in (p, a, b))
-    ab = b - a
-    t = 0.0 if not ab.any() else min(1.0, max(0.0, float((p - a) @ ab / (ab @ ab))))
-    return float(np.hypot(*(a + t * ab - p)))
-
-
-def heading_change_deg(course_deg: float, a, b) -> float:
-    """Angle between a course (degrees clockwise from +y) and the direction a -> b."""
-    d = np.asarray(b, dtype=float)[:2] - np.asarray(a, dtype=float)[:2]
-    leg = math.degrees(math.atan2(d[0], d[1]))
-    return abs((leg - course_deg + 180.0) % 360.0 - 180.0)
+from replan_case import ITERATIONS, cylinder, east, flat, heading_change_deg, point_segment_distance, remaining_from  # noqa: F401
 
 
 @pytest.fixture(scope="module")

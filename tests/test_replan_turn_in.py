@@ -1,5 +1,5 @@
 """Turning a vehicle that flies away from its goal round within the turn limit (planning.turn_in),
-on the flat scenario of test_replan_decide (area 2 km x 1 km, goal (1900, 500), turn limit 45 deg)."""
+on the flat scenario of tests/replan_case.py (area 2 km x 1 km, goal (1900, 500), turn limit 45 deg)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,7 @@ import pytest
 from gcs_planner.checks.path import check_path
 from gcs_planner.planning.replan import NewRoute, VehicleState, replan_from
 from gcs_planner.planning.turn_in import turn_in
-from test_replan_decide import cylinder, flat  # noqa: F401 (the fixture)
-from test_replan_route import ITERATIONS, heading_change_deg
+from replan_case import ITERATIONS, cylinder, flat, heading_change_deg  # noqa: F401 (flat: the fixture)
 
 
 def turns_deg(P: np.ndarray) -> list[float]:

@@ -1,6 +1,6 @@
 """Zones added to a scenario in flight (issue 22 item 2's input): read by the `--no-fly` reader
 into the planning frame (`world.loader.load_zone_files`) and joined to the scenario's own
-(`world.zones.with_zones`). Flat scenario of test_replan_decide (area x 0-2000, y 0-1000, origin
+(`world.zones.with_zones`). Flat scenario of tests/replan_case.py (area x 0-2000, y 0-1000, origin
 47 N 8 E, drone size 2 m, danger distance 20 m)."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from gcs_planner.errors import InputError
 from gcs_planner.world.loader import load_zone_files
 from gcs_planner.world.scenario import Threats
 from gcs_planner.world.zones import with_zones
-from test_replan_decide import cylinder, flat, square  # noqa: F401 (the fixture)
+from replan_case import cylinder, flat, square  # noqa: F401 (the fixture)
 
 
 def lon_lat(scenario, x, y) -> list[float]:
