@@ -77,3 +77,49 @@ def test_no_turn_in_within_the_limit_even_beyond_a_step(flat):
     a = math.radians(40.0)
     approach = start - 100.0 * np.array([math.cos(a), math.sin(a), 0.0])
     assert turn_in(flat, approach, start).shape == (0, 3)
+
+
+def test_a_threat_just_ahead_is_turned_away_from_in_short_steps(flat):
+    """Heading east at (620, 500) with a 330 m cylinder centred 380 m ahead: the tangent to its wide
+    keep-out (R + D + S = 352 m) is asin(352 / 380) = 67.9 deg off the heading, beyond the limit.
+    Legs of half the way to the hard keep-out (0.5 x (380 - 332) = 24 m) turn 35 deg each, to the
+    left (the first side tried on a tie), until the tangent is within 35 deg of the heading."""
+    approach, start = np.array([600.0, 500.0, 150.0]), np.array([620.0, 500.0, 150.0])
+    s = dataclasses.replace(flat, threats=cylinder(1000.0, 500.0, 330.0))
+    assert math.degrees(math.asin(352.0 / 380.0)) == pytest.approx(67.9, abs=0.05)
+    points = turn_in(s, approach, start)
+    P = np.vstack([approach, start, points])
+    assert len(points) >= 1 and points[0][1] > 500.0
+    assert np.hypot(*np.diff(P[1:, :2], axis=0).T) == pytest.approx(24.0, abs=0.02)
+    assert turns_deg(P) == pytest.approx([35.0] * len(points), abs=0.05)
+    last = P[-1] - P[-2]
+    to_centre = np.array([1000.0, 500.0]) - P[-1][:2]
+    tangent = math.degrees(math.atan2(to_centre[1], to_centre[0]) + math.asin(352.0 / np.hypot(*to_centre)))
+    assert abs((tangent - math.degrees(math.atan2(last[1], last[0])) + 180.0) % 360.0 - 180.0) <= 35.0
+
+
+def test_a_threat_just_ahead_gets_a_route_that_turns_within_the_limit(flat):
+    """The same cylinder on the remaining route: without turning in first, the best route in the
+    budget turned 53-61 deg at the lead point (0 of 3 seeds)."""
+    from replan_case import east, point_segment_distance, remaining_from
+
+    for seed in (1, 2, 3):
+        decision = replan_from(flat, east(), remaining=remaining_from(flat), new_threats=cylinder(1000.0, 500.0, 330.0),
+                               seed=seed, iterations=ITERATIONS)
+        assert isinstance(decision, NewRoute)
+        W = np.vstack([decision.approach, decision.waypoints])
+        assert max(turns_deg(W)) <= 45.0
+        assert min(point_segment_distance((1000.0, 500.0), a, b) for a, b in zip(W[1:], W[2:])) > 332.0
+
+
+def test_inside_the_wide_keep_out_the_turn_aims_past_the_hard_one(flat):
+    """345 m from the centre of a 330 m cylinder the lead point is inside its wide keep-out (352 m)
+    but outside the hard one (332 m): the tangent to the hard one is asin(332 / 345) = 74.2 deg off,
+    so it turns in, with legs of 0.5 x (345 - 332) = 6.5 m."""
+    approach, start = np.array([600.0, 500.0, 150.0]), np.array([620.0, 500.0, 150.0])
+    s = dataclasses.replace(flat, threats=cylinder(965.0, 500.0, 330.0))
+    points = turn_in(s, approach, start)
+    assert len(points) >= 1
+    P = np.vstack([approach, start, points])
+    assert np.hypot(*np.diff(P[1:, :2], axis=0).T) == pytest.approx(6.5, abs=0.02)
+    assert check_path(dataclasses.replace(s, approach=approach), P) == []

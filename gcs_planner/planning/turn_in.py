@@ -1,13 +1,21 @@
-"""Turning a flying vehicle towards its goal: fixed waypoints after the lead point that turn it
-round within the turn limit, before the planner takes over.
+"""Turning a flying vehicle towards where it must go: fixed waypoints after the lead point that
+turn it within the turn limit, before the planner takes over.
 
 Why: the planner's seeds (RRT*, the grid, the straight line) run from start to goal and know
-nothing of the heading the vehicle arrives with. Where the goal lies more than the turn limit off
-that heading, every seed breaks the limit at the junction and the search must repair a turn of up
-to 180 degrees; in a 1 s budget it often ends a degree or two over the limit (measured on the flat
-2 km test scenario, vehicle heading west with its goal east: 2 of 3 seeds refused at 4 and at 10
-interior waypoints). Turning in first costs a few legs of detour and leaves the planner a start
-whose heading points within the limit of the goal, the case it solves.
+nothing of the heading the vehicle arrives with. Where the way on lies more than the turn limit
+off that heading, every seed breaks the limit at the junction and the search must repair a sharp
+turn there; in a 1 s budget it often ended a few degrees over the limit. Two cases, measured on
+the flat 2 km test scenario (tests/replan_case.py):
+
+* the goal behind or beside the vehicle (heading west or south-west, goal east): 10 of 18 runs
+  found a route; with turning in, 18 of 18;
+* a threat just ahead whose tangent is beyond the limit (a 250-330 m cylinder 380 m ahead of the
+  lead point): 8 of 18; with turning in past it, 18 of 18.
+
+The target heading is the goal's, or the tangent past the first threat cylinder on the straight
+line to it (to its wide keep-out R + D + S, or the hard one R + D from inside the wide one);
+no-fly polygons are left to the planner. Turning in costs a few legs of detour and leaves the
+planner a start whose heading points within the limit of the way on, the case it solves.
 """
 
 from __future__ import annotations
@@ -36,16 +44,54 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _blocking(scenario: Scenario, here: np.ndarray) -> tuple[np.ndarray, float, float] | None:
+    """The first threat cylinder the straight line from `here` to the goal passes within its wide
+    keep-out (R + D + S, where the threat costs nothing): its centre, that radius, and R + D (the
+    hard limit); None when the line is clear of every one."""
+    goal, threats, lim = scenario.goal[:2], scenario.threats, scenario.limits
+    if not len(threats):
+        return None
+    d = goal - here[:2]
+    t = np.clip(((threats.centers - here[:2]) @ d) / float(d @ d), 0.0, 1.0)
+    miss = np.hypot(*(here[:2] + t[:, None] * d - threats.centers).T)
+    inner = threats.radii + lim.drone_size_m
+    hit = np.flatnonzero(miss <= inner + lim.danger_distance_m)
+    if not hit.size:
+        return None
+    k = int(hit[np.argmin(t[hit])])
+    return threats.centers[k], float(inner[k] + lim.danger_distance_m), float(inner[k])
+
+
+def _target(scenario: Scenario, here: np.ndarray, side: float) -> float:
+    """The heading to fly from `here`: to the goal, or past the first threat in the way along its
+    tangent on `side` (+1: turning left of it, leaving it on the right), to its wide keep-out, or
+    to the hard one when `here` is already inside the wide one."""
+    blocking = _blocking(scenario, here)
+    to_goal = _heading(scenario.goal[:2] - here[:2])
+    if blocking is None:
+        return to_goal
+    centre, wide, inner = blocking
+    dist = float(np.hypot(*(centre - here[:2])))
+    radius = wide if dist > wide else inner
+    if dist <= radius:
+        return to_goal
+    return _heading(centre - here[:2]) + side * math.asin(radius / dist)
+
+
 def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: float) -> np.ndarray | None:
-    """Points after `start`, turning by one step to `side` (+1 left, -1 right) at each, until the goal
-    lies within a step of the heading; None if that takes more than TURN_IN_MAX_STEPS."""
+    """Points after `start`, turning by one step to `side` (+1 left, -1 right) at each, until the
+    target heading (`_target`) lies within a step of the heading; None if that takes more than
+    TURN_IN_MAX_STEPS. Legs are shorter near a threat in the way: half the way to its keep-out."""
     step = math.radians(scenario.limits.turn_max_deg - TURN_IN_MARGIN_DEG)
     goal = scenario.goal
     length = min(TURN_IN_LEG_FRACTION * float(np.hypot(*(goal[:2] - start[:2]))), TURN_IN_LEG_MAX_M)
+    blocking = _blocking(scenario, start)
+    if blocking is not None:
+        length = min(length, 0.5 * max(float(np.hypot(*(blocking[0] - start[:2]))) - blocking[2], 0.0))
     heading = _heading(start[:2] - approach[:2])
     here, points = start, []
     for _ in range(TURN_IN_MAX_STEPS):
-        if abs(_wrap(_heading(goal[:2] - here[:2]) - heading)) <= step:
+        if abs(_wrap(_target(scenario, here, side) - heading)) <= step:
             return np.array(points).reshape(-1, 3)
         heading += side * step
         here = np.array([here[0] + length * math.cos(heading), here[1] + length * math.sin(heading), start[2]])
@@ -54,19 +100,22 @@ def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: fl
 
 
 def turn_in(scenario: Scenario, approach: np.ndarray, start: np.ndarray) -> np.ndarray | None:
-    """(k, 3) fixed points after `start` (k = 0 when the goal already lies within the turn limit of
-    the heading approach -> start), at start's height, as their mission items store them, turning towards the goal's side first, the
-    other side next; the first whose legs pass `check_path` with the junction (area, band, turns,
-    climbs, every zone and the terrain). None when neither side does: the planner then tries from
-    `start` itself."""
+    """(k, 3) fixed points after `start`, at start's height, as their mission items store them:
+    k = 0 when the target heading (the goal, or the tangent past the first threat in the way that
+    turns less) lies within the turn limit of the heading approach -> start. Else turning towards
+    that side first, the other side next; the first whose legs pass `check_path` with the junction
+    (area, band, turns, climbs, every zone and the terrain). None when neither side does: the
+    planner then tries from `start` itself."""
     limit = math.radians(scenario.limits.turn_max_deg)
-    off = _wrap(_heading(scenario.goal[:2] - start[:2]) - _heading(start[:2] - approach[:2]))
+    heading = _heading(start[:2] - approach[:2])
+    offs = [_wrap(_target(scenario, start, side) - heading) for side in (1.0, -1.0)]
+    off = min(offs, key=abs)
     if abs(off) <= limit:
         return np.zeros((0, 3))
     checked = replace(scenario, start=start, approach=approach)
     for side in (math.copysign(1.0, off), -math.copysign(1.0, off)):
         points = _steps(scenario, approach, start, side)
-        if points is None:
+        if points is None or not len(points):
             continue
         points = as_stored(scenario, points)  # checked as the mission will hold them
         if not check_path(checked, np.vstack([approach, start, points])):
