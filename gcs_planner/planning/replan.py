@@ -257,10 +257,10 @@ def warm_up(scenario: Scenario, budget_s: float = 0.2) -> float:
     """Plan once, briefly, before take-off; the seconds it took.
 
     Why: the first plan in a process imports numba and loads the compiled cost kernel inside its
-    budget (about 1 s of it here, with six other engineers on two cores), leaving the search little
-    time: cold, 2 of 3 fresh processes found a route in the 1 s budget, the third came back
-    `NoRoute`; after `warm_up`, 3 of 3 (benchmarks/bench_replan.py, "cold"). The flight side calls
-    it before the first replan can be needed (before arming)."""
+    budget (about 1 s here, with six other engineers on two cores): cold, the first replan overran
+    its 1 s budget (1.6-1.8 s) and found no route in 3 of 3 fresh processes; after `warm_up`, 3 of 3
+    within it (benchmarks/bench_replan.py, "cold"). A late plan also misplaces the lead point. The
+    flight side calls it before the first replan can be needed (before arming)."""
     started = time.perf_counter()
     plan_path(scenario, algorithm="hybrid", time_budget_s=budget_s)
     return time.perf_counter() - started
