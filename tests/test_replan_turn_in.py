@@ -115,11 +115,12 @@ def test_a_threat_just_ahead_gets_a_route_that_turns_within_the_limit(flat):
 def test_inside_the_wide_keep_out_the_turn_aims_past_the_hard_one(flat):
     """345 m from the centre of a 330 m cylinder the lead point is inside its wide keep-out (352 m)
     but outside the hard one (332 m): the tangent to the hard one is asin(332 / 345) = 74.2 deg off,
-    so it turns in, with legs of 0.5 x (345 - 332) = 6.5 m."""
+    so it turns in, with legs of 10 m: half the way to the hard keep-out (6.5 m) is under the 10 m
+    a waypoint needs to be flown as a turn (ArduPilot's WPNAV_RADIUS is 2 m)."""
     approach, start = np.array([600.0, 500.0, 150.0]), np.array([620.0, 500.0, 150.0])
     s = dataclasses.replace(flat, threats=cylinder(965.0, 500.0, 330.0))
     points = turn_in(s, approach, start)
     assert len(points) >= 1
     P = np.vstack([approach, start, points])
-    assert np.hypot(*np.diff(P[1:, :2], axis=0).T) == pytest.approx(6.5, abs=0.02)
+    assert np.hypot(*np.diff(P[1:, :2], axis=0).T) == pytest.approx(10.0, abs=0.02)
     assert check_path(dataclasses.replace(s, approach=approach), P) == []

@@ -32,6 +32,7 @@ from .stored import as_stored
 TURN_IN_MARGIN_DEG = 10.0  # each turn-in step turns the limit less this (the gate's own margin is far smaller)
 TURN_IN_LEG_FRACTION = 0.1  # a turn-in leg is this share of the lead point's distance to the goal ...
 TURN_IN_LEG_MAX_M = 300.0  # ... at most this long
+TURN_IN_LEG_MIN_M = 10.0  # five times ArduPilot's WPNAV_RADIUS (2 m): a nearer waypoint is "reached" at once, its turn not flown
 TURN_IN_MAX_STEPS = 12  # enough for a full circle at a 30 degree step
 
 
@@ -81,13 +82,14 @@ def _target(scenario: Scenario, here: np.ndarray, side: float) -> float:
 def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: float) -> np.ndarray | None:
     """Points after `start`, turning by one step to `side` (+1 left, -1 right) at each, until the
     target heading (`_target`) lies within a step of the heading; None if that takes more than
-    TURN_IN_MAX_STEPS. Legs are shorter near a threat in the way: half the way to its keep-out."""
+    TURN_IN_MAX_STEPS. Legs are shorter near a threat in the way: half the way to its keep-out, but
+    not under TURN_IN_LEG_MIN_M."""
     step = math.radians(scenario.limits.turn_max_deg - TURN_IN_MARGIN_DEG)
     goal = scenario.goal
     length = min(TURN_IN_LEG_FRACTION * float(np.hypot(*(goal[:2] - start[:2]))), TURN_IN_LEG_MAX_M)
     blocking = _blocking(scenario, start)
     if blocking is not None:
-        length = min(length, 0.5 * max(float(np.hypot(*(blocking[0] - start[:2]))) - blocking[2], 0.0))
+        length = min(length, max(0.5 * (float(np.hypot(*(blocking[0] - start[:2]))) - blocking[2]), TURN_IN_LEG_MIN_M))
     heading = _heading(start[:2] - approach[:2])
     here, points = start, []
     for _ in range(TURN_IN_MAX_STEPS):
