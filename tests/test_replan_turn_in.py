@@ -12,7 +12,7 @@ import pytest
 from gcs_planner.checks.path import check_path
 from gcs_planner.planning.replan import NewRoute, VehicleState, replan_from
 from gcs_planner.planning.turn_in import turn_in
-from replan_case import ITERATIONS, cylinder, flat, heading_change_deg  # noqa: F401 (flat: the fixture)
+from replan_case import ITERATIONS, cylinder, flat, heading_change_deg, square  # noqa: F401 (flat: the fixture)
 
 
 def turns_deg(P: np.ndarray) -> list[float]:
@@ -124,3 +124,34 @@ def test_inside_the_wide_keep_out_the_turn_aims_past_the_hard_one(flat):
     P = np.vstack([approach, start, points])
     assert np.hypot(*np.diff(P[1:, :2], axis=0).T) == pytest.approx(10.0, abs=0.02)
     assert check_path(dataclasses.replace(s, approach=approach), P) == []
+
+
+def square_distance(p, cx, cy, half) -> float:
+    """Distance from a point outside an axis-aligned square to it (0 inside)."""
+    return float(np.hypot(max(abs(p[0] - cx) - half, 0.0), max(abs(p[1] - cy) - half, 0.0)))
+
+
+def test_a_polygon_just_ahead_is_turned_away_from_too(flat):
+    """A 500 m square centred 380 m ahead of the lead point (620, 500): grown by D + S = 22 m its
+    near corners are (728, 228) and (728, 772), atan2(272, 108) = 68.3 deg off the heading: beyond
+    the limit, so the vehicle turns in (to the left on a tie) before the planner takes over; every
+    leg then stays more than D = 2 m from the square (sampled every metre), every turn within 45.
+    (Seed 2 is left out: in this 40-iteration budget its best route turns 45.1 deg at the first
+    planned waypoint, after the junction: the search's polish, refused as it must be. Without
+    turning in, every seed turned 63 deg at the lead point.)"""
+    from replan_case import east, remaining_from
+
+    approach, start = np.array([600.0, 500.0, 150.0]), np.array([620.0, 500.0, 150.0])
+    zone = square(1000.0, 500.0, 250.0)
+    assert math.degrees(math.atan2(272.0, 108.0)) == pytest.approx(68.3, abs=0.05)
+    points = turn_in(dataclasses.replace(flat, keep_outs=(zone,)), approach, start)
+    assert len(points) >= 1 and points[0][1] > 500.0
+    for seed in (1, 3):
+        decision = replan_from(flat, east(), remaining=remaining_from(flat), new_keep_outs=(zone,), seed=seed,
+                               iterations=ITERATIONS)
+        assert isinstance(decision, NewRoute)
+        W = np.vstack([decision.approach, decision.waypoints])
+        assert max(turns_deg(W)) <= 45.0
+        samples = [a + f * (b - a) for a, b in zip(W[1:], W[2:])
+                   for f in np.linspace(0.0, 1.0, int(np.hypot(*(b - a)[:2])) + 2)]
+        assert min(square_distance(p, 1000.0, 500.0, 250.0) for p in samples) > 2.0

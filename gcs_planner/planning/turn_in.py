@@ -9,13 +9,15 @@ the flat 2 km test scenario (tests/replan_case.py):
 
 * the goal behind or beside the vehicle (heading west or south-west, goal east): 10 of 18 runs
   found a route; with turning in, 18 of 18;
-* a threat just ahead whose tangent is beyond the limit (a 250-330 m cylinder 380 m ahead of the
-  lead point): 8 of 18; with turning in past it, 18 of 18.
+* a zone just ahead whose tangent is beyond the limit: a 250-330 m cylinder 380 m ahead of the
+  lead point, 8 of 18, with turning in past it 18 of 18; a 400-600 m square 380 m ahead (wall
+  budget, seeds 1-3), 3 of 9, then 9 of 9.
 
-The target heading is the goal's, or the tangent past the first threat cylinder on the straight
-line to it (to its wide keep-out R + D + S, or the hard one R + D from inside the wide one);
-no-fly polygons are left to the planner. Turning in costs a few legs of detour and leaves the
-planner a start whose heading points within the limit of the way on, the case it solves.
+The target heading is the goal's, or the tangent past the first keep-out on the straight line to
+it: a threat cylinder's wide keep-out R + D + S (the hard one R + D from inside the wide one), a
+no-fly polygon's vertices grown by D + S (by D from inside that). Turning in costs a few legs of
+detour and leaves the planner a start whose heading points within the limit of the way on, the
+case it solves.
 """
 
 from __future__ import annotations
@@ -45,10 +47,9 @@ def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def _blocking(scenario: Scenario, here: np.ndarray) -> tuple[np.ndarray, float, float] | None:
+def _circle_in_the_way(scenario: Scenario, here: np.ndarray) -> tuple[float, float, tuple[float, float] | None] | None:
     """The first threat cylinder the straight line from `here` to the goal passes within its wide
-    keep-out (R + D + S, where the threat costs nothing): its centre, that radius, and R + D (the
-    hard limit); None when the line is clear of every one."""
+    keep-out (R + D + S, where the threat costs nothing); see `_in_the_way`."""
     goal, threats, lim = scenario.goal[:2], scenario.threats, scenario.limits
     if not len(threats):
         return None
@@ -60,23 +61,66 @@ def _blocking(scenario: Scenario, here: np.ndarray) -> tuple[np.ndarray, float, 
     if not hit.size:
         return None
     k = int(hit[np.argmin(t[hit])])
-    return threats.centers[k], float(inner[k] + lim.danger_distance_m), float(inner[k])
+    dist = float(np.hypot(*(threats.centers[k] - here[:2])))
+    radius = inner[k] + lim.danger_distance_m if dist > inner[k] + lim.danger_distance_m else inner[k]
+    if dist <= radius:
+        return float(t[k]) * float(np.hypot(*d)), 0.0, None
+    to_centre, half = _heading(threats.centers[k] - here[:2]), math.asin(radius / dist)
+    return float(t[k]) * float(np.hypot(*d)), dist - float(inner[k]), (to_centre + half, to_centre - half)
+
+
+def _polygon_in_the_way(scenario: Scenario, here: np.ndarray) -> tuple[float, float, tuple[float, float] | None] | None:
+    """The first no-fly polygon the straight line from `here` to the goal passes within D + S of;
+    see `_in_the_way`. Its tangents are the extreme directions of its vertices, grown by D + S (by
+    D from inside that)."""
+    if not scenario.keep_outs:
+        return None
+    from shapely.geometry import LineString, Point, Polygon
+    from shapely.ops import nearest_points
+
+    lim = scenario.limits
+    p = Point(float(here[0]), float(here[1]))
+    line = LineString([tuple(here[:2]), tuple(scenario.goal[:2])])
+    found = None
+    for ring in scenario.keep_outs:
+        zone = Polygon(ring)
+        if line.distance(zone) > lim.drone_size_m + lim.danger_distance_m:
+            continue
+        along = line.project(nearest_points(line, zone)[0])
+        if found is not None and along >= found[0]:
+            continue
+        grown = zone.buffer(lim.drone_size_m + lim.danger_distance_m, quad_segs=4)
+        if grown.contains(p):
+            grown = zone.buffer(lim.drone_size_m, quad_segs=4)
+        if grown.contains(p):
+            found = (along, 0.0, None)
+            continue
+        vertices = np.asarray(grown.exterior.coords)[:-1]
+        ref = _heading(np.asarray(grown.centroid.coords[0]) - here[:2])
+        offsets = [_wrap(_heading(v - here[:2]) - ref) for v in vertices]
+        found = (along, float(zone.distance(p)) - lim.drone_size_m, (ref + max(offsets), ref + min(offsets)))
+    return found
+
+
+def _in_the_way(scenario: Scenario, here: np.ndarray) -> tuple[float, tuple[float, float] | None] | None:
+    """The first keep-out met on the straight line from `here` to the goal (a threat cylinder or a
+    no-fly polygon): how far `here` is from its hard keep-out, and the headings of its two tangents
+    (left of it, right of it) to its wide keep-out, or to the hard one from inside the wide one;
+    no tangents when `here` is inside the hard one. None when the line is clear."""
+    found = [f for f in (_circle_in_the_way(scenario, here), _polygon_in_the_way(scenario, here)) if f is not None]
+    if not found:
+        return None
+    _, clearance, tangents = min(found, key=lambda f: f[0])
+    return clearance, tangents
 
 
 def _target(scenario: Scenario, here: np.ndarray, side: float) -> float:
-    """The heading to fly from `here`: to the goal, or past the first threat in the way along its
-    tangent on `side` (+1: turning left of it, leaving it on the right), to its wide keep-out, or
-    to the hard one when `here` is already inside the wide one."""
-    blocking = _blocking(scenario, here)
-    to_goal = _heading(scenario.goal[:2] - here[:2])
-    if blocking is None:
-        return to_goal
-    centre, wide, inner = blocking
-    dist = float(np.hypot(*(centre - here[:2])))
-    radius = wide if dist > wide else inner
-    if dist <= radius:
-        return to_goal
-    return _heading(centre - here[:2]) + side * math.asin(radius / dist)
+    """The heading to fly from `here`: to the goal, or past the first keep-out in the way along its
+    tangent on `side` (+1: turning left of it, leaving it on the right)."""
+    in_the_way = _in_the_way(scenario, here)
+    if in_the_way is None or in_the_way[1] is None:
+        return _heading(scenario.goal[:2] - here[:2])
+    return in_the_way[1][0 if side > 0 else 1]
 
 
 def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: float) -> np.ndarray | None:
@@ -87,9 +131,9 @@ def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: fl
     step = math.radians(scenario.limits.turn_max_deg - TURN_IN_MARGIN_DEG)
     goal = scenario.goal
     length = min(TURN_IN_LEG_FRACTION * float(np.hypot(*(goal[:2] - start[:2]))), TURN_IN_LEG_MAX_M)
-    blocking = _blocking(scenario, start)
-    if blocking is not None:
-        length = min(length, max(0.5 * (float(np.hypot(*(blocking[0] - start[:2]))) - blocking[2]), TURN_IN_LEG_MIN_M))
+    in_the_way = _in_the_way(scenario, start)
+    if in_the_way is not None:
+        length = min(length, max(0.5 * in_the_way[0], TURN_IN_LEG_MIN_M))
     heading = _heading(start[:2] - approach[:2])
     here, points = start, []
     for _ in range(TURN_IN_MAX_STEPS):
