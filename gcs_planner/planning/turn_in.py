@@ -126,8 +126,8 @@ def _target(scenario: Scenario, here: np.ndarray, side: float) -> float:
 def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: float) -> np.ndarray | None:
     """Points after `start`, turning by one step to `side` (+1 left, -1 right) at each, until the
     target heading (`_target`) lies within a step of the heading; None if that takes more than
-    TURN_IN_MAX_STEPS. Legs are shorter near a threat in the way: half the way to its keep-out, but
-    not under TURN_IN_LEG_MIN_M."""
+    TURN_IN_MAX_STEPS. Legs are shorter near a keep-out in the way: half the way to it, but not
+    under TURN_IN_LEG_MIN_M."""
     step = math.radians(scenario.limits.turn_max_deg - TURN_IN_MARGIN_DEG)
     goal = scenario.goal
     length = min(TURN_IN_LEG_FRACTION * float(np.hypot(*(goal[:2] - start[:2]))), TURN_IN_LEG_MAX_M)
@@ -147,8 +147,9 @@ def _steps(scenario: Scenario, approach: np.ndarray, start: np.ndarray, side: fl
 
 def turn_in(scenario: Scenario, approach: np.ndarray, start: np.ndarray) -> np.ndarray | None:
     """(k, 3) fixed points after `start`, at start's height, as their mission items store them:
-    k = 0 when the target heading (the goal, or the tangent past the first threat in the way that
-    turns less) lies within the turn limit of the heading approach -> start. Else turning towards
+    k = 0 when the target heading (the goal, or the tangent past the first keep-out in the way that
+    turns less) lies within the turn limit of the heading approach -> start (so on either side it
+    lies beyond a step, and each side turns at least once). Else turning towards
     that side first, the other side next; the first whose legs pass `check_path` with the junction
     (area, band, turns, climbs, every zone and the terrain). None when neither side does: the
     planner then tries from `start` itself."""
@@ -161,7 +162,7 @@ def turn_in(scenario: Scenario, approach: np.ndarray, start: np.ndarray) -> np.n
     checked = replace(scenario, start=start, approach=approach)
     for side in (math.copysign(1.0, off), -math.copysign(1.0, off)):
         points = _steps(scenario, approach, start, side)
-        if points is None or not len(points):
+        if points is None:
             continue
         points = as_stored(scenario, points)  # checked as the mission will hold them
         if not check_path(checked, np.vstack([approach, start, points])):
