@@ -182,6 +182,9 @@ class MissionLink:
         self.bad_signatures = 0
         self.autopilot = GENERIC  # from the vehicle's HEARTBEAT: ardupilot, px4 or generic
         self._answers = 0  # replies accepted in the current operation; 0 suggests signing trouble
+        # observers of every message received, whichever exchange reads it (the terrain server answers
+        # TERRAIN_REQUESTs that arrive during an upload or a flight this way)
+        self.taps: list[Callable[[Any], None]] = []
         self._conn = open_connection(url, source_system, source_component, baud)
         try:
             if signing_key is not None:
@@ -206,6 +209,11 @@ class MissionLink:
         return wants_home_item(self.autopilot)
 
     @property
+    def mav(self) -> Any:
+        """The connection's MAVLink encoder (the current one: `FlightLink` reopens its connection)."""
+        return self._conn.mav
+
+    @property
     def _target(self) -> tuple[int, int]:
         return (self.target_system, self.target_component)
 
@@ -219,6 +227,8 @@ class MissionLink:
                 if msg.get_type() == "BAD_DATA":
                     self.bad_signatures += "signature" in str(getattr(msg, "reason", ""))
                     continue
+                for tap in self.taps:
+                    tap(msg)
                 return msg
             remaining = until - time.monotonic()
             if remaining <= 0:

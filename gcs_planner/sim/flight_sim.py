@@ -107,6 +107,9 @@ class FlightModel:
         self.p = params or SimParams()
         self.speedup = float(speedup)
         self.ground_fn = ground
+        # the vehicle's terrain database, which terrain-frame altitudes are held above (ArduPilot's
+        # AP_Terrain: what it was served, `terrain_client`); None: above the ground it flies over
+        self.terrain_fn: Callable[[float, float], float] | None = None
         self.home = home  # (lat, lon, alt AMSL); set again on arming, as ArduPilot does
         self.lat, self.lon, self.alt = home if home is not None else (0.0, 0.0, 0.0)
         self.positioned = home is not None
@@ -320,7 +323,7 @@ class FlightModel:
         destination it has just reached, else its position (ArduCopter's default location, so
         lat/lon 0/0 and altitude 0 mean here)."""
         if self._frame is None or self._frame_at != self.home[:2]:
-            self._frame = RouteFrame.local(self.home[0], self.home[1], ground_at=self.ground_fn)
+            self._frame = RouteFrame.local(self.home[0], self.home[1], ground_at=self.terrain_fn or self.ground_fn)
             self._frame_at = self.home[:2]
         reached = after_reaching and self._target is not None and self._phase is _Phase.WAYPOINT
         return build_route(self.items, self._frame, rtl_alt_m=self.p.rtl_alt_m, home=self.home, first_seq=seq,

@@ -38,6 +38,7 @@ from ..errors import ConnectionFailed
 from ..mission.items import MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_RALLY, MissionItem
 from ..mavlink.endpoints import parse_endpoint
 from .mock_firmware import CMAC_HOME, FIRMWARES
+from .terrain_client import TerrainClient, TerrainConfig
 from ..mavlink.protocol import item_from_message, send_float_item, send_item
 from ..mavlink.signing import enable_signing
 from ..mavlink.wire import mavlink
@@ -221,6 +222,7 @@ class VehicleConfig:
     duration: float | None = None
     no_space_for_s: float = 0.0
     uptime_at_start_s: float = 0.0
+    terrain: TerrainConfig | None = None  # ArduPilot's terrain database (`terrain_client`); None: TERRAIN_ENABLE 0
 
     def __post_init__(self) -> None:
         if self.autopilot not in FIRMWARES:
@@ -276,6 +278,9 @@ class MockVehicle:
             sim.attach(self.mav, self._heartbeat)
             self._handlers.update({"SET_MODE": sim.on_set_mode, "PARAM_SET": sim.on_param_set,
                                    "PARAM_REQUEST_READ": sim.on_param_request_read})
+        self.terrain = TerrainClient(self, config.terrain) if config.terrain is not None else None
+        if self.terrain is not None:
+            self._handlers.update(self.terrain.handlers(self._handlers["COMMAND_LONG"]))
         self._thread = threading.Thread(target=self._run, name="mock-vehicle", daemon=True)
 
     # ------------------------------------------------------------------ life cycle
@@ -340,6 +345,8 @@ class MockVehicle:
             self._check_upload_timeout(now)
             if self.sim is not None:
                 self.sim.update(now)
+            if self.terrain is not None:
+                self.terrain.tick()
             due = self._outbox.flush(self._transport)
             wait = 0.02 if due is None else min(0.02, max(due, 0.0))
             ready, _, _ = select.select(self._transport.sockets(), [], [], wait)
