@@ -20,7 +20,7 @@ from pyproj import Transformer
 
 from gcs_planner.api.vehicle import FlightRecord, connect
 from gcs_planner.errors import VehicleRejected
-from gcs_planner.mavlink.terrain import TerrainServer, dem_heights, mission_area, wait_loaded
+from gcs_planner.mavlink.terrain import TerrainServer, dem_heights, mission_area, serve_until
 from gcs_planner.mavlink.wire import mavlink
 from gcs_planner.mission.items import CMD_NAV_LAND, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, Mission, MissionItem, home_item
 from gcs_planner.mission.route import ground_amsl
@@ -245,12 +245,12 @@ def test_the_mock_loads_everything_around_home_and_its_heights_are_the_dem(scena
     with MockVehicle(config=config) as mock, connect(mock.url, item_timeout_s=0.2) as vehicle:
         server = TerrainServer(dem_heights(scenario), on_report=reports.append)
         with server.attach(vehicle.link):
-            assert not wait_loaded(vehicle.link, server, deadline=time.monotonic() + 0.3).loaded  # nothing yet
-            status = wait_loaded(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
+            assert not serve_until(vehicle.link, server, deadline=time.monotonic() + 0.3).loaded  # nothing yet
+            status = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
             # then ask for its height at home and at points between grid points
             points = [(home[0] + dlat, home[1] + dlon) for dlat in (0.0, 0.0011, -0.0017) for dlon in (0.0, 0.0023, -0.0009)]
             server.check(points)
-            checked = wait_loaded(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
+            checked = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
         assert mock.received["TERRAIN_DATA"] == status.pieces_sent > 0
     assert status.loaded and status.report.pending == 0 and status.report.loaded >= 9 * 56 - 56  # >= 8 distinct blocks
     assert not status.unserved
@@ -292,7 +292,7 @@ def test_arming_a_terrain_mission_is_refused_until_its_terrain_is_served(scenari
         server = TerrainServer(dem_heights(scenario))
         with server.attach(vehicle.link):
             server.check(mission_area(items))
-            status = wait_loaded(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
+            status = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
             assert status.loaded
             deadline = time.monotonic() + DEADLINE_S
             while True:  # the mission's waypoint check runs at the vehicle's 1 Hz: retry until it passes
@@ -301,7 +301,7 @@ def test_arming_a_terrain_mission_is_refused_until_its_terrain_is_served(scenari
                     break
                 except VehicleRejected:
                     assert time.monotonic() < deadline, "never armed"
-                    wait_loaded(vehicle.link, server, deadline=time.monotonic() + 0.5)
+                    serve_until(vehicle.link, server, deadline=time.monotonic() + 0.5)
         assert mock.sim.armed
 
 
@@ -327,7 +327,7 @@ def test_terrain_frame_altitudes_are_held_above_what_was_served(scenario):
         server = TerrainServer(lambda la, lo: true(la, lo) + 50.0)
         with server.attach(vehicle.link):
             server.check(mission_area(items))
-            assert wait_loaded(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded
+            assert serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded
             deadline = time.monotonic() + DEADLINE_S
             while True:
                 try:
@@ -335,7 +335,7 @@ def test_terrain_frame_altitudes_are_held_above_what_was_served(scenario):
                     break
                 except VehicleRejected:
                     assert time.monotonic() < deadline, "never armed"
-                    wait_loaded(vehicle.link, server, deadline=time.monotonic() + 0.5)
+                    serve_until(vehicle.link, server, deadline=time.monotonic() + 0.5)
             flight = FlightRecord(items)
             for event in vehicle.follow(flight, deadline=time.monotonic() + DEADLINE_S):
                 if event.kind == "reached" and 2 in flight.reached:

@@ -26,6 +26,7 @@ from ..progress import progress
 from . import options
 from .cmd_link import connect_to, gate, load_checked_scenario, send
 from .cmd_mock import SPEEDUP
+from .cmd_terrain import add_terrain_timeout, terrain_for
 
 NO_SCENARIO = "no scenario (give --scenario, or a plan folder with path.json): no threat or terrain clearance in the report"
 DEFAULT_LINK_TIMEOUT_S = 3.0  # silence after which the link counts as lost (QGC says "communication lost" at ~3-5 s)
@@ -47,6 +48,7 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
                    help=f"the vehicle's RTL altitude above home, for the mission check (default {DEFAULT_RTL_ALT_M:g})")
     p.add_argument("--force", action="store_true", help="upload and fly even if the mission breaks a hard limit")
+    add_terrain_timeout(p)
     _watch_options(p)
     p.set_defaults(func=cmd_fly)
 
@@ -55,6 +57,8 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--connect", required=True, metavar="URL", help="udpin:/udpout:/tcp:/tcpin:HOST:PORT or a serial device")
     p.add_argument("--plan", metavar="DIR", help="the plan folder (mission and scenario); without it the mission is read back")
     p.add_argument("--timeout", type=options.timeout_s, metavar="S", help="stop watching after S seconds of wall time")
+    p.add_argument("--serve-terrain", action="store_true", help="answer the vehicle's terrain requests from the scenario's DEM "
+                   "(the one thing monitor then sends besides heartbeats; see serve-terrain)")
     _watch_options(p)
     p.set_defaults(func=cmd_monitor)
 
@@ -195,7 +199,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
         _say(NO_SCENARIO)
     out = _out_dir(args, mission_path)
     interrupted = False
-    with _open_link(args, out / "flight.tlog") as vehicle:
+    with _open_link(args, out / "flight.tlog") as vehicle, \
+            terrain_for(vehicle, scenario, mission.items, timeout_s=args.terrain_timeout, serve=True) as terrain:
         vehicle.require_disarmed()
         if args.sim_speedup:
             if vehicle.set_sim_speedup(args.sim_speedup):
@@ -205,6 +210,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         record = flight_record(send(vehicle, upload, verify=True, quiet=args.quiet))
         route = record.items
         _say(f"uploaded and verified {len(route)} mission items to system {vehicle.target_system}")
+        terrain.wait()  # terrain-frame items: until the vehicle holds the mission's terrain (it refuses to arm before)
         deadline = time.monotonic() + args.timeout if args.timeout else None
         if args.arm:
             vehicle.start_mission()
@@ -235,7 +241,8 @@ def cmd_monitor(args: argparse.Namespace) -> int:
     scenario = _scenario_of(args, _scenario_file(args, folder))
     out = _out_dir(args, None) if folder is None or args.out else _out_dir(args, folder)
     # --timeout bounds the whole watch, the wait for a first HEARTBEAT included (it waited its own 10 s)
-    with _open_link(args, out / "flight.tlog", None if args.timeout is None else min(10.0, args.timeout)) as vehicle:
+    with _open_link(args, out / "flight.tlog", None if args.timeout is None else min(10.0, args.timeout)) as vehicle, \
+            terrain_for(vehicle, scenario, (), serve=args.serve_terrain, flag="--serve-terrain"):
         if folder is not None:
             items = m.read_mission(folder).items
         else:

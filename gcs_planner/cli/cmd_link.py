@@ -20,6 +20,7 @@ from ..mavlink.upload import MissionType
 from ..progress import progress
 from . import options
 from .cmd_plan import add_airframe_options
+from .cmd_terrain import add_terrain_timeout, terrain_for
 
 MOCK_CAPACITY = 700  # the mocked vehicle's default list capacity (MockVehicle.capacity)
 
@@ -43,6 +44,7 @@ def register(subparsers: Any, bench_subparsers: Any) -> None:
                         "ArduPilot's RTL_ALT)")
     p.add_argument("--force", action="store_true", help="upload even if the mission breaks a hard limit (never a malformed one)")
     add_airframe_options(p)
+    add_terrain_timeout(p)
     _link_options(p)
     p.set_defaults(func=cmd_upload)
 
@@ -143,9 +145,12 @@ def send(vehicle: Any, upload: Any, *, verify: bool, quiet: bool) -> Any:
 
 def cmd_upload(args: argparse.Namespace) -> int:
     mission = m.read_mission(args.mission)  # before the scenario: a bad mission file is the first thing said
-    upload = gate(args, mission, load_checked_scenario(args, args.scenario or args.fence))
-    with connect_to(args, timeout=args.timeout) as vehicle:
+    scenario = load_checked_scenario(args, args.scenario or args.fence)
+    upload = gate(args, mission, scenario)
+    with connect_to(args, timeout=args.timeout) as vehicle, \
+            terrain_for(vehicle, scenario, mission.items, timeout_s=args.terrain_timeout) as terrain:
         sent = send(vehicle, upload, verify=args.verify, quiet=args.quiet)
+        terrain.wait()  # terrain-frame items: until the vehicle holds the mission's terrain
     summary = ", ".join(f"{n} {name} items" for name, n in sent.counts.items())
     _report(args, f"uploaded {summary} to system {sent.target_system} component {sent.target_component}"
             + (" (verified)" if args.verify else ""),

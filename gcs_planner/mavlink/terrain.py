@@ -298,13 +298,14 @@ class TerrainServer:
         return TerrainStatus(self.requests, self.pieces_sent, tuple(self.unserved.values()), self.report, missing)
 
 
-def wait_loaded(link: Any, server: TerrainServer, *, deadline: float, stop: Callable[[], bool] | None = None,
-                beat_s: float = 1.0) -> TerrainStatus:
-    """Receive (and so serve) until the vehicle has the terrain `server` was asked to see loaded
-    (`TerrainStatus.loaded`), `deadline` (monotonic) passes or `stop()` says so; sends GCS
-    HEARTBEATs meanwhile (which command nothing). The status at the end."""
+def serve_until(link: Any, server: TerrainServer, *, deadline: float, done: Callable[[], bool] | None = None,
+                stop: Callable[[], bool] | None = None, beat_s: float = 1.0) -> TerrainStatus:
+    """Receive (and so serve) until `done()` (by default: the vehicle has the terrain `server` was
+    asked to see loaded, `TerrainStatus.loaded`), `deadline` (monotonic; inf: never) passes or
+    `stop()` says so; sends GCS HEARTBEATs meanwhile (which command nothing). The status at the end."""
+    done = done or (lambda: server.status().loaded)
     next_beat = 0.0
-    while not server.status().loaded:
+    while not done():
         now = time.monotonic()
         if now >= deadline or (stop is not None and stop()):
             break

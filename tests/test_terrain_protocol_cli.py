@@ -1,0 +1,117 @@
+"""The terrain server where it runs: `serve-terrain`, `upload` with terrain-frame items, `fly`,
+`monitor --serve-terrain`, against the mocked vehicle asking as ArduPilot's AP_Terrain does.
+
+The ramp scenario, its hand-worked heights and the mission come from test_terrain_protocol.py.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+
+from gcs_planner import mission as m
+from gcs_planner.cli import main
+from gcs_planner.errors import VehicleRejected
+from gcs_planner.mavlink.flight import FlightLink
+from gcs_planner.sim.flight_sim import FlightModel
+from gcs_planner.sim.terrain_client import TerrainConfig
+from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
+from gcs_planner.mission.route import ground_amsl
+
+from test_terrain_protocol import (DEADLINE_S, SPACING, fast_terrain, home_of, ramp_at, ramp_dem, terrain_mission)
+from test_terrain_protocol import scenario as scenario  # noqa: F401  (the fixture)
+
+
+@pytest.fixture
+def scenario_file(make_scenario):
+    from test_terrain_protocol import CELL, ORIGIN
+
+    def edit(d):
+        d["geo"] = {"origin_lat": ORIGIN[0], "origin_lon": ORIGIN[1]}
+        d["terrain"]["cell_size_m"] = CELL
+        d["route"] = {"start": [3000.0, 3000.0, 100.0], "goal": [4000.0, 3500.0, 100.0], "interior_waypoints": 1}
+        d["threats"] = [{"center": [500.0, 6500.0, 0.0], "radius_m": 10.0}]
+
+    return make_scenario(terrain=ramp_dem(), edit=edit, name="ramp.toml")
+
+
+def test_serve_terrain_until_loaded(scenario, scenario_file, capsys):
+    home = home_of(scenario)
+    with MockVehicle(config=VehicleConfig(autopilot="ardupilot", home=home, terrain=fast_terrain())) as mock:
+        code = main(["--quiet", "serve-terrain", "--connect", mock.url, "--scenario", str(scenario_file), "--until-loaded",
+                     "--timeout", str(DEADLINE_S), "--json"])
+        received = mock.received["TERRAIN_DATA"]
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0 and out["loaded"] and out["report"]["pending"] == 0 and out["report"]["loaded"] > 0
+    assert out["pieces_sent"] == received > 0 and out["unserved"] == []
+    r = out["report"]  # the vehicle's own report, at home
+    assert (round(r["lat"] * 1e7), round(r["lon"] * 1e7)) == (round(home[0] * 1e7), round(home[1] * 1e7))
+    assert r["terrain_height_m"] == pytest.approx(float(ramp_at(home[0], home[1])), abs=0.5 + 1e-3)
+
+
+def test_serve_terrain_outside_the_dem_names_the_area_and_gives_up(scenario_file, capsys):
+    home = (36.2, -84.6, 300.0)  # 35 km south-west of the DEM
+    with MockVehicle(config=VehicleConfig(autopilot="ardupilot", home=home, terrain=fast_terrain())) as mock:
+        code = main(["--quiet", "serve-terrain", "--connect", mock.url, "--scenario", str(scenario_file), "--until-loaded",
+                     "--timeout", "2"])
+        received = mock.received["TERRAIN_DATA"]
+    err = capsys.readouterr().err
+    assert code == 3 and received == 0
+    assert "outside the DEM: not sent" in err and ("lat 36.1" in err or "lat 36.2" in err)
+    assert "error: the vehicle does not hold its terrain after 2 s" in err
+
+
+def flying(scenario) -> MockVehicle:
+    sim = FlightModel(speedup=20.0, home=home_of(scenario), ground=ground_amsl(scenario))
+    return MockVehicle(config=VehicleConfig(terrain=TerrainConfig(spacing_m=SPACING, request_gap_s=0.5)), sim=sim)
+
+
+def test_upload_of_a_terrain_mission_serves_until_the_vehicle_can_arm(scenario, scenario_file, tmp_path, capsys):
+    path = tmp_path / "terrain.waypoints"
+    m.write_mission(path, m.Mission(terrain_mission(home_of(scenario)), (), ()))
+    with flying(scenario) as mock:
+        code = main(["--quiet", "upload", str(path), "--connect", mock.url, "--scenario", str(scenario_file), "--force",
+                     "--terrain-timeout", str(DEADLINE_S)])
+        err = capsys.readouterr().err
+        assert code == 0, err
+        assert mock.received["TERRAIN_DATA"] > 0 and "the mission flies above terrain" in err and "loaded:" in err
+        with FlightLink(mock.url, item_timeout=0.2) as link:  # no server now: what upload left on the vehicle
+            link.set_mode("GUIDED")
+            deadline = time.monotonic() + DEADLINE_S
+            while True:  # the mock's 1 Hz mission check may still be finishing its last point
+                try:
+                    link.arm()
+                    break
+                except VehicleRejected:
+                    assert time.monotonic() < deadline
+                    time.sleep(0.2)
+        assert mock.sim.armed
+
+
+def test_upload_without_a_scenario_warns_and_serves_nothing(scenario, tmp_path, capsys):
+    path = tmp_path / "terrain.waypoints"
+    m.write_mission(path, m.Mission(terrain_mission(home_of(scenario)), (), ()))
+    with flying(scenario) as mock:
+        code = main(["--quiet", "upload", str(path), "--connect", mock.url, "--force"])
+        received = mock.received["TERRAIN_DATA"]
+    assert code == 0 and received == 0
+    assert "no scenario names the DEM: no terrain served" in capsys.readouterr().err
+
+
+def test_monitor_serves_terrain_only_when_asked(scenario, scenario_file, tmp_path, capsys):
+    home = home_of(scenario)
+    config = VehicleConfig(autopilot="ardupilot", home=home, terrain=fast_terrain())
+    with MockVehicle(config=config) as mock:
+        code = main(["--quiet", "monitor", "--connect", mock.url, "--scenario", str(scenario_file), "--timeout", "2",
+                     "--out", str(tmp_path / "plain")])
+        assert code == 0 and mock.received["TERRAIN_DATA"] == 0  # read-only
+        code = main(["--quiet", "monitor", "--connect", mock.url, "--scenario", str(scenario_file), "--timeout", "3",
+                     "--serve-terrain", "--out", str(tmp_path / "served")])
+        assert code == 0 and mock.received["TERRAIN_DATA"] > 0
+    capsys.readouterr()
+    with MockVehicle(config=config) as mock:
+        code = main(["--quiet", "monitor", "--connect", mock.url, "--timeout", "2", "--serve-terrain",
+                     "--out", str(tmp_path / "none")])
+    assert code == 2 and "--serve-terrain: needs a scenario" in capsys.readouterr().err
