@@ -206,7 +206,8 @@ class VehicleConfig:
     MAV_MISSION_NO_SPACE for that long after start, as ArduPilot does while its storage comes
     up after boot; `uptime_at_start_s` is the vehicle's time since boot when the mock starts
     (SYSTEM_TIME.time_boot_ms counts on from it). `item_timeout` and `retries` are the vehicle's
-    own re-requests during an upload; `duration` stops it after that many seconds.
+    own re-requests during an upload; `duration` stops it after that many seconds. `terrain` gives
+    it ArduPilot's terrain database, asking the ground station for terrain (`terrain_client`).
     """
 
     autopilot: str | None = None
