@@ -34,6 +34,7 @@ CELL, N = 10.0, 701  # a 7 km square DEM
 ORIGIN = (36.47, -84.23)  # planning (0, 0): the DEM's south-west corner
 SPACING = 30  # the mock's TERRAIN_SPACING: blocks of 840 x 960 m, so the nine around home fit the DEM
 DEADLINE_S = 60.0  # generous: the machine is loaded; the tests wait on what the vehicle says
+FAST = 1000.0  # TERRAIN_DATA a second on loopback (the default 50 paces a radio)
 
 # ArduPilot's constants, float32 as in AP_Common/Location.h
 LSF = float(np.float32(0.011131884502145034))
@@ -243,7 +244,7 @@ def test_the_mock_loads_everything_around_home_and_its_heights_are_the_dem(scena
     reports = []
     config = VehicleConfig(autopilot="ardupilot", home=home, terrain=fast_terrain())
     with MockVehicle(config=config) as mock, connect(mock.url, item_timeout_s=0.2) as vehicle:
-        server = TerrainServer(dem_heights(scenario), on_report=reports.append)
+        server = TerrainServer(dem_heights(scenario), rate_hz=FAST, on_report=reports.append)
         with server.attach(vehicle.link):
             assert not serve_until(vehicle.link, server, deadline=time.monotonic() + 0.3).loaded  # nothing yet
             status = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
@@ -252,7 +253,9 @@ def test_the_mock_loads_everything_around_home_and_its_heights_are_the_dem(scena
             server.check(points)
             checked = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
         assert mock.received["TERRAIN_DATA"] == status.pieces_sent > 0
-    assert status.loaded and status.report.pending == 0 and status.report.loaded >= 9 * 56 - 56  # >= 8 distinct blocks
+    # every piece of the blocks holding home and the nine points 0.7 of a block around it
+    # (AP_Terrain::update_surrounding_tiles: offsets of 0.7 x 28 and 0.7 x 32 grid spacings)
+    assert status.loaded and status.report.pending == 0 and status.report.loaded == 56 * len(blocks_around(home))
     assert not status.unserved
     assert checked.loaded and checked.points_missing == 0
     at = {(round(r.lat * 1e7), round(r.lon * 1e7)): r for r in reports if r.has_data}
@@ -261,6 +264,20 @@ def test_the_mock_loads_everything_around_home_and_its_heights_are_the_dem(scena
         # whole metres on the wire: a plane interpolated between rounded corners is within 0.5 m
         assert r.terrain_height_m == pytest.approx(float(ramp_at(lat, lon)), abs=0.5 + 1e-3)
         assert r.spacing_m == SPACING
+
+
+def blocks_around(home: tuple[float, float, float]) -> set[tuple[int, int]]:
+    """The distinct blocks (north, east index) of home's nine surrounding points, by hand."""
+    lat, lon = round(home[0] * 1e7), round(home[1] * 1e7)
+    ref = (math.floor(home[0]) * 10_000_000, math.floor(home[1]) * 10_000_000)
+    blocks = set()
+    for x in (-1, 0, 1):
+        for y in (-1, 0, 1):
+            p = ap_offset(lat, lon, x * 28 * 0.7 * SPACING, y * 32 * 0.7 * SPACING)
+            north = (p[0] - ref[0]) * LSF
+            east = (p[1] - ref[1]) * LSF * lon_scale(int((ref[0] + p[0]) / 2))
+            blocks.add((int(north / SPACING) // 24, int(east / SPACING) // 28))
+    return blocks
 
 
 def terrain_mission(home: tuple[float, float, float]) -> tuple[MissionItem, ...]:
@@ -289,7 +306,7 @@ def test_arming_a_terrain_mission_is_refused_until_its_terrain_is_served(scenari
         with pytest.raises(VehicleRejected, match="PreArm: waiting for terrain data"):
             vehicle.link.arm()
         assert not mock.sim.armed
-        server = TerrainServer(dem_heights(scenario))
+        server = TerrainServer(dem_heights(scenario), rate_hz=FAST)
         with server.attach(vehicle.link):
             server.check(mission_area(items))
             status = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
@@ -324,7 +341,7 @@ def test_terrain_frame_altitudes_are_held_above_what_was_served(scenario):
     true = dem_heights(scenario)
     with flying_mock(scenario) as mock, connect(mock.url, item_timeout_s=0.2) as vehicle:
         vehicle.upload(Mission(items, (), ()), force=True)
-        server = TerrainServer(lambda la, lo: true(la, lo) + 50.0)
+        server = TerrainServer(lambda la, lo: true(la, lo) + 50.0, rate_hz=FAST)
         with server.attach(vehicle.link):
             server.check(mission_area(items))
             assert serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded

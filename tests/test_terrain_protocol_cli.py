@@ -41,7 +41,7 @@ def test_serve_terrain_until_loaded(scenario, scenario_file, capsys):
     home = home_of(scenario)
     with MockVehicle(config=VehicleConfig(autopilot="ardupilot", home=home, terrain=fast_terrain())) as mock:
         code = main(["--quiet", "serve-terrain", "--connect", mock.url, "--scenario", str(scenario_file), "--until-loaded",
-                     "--timeout", str(DEADLINE_S), "--json"])
+                     "--timeout", str(DEADLINE_S), "--rate", "1000", "--json"])
         received = mock.received["TERRAIN_DATA"]
     out = json.loads(capsys.readouterr().out)
     assert code == 0 and out["loaded"] and out["report"]["pending"] == 0 and out["report"]["loaded"] > 0

@@ -18,8 +18,10 @@ from typing import Any, Iterator, Sequence
 
 from ..data import scenario_path
 from ..errors import InputError, LinkError
+from ..mavlink.terrain import DEFAULT_RATE_HZ
 from . import options
 
+RATE = options.bounded_float(0.0, 10_000.0, low_open=True)
 DEFAULT_TERRAIN_TIMEOUT_S = 120.0  # ArduPilot SITL loads its neighbourhood in ~10 s (docs/mavlink.md)
 NOTE_EVERY_S = 5.0  # progress lines at most this often
 
@@ -35,6 +37,8 @@ def register(sub: Any, bench_sub: Any) -> None:
                    help="stop once the vehicle reports nothing pending (default: serve until Ctrl-C or --timeout)")
     p.add_argument("--timeout", type=options.timeout_s, metavar="S",
                    help=f"stop after S seconds (with --until-loaded: give up, exit 3; default {DEFAULT_TERRAIN_TIMEOUT_S:g})")
+    p.add_argument("--rate", type=RATE, default=DEFAULT_RATE_HZ, metavar="N",
+                   help=f"TERRAIN_DATA messages a second, at most (default {DEFAULT_RATE_HZ:g}: 2.7 kB/s, for a 57600-baud radio)")
     p.add_argument("--signing-key", metavar="FILE", help="MAVLink 2 signing key file")
     p.add_argument("--item-timeout", type=options.item_timeout_s, default=1.5, metavar="S", help=argparse.SUPPRESS)
     p.add_argument("--retries", type=options.retries, default=5, help=argparse.SUPPRESS)
@@ -129,7 +133,8 @@ def cmd_serve_terrain(args: argparse.Namespace) -> int:
     notes = _Notes()
     with connect(args.connect, signing_key=args.signing_key, item_timeout_s=args.item_timeout, retries=args.retries) as vehicle, \
             first_interrupt_stops() as stop:
-        with serving_terrain(vehicle, scenario, on_unserved=lambda u: _say(u.text()), on_report=notes.report) as server:
+        with serving_terrain(vehicle, scenario, rate_hz=args.rate, on_unserved=lambda u: _say(u.text()),
+                             on_report=notes.report) as server:
             _say(f"serving {scenario.terrain.source} to system {vehicle.target_system}"
                  + (" until it reports nothing pending" if args.until_loaded else " until Ctrl-C"))
             status = wait_for_terrain(vehicle, server, items=items, timeout_s=timeout, until_loaded=args.until_loaded,
