@@ -115,3 +115,18 @@ def test_monitor_serves_terrain_only_when_asked(scenario, scenario_file, tmp_pat
         code = main(["--quiet", "monitor", "--connect", mock.url, "--timeout", "2", "--serve-terrain",
                      "--out", str(tmp_path / "none")])
     assert code == 2 and "--serve-terrain: needs a scenario" in capsys.readouterr().err
+
+
+def test_fly_serves_terrain_before_arming_and_throughout(scenario, scenario_file, tmp_path, capsys):
+    """`fly --arm` of a terrain mission: it would be refused without terrain; fly serves the DEM,
+    waits for the mission's area, arms and flies it to the landing."""
+    path = tmp_path / "terrain.waypoints"
+    m.write_mission(path, m.Mission(terrain_mission(home_of(scenario)), (), ()))
+    with flying(scenario) as mock:
+        code = main(["--quiet", "fly", str(path), "--connect", mock.url, "--scenario", str(scenario_file), "--arm",
+                     "--force", "--timeout", str(DEADLINE_S), "--out", str(tmp_path / "flight")])
+        received = mock.received["TERRAIN_DATA"]
+    err = capsys.readouterr().err
+    report = json.loads((tmp_path / "flight" / "flight.json").read_text())
+    assert "the mission flies above terrain" in err and "loaded:" in err and "waiting for terrain data" not in err
+    assert received > 0 and report["outcome"] == "landed" and report["waypoints_reached"] == "3/3", (code, err)
