@@ -10,6 +10,7 @@
 
 One module per job: `scenarios`, `planner` (plan, write the folder), `checking` (a path, a
 mission), `gate` (refuse unless forced), `vehicle` (connect, upload, download, clear, fly),
-`terrain` (serve the vehicle terrain from the DEM). The command line calls these and prints; the layers below never import this package. This file
-imports nothing, so a CLI verb loads only the part it calls.
+`terrain` (serve the vehicle terrain from the DEM). The command line calls these and prints; the
+layers below never import this package. This file imports nothing, so a CLI verb loads only the
+part it calls.
 """
