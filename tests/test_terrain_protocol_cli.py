@@ -130,3 +130,31 @@ def test_fly_serves_terrain_before_arming_and_throughout(scenario, scenario_file
     report = json.loads((tmp_path / "flight" / "flight.json").read_text())
     assert "the mission flies above terrain" in err and "loaded:" in err and "waiting for terrain data" not in err
     assert received > 0 and report["outcome"] == "landed" and report["waypoints_reached"] == "3/3", (code, err)
+
+
+def test_mock_vehicle_terrain_and_serve_terrain_from_the_command_line(tmp_path):
+    """The two verbs as a user runs them: `mock-vehicle --terrain --sim --home` at the default
+    scenario's start, `serve-terrain --scenario default --until-loaded`."""
+    import subprocess
+    import sys
+
+    from gcs_planner.data import scenario_path
+    from gcs_planner.mission.route import RouteFrame
+    from gcs_planner.world.loader import load_scenario
+
+    ground = RouteFrame.for_scenario(load_scenario(scenario_path("default"))).ground_at(36.518342, -84.190257)
+    mock = subprocess.Popen([sys.executable, "-m", "gcs_planner", "mock-vehicle", "--listen", "udpin:127.0.0.1:0", "--json",
+                             "--terrain", "--sim", "--speedup", "10", "--home", f"36.518342,-84.190257,{ground:.2f}",
+                             "--duration", "120"], stdout=subprocess.PIPE, text=True)
+    try:
+        url = json.loads(mock.stdout.readline())["url"]
+        served = subprocess.run([sys.executable, "-m", "gcs_planner", "--quiet", "serve-terrain", "--connect", url,
+                                 "--scenario", "default", "--until-loaded", "--rate", "1000", "--json",
+                                 "--timeout", str(DEADLINE_S)], capture_output=True, text=True, timeout=DEADLINE_S + 30)
+    finally:
+        mock.terminate()
+        mock.wait(timeout=10)
+    assert served.returncode == 0, served.stderr
+    out = json.loads(served.stdout)
+    assert out["loaded"] and out["report"]["pending"] == 0 and out["report"]["loaded"] % 56 == 0 and out["report"]["loaded"]
+    assert out["report"]["spacing_m"] == 100 and abs(out["report"]["terrain_height_m"] - ground) < 3.0

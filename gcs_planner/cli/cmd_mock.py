@@ -24,6 +24,8 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--signing-key", metavar="FILE", help="require MAVLink 2 signing with this key (32 raw bytes or 64 hex)")
     p.add_argument("--duration", type=options.duration_s, metavar="S", help="stop after S seconds (default: until Ctrl-C)")
     p.add_argument("--json", action="store_true", help="print the URL as JSON")
+    p.add_argument("--terrain", action="store_true",
+                   help="ask the ground station for terrain as ArduPilot's AP_Terrain does (TERRAIN_ENABLE 1; try serve-terrain)")
     _sim_options(p)
     p.set_defaults(func=cmd_mock_vehicle)
 
@@ -65,13 +67,14 @@ def _sim_from_args(args: argparse.Namespace) -> Any:
 def cmd_mock_vehicle(args: argparse.Namespace) -> int:
     from ..mavlink.autopilots import Autopilot
     from ..mavlink.signing import load_signing_key
+    from ..sim.terrain_client import TerrainConfig
     from ..sim.vehicle import Faults, MockVehicle, VehicleConfig
 
     key = load_signing_key(args.signing_key) if args.signing_key else None
     faults = Faults(loss_in=args.loss, loss_out=args.loss, dup_in=args.dup, dup_out=args.dup,
                     delay_s=args.delay, seed=args.seed)
     config = VehicleConfig(autopilot=Autopilot(args.autopilot) if args.autopilot else None, signing_key=key,
-                           duration=args.duration)
+                           duration=args.duration, terrain=TerrainConfig() if args.terrain else None)
     with MockVehicle(args.listen, config, faults=faults, sim=_sim_from_args(args)) as vehicle:
         text = f"mock vehicle listening; connect with --connect {vehicle.url}"
         print(json.dumps({"url": vehicle.url}) if args.json else text)
