@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
     from .api.gate import HardLimitsBroken
     from .api.planner import PlanOptions, PlanResult, plan, write_plan
     from .api.scenarios import load_scenario
-    from .api.terrain import TerrainStatus, serving_terrain, wait_for_terrain
+    from .api.terrain import TerrainStatus, serving_terrain, start_when_terrain_ready, wait_for_terrain
     from .api.vehicle import Upload, Vehicle, connect, fence_of, flight_record, gate_upload
     from .checks.mission import MissionCheck
     from .checks.violation import Violation
@@ -58,6 +58,7 @@ _HOME = {
     "scenario_of_plan": "api.flight", "UploadResult": "mavlink.upload", "MissionType": "mavlink.upload",
     "Download": "mavlink.download", "Autopilot": "mavlink.autopilots", "FlightRecord": "mavlink.flight",
     "serving_terrain": "api.terrain", "wait_for_terrain": "api.terrain", "TerrainStatus": "mavlink.terrain",
+    "start_when_terrain_ready": "api.terrain",
     # errors
     "PlannerError": "errors", "InputError": "errors", "CheckFailed": "errors", "LinkError": "errors",
     "VerificationFailed": "errors", "HardLimitsBroken": "api.gate",

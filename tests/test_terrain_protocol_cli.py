@@ -127,6 +127,7 @@ def test_fly_serves_terrain_before_arming_and_throughout(scenario, scenario_file
                      "--force", "--timeout", str(DEADLINE_S), "--out", str(tmp_path / "flight")])
         received = mock.received["TERRAIN_DATA"]
     err = capsys.readouterr().err
+    assert (tmp_path / "flight" / "flight.json").is_file(), (code, err)
     report = json.loads((tmp_path / "flight" / "flight.json").read_text())
     assert "the mission flies above terrain" in err and "loaded:" in err and "waiting for terrain data" not in err
     assert received > 0 and report["outcome"] == "landed" and report["waypoints_reached"] == "3/3", (code, err)
@@ -158,3 +159,35 @@ def test_mock_vehicle_terrain_and_serve_terrain_from_the_command_line(tmp_path):
     out = json.loads(served.stdout)
     assert out["loaded"] and out["report"]["pending"] == 0 and out["report"]["loaded"] % 56 == 0 and out["report"]["loaded"]
     assert out["report"]["spacing_m"] == 100 and abs(out["report"]["terrain_height_m"] - ground) < 3.0
+
+
+def test_plan_alt_frame_terrain_then_fly_arm_on_the_mock(scenario, scenario_file, tmp_path, capsys):
+    """Issue 23's rehearsal on the mocked vehicle: `plan --alt-frame terrain`, then `fly --arm`: the
+    terrain is served, the mission accepted and flown to the end, and on every cruise leg the least
+    height above our DEM flown is the planned one within 3 m (on a ramp a straight leg between two
+    points h above it stays h above it; the mock flies h above what it was served, whole metres,
+    and reaches a point within its 2 m WPNAV_RADIUS)."""
+    plan = tmp_path / "plan"
+    assert main(["--quiet", "plan", str(scenario_file), "--alt-frame", "terrain", "--pop", "30", "--iters", "10",
+                 "--out", str(plan)]) == 0
+    items = m.read_mission(plan).items
+    assert {it.frame for it in items[1:] if it.command != m.CMD_NAV_RETURN_TO_LAUNCH} == {10}
+    sim = FlightModel(speedup=40.0, ground=ground_amsl(scenario))  # stands at the mission's home once uploaded
+    with MockVehicle(config=VehicleConfig(terrain=TerrainConfig(spacing_m=SPACING, request_gap_s=0.5)), sim=sim) as mock:
+        code = main(["--quiet", "fly", str(plan), "--connect", mock.url, "--arm", "--timeout", str(3 * DEADLINE_S)])
+        received = mock.received["TERRAIN_DATA"]
+    err = capsys.readouterr().err
+    report = json.loads((plan / "flight" / "flight.json").read_text())
+    assert code in (0, 1), err  # 1: the flight report saw a limit broken (a plan on the band's edge, flown 2 m low)
+    assert received > 0 and "loaded:" in err and "waiting for terrain data" not in err
+    assert report["outcome"] == "landed"
+    reached, total = map(int, report["waypoints_reached"].split("/"))
+    assert reached == total == len(record_nav(items))
+    cruise = [leg for leg in report["legs"] if leg["command"] == "waypoint" and leg["samples"] > 1]
+    assert cruise and all(abs(leg["terrain_min_m"] - leg["planned_terrain_min_m"]) <= 3.0 for leg in cruise), cruise
+
+
+def record_nav(items):
+    from gcs_planner.mavlink.flight import FlightRecord
+
+    return FlightRecord(items).nav_seqs

@@ -17,13 +17,15 @@ import time
 from contextlib import contextmanager
 from typing import Callable, Iterator, Sequence
 
+from ..errors import VehicleRejected
 from ..mavlink.terrain import (DEFAULT_RATE_HZ, TerrainReport, TerrainServer, TerrainStatus, Unserved, dem_heights,
                                has_terrain_frame, mission_area, serve_until)
+from ..mavlink.terrain import WAITING_FOR_TERRAIN
 from ..mission.items import MissionItem
 from ..world.scenario import Scenario
 from .vehicle import Vehicle
 
-__all__ = ["serving_terrain", "wait_for_terrain", "has_terrain_frame", "TerrainServer", "TerrainStatus",
+__all__ = ["serving_terrain", "wait_for_terrain", "start_when_terrain_ready", "has_terrain_frame", "TerrainServer", "TerrainStatus",
            "TerrainReport", "Unserved"]
 
 
@@ -49,3 +51,18 @@ def wait_for_terrain(vehicle: Vehicle, server: TerrainServer, *, items: Sequence
     server.check(mission_area(items))
     deadline = time.monotonic() + timeout_s if timeout_s is not None else float("inf")
     return serve_until(vehicle.link, server, deadline=deadline, stop=stop, done=None if until_loaded else (lambda: False))
+
+
+def start_when_terrain_ready(vehicle: Vehicle, server: TerrainServer, *, timeout_s: float) -> None:
+    """`vehicle.start_mission()`, tried again while the vehicle refuses it for want of terrain
+    ("PreArm: waiting for terrain data"), serving meanwhile, for at most `timeout_s`. ArduPilot
+    checks a new mission's waypoints against its terrain at 1 Hz, one point after another, so it
+    may refuse for a few seconds more once every block is loaded; any other refusal is raised."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            return vehicle.start_mission()
+        except VehicleRejected as exc:
+            if WAITING_FOR_TERRAIN not in str(exc).lower() or time.monotonic() >= deadline:
+                raise
+        serve_until(vehicle.link, server, deadline=min(deadline, time.monotonic() + 1.0), done=lambda: False)

@@ -213,7 +213,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         terrain.wait()  # terrain-frame items: until the vehicle holds the mission's terrain (it refuses to arm before)
         deadline = time.monotonic() + args.timeout if args.timeout else None
         if args.arm:
-            vehicle.start_mission()
+            terrain.start_mission()  # vehicle.start_mission(), retried while it waits for terrain data
             _say("GUIDED, armed, AUTO, mission started")
         else:
             _say("waiting for the operator to arm and start the mission from their ground station "

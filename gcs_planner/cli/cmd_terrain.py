@@ -95,6 +95,15 @@ class _Terrain:
                             "ArduPilot refuses to arm it (PreArm: waiting for terrain data)")
         _say(f"loaded: {status.text()}")
 
+    def start_mission(self) -> None:
+        """`vehicle.start_mission()`; while serving, tried again as long as the vehicle still
+        refuses for want of terrain (at most `timeout_s`)."""
+        from ..api.terrain import start_when_terrain_ready
+
+        if self.server is None:
+            return self.vehicle.start_mission()
+        start_when_terrain_ready(self.vehicle, self.server, timeout_s=self.timeout_s)
+
 
 @contextmanager
 def terrain_for(vehicle: Any, scenario: Any, items: Sequence[Any], *, timeout_s: float = DEFAULT_TERRAIN_TIMEOUT_S,

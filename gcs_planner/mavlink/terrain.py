@@ -41,6 +41,7 @@ TERRAIN_FRAMES = (FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT)
 DEFAULT_RATE_HZ = 50.0  # TERRAIN_DATA per second: a 9-block neighbourhood (504 pieces) in ~10 s
 CHECK_EVERY_S = 1.0  # a point's TERRAIN_CHECK is repeated this often until the vehicle has data there
 CHECKS_AT_ONCE = 4  # TERRAIN_CHECKs in flight at once (each may make the vehicle load a block)
+WAITING_FOR_TERRAIN = "waiting for terrain data"  # ArduPilot's pre-arm refusal (AP_Terrain::pre_arm_checks)
 
 
 def dem_heights(scenario: Scenario) -> HeightsAt:
@@ -166,17 +167,17 @@ class TerrainServer:
     rate_hz: float = DEFAULT_RATE_HZ
     on_unserved: Callable[[Unserved], None] | None = None
     on_report: Callable[[TerrainReport], None] | None = None
-    requests: int = 0
-    pieces_sent: int = 0
-    report: TerrainReport | None = None
-    unserved: dict[tuple[int, int, int], Unserved] = field(default_factory=dict)
-    _queue: dict[tuple[int, int, int], list[int]] = field(default_factory=dict)  # block -> bits to send
-    _pieces: dict[tuple[int, int, int, int], tuple[int, ...] | None] = field(default_factory=dict)  # None: outside
-    _checks: dict[tuple[int, int], _Check] = field(default_factory=dict)
-    _tokens: float = 0.0
-    _last_pump: float | None = None
-    _mav: Any = None
-    _target_system: int | None = None
+    requests: int = field(default=0, init=False)  # TERRAIN_REQUESTs heard
+    pieces_sent: int = field(default=0, init=False)
+    report: TerrainReport | None = field(default=None, init=False)  # the last TERRAIN_REPORT
+    unserved: dict[tuple[int, int, int], Unserved] = field(default_factory=dict, init=False)
+    _queue: dict[tuple[int, int, int], list[int]] = field(default_factory=dict, init=False)  # block -> bits to send
+    _pieces: dict[tuple[int, int, int, int], tuple[int, ...] | None] = field(default_factory=dict, init=False)  # None: outside
+    _checks: dict[tuple[int, int], _Check] = field(default_factory=dict, init=False)
+    _tokens: float = field(default=0.0, init=False)
+    _last_pump: float | None = field(default=None, init=False)
+    _mav: Any = field(default=None, init=False)
+    _target_system: int | None = field(default=None, init=False)
 
     # ------------------------------------------------------------------ wiring
 

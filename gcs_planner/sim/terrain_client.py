@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 from ..mavlink import terrain_grid as grid
-from ..mavlink.terrain import has_terrain_frame
+from ..mavlink.terrain import WAITING_FOR_TERRAIN, has_terrain_frame
 from ..mavlink.wire import mavlink
 from ..mission.items import CMD_NAV_WAYPOINT
 from .flight_sim import FORCE_MAGIC
@@ -46,7 +46,7 @@ if TYPE_CHECKING:
     from .vehicle import MockVehicle
 
 CMD_NAV_SPLINE_WAYPOINT = 82
-WAITING = "PreArm: waiting for terrain data"
+WAITING = f"PreArm: {WAITING_FOR_TERRAIN}"
 _SURROUNDING = [(x, y) for x in (-1, 0, 1) for y in (-1, 0, 1)]
 
 
