@@ -147,3 +147,31 @@ def test_upload_serves_a_terrain_mission_until_sitl_arms_it(ardupilot, tmp_path)
     while (refused := arm_refusal(sitl.url)) is not None:  # AP_Terrain checks the mission at 1 Hz
         assert time.monotonic() < deadline, refused
         time.sleep(1.0)
+
+
+@pytest.mark.sitl_flight
+@pytest.mark.timeout(900)
+def test_plan_terrain_then_fly_arm_on_sitl(ardupilot, tmp_path):
+    """Issue 23's rehearsal: `plan default --alt-frame terrain`, then `fly --arm` on SITL. fly serves
+    the DEM (SITL refuses to arm a terrain mission without it), SITL flies the 14 km crossing above
+    its terrain database, which is our DEM, over ground that follows it (SIM_TERRAIN 1), lands,
+    and the flight report finds every limit kept: the band and the clearance above our DEM."""
+    from gcs_planner import mission as m
+
+    plan = tmp_path / "plan"
+    run = lambda *args, timeout: subprocess.run([sys.executable, "-m", "gcs_planner", "--quiet", *args],  # noqa: E731
+                                                capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    planned = run("plan", "default", "--alt-frame", "terrain", "--out", str(plan), timeout=600)
+    assert planned.returncode == 0, planned.stderr
+    home = m.read_mission(plan).items[0]
+    sitl = ardupilot("copter", (home.lat, home.lon, home.z, 0.0))
+    sitl.wait_ready(armable=True)
+    flown = run("fly", str(plan), "--connect", sitl.url, "--arm", "--timeout", "700", timeout=800)
+    assert flown.returncode == 0, flown.stderr
+    assert "terrain: loaded:" in flown.stderr and "waiting for terrain data" not in flown.stderr.lower()
+    report = json.loads((plan / "flight" / "flight.json").read_text())
+    assert report["outcome"] == "landed" and report["violations"] == [], report["violations"]
+    terrain, band = report["clearance"]["terrain"], report["clearance"]["altitude_band"]
+    assert terrain["least_m"] >= terrain["limit_m"] == 30.0
+    assert band["band_m"][0] <= band["min_m"] <= band["max_m"] <= band["band_m"][1]
+    assert all(w["reached"] for w in report["waypoints"] if w["command"] == "waypoint")

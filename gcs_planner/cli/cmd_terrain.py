@@ -60,19 +60,18 @@ def _say(text: str) -> None:
 
 
 class _Notes:
-    """Progress said at most every NOTE_EVERY_S, and when nothing is pending any more."""
+    """The vehicle's progress, said when it changes, at most every NOTE_EVERY_S (a moving vehicle
+    asks for a block at a time: pending goes 0, 56, 0 ...)."""
 
     def __init__(self) -> None:
         self._last = -float("inf")
-        self._pending: int | None = None
+        self._said: int | None = None
 
     def report(self, report: Any) -> None:
         now = time.monotonic()
-        changed = report.pending != self._pending
-        if changed and (report.pending == 0 or self._pending in (0, None) or now - self._last >= NOTE_EVERY_S):
+        if report.pending != self._said and now - self._last >= NOTE_EVERY_S:
             _say(report.text())
-            self._last = now
-        self._pending = report.pending
+            self._last, self._said = now, report.pending
 
 
 class _Terrain:
