@@ -361,3 +361,36 @@ def test_terrain_frame_altitudes_are_held_above_what_was_served(scenario):
     wp = items[2]
     assert 2 in flight.reached
     assert at_wp.alt_m == pytest.approx(float(ramp_at(wp.lat, wp.lon)) + 50.0 + 40.0, abs=3.0)
+
+
+def test_a_block_pending_after_the_mission_check_still_refuses_arming(scenario):
+    """AP_Terrain::pre_arm_checks counts pending pieces apart from the mission check: once the
+    mission's terrain is loaded and checked, a TERRAIN_CHECK 1.5 km away (a block the vehicle then
+    lacks) makes it refuse again until that block is served too."""
+    home = home_of(scenario)
+    items = terrain_mission(home)
+    with flying_mock(scenario) as mock, connect(mock.url, item_timeout_s=0.2) as vehicle:
+        vehicle.upload(Mission(items, (), ()), force=True)
+        vehicle.link.set_mode("GUIDED")
+        server = TerrainServer(dem_heights(scenario), rate_hz=FAST)
+        with server.attach(vehicle.link):
+            server.check(mission_area(items))
+            assert serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded
+            deadline = time.monotonic() + DEADLINE_S
+            while mock.terrain.prearm_failure() is not None:  # the vehicle's 1 Hz mission check finishing
+                assert time.monotonic() < deadline
+                serve_until(vehicle.link, server, deadline=time.monotonic() + 0.5, done=lambda: False)
+        far = (home[0] + 0.0135, home[1])  # 1.5 km north: beyond the blocks around home at 30 m spacing
+        reports = []
+        vehicle.link.taps.append(lambda msg: reports.append(msg) if msg.get_type() == "TERRAIN_REPORT" else None)
+        deadline = time.monotonic() + DEADLINE_S
+        while not any((r.lat, r.lon) == (round(far[0] * 1e7), round(far[1] * 1e7)) and r.pending for r in reports):
+            assert time.monotonic() < deadline
+            vehicle.link.mav.terrain_check_send(round(far[0] * 1e7), round(far[1] * 1e7))
+            vehicle.link._recv(time.monotonic() + 0.2)
+        with pytest.raises(VehicleRejected, match="PreArm: waiting for terrain data"):
+            vehicle.link.arm()
+        with server.attach(vehicle.link):
+            assert serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded
+            vehicle.link.arm()
+        assert mock.sim.armed

@@ -188,6 +188,7 @@ class TerrainServer:
         a port until asked): telemetry configuration, as MAVProxy asks, not a command."""
         self._mav = lambda: link.mav
         self._target_system = link.target_system
+        self.report = None  # what the vehicle said while nobody listened is unknown: wait for its next report
         link.mav.request_data_stream_send(link.target_system, link.target_component,
                                           mavlink.MAV_DATA_STREAM_EXTRA3, 2, 1)
         link.taps.append(self.on_message)
