@@ -60,7 +60,7 @@ def test_serve_terrain_outside_the_dem_names_the_area_and_gives_up(scenario_file
     err = capsys.readouterr().err
     assert code == 3 and received == 0
     assert "outside the DEM: not sent" in err and ("lat 36.1" in err or "lat 36.2" in err)
-    assert "error: the vehicle does not hold its terrain after 2 s" in err
+    assert "error: the vehicle does not hold its terrain after 2 s" in err and "reach outside the DEM (not sent)" in err
 
 
 def flying(scenario) -> MockVehicle:

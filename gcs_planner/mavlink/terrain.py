@@ -145,7 +145,8 @@ class TerrainStatus:
     def text(self) -> str:
         said = self.report.text() if self.report is not None else "no TERRAIN_REPORT from the vehicle yet"
         missing = f"; {self.points_missing} mission points still without terrain" if self.points_missing else ""
-        return f"{said}{missing} ({self.requests} requests heard, {self.pieces_sent} pieces sent)"
+        outside = (f"; {len(self.unserved)} blocks asked for reach outside the DEM (not sent)" if self.unserved else "")
+        return f"{said}{missing}{outside} ({self.requests} requests heard, {self.pieces_sent} pieces sent)"
 
 
 @dataclass
