@@ -190,9 +190,10 @@ def test_no_flyable_route_is_a_typed_reason(make_scenario):
     says why in the sentence `plan` prints, with the worst limits of the best route found."""
     out = plan_path(load_scenario(terrain_wall_scenario(make_scenario)), time_budget_s=0.3)
     assert out.violations and out.no_route is not None
-    assert out.no_route.violations == tuple(out.violations) and out.no_route.rrt_found_path
+    assert out.no_route.violations == tuple(out.violations) and out.no_route.found_way_round
     message = out.no_route.message
-    assert message.startswith("no flyable route found in 0.3 s: ") and "of the terrain" in message
+    # the wall's doing: a leg through it, or (a waypoint set on its top, where the band lets it fly) a climb over the limit
+    assert message.startswith("no flyable route found in 0.3 s: ") and ("of the terrain" in message or "climb of" in message)
     assert message.endswith(f"(and {len(out.violations) - 1} more)") or len(out.violations) == 1
     t = out.timings_s
     assert set(t) == {"setup", "rrt_init", "optimise", "check", "total"}

@@ -31,10 +31,12 @@ def test_paper_map_plan_passes_every_hard_limit(paper_dem, k):
 
 
 def test_same_seed_same_path(paper_dem):
+    # 20,100 evaluations: the first few thousand polish the grid seed, which no seed changes (issue 25);
+    # the seed's RRT* paths and restarts tell the runs apart after that
     s = load_scenario(REPO / "missions/paper/map2.toml", dem=paper_dem)
-    a = plan_path(s, pop_size=40, iters=15, seed=3)
-    b = plan_path(s, pop_size=40, iters=15, seed=3)
-    c = plan_path(s, pop_size=40, iters=15, seed=4)
+    a = plan_path(s, pop_size=100, iters=200, seed=3)
+    b = plan_path(s, pop_size=100, iters=200, seed=3)
+    c = plan_path(s, pop_size=100, iters=200, seed=4)
     np.testing.assert_array_equal(a.waypoints, b.waypoints)
     assert not np.array_equal(a.waypoints, c.waypoints)
 
@@ -91,7 +93,8 @@ def test_gate_refuses_and_writes_nothing(make_scenario, tmp_path):
     out = tmp_path / "gated"
     r = run_cli("plan", str(_walled(make_scenario)), "--out", str(out))
     assert r.returncode == 1
-    assert "hard limit" in r.stderr and "terrain" in r.stderr and "Traceback" not in r.stderr
+    # the wall's doing: a leg through it, or one climbing over the limit to a waypoint on its top
+    assert "hard limit" in r.stderr and ("terrain" in r.stderr or "climb of" in r.stderr) and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert not out.exists()
 
@@ -102,7 +105,7 @@ def test_force_writes_and_reports_violations(make_scenario, tmp_path):
     assert r.returncode == 1
     report = json.loads((out / "report.json").read_text())
     assert not report["checks"]["passed"]
-    assert any(v["kind"] == "terrain" for v in report["checks"]["violations"])
+    assert any(v["kind"] in ("terrain", "climb") for v in report["checks"]["violations"])
     assert (out / "mission.waypoints").is_file()
 
 

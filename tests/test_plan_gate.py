@@ -91,7 +91,7 @@ def test_a_path_pressed_against_a_keep_out_still_passes_the_gate(make_scenario):
         assert out.violations == [] and gate_violations(s, out.waypoints) == [], seed
         closest.append(float(segment_distances(out.waypoints, s.threats.centers).min()) - keep_out)
     assert min(closest) >= GATE_MARGIN.distance - 0.01  # the margin, less the ~8 mm the encoding may take
-    assert min(closest) < 0.1  # the search did press against the keep-out
+    assert min(closest) < 0.25  # the search did press against the keep-out (the grid seed starts 1 m and a quarter cell off)
 
 
 def test_the_stored_path_is_its_own_mission(make_scenario):

@@ -157,8 +157,9 @@ class Hybrid(Optimizer):
             seed_deadline = start + self.seed_share * self.time_budget_s
         rec = _Recorder(problem, pop_size, iters, callback)
         X = np.clip(self._seeds(problem, pop_size, rng, seed_deadline, seeding), lower, upper)
+        began = time.perf_counter()
         f = rec(X)
-        budget.evaluations -= len(f)
+        budget.charge(len(f), time.perf_counter() - began)
 
         block = self.block if lower.size % self.block == 0 else 1  # a generic box: coordinate search
         floor = self.min_step

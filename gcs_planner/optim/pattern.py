@@ -38,14 +38,31 @@ def block_moves(block: int) -> np.ndarray:
 
 @dataclass
 class Budget:
-    """Evaluations left and a wall-clock deadline (time.perf_counter); either may be unlimited."""
+    """Evaluations left and a wall-clock deadline (time.perf_counter); either may be unlimited.
+
+    Against a deadline, a batch is started only if it is expected to end in time: `charge`
+    records how long evaluations take (the last batches' seconds per evaluation), and `spent`
+    counts that time for the batch asked about. Why: one poll of a 40-waypoint, 115-km route is
+    ~1,000 paths, 30-70 ms on an idle machine and several times that on a loaded one; started
+    just before the deadline it overran a 0.5 s budget by half (issue 25). With no deadline
+    nothing depends on the clock, so an evaluation budget stays deterministic.
+    """
 
     evaluations: float = np.inf
     deadline: float = np.inf
+    seconds_per_evaluation: float = 0.0  # measured by `charge` (0 until the first batch)
 
     def spent(self, need: int = 1) -> bool:
-        """True when `need` more evaluations do not fit or the deadline has passed."""
-        return self.evaluations < need or time.perf_counter() >= self.deadline
+        """True when `need` more evaluations do not fit or would not end before the deadline."""
+        return self.evaluations < need or time.perf_counter() + need * self.seconds_per_evaluation >= self.deadline
+
+    def charge(self, count: int, seconds: float) -> None:
+        """`count` evaluations done in `seconds`: taken off what is left, and the rate updated
+        (half the last batch's, half the earlier estimate's, so a change of load shows within a few polls)."""
+        self.evaluations -= count
+        if count > 0:
+            rate = seconds / count
+            self.seconds_per_evaluation = rate if self.seconds_per_evaluation == 0.0 else 0.5 * (self.seconds_per_evaluation + rate)
 
 
 def pattern_search(
@@ -79,8 +96,9 @@ def pattern_search(
         for i in range(n):
             view[i, :, i, :] += step * moves * unit[i]
         cand = np.clip(cand.reshape(n * m, d), lower, upper)
+        began = time.perf_counter()
         fc = objective(cand).reshape(n, m)
-        budget.evaluations -= n * m
+        budget.charge(n * m, time.perf_counter() - began)
         j = fc.argmin(axis=1)
         fb = fc[np.arange(n), j]
         improved = fb < fx

@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.sparse import coo_matrix  # imported with the module, not inside a plan's time budget (0.2 s)
+from scipy.sparse.csgraph import dijkstra
 
 from ..cost.margin import GATE_MARGIN
 from .problem import PathProblem
@@ -42,22 +44,53 @@ def _free_cells(problem: PathProblem, xs: np.ndarray, ys: np.ndarray, extra: flo
     if problem._zones is not None:
         import shapely
 
-        keep_outs, inclusions = problem._zones
+        wide, fences = _zones(problem, extra)
         gx, gy = np.meshgrid(xs, ys)
-        for zone in keep_outs:
-            wide = zone.buffer(s.limits.drone_size_m + extra)
-            shapely.prepare(wide)
-            free &= ~shapely.intersects_xy(wide, gx, gy)
-        for fence in inclusions:
+        for zone in wide:
+            free &= ~shapely.intersects_xy(zone, gx, gy)
+        for fence in fences:
             free &= shapely.contains_xy(fence, gx, gy)
     return free
 
 
+def _zones(problem: PathProblem, extra: float) -> tuple[list, list]:
+    """The no-fly polygons widened by D + extra (prepared) and the inclusion fences."""
+    import shapely
+
+    keep_outs, inclusions = problem._zones
+    wide = [zone.buffer(problem.scenario.limits.drone_size_m + extra) for zone in keep_outs]
+    for zone in wide:
+        shapely.prepare(zone)
+    return wide, list(inclusions)
+
+
+def _chord_test(problem: PathProblem, extra: float):
+    """Whether the straight chord a -> b keeps R + D + extra from every threat centre, D + extra
+    from every no-fly polygon and inside every fence: exactly, the clearance a free cell's centre has."""
+    s = problem.scenario
+    centers = np.asarray(s.threats.centers, dtype=float)
+    reach2 = (s.threats.radii + s.limits.drone_size_m + extra) ** 2
+    wide, fences = _zones(problem, extra) if problem._zones is not None else ([], [])
+
+    def clear(a: np.ndarray, b: np.ndarray) -> bool:
+        ab = b - a
+        seg2 = float(ab @ ab)
+        if len(centers):
+            t = np.clip(((centers - a) @ ab) / seg2, 0.0, 1.0) if seg2 > 0 else np.zeros(len(centers))
+            if (((a + t[:, None] * ab - centers) ** 2).sum(axis=1) <= reach2).any():
+                return False
+        if wide or fences:
+            from shapely.geometry import LineString
+
+            line = LineString([a, b]) if seg2 > 0 else LineString([a, a + 1e-9])
+            return not any(z.intersects(line) for z in wide) and all(f.contains(line) for f in fences)
+        return True
+
+    return clear
+
+
 def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | None:
     """The pulled-straight shortest grid route start -> goal as (k, 2) vertices, or None."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
-
     s = problem.scenario
     x_min, x_max, y_min, y_max = s.area
     step = max(x_max - x_min, y_max - y_min) / cells
@@ -89,19 +122,14 @@ def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | No
     while chain[-1] != ends[0]:
         chain.append(int(pred[chain[-1]]))
     route = np.vstack([s.start[:2], nodes[chain[::-1]], s.goal[:2]])
-    return round_corners(_pull_straight(route, free, xs[0], ys[0], step), step / 4)
+    return round_corners(_pull_straight(route, _chord_test(problem, CLEAR_M + step / 4)), step / 4)
 
 
-def _pull_straight(route: np.ndarray, free: np.ndarray, x0: float, y0: float, step: float) -> np.ndarray:
-    """Vertices of `route` joined to the farthest later vertex they see (every cell a chord
-    crosses, sampled every quarter cell, free): the corners the route needs."""
-    def sees(a: np.ndarray, b: np.ndarray) -> bool:
-        k = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (step / 4))) + 1)
-        p = a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)
-        c = np.clip(np.rint((p[:, 0] - x0) / step).astype(int), 0, free.shape[1] - 1)
-        r = np.clip(np.rint((p[:, 1] - y0) / step).astype(int), 0, free.shape[0] - 1)
-        return bool(free[r[1:-1], c[1:-1]].all())  # the ends may sit in their own blocked cell
-
+def _pull_straight(route: np.ndarray, sees) -> np.ndarray:
+    """Vertices of `route` joined to the farthest later vertex they see (`sees(a, b)`: the chord
+    keeps a free cell centre's clearance, `_chord_test`; tested exactly, not cell by cell, whose
+    rounding of a diagonal's samples into its blocked neighbours left strings of collinear
+    vertices along a keep-out's edge): the corners the route needs."""
     out = [route[0]]
     i = 0
     while i < len(route) - 1:
@@ -167,15 +195,13 @@ def spread(vertices: np.ndarray, n_interior: int) -> np.ndarray:
 
 
 def grid_candidates(problem: PathProblem) -> np.ndarray | None:
-    """The grid route as decision vectors (2, d): interior heights at mid-band and at the band's top."""
+    """The grid route as decision vectors (2, d), fitted to the limits (`route_fit.fit_route`):
+    at the heights fitted to the terrain, and with every interior waypoint at the band's top."""
+    from .route_fit import fit_route
+
     route = grid_route(problem)
     if route is None:
         return None
-    s = problem.scenario
-    xy = spread(route, s.n_waypoints)
-    W = np.empty((2, len(xy), 3))
-    W[:, :, :2] = xy
-    W[:, [0, -1], 2] = s.start[2], s.goal[2]
-    W[0, 1:-1, 2] = s.limits.h_mid_m
-    W[1, 1:-1, 2] = s.limits.h_max_m - GATE_MARGIN.height_m  # the top, inside the gate's margin (cost/margin.py)
+    W = np.repeat(fit_route(problem, route)[None], 2, axis=0)
+    W[1, 1:-1, 2] = problem.scenario.limits.h_max_m - GATE_MARGIN.height_m  # the top, inside the gate's margin
     return np.clip(problem.encoding.encode(W), problem.lower, problem.upper)

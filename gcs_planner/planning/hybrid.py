@@ -23,9 +23,10 @@ import numpy as np
 
 from ..optim import CandidateSampling, Seeding, resample_by_arc_length, rrt_star_paths
 from ..cost.margin import GATE_MARGIN
+from .grid_seed import grid_candidates
 from .problem import RRT_ITERATIONS, PathProblem, WorkspaceRRTSampling
 
-RRT_GIVE_UP = 2  # RRT* plans in a row that found no path after which seeding stops (then the grid, if none)
+RRT_GIVE_UP = 2  # RRT* plans in a row that found no path after which seeding stops
 MANY_THREATS = 24  # above this many threats the exact tests run as numpy array operations (`_vector_tests`)
 PointTest = Callable[[float, float, float], bool]
 MotionTest = Callable[[float, float, float, float, float, float], bool]
@@ -117,14 +118,16 @@ def straight_candidates(problem: PathProblem) -> np.ndarray:
 
 def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generator,
                     deadline: float = math.inf) -> np.ndarray:
-    """RRT* paths, each raw and at mid-band: (2k, d) decision vectors.
+    """The grid route fitted to the limits, then RRT* paths each raw and at mid-band: (k, d).
 
-    Plans one path at a time (RRT* as R*WOA's seeding plans them, with the exact tests) until
+    First the shortest route round the keep-outs on a grid, its waypoints and heights fitted to
+    the terrain clearance and the climb limit (`grid_seed.grid_candidates`): tens of
+    milliseconds, and flyable wherever such a fit exists, so that a route the gate accepts is in
+    hand before RRT* starts, at any budget and any load. Then RRT* paths (as R*WOA's seeding
+    plans them, with the exact tests), other ways round the keep-outs, one at a time until
     `max_paths` exist or `deadline` (time.perf_counter) has passed, every plan capped by the
-    deadline too, so a time budget holds even where RRT* is slow. If RRT* found no path by then,
-    the shortest route round the keep-outs on a grid (`grid_seed.grid_candidates`), or where even
-    that finds none the straight line (`straight_candidates`): the search repairs it as far as the
-    time allows.
+    deadline too, so a time budget holds even where RRT* is slow. Where neither finds a way
+    round, the straight line (`straight_candidates`): the search repairs it as far as the time allows.
     """
     started = time.perf_counter()
     s = problem.scenario
@@ -132,6 +135,11 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     lower = np.array([x_min, y_min, s.limits.h_min_m])
     upper = np.array([x_max, y_max, s.limits.h_max_m])
     span = float(np.hypot(x_max - x_min, y_max - y_min))
+    parts = []
+    if started < deadline:
+        X = grid_candidates(problem)
+        if X is not None:
+            parts.append(X)
     tests = exact_tests(problem)
     seeds: list[np.ndarray] = []
     misses = 0  # RRT* plans in a row without a path
@@ -144,20 +152,12 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
                                deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
         misses = misses + 1 if problem.rrt_stats.failed > failed else 0
-    # RRT* found nothing in time: the shortest way round on a grid (unless seeding has already run
-    # past its share by more than its own length: then the budget is gone), else the straight line
-    if not seeds and time.perf_counter() - deadline <= max(deadline - started, 0.0):
-        from .grid_seed import grid_candidates
-
-        X = grid_candidates(problem)
-        if X is not None:
-            problem.rrt_time_s += time.perf_counter() - started
-            return X
+    if seeds:
+        X = np.stack(seeds)
+        parts += [X, with_mid_band(problem, X)]
     problem.rrt_time_s += time.perf_counter() - started
-    if not seeds:
-        return straight_candidates(problem)
-    X = np.stack(seeds)
-    return np.concatenate([X, with_mid_band(problem, X)])
+    problem.found_way_round = bool(parts)
+    return np.concatenate(parts) if parts else straight_candidates(problem)
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,9 @@ from ..world.reachability import check_reachable
 from ..world.scenario import Scenario
 
 # Wall time kept back from a time budget for what follows the search: storing the path as its
-# mission does, scoring and checking it (measured: 2-30 ms, 20-40 waypoints, up to 100 km).
+# mission does, scoring and checking it (measured: 2-30 ms, 20-40 waypoints, up to 100 km, on an
+# idle machine). On a loaded one it takes longer in proportion, as building the problem did, so
+# the reserve is the larger of this and the set-up's own wall time.
 CHECK_RESERVE_S = 0.03
 
 
@@ -35,13 +37,13 @@ class NoFlyableRoute:
     time_budget_s: float | None  # the wall-time budget, or None for an evaluation budget
     evaluations: int
     violations: tuple[Violation, ...]  # of the best route found (at least one)
-    rrt_found_path: bool  # False: RRT* found no path around the keep-outs in time; the search began on the straight line
+    found_way_round: bool  # False: neither the grid nor RRT* found a route round the keep-outs; the search began on the straight line
 
     @property
     def message(self) -> str:
         spent = f"{self.time_budget_s:g} s" if self.time_budget_s is not None else f"{self.evaluations} evaluations"
         more = f" (and {len(self.violations) - 1} more)" if len(self.violations) > 1 else ""
-        start = "" if self.rrt_found_path else "; RRT* found no path around the keep-outs, the search began on the straight line"
+        start = "" if self.found_way_round else "; no way round the keep-outs was found, the search began on the straight line"
         return f"no flyable route found in {spent}: {self.violations[0].message}{more}{start}"
 
 
@@ -69,7 +71,7 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
 
     `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime. It
     bounds this call's wall time, RRT* seeding and the final check included: the search gets
-    what is left of it after the problem is built, less `CHECK_RESERVE_S`.
+    what is left of it after the problem is built, less a reserve for the end (`CHECK_RESERVE_S`).
     """
     t0 = time.perf_counter()
     opt = scenario.optimizer
@@ -98,7 +100,8 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     problem = PathProblem(scenario, kernel)
     t_setup = time.perf_counter()
     if time_budget_s is not None:  # what is left for seeding and search
-        algo = make_algorithm(algo, time_budget_s=max(time_budget_s - (t_setup - t0) - CHECK_RESERVE_S, 1e-3))
+        reserve = max(CHECK_RESERVE_S, t_setup - t0)
+        algo = make_algorithm(algo, time_budget_s=max(time_budget_s - (t_setup - t0) - reserve, 1e-3))
     result = optimize(algo, problem, pop_size, iters, seed=seed, callback=callback, seeding=PLAN_SEEDING)
     t1 = time.perf_counter()
     W = as_stored(scenario, problem.encoding.decode(result.best_x))  # the path its mission flies
@@ -109,6 +112,6 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     timings = {"setup": t_setup - t0, "rrt_init": init, "optimise": t1 - t_setup - init, "check": t2 - t1,
                "total": t2 - t0}
     no_route = None if not violations else NoFlyableRoute(time_budget_s, result.evaluations, tuple(violations),
-                                                          problem.rrt_stats.plans > problem.rrt_stats.failed)
+                                                          problem.found_way_round or problem.rrt_stats.plans > problem.rrt_stats.failed)
     return PlanOutcome(scenario, algo.label, result.settings, seed, W, cost, violations, result, timings,
                        problem.rrt_stats, no_route)

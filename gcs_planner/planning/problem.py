@@ -34,6 +34,7 @@ class PathProblem:
     upper: np.ndarray = field(init=False)
     rrt_time_s: float = field(init=False, default=0.0)  # wall time spent seeding populations
     rrt_stats: RRTStats = field(init=False, default_factory=RRTStats)  # RRT* plans run, capped, failed
+    found_way_round: bool = field(init=False, default=False)  # the hybrid's seeding found a route round the keep-outs
     _keep_out_sq: np.ndarray = field(init=False, repr=False)
     _zones: tuple | None = field(init=False, repr=False, default=None)  # prepared shapely polygons
 

@@ -1,0 +1,81 @@
+"""The grid route fitted to the limits (`planning.route_fit`) and the budget that sees a batch's
+time coming (`optim.pattern.Budget`), issue 25: a flyable seed before any search."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from gcs_planner.checks.path import check_path
+from gcs_planner.optim.pattern import Budget
+from gcs_planner.planning.problem import PathProblem
+from gcs_planner.planning.route_fit import fit_route
+from gcs_planner.world.loader import load_scenario
+
+
+def _route_scenario(make_scenario, terrain=None, interior=4):
+    """A 2.8 km flight along y = 1500 m on 10 m cells, band 100-200 m, clearance 30 m, no threat near it."""
+
+    def edit(d):
+        d["terrain"]["cell_size_m"] = 10.0
+        d["route"] = {"start": [100.0, 1500.0, 150.0], "goal": [2900.0, 1500.0, 150.0], "interior_waypoints": interior}
+        d["limits"]["terrain_clearance_m"] = 30.0
+        d["threats"] = [{"center": [1500.0, 2800.0, 0.0], "radius_m": 50.0}]
+
+    return load_scenario(make_scenario(terrain=terrain, edit=edit))
+
+
+def test_on_flat_ground_the_waypoints_share_the_route_evenly_at_mid_band(make_scenario):
+    """Nothing to clear: 4 waypoints split the 2,800 m leg into five of 560 m, all at the band's
+    middle (150 m, where F3 costs nothing), and the path passes every limit."""
+    s = _route_scenario(make_scenario)
+    W = fit_route(PathProblem(s), np.array([[100.0, 1500.0], [2900.0, 1500.0]]))
+    np.testing.assert_allclose(W[:, 0], [100, 660, 1220, 1780, 2340, 2900])
+    np.testing.assert_allclose(W[:, 1], 1500.0)
+    np.testing.assert_array_equal(W[:, 2], [150.0] * 6)
+    assert check_path(s, W) == []
+
+
+def hill(height_m: float) -> np.ndarray:
+    """A ridge across the route: height·exp(-((x - 1500 m) / 400 m)²), the same at every y."""
+    x = np.arange(301) * 10.0
+    return np.repeat((height_m * np.exp(-(((x - 1500.0) / 400.0) ** 2)))[None], 301, axis=0)
+
+
+def test_a_waypoint_goes_on_the_hill_the_legs_cannot_clear(make_scenario):
+    """A 350 m ridge midway: two waypoints spread evenly (x = 1,033 and 1,967 m) at the band's top
+    (200 m over ground of 90 m: 290 m AMSL) leave the leg between them below the 350 m crest.
+    The fit puts a waypoint on the crest (x = 1,500 m, the leg's lowest pass over the ground), the
+    other on the longer half, and heights that clear the terrain by the 30 m: every limit holds."""
+    s = _route_scenario(make_scenario, terrain=hill(350.0), interior=2)
+    even = np.array([[100.0, 1500.0, 150.0], [1033.3, 1500.0, 200.0], [1966.7, 1500.0, 200.0], [2900.0, 1500.0, 150.0]])
+    assert any(v.kind == "terrain" for v in check_path(s, even))
+    W = fit_route(PathProblem(s), np.array([[100.0, 1500.0], [2900.0, 1500.0]]))
+    assert len(W) == 4 and np.abs(W[1:-1, 0] - 1500.0).min() <= 5.0  # on the crest, to a terrain sample step
+    assert check_path(s, W) == []
+
+
+def test_where_no_heights_fit_every_waypoint_is_at_the_top(make_scenario):
+    """A wall 2,000 m high and 40 m thick midway: a path over it climbs 2,000 m in at most 1,400 m,
+    55 degrees against the limit's 45, so no heights fit and the seed is the one with the most
+    clearance, every interior waypoint at the band's top less the gate's height margin."""
+    wall = np.where(np.abs(np.arange(301) * 10.0 - 1500.0) < 20.0, 2000.0, 0.0)
+    s = _route_scenario(make_scenario, terrain=np.repeat(wall[None], 301, axis=0), interior=3)
+    W = fit_route(PathProblem(s), np.array([[100.0, 1500.0], [2900.0, 1500.0]]))
+    np.testing.assert_array_equal(W[1:-1, 2], [200.0 - 0.01] * 3)
+
+
+def test_a_budget_does_not_start_a_batch_that_would_end_after_its_deadline():
+    """After 100 evaluations took 1 s, a budget 10 s from its deadline has room for ~1,000 more:
+    a batch of 2,000 is refused, one of 10 is not; with no deadline the rate is never read."""
+    budget = Budget(deadline=time.perf_counter() + 10.0)
+    budget.charge(100, 1.0)
+    assert budget.seconds_per_evaluation == pytest.approx(0.01)
+    assert budget.spent(2000) and not budget.spent(10)
+    budget.charge(100, 3.0)  # the machine got busier: half the old rate, half the new
+    assert budget.seconds_per_evaluation == pytest.approx(0.02)
+    unlimited = Budget(evaluations=50)
+    unlimited.charge(10, 100.0)
+    assert not unlimited.spent(40) and unlimited.spent(41)
