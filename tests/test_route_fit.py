@@ -79,3 +79,38 @@ def test_a_budget_does_not_start_a_batch_that_would_end_after_its_deadline():
     unlimited = Budget(evaluations=50)
     unlimited.charge(10, 100.0)
     assert not unlimited.spent(40) and unlimited.spent(41)
+
+
+def test_one_waypoint_moves_are_scored_as_whole_paths_are(make_scenario):
+    """`PathProblem.evaluate_block_moves` (each move scored as the 5-point piece round it) gives
+    `evaluate`'s costs, to rounding, for every move of a poll on a path with terrain, threats and a
+    no-fly polygon, moves that enter a keep-out included; from a path that already hits one, the
+    whole paths are scored (the same numbers exactly)."""
+    from gcs_planner.optim.pattern import block_moves
+
+    terrain = hill(150.0)
+
+    def edit(d):
+        d["terrain"]["cell_size_m"] = 10.0
+        d["route"] = {"start": [100.0, 1500.0, 150.0], "goal": [2900.0, 1500.0, 150.0], "interior_waypoints": 9}
+        d["limits"]["terrain_clearance_m"] = 30.0
+        d["threats"] = [{"center": [1200.0, 1560.0, 0.0], "radius_m": 40.0}, {"center": [2200.0, 1440.0, 0.0], "radius_m": 40.0}]
+
+    s = load_scenario(make_scenario(terrain=terrain, edit=edit))
+    problem = PathProblem(s)
+    n, moves = 9, block_moves(3)
+    W = np.column_stack([np.linspace(100.0, 2900.0, n + 2), np.full(n + 2, 1500.0), np.full(n + 2, 150.0)])
+    x = problem.encoding.encode(W)
+    span = problem.upper - problem.lower
+    for step, expect_blocked in ((0.004, False), (0.03, True)):  # 0.03 of the span: 84 m, into a threat
+        X = np.repeat(x[None], n * len(moves), axis=0).reshape(n, len(moves), -1)
+        for i in range(n):
+            X[i, :, 3 * i: 3 * i + 3] += step * moves * span[3 * i: 3 * i + 3]
+        X = np.clip(X.reshape(n * len(moves), -1), problem.lower, problem.upper)
+        blocks = np.repeat(np.arange(n), len(moves))
+        whole = problem.evaluate(X)
+        np.testing.assert_allclose(problem.evaluate_block_moves(x, blocks, X), whole, rtol=1e-12)
+        assert (whole >= 1e7).any() == expect_blocked
+    hit = X[np.argmax(whole)]  # a path inside a keep-out: its moves are scored whole
+    assert not problem.breakdown(hit).feasible  # (in the bounds, so in the band: a keep-out hit)
+    np.testing.assert_array_equal(problem.evaluate_block_moves(hit, blocks, X), problem.evaluate(X))

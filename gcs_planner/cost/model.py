@@ -116,14 +116,16 @@ class CostModel:
 
     def evaluate(self, W: np.ndarray) -> CostBreakdown:
         """Every term of every path in W (..., N, 3), by the kernel `self.kernel` resolves to."""
+        return self.assemble(self.path_terms(W))
+
+    def path_terms(self, W: np.ndarray) -> "PathTerms":
+        """The per-path terms of every path in W (..., N, 3), before weighting (`assemble`)."""
         W = np.asarray(W, dtype=float)
         if kernels.resolve(self.kernel) is Kernel.NUMBA:
             lead, N = W.shape[:-2], W.shape[-2]
             columns = kernels.numba_cost_terms(W.reshape(-1, N, 3), self._numba_inputs)
-            terms = PathTerms.from_columns(columns, lead)
-        else:
-            terms = self.numpy_terms(W)
-        return self.assemble(terms)
+            return PathTerms.from_columns(columns, lead)
+        return self.numpy_terms(W)
 
     def numpy_terms(self, W: np.ndarray) -> "PathTerms":
         """The numpy reference for every per-path term; the compiled kernel is tested against it."""

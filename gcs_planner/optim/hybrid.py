@@ -62,7 +62,14 @@ class _Recorder:
         self.history: list[float] = []
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        f = np.asarray(self.problem.evaluate(X), dtype=float)
+        return self._record(X, self.problem.evaluate(X))
+
+    def moves(self, x: np.ndarray, blocks: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """`__call__` for a poll's one-block moves of x, by the problem's `evaluate_block_moves`."""
+        return self._record(X, self.problem.evaluate_block_moves(x, blocks, X))
+
+    def _record(self, X: np.ndarray, f: np.ndarray) -> np.ndarray:
+        f = np.asarray(f, dtype=float)
         f = np.where(np.isnan(f), np.inf, f)
         before_evals, before_f = self.evals, self.best_f
         k = int(f.argmin())
@@ -157,15 +164,18 @@ class Hybrid(Optimizer):
             seed_deadline = start + self.seed_share * self.time_budget_s
         rec = _Recorder(problem, pop_size, iters, callback)
         X = np.clip(self._seeds(problem, pop_size, rng, seed_deadline, seeding), lower, upper)
-        began = time.perf_counter()
         f = rec(X)
-        budget.charge(len(f), time.perf_counter() - began)
+        budget.evaluations -= len(f)  # (not a poll: its time per path says nothing of a poll's, `Budget.charge`)
 
         block = self.block if lower.size % self.block == 0 else 1  # a generic box: coordinate search
         floor = self.min_step
 
+        # a problem that scores one-waypoint moves for less (a path problem) is asked to
+        local = rec.moves if block == self.block and hasattr(problem, "evaluate_block_moves") else None
+
         def refine(x: np.ndarray, fx: float, step: float) -> None:
-            pattern_search(rec, x, fx, lower, upper, block=block, scale=span, step=step, min_step=floor, budget=budget)
+            pattern_search(rec, x, fx, lower, upper, block=block, scale=span, step=step, min_step=floor, budget=budget,
+                           local=local)
 
         for k in self._distinct_best(X, f, span):
             if budget.spent():

@@ -28,6 +28,9 @@ from typing import Callable
 import numpy as np
 
 Objective = Callable[[np.ndarray], np.ndarray]
+# (x, blocks, X) -> costs of X (M, d), each x with only block blocks[k] moved (a problem's
+# `evaluate_block_moves`): the same costs as the objective's, found with less work
+LocalObjective = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 
 def block_moves(block: int) -> np.ndarray:
@@ -42,7 +45,8 @@ class Budget:
 
     Against a deadline, a batch is started only if it is expected to end in time: `charge`
     records how long evaluations take (the last batches' seconds per evaluation), and `spent`
-    counts that time for the batch asked about. Why: one poll of a 40-waypoint, 115-km route is
+    counts that time for the batch asked about (polls only charge it: a handful of whole paths
+    costs more per path than a poll's many one-waypoint moves). Why: one poll of a 40-waypoint, 115-km route is
     ~1,000 paths, 30-70 ms on an idle machine and several times that on a loaded one; started
     just before the deadline it overran a 0.5 s budget by half (issue 25). With no deadline
     nothing depends on the clock, so an evaluation budget stays deterministic.
@@ -77,12 +81,14 @@ def pattern_search(
     step: float,
     min_step: float,
     budget: Budget,
+    local: LocalObjective | None = None,
 ) -> tuple[np.ndarray, float]:
     """Refine x (d,) with cost fx until the step falls below `min_step` or the budget is spent.
 
     A move of coordinate k is ±step·scale[k] (`scale`: each coordinate's unit, e.g. the span of
     its bounds). `objective` maps (N, d) to (N,) costs and is charged to `budget.evaluations`.
-    Candidates are clipped to [lower, upper]. Returns the best point and its cost (never worse than x).
+    Candidates are clipped to [lower, upper]. With `local`, a poll's one-block moves are scored by
+    it instead (the same costs, cheaper). Returns the best point and its cost (never worse than x).
     """
     x = np.asarray(x, dtype=float).copy()
     d = x.size
@@ -90,6 +96,7 @@ def pattern_search(
     unit = np.broadcast_to(np.asarray(scale, dtype=float), (d,)).reshape(n, block)
     moves = block_moves(block)
     m = len(moves)
+    moved = np.repeat(np.arange(n), m)  # the block each candidate of a poll moves
     while step >= min_step and not budget.spent(n * m + 1):
         cand = np.broadcast_to(x, (n, m, d)).copy()
         view = cand.reshape(n, m, n, block)
@@ -97,7 +104,7 @@ def pattern_search(
             view[i, :, i, :] += step * moves * unit[i]
         cand = np.clip(cand.reshape(n * m, d), lower, upper)
         began = time.perf_counter()
-        fc = objective(cand).reshape(n, m)
+        fc = (objective(cand) if local is None else local(x, moved, cand)).reshape(n, m)
         budget.charge(n * m, time.perf_counter() - began)
         j = fc.argmin(axis=1)
         fb = fc[np.arange(n), j]

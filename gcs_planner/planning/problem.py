@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..cost.choices import Kernel
-from ..cost.model import CostBreakdown, CostModel
+from ..cost.model import CostBreakdown, CostModel, PathTerms
 from ..cost.encoding import WaypointEncoding
 from ..optim import RRTStats, Seeding, resample_by_arc_length, rrt_star_paths
 from ..world.scenario import Scenario
@@ -22,6 +22,8 @@ from ..world.scenario import Scenario
 RRT_PATHS = 8  # distinct RRT* paths that seed a population
 RRT_ITERATIONS = 300  # RRT* iterations per path (extended only until an exact solution exists)
 RRT_JITTER = 0.03  # std of the perturbation around a seed path, as a fraction of each bound's span
+LOCAL_MIN_WAYPOINTS = 8  # below this many interior waypoints a whole path costs little more than its pieces
+WINDOW = 5  # points of the piece of path a one-waypoint move changes: two either side of it
 
 
 @dataclass
@@ -55,6 +57,42 @@ class PathProblem:
     def evaluate(self, X: np.ndarray) -> np.ndarray:
         """Penalised cost of decision vectors (..., d): finite, infeasible paths ordered by violation."""
         return self.model.evaluate(self.encoding.decode(X)).penalised
+
+    def evaluate_block_moves(self, x: np.ndarray, blocks: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """`evaluate(X)` for candidates X (M, d) that each differ from x (d,) in one waypoint only,
+        blocks[k] (its dx, dy, dh): the pattern search's polls. Why: moving one waypoint changes only
+        its two legs and the turns at it and its neighbours, so each candidate is scored as the
+        5-point piece of path round it, new less old, added to x's own terms: on a 40-waypoint,
+        115-km route ~8 times less work per poll than whole paths (the long legs' terrain and
+        threat look-ups are the cost). Every term is a sum over legs and waypoints except
+        "some leg hits a keep-out", which is the piece's own when x hits none; where x does, and
+        on short paths, whole paths are scored. Equal to `evaluate` up to rounding (the sums run
+        in another order), except where a leg has zero length (SPSO's turn then borrows a
+        neighbour's leg, which may lie outside the piece); the route returned is scored whole."""
+        n = self.lower.size // 3
+        if n < LOCAL_MIN_WAYPOINTS or self.lower.size != 3 * n:
+            return self.evaluate(X)
+        W0 = self.encoding.decode(np.asarray(x, dtype=float))
+        full = self.model.path_terms(W0[None])
+        if full.threat_hit[0]:
+            return self.evaluate(X)
+        N = W0.shape[0]
+        moved = (N - 1 - n) + np.asarray(blocks, dtype=np.intp)  # the waypoint index each candidate moves
+        first = np.clip(moved - 2, 0, N - WINDOW)
+        index = first[:, None] + np.arange(WINDOW)
+        W = self.encoding.decode(np.asarray(X, dtype=float))
+        new = self.model.path_terms(W[np.arange(len(W))[:, None], index])
+        starts, which = np.unique(first, return_inverse=True)
+        old = self.model.path_terms(W0[starts[:, None] + np.arange(WINDOW)])
+
+        def changed(name: str) -> np.ndarray:
+            return getattr(full, name)[0] + getattr(new, name) - getattr(old, name)[which]
+
+        band_out = changed("band_out")
+        terms = PathTerms(F1=changed("F1"), F2_finite=changed("F2_finite"), intrusion=changed("intrusion"),
+                          threat_hit=new.threat_hit, F3_finite=changed("F3_finite"), band_out=band_out,
+                          band_hit=band_out > 0, F4=changed("F4"), excess=changed("excess"), margin=changed("margin"))
+        return self.model.assemble(terms).penalised
 
     def breakdown(self, X: np.ndarray) -> CostBreakdown:
         return self.model.evaluate(self.encoding.decode(X))
