@@ -27,6 +27,11 @@ from .problem import PathProblem
 GRID_CELLS = 300  # cells along the area's longer side
 CLEAR_M = 1.0  # kept from keep-outs beyond R + D (threats) or D (polygons), in planning units
 SPLIT_DEG = 40.0  # corners of the grid route turning more are rounded (`round_corners`)
+# the graph's moves (row, column), each one way (the graph is undirected): the 8 neighbours and the
+# 8 knight's moves, so that a grid path's length is within 2.7 % of the straight line's in any
+# direction (8 % with neighbours only, which chose the wrong way round on long routes)
+ELLIPSE = 1.5  # the first graph's cells: sum of distances to start and goal within this times theirs
+MOVES = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1))
 
 
 def _free_cells(problem: PathProblem, xs: np.ndarray, ys: np.ndarray, extra: float) -> np.ndarray:
@@ -89,14 +94,43 @@ def _chord_test(problem: PathProblem, extra: float):
     return clear
 
 
+def _passed_cells(dr: int, dc: int) -> tuple[tuple[int, int], ...]:
+    """The cells a move of (dr, dc) cells passes between, as offsets from its first cell: none for
+    a step to a neighbour, two for a knight's move (1, ±2) or (2, ±1)."""
+    if abs(dc) == 2:
+        return (0, dc // 2), (dr, dc // 2)
+    if dr == 2:
+        return (1, 0), (1, dc)
+    return ()
+
+
 def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | None:
-    """The pulled-straight shortest grid route start -> goal as (k, 2) vertices, or None."""
+    """The pulled-straight shortest grid route start -> goal as (k, 2) vertices, or None.
+
+    The graph first holds only the cells of an ellipse round start and goal (a way at most
+    ELLIPSE times the straight line's length: half the cells or fewer on the suite, half the
+    time), and the whole area only if that finds no way."""
     s = problem.scenario
     x_min, x_max, y_min, y_max = s.area
     step = max(x_max - x_min, y_max - y_min) / cells
     xs = np.arange(x_min + step / 2, x_max, step)
     ys = np.arange(y_min + step / 2, y_max, step)
     free = _free_cells(problem, xs, ys, CLEAR_M + step / 4)  # a quarter cell: diagonal moves clip little
+    gx, gy = np.meshgrid(xs, ys)
+    reach = np.hypot(gx - s.start[0], gy - s.start[1]) + np.hypot(gx - s.goal[0], gy - s.goal[1])
+    near = reach <= ELLIPSE * float(np.hypot(*(s.goal[:2] - s.start[:2]))) + 2 * step
+    route = _shortest(free & near, gx, gy, s.start[:2], s.goal[:2], step)
+    if route is None and not near.all():
+        route = _shortest(free, gx, gy, s.start[:2], s.goal[:2], step)
+    if route is None:
+        return None
+    return round_corners(_pull_straight(route, _chord_test(problem, CLEAR_M + step / 4)), step / 4)
+
+
+def _shortest(free: np.ndarray, gx: np.ndarray, gy: np.ndarray, start: np.ndarray, goal: np.ndarray,
+              step: float) -> np.ndarray | None:
+    """The shortest path start -> goal over the free cells (scipy's Dijkstra on `MOVES`), as
+    start, the cell centres in order, goal; None where no path joins them."""
     n = int(free.sum())
     if n == 0:
         return None
@@ -104,25 +138,26 @@ def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | No
     index[free] = np.arange(n)
     rows, cols, weights = [], [], []
     R, C = free.shape
-    for dr, dc, w in ((0, 1, step), (1, 0, step), (1, 1, step * math.sqrt(2)), (1, -1, step * math.sqrt(2))):
-        a = index[0: R - dr, max(0, -dc): C - max(0, dc)]
+    for dr, dc in MOVES:
+        rows_a, cols_a = slice(0, R - dr), slice(max(0, -dc), C - max(0, dc))
+        a = index[rows_a, cols_a]
         b = index[dr: R, max(0, dc): C - max(0, -dc)]
         both = (a >= 0) & (b >= 0)
+        for o_r, o_c in _passed_cells(dr, dc):  # a knight's move: the two cells it passes between free too
+            both &= free[o_r: R - dr + o_r, cols_a.start + o_c: cols_a.stop + o_c]
         rows.append(a[both])
         cols.append(b[both])
-        weights.append(np.full(int(both.sum()), w))
+        weights.append(np.full(int(both.sum()), step * math.hypot(dr, dc)))
     graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
-    gx, gy = np.meshgrid(xs, ys)
     nodes = np.column_stack([gx[free], gy[free]])
-    ends = [int(np.argmin(np.hypot(*(nodes - p[:2]).T))) for p in (s.start, s.goal)]
+    ends = [int(np.argmin((nodes[:, 0] - p[0]) ** 2 + (nodes[:, 1] - p[1]) ** 2)) for p in (start, goal)]
     dist, pred = dijkstra(graph, directed=False, indices=ends[0], return_predecessors=True)
     if not math.isfinite(dist[ends[1]]):
         return None
     chain = [ends[1]]
     while chain[-1] != ends[0]:
         chain.append(int(pred[chain[-1]]))
-    route = np.vstack([s.start[:2], nodes[chain[::-1]], s.goal[:2]])
-    return round_corners(_pull_straight(route, _chord_test(problem, CLEAR_M + step / 4)), step / 4)
+    return np.vstack([start, nodes[chain[::-1]], goal])
 
 
 def _pull_straight(route: np.ndarray, sees) -> np.ndarray:
