@@ -126,7 +126,9 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     hand before RRT* starts, at any budget and any load. Then RRT* paths (as R*WOA's seeding
     plans them, with the exact tests), other ways round the keep-outs, one at a time until
     `max_paths` exist or `deadline` (time.perf_counter) has passed, every plan capped by the
-    deadline too, so a time budget holds even where RRT* is slow. Where neither finds a way
+    deadline too, so a time budget holds even where RRT* is slow; with the grid's route in hand,
+    also at the first plan that hits its 2 s cap (the chicane at the default budget: 12 s of
+    six capped plans, four of them without a path). Where neither finds a way
     round, the straight line (`straight_candidates`): the search repairs it as far as the time allows.
     """
     started = time.perf_counter()
@@ -146,11 +148,13 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     for _ in range(3 * max_paths):
         if len(seeds) == max_paths or time.perf_counter() >= deadline or misses >= RRT_GIVE_UP:
             break  # (RRT* keeps hitting its cap without a path: a narrow passage, the grid's job)
-        failed = problem.rrt_stats.failed
+        failed, capped = problem.rrt_stats.failed, problem.rrt_stats.capped
         found = rrt_star_paths(problem.is_valid, lower, upper, s.start, s.goal, 1, rng, time_per_path_s=2.0,
                                resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests,
                                deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
+        if parts and problem.rrt_stats.capped > capped:
+            break  # with the grid's route in hand, RRT* slow enough to hit its cap is not worth more tries
         misses = misses + 1 if problem.rrt_stats.failed > failed else 0
     if seeds:
         X = np.stack(seeds)
