@@ -154,6 +154,25 @@ def numba_cost_terms(W: np.ndarray, inputs: tuple) -> np.ndarray:
     return kernels_numba.cost_terms(*args)
 
 
+@functools.cache
+def warm_up(choice: Kernel | str = Kernel.AUTO) -> None:
+    """Load numba and its compiled kernel once per process, where `choice` resolves to numba: one
+    path over a flat 4 x 4 grid with one threat. A fresh process spends ~0.5 s here on an idle
+    machine, 1-2 s on a loaded one (numba's runtime, the kernel's machine code from its cache):
+    the process's start-up, like its imports, which `planning.pipeline.plan_path` makes before a
+    wall-time budget's clock starts."""
+    if resolve(choice) is not Kernel.NUMBA:
+        return
+    from .model import CostModel
+
+    heights = np.zeros((4, 4))
+    heights.flags.writeable = False  # as a loaded DEM's are: the same compiled specialisation
+    terrain = Terrain(heights, "metric", (1.0, 1.0), None, None, "warm-up")
+    threats = Threats(np.array([[1.5, 1.5]]), np.zeros(1), np.ones(1))
+    model = CostModel(terrain, threats, Limits(0.0, 10.0), CostSettings(), Kernel.NUMBA, area=(0.0, 3.0, 0.0, 3.0))
+    model.evaluate(np.array([[[0.0, 0.0, 5.0], [1.0, 0.0, 5.0], [3.0, 3.0, 5.0]]]))
+
+
 def _under_tan(limit_deg: float) -> float:
     """tan(limit) shrunk by 1e-9, so |opposite| < it * adjacent proves atan2(|opposite|, adjacent)
     under the limit despite rounding; -1 (never true) where the limit is outside (0, 90) deg."""

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..checks.path import Violation, check_path
+from ..cost import kernels
 from ..cost.model import CostBreakdown
 from ..errors import InputError
 from ..optim import ALGORITHMS, Result, RRTStats, make_algorithm, optimize
@@ -72,7 +73,10 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime. It
     bounds this call's wall time, RRT* seeding and the final check included: the search gets
     what is left of it after the problem is built, less a reserve for the end (`CHECK_RESERVE_S`).
+    Only numba's one-time load in a fresh process (`cost.kernels.warm_up`) comes before the clock.
     """
+    if time_budget_s is not None:
+        kernels.warm_up(kernel)  # numba's one-time load in a fresh process: start-up, before the clock
     t0 = time.perf_counter()
     opt = scenario.optimizer
     name = algorithm or opt.algorithm
