@@ -192,8 +192,10 @@ def test_no_flyable_route_is_a_typed_reason(make_scenario):
     assert out.violations and out.no_route is not None
     assert out.no_route.violations == tuple(out.violations) and out.no_route.found_way_round
     message = out.no_route.message
-    # the wall's doing: a leg through it, or (a waypoint set on its top, where the band lets it fly) a climb over the limit
-    assert message.startswith("no flyable route found in 0.3 s: ") and ("of the terrain" in message or "climb of" in message)
+    # the wall's doing: a leg through it, or (a waypoint set on its top, where the band lets it fly) a climb
+    # or descent over the limit; which comes first depends on how far the search got in 0.3 s
+    assert {str(v.kind) for v in out.violations} <= {"terrain", "climb"}
+    assert message.startswith(f"no flyable route found in 0.3 s: {out.violations[0].message}")
     assert message.endswith(f"(and {len(out.violations) - 1} more)") or len(out.violations) == 1
     t = out.timings_s
     assert set(t) == {"setup", "rrt_init", "optimise", "check", "total"}

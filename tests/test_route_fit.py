@@ -114,3 +114,31 @@ def test_one_waypoint_moves_are_scored_as_whole_paths_are(make_scenario):
     hit = X[np.argmax(whole)]  # a path inside a keep-out: its moves are scored whole
     assert not problem.breakdown(hit).feasible  # (in the bounds, so in the band: a keep-out hit)
     np.testing.assert_array_equal(problem.evaluate_block_moves(hit, blocks, X), problem.evaluate(X))
+
+
+def test_astar_and_dijkstra_find_paths_of_one_length():
+    """The grid seed's A* (numba) and its scipy Dijkstra fallback on seeded random grids (a
+    quarter of the cells blocked): paths of the same length in cells (ties may differ), every
+    step one of the moves and between free cells; no path for both where the goal is walled off."""
+    from gcs_planner.planning.grid_astar import shortest_cells
+    from gcs_planner.planning.grid_seed import MOVES, _dijkstra_cells
+
+    def length(cells):
+        steps = np.diff(cells, axis=0)
+        allowed = {tuple(m) for m in MOVES} | {(-a, -b) for a, b in MOVES}
+        assert all(tuple(d) in allowed for d in steps)
+        return float(np.hypot(*steps.T).sum())
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        free = rng.random((40, 60)) > 0.25
+        free[0, 0] = free[-1, -1] = True
+        a, b = shortest_cells(free, (0, 0), (39, 59), np.array(MOVES)), _dijkstra_cells(free, (0, 0), (39, 59), 1.0)
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert free[a[:, 0], a[:, 1]].all()
+            assert length(a) == pytest.approx(length(b), abs=1e-9)
+    walled = np.ones((20, 20), dtype=bool)
+    walled[:, 10] = False
+    assert shortest_cells(walled, (0, 0), (19, 19), np.array(MOVES)) is None
+    assert _dijkstra_cells(walled, (0, 0), (19, 19), 1.0) is None

@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse import coo_matrix  # imported with the module, not inside a plan's time budget (0.2 s)
-from scipy.sparse.csgraph import dijkstra
 
+from ..cost import kernels
+from ..cost.choices import Kernel
 from ..cost.margin import GATE_MARGIN
 from .problem import PathProblem
 
@@ -129,11 +129,30 @@ def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | No
 
 def _shortest(free: np.ndarray, gx: np.ndarray, gy: np.ndarray, start: np.ndarray, goal: np.ndarray,
               step: float) -> np.ndarray | None:
-    """The shortest path start -> goal over the free cells (scipy's Dijkstra on `MOVES`), as
-    start, the cell centres in order, goal; None where no path joins them."""
-    n = int(free.sum())
-    if n == 0:
+    """The shortest path start -> goal over the free cells (`MOVES`), as start, the cell centres
+    in order, goal; None where no path joins them. A* compiled by numba (`grid_astar`), or where
+    numba is not available scipy's Dijkstra on the cells' graph (`_dijkstra_cells`)."""
+    rows, cols = np.nonzero(free)
+    if rows.size == 0:
         return None
+    ends = []
+    for p in (start, goal):
+        k = int(np.argmin((gx[rows, cols] - p[0]) ** 2 + (gy[rows, cols] - p[1]) ** 2))
+        ends.append((int(rows[k]), int(cols[k])))
+    if kernels.resolve(Kernel.AUTO) is Kernel.NUMBA:
+        from .grid_astar import shortest_cells
+
+        cells = shortest_cells(free, ends[0], ends[1], np.array(MOVES))
+    else:
+        cells = _dijkstra_cells(free, ends[0], ends[1], step)
+    if cells is None:
+        return None
+    return np.vstack([start, np.column_stack([gx[cells[:, 0], cells[:, 1]], gy[cells[:, 0], cells[:, 1]]]), goal])
+
+
+def _dijkstra_cells(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int], step: float) -> np.ndarray | None:
+    """`grid_astar.shortest_cells` by scipy's Dijkstra on the free cells' graph (no numba)."""
+    n = int(free.sum())
     index = np.full(free.shape, -1, dtype=np.int64)
     index[free] = np.arange(n)
     rows, cols, weights = [], [], []
@@ -148,16 +167,19 @@ def _shortest(free: np.ndarray, gx: np.ndarray, gy: np.ndarray, start: np.ndarra
         rows.append(a[both])
         cols.append(b[both])
         weights.append(np.full(int(both.sum()), step * math.hypot(dr, dc)))
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
-    nodes = np.column_stack([gx[free], gy[free]])
-    ends = [int(np.argmin((nodes[:, 0] - p[0]) ** 2 + (nodes[:, 1] - p[1]) ** 2)) for p in (start, goal)]
+    ends = [int(index[c]) for c in (start, goal)]
     dist, pred = dijkstra(graph, directed=False, indices=ends[0], return_predecessors=True)
     if not math.isfinite(dist[ends[1]]):
         return None
     chain = [ends[1]]
     while chain[-1] != ends[0]:
         chain.append(int(pred[chain[-1]]))
-    return np.vstack([start, nodes[chain[::-1]], goal])
+    cells = np.column_stack(np.nonzero(free))  # (n, 2) in index order
+    return cells[chain[::-1]]
 
 
 def _pull_straight(route: np.ndarray, sees) -> np.ndarray:

@@ -9,8 +9,8 @@ to the limits before any evaluation of the cost:
 1. **Where the waypoints go.** The route's corners first (they keep it clear of the keep-outs:
    every leg then lies on the route). While some leg cannot keep the clearance even with both
    ends at the band's top, a waypoint goes where that leg passes lowest over the terrain (the
-   hill's top, where the band lifts the path). The waypoints left are shared out over the longest
-   legs, halving them.
+   hill's top, where the band lifts the path). The waypoints left split the longest legs, each
+   where both halves still clear the terrain.
 2. **Which heights.** A shortest path over the waypoints in order, each at one of a few heights
    in the band (Viterbi): a leg is allowed only if it keeps the terrain clearance at every point
    the checks sample (`cost.geometry.leg_samples`) and its climb under the limit, each with the
@@ -50,7 +50,7 @@ def fit_route(problem: PathProblem, route: np.ndarray) -> np.ndarray:
     else:
         points = list(np.asarray(route, dtype=float))
         points = _lift_over_hills(problem, points, n - (len(points) - 2), top)
-        points = _fill(points, n - (len(points) - 2))
+        points = _fill(problem, points, n - (len(points) - 2), top)
     xy = np.array(points)
     heights = _fit_heights(problem, xy)
     W = np.empty((len(xy), 3))
@@ -100,10 +100,47 @@ def _lift_over_hills(problem: PathProblem, points: list[np.ndarray], spare: int,
     return points
 
 
-def _fill(points: list[np.ndarray], spare: int) -> list[np.ndarray]:
-    """`spare` more waypoints on the legs, each splitting the longest leg left (the route unchanged)."""
+def _fill(problem: PathProblem, points: list[np.ndarray], spare: int, top: float) -> list[np.ndarray]:
+    """`spare` more waypoints on the legs (the route unchanged): the longest legs cut into equal
+    parts where every part still clears the terrain with its interior ends at the band's top; else
+    one at a time, each on the longest leg it can split so, at its middle, a quarter or three
+    quarters along (a point in a valley beside a hill can sit too low to clear it from there:
+    cutting there made `jb_nofly_narrow`'s fit fail)."""
+    s = problem.scenario
+    need = _required_clearance(problem)
     pts = [np.asarray(p, dtype=float) for p in points]
-    pieces = [1] * (len(pts) - 1)  # equal parts each leg is cut into
+
+    def clears(a: np.ndarray, b: np.ndarray, first: bool, last: bool) -> bool:
+        t, c = _profile(problem, a, b)
+        ha = float(s.start[2]) if first else top
+        hb = float(s.goal[2]) if last else top
+        return bool(((1 - t) * ha + t * hb + c).min() >= need)
+
+    even = _even(pts, spare)  # the longest legs cut into equal parts, if every part clears
+    if all(clears(a, b, k == 0, k + 2 == len(even)) for k, (a, b) in enumerate(zip(even[:-1], even[1:]))):
+        return even
+    for _ in range(spare):
+        lengths = [float(np.hypot(*(b - a))) for a, b in zip(pts[:-1], pts[1:])]
+        choice = None
+        for i in sorted(range(len(lengths)), key=lambda k: -lengths[k]):
+            a, b = pts[i], pts[i + 1]
+            for frac in (0.5, 0.25, 0.75):
+                m = a + frac * (b - a)
+                if clears(a, m, i == 0, False) and clears(m, b, False, i + 2 == len(pts)):
+                    choice = (i, m)
+                    break
+            if choice is not None:
+                break
+        if choice is None:  # no leg splits cleanly: halve the longest
+            i = int(np.argmax(lengths))
+            choice = (i, 0.5 * (pts[i] + pts[i + 1]))
+        pts.insert(choice[0] + 1, choice[1])
+    return pts
+
+
+def _even(pts: list[np.ndarray], spare: int) -> list[np.ndarray]:
+    """`spare` more points, each leg cut into equal parts, the longest parts first."""
+    pieces = [1] * (len(pts) - 1)
     lengths = [float(np.hypot(*(b - a))) for a, b in zip(pts[:-1], pts[1:])]
     for _ in range(spare):
         k = max(range(len(pieces)), key=lambda i: lengths[i] / pieces[i])
