@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from ..cost import kernels
+from ..cost.choices import Kernel
 
 
 def shortest_cells(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int],
@@ -27,6 +28,15 @@ def shortest_cells(free: np.ndarray, start: tuple[int, int], goal: tuple[int, in
     both = np.concatenate([moves, -moves]).astype(np.int64)
     cells = _compiled()(np.ascontiguousarray(free, dtype=np.bool_), start[0], start[1], goal[0], goal[1], both)
     return None if cells.shape[0] == 0 else cells
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load the compiled A* once per process (a 2 x 2 grid): numba's load of its machine code,
+    tens of milliseconds on a loaded machine, which `planning.pipeline.plan_path` makes before a
+    wall-time budget's clock starts, as it does the cost kernel's (`cost.kernels.warm_up`)."""
+    if kernels.resolve(Kernel.AUTO) is Kernel.NUMBA:
+        shortest_cells(np.ones((2, 2), dtype=bool), (0, 0), (1, 1), np.array([[0, 1], [1, 0], [1, 1]]))
 
 
 @functools.cache

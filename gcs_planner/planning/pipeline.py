@@ -16,6 +16,7 @@ from ..cost import kernels
 from ..cost.model import CostBreakdown
 from ..errors import InputError
 from ..optim import ALGORITHMS, Result, RRTStats, make_algorithm, optimize
+from . import grid_astar
 from .hybrid import PLAN_SEEDING
 from .problem import PathProblem
 from .stored import as_stored
@@ -73,10 +74,12 @@ def plan_path(scenario: Scenario, *, algorithm: str | None = None, pop_size: int
     `time_budget_s` (hybrid only) replaces the evaluation budget by a wall-clock one: anytime. It
     bounds this call's wall time, RRT* seeding and the final check included: the search gets
     what is left of it after the problem is built, less a reserve for the end (`CHECK_RESERVE_S`).
-    Only numba's one-time load in a fresh process (`cost.kernels.warm_up`) comes before the clock.
+    Only numba's one-time loads in a fresh process (`cost.kernels.warm_up`, `grid_astar.warm_up`)
+    come before the clock.
     """
-    if time_budget_s is not None:
-        kernels.warm_up(kernel)  # numba's one-time load in a fresh process: start-up, before the clock
+    if time_budget_s is not None:  # numba's one-time loads in a fresh process: start-up, before the clock
+        kernels.warm_up(kernel)
+        grid_astar.warm_up()
     t0 = time.perf_counter()
     opt = scenario.optimizer
     name = algorithm or opt.algorithm
