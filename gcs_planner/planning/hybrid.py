@@ -107,7 +107,7 @@ def _vector_tests(problem: PathProblem) -> tuple[PointTest, MotionTest]:
 
 def straight_candidates(problem: PathProblem) -> np.ndarray:
     """The straight start->goal line with every interior waypoint at the band's middle, and at
-    its top (the most terrain clearance): what the search starts from when RRT* found no path."""
+    its top (the most terrain clearance): what the search starts from when neither the grid nor RRT* found a way round."""
     s = problem.scenario
     frac = np.linspace(0.0, 1.0, s.n_waypoints + 2)[:, None]
     W = np.repeat((s.start + frac * (s.goal - s.start))[None], 2, axis=0)
