@@ -19,12 +19,19 @@ import math
 
 import numpy as np
 
+from ..cost import kernels
+from ..cost.choices import Kernel
 from ..cost.margin import GATE_MARGIN
 from .problem import PathProblem
 
 GRID_CELLS = 300  # cells along the area's longer side
 CLEAR_M = 1.0  # kept from keep-outs beyond R + D (threats) or D (polygons), in planning units
 SPLIT_DEG = 40.0  # corners of the grid route turning more are rounded (`round_corners`)
+# the graph's moves (row, column), each one way (the graph is undirected): the 8 neighbours and the
+# 8 knight's moves, so that a grid path's length is within 2.7 % of the straight line's in any
+# direction (8 % with neighbours only, which chose the wrong way round on long routes)
+ELLIPSE = 1.5  # the first graph's cells: sum of distances to start and goal within this times theirs
+MOVES = ((0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1))
 
 
 def _free_cells(problem: PathProblem, xs: np.ndarray, ys: np.ndarray, extra: float) -> np.ndarray:
@@ -42,66 +49,144 @@ def _free_cells(problem: PathProblem, xs: np.ndarray, ys: np.ndarray, extra: flo
     if problem._zones is not None:
         import shapely
 
-        keep_outs, inclusions = problem._zones
+        wide, fences = _zones(problem, extra)
         gx, gy = np.meshgrid(xs, ys)
-        for zone in keep_outs:
-            wide = zone.buffer(s.limits.drone_size_m + extra)
-            shapely.prepare(wide)
-            free &= ~shapely.intersects_xy(wide, gx, gy)
-        for fence in inclusions:
+        for zone in wide:
+            free &= ~shapely.intersects_xy(zone, gx, gy)
+        for fence in fences:
             free &= shapely.contains_xy(fence, gx, gy)
     return free
 
 
-def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | None:
-    """The pulled-straight shortest grid route start -> goal as (k, 2) vertices, or None."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
+def _zones(problem: PathProblem, extra: float) -> tuple[list, list]:
+    """The no-fly polygons widened by D + extra (prepared) and the inclusion fences."""
+    import shapely
 
+    keep_outs, inclusions = problem._zones
+    wide = [zone.buffer(problem.scenario.limits.drone_size_m + extra) for zone in keep_outs]
+    for zone in wide:
+        shapely.prepare(zone)
+    return wide, list(inclusions)
+
+
+def _chord_test(problem: PathProblem, extra: float):
+    """Whether the straight chord a -> b keeps R + D + extra from every threat centre, D + extra
+    from every no-fly polygon and inside every fence: exactly, the clearance a free cell's centre has."""
+    s = problem.scenario
+    centers = np.asarray(s.threats.centers, dtype=float)
+    reach2 = (s.threats.radii + s.limits.drone_size_m + extra) ** 2
+    wide, fences = _zones(problem, extra) if problem._zones is not None else ([], [])
+
+    def clear(a: np.ndarray, b: np.ndarray) -> bool:
+        ab = b - a
+        seg2 = float(ab @ ab)
+        if len(centers):
+            t = np.clip(((centers - a) @ ab) / seg2, 0.0, 1.0) if seg2 > 0 else np.zeros(len(centers))
+            if (((a + t[:, None] * ab - centers) ** 2).sum(axis=1) <= reach2).any():
+                return False
+        if wide or fences:
+            from shapely.geometry import LineString
+
+            line = LineString([a, b]) if seg2 > 0 else LineString([a, a + 1e-9])
+            return not any(z.intersects(line) for z in wide) and all(f.contains(line) for f in fences)
+        return True
+
+    return clear
+
+
+def _passed_cells(dr: int, dc: int) -> tuple[tuple[int, int], ...]:
+    """The cells a move of (dr, dc) cells passes between, as offsets from its first cell: none for
+    a step to a neighbour, two for a knight's move (1, ±2) or (2, ±1)."""
+    if abs(dc) == 2:
+        return (0, dc // 2), (dr, dc // 2)
+    if dr == 2:
+        return (1, 0), (1, dc)
+    return ()
+
+
+def grid_route(problem: PathProblem, cells: int = GRID_CELLS) -> np.ndarray | None:
+    """The pulled-straight shortest grid route start -> goal as (k, 2) vertices, or None.
+
+    The graph first holds only the cells of an ellipse round start and goal (a way at most
+    ELLIPSE times the straight line's length: half the cells or fewer on the suite, half the
+    time), and the whole area only if that finds no way."""
     s = problem.scenario
     x_min, x_max, y_min, y_max = s.area
     step = max(x_max - x_min, y_max - y_min) / cells
     xs = np.arange(x_min + step / 2, x_max, step)
     ys = np.arange(y_min + step / 2, y_max, step)
     free = _free_cells(problem, xs, ys, CLEAR_M + step / 4)  # a quarter cell: diagonal moves clip little
-    n = int(free.sum())
-    if n == 0:
+    gx, gy = np.meshgrid(xs, ys)
+    reach = np.hypot(gx - s.start[0], gy - s.start[1]) + np.hypot(gx - s.goal[0], gy - s.goal[1])
+    near = reach <= ELLIPSE * float(np.hypot(*(s.goal[:2] - s.start[:2]))) + 2 * step
+    route = _shortest(free & near, gx, gy, s.start[:2], s.goal[:2], step)
+    if route is None and not near.all():
+        route = _shortest(free, gx, gy, s.start[:2], s.goal[:2], step)
+    if route is None:
         return None
+    return round_corners(_pull_straight(route, _chord_test(problem, CLEAR_M + step / 4)), step / 4)
+
+
+def _shortest(free: np.ndarray, gx: np.ndarray, gy: np.ndarray, start: np.ndarray, goal: np.ndarray,
+              step: float) -> np.ndarray | None:
+    """The shortest path start -> goal over the free cells (`MOVES`), as start, the cell centres
+    in order, goal; None where no path joins them. A* compiled by numba (`grid_astar`), or where
+    numba is not available scipy's Dijkstra on the cells' graph (`_dijkstra_cells`)."""
+    rows, cols = np.nonzero(free)
+    if rows.size == 0:
+        return None
+    ends = []
+    for p in (start, goal):
+        k = int(np.argmin((gx[rows, cols] - p[0]) ** 2 + (gy[rows, cols] - p[1]) ** 2))
+        ends.append((int(rows[k]), int(cols[k])))
+    if kernels.resolve(Kernel.AUTO) is Kernel.NUMBA:
+        from .grid_astar import shortest_cells
+
+        cells = shortest_cells(free, ends[0], ends[1], np.array(MOVES))
+    else:
+        cells = _dijkstra_cells(free, ends[0], ends[1], step)
+    if cells is None:
+        return None
+    return np.vstack([start, np.column_stack([gx[cells[:, 0], cells[:, 1]], gy[cells[:, 0], cells[:, 1]]]), goal])
+
+
+def _dijkstra_cells(free: np.ndarray, start: tuple[int, int], goal: tuple[int, int], step: float) -> np.ndarray | None:
+    """`grid_astar.shortest_cells` by scipy's Dijkstra on the free cells' graph (no numba)."""
+    n = int(free.sum())
     index = np.full(free.shape, -1, dtype=np.int64)
     index[free] = np.arange(n)
     rows, cols, weights = [], [], []
     R, C = free.shape
-    for dr, dc, w in ((0, 1, step), (1, 0, step), (1, 1, step * math.sqrt(2)), (1, -1, step * math.sqrt(2))):
-        a = index[0: R - dr, max(0, -dc): C - max(0, dc)]
+    for dr, dc in MOVES:
+        rows_a, cols_a = slice(0, R - dr), slice(max(0, -dc), C - max(0, dc))
+        a = index[rows_a, cols_a]
         b = index[dr: R, max(0, dc): C - max(0, -dc)]
         both = (a >= 0) & (b >= 0)
+        for o_r, o_c in _passed_cells(dr, dc):  # a knight's move: the two cells it passes between free too
+            both &= free[o_r: R - dr + o_r, cols_a.start + o_c: cols_a.stop + o_c]
         rows.append(a[both])
         cols.append(b[both])
-        weights.append(np.full(int(both.sum()), w))
+        weights.append(np.full(int(both.sum()), step * math.hypot(dr, dc)))
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
     graph = coo_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)).tocsr()
-    gx, gy = np.meshgrid(xs, ys)
-    nodes = np.column_stack([gx[free], gy[free]])
-    ends = [int(np.argmin(np.hypot(*(nodes - p[:2]).T))) for p in (s.start, s.goal)]
+    ends = [int(index[c]) for c in (start, goal)]
     dist, pred = dijkstra(graph, directed=False, indices=ends[0], return_predecessors=True)
     if not math.isfinite(dist[ends[1]]):
         return None
     chain = [ends[1]]
     while chain[-1] != ends[0]:
         chain.append(int(pred[chain[-1]]))
-    route = np.vstack([s.start[:2], nodes[chain[::-1]], s.goal[:2]])
-    return round_corners(_pull_straight(route, free, xs[0], ys[0], step), step / 4)
+    cells = np.column_stack(np.nonzero(free))  # (n, 2) in index order
+    return cells[chain[::-1]]
 
 
-def _pull_straight(route: np.ndarray, free: np.ndarray, x0: float, y0: float, step: float) -> np.ndarray:
-    """Vertices of `route` joined to the farthest later vertex they see (every cell a chord
-    crosses, sampled every quarter cell, free): the corners the route needs."""
-    def sees(a: np.ndarray, b: np.ndarray) -> bool:
-        k = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (step / 4))) + 1)
-        p = a + np.linspace(0.0, 1.0, k)[:, None] * (b - a)
-        c = np.clip(np.rint((p[:, 0] - x0) / step).astype(int), 0, free.shape[1] - 1)
-        r = np.clip(np.rint((p[:, 1] - y0) / step).astype(int), 0, free.shape[0] - 1)
-        return bool(free[r[1:-1], c[1:-1]].all())  # the ends may sit in their own blocked cell
-
+def _pull_straight(route: np.ndarray, sees) -> np.ndarray:
+    """Vertices of `route` joined to the farthest later vertex they see (`sees(a, b)`: the chord
+    keeps a free cell centre's clearance, `_chord_test`; tested exactly, not cell by cell, whose
+    rounding of a diagonal's samples into its blocked neighbours left strings of collinear
+    vertices along a keep-out's edge): the corners the route needs."""
     out = [route[0]]
     i = 0
     while i < len(route) - 1:
@@ -167,15 +252,13 @@ def spread(vertices: np.ndarray, n_interior: int) -> np.ndarray:
 
 
 def grid_candidates(problem: PathProblem) -> np.ndarray | None:
-    """The grid route as decision vectors (2, d): interior heights at mid-band and at the band's top."""
+    """The grid route as decision vectors (2, d), fitted to the limits (`route_fit.fit_route`):
+    at the heights fitted to the terrain, and with every interior waypoint at the band's top."""
+    from .route_fit import fit_route
+
     route = grid_route(problem)
     if route is None:
         return None
-    s = problem.scenario
-    xy = spread(route, s.n_waypoints)
-    W = np.empty((2, len(xy), 3))
-    W[:, :, :2] = xy
-    W[:, [0, -1], 2] = s.start[2], s.goal[2]
-    W[0, 1:-1, 2] = s.limits.h_mid_m
-    W[1, 1:-1, 2] = s.limits.h_max_m - GATE_MARGIN.height_m  # the top, inside the gate's margin (cost/margin.py)
+    W = np.repeat(fit_route(problem, route)[None], 2, axis=0)
+    W[1, 1:-1, 2] = problem.scenario.limits.h_max_m - GATE_MARGIN.height_m  # the top, inside the gate's margin
     return np.clip(problem.encoding.encode(W), problem.lower, problem.upper)
