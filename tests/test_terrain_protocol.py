@@ -20,7 +20,7 @@ from pyproj import Transformer
 
 from gcs_planner.api.vehicle import FlightRecord, connect
 from gcs_planner.errors import VehicleRejected
-from gcs_planner.mavlink.terrain import TerrainServer, dem_heights, mission_area, serve_until
+from gcs_planner.mavlink.terrain import TerrainServer, dem_heights, serve_until
 from gcs_planner.mavlink.wire import mavlink
 from gcs_planner.mission.items import CMD_NAV_LAND, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, Mission, MissionItem, home_item
 from gcs_planner.mission.route import ground_amsl
@@ -28,10 +28,8 @@ from gcs_planner.sim.flight_sim import FlightModel
 from gcs_planner.sim.terrain_client import TerrainConfig
 from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.world.loader import load_scenario
+from terrain_case import A, B, C, CELL, N, ORIGIN, ramp_dem, ramp_edit
 
-A, B, C = 300.0, 0.1, 0.2  # ground = A + B x + C y
-CELL, N = 10.0, 701  # a 7 km square DEM
-ORIGIN = (36.47, -84.23)  # planning (0, 0): the DEM's south-west corner
 SPACING = 30  # the mock's TERRAIN_SPACING: blocks of 840 x 960 m, so the nine around home fit the DEM
 DEADLINE_S = 60.0  # generous: the machine is loaded; the tests wait on what the vehicle says
 FAST = 1000.0  # TERRAIN_DATA a second on loopback (the default 50 paces a radio)
@@ -92,20 +90,9 @@ def piece_inside(ref: tuple[int, int], gx: int, gy: int, spacing: int, bit: int)
     return bool(((x >= lo) & (x <= hi) & (y >= lo) & (y <= hi)).all())
 
 
-def ramp_dem() -> np.ndarray:
-    r, c = np.mgrid[0:N, 0:N].astype(float)
-    return A + B * (c + 0.5) * CELL + C * (N - r - 0.5) * CELL
-
-
 @pytest.fixture
 def scenario(make_scenario):
-    def edit(d):
-        d["geo"] = {"origin_lat": ORIGIN[0], "origin_lon": ORIGIN[1]}
-        d["terrain"]["cell_size_m"] = CELL
-        d["route"] = {"start": [3000.0, 3000.0, 100.0], "goal": [4000.0, 3500.0, 100.0], "interior_waypoints": 1}
-        d["threats"] = [{"center": [500.0, 6500.0, 0.0], "radius_m": 10.0}]
-
-    return load_scenario(make_scenario(terrain=ramp_dem(), edit=edit))
+    return load_scenario(make_scenario(terrain=ramp_dem(), edit=ramp_edit))
 
 
 def home_of(scenario) -> tuple[float, float, float]:
@@ -308,7 +295,7 @@ def test_arming_a_terrain_mission_is_refused_until_its_terrain_is_served(scenari
         assert not mock.sim.armed
         server = TerrainServer(dem_heights(scenario), rate_hz=FAST)
         with server.attach(vehicle.link):
-            server.check(mission_area(items))
+            server.check_mission(items)
             status = serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S)
             assert status.loaded
             deadline = time.monotonic() + DEADLINE_S
@@ -343,7 +330,7 @@ def test_terrain_frame_altitudes_are_held_above_what_was_served(scenario):
         vehicle.upload(Mission(items, (), ()), force=True)
         server = TerrainServer(lambda la, lo: true(la, lo) + 50.0, rate_hz=FAST)
         with server.attach(vehicle.link):
-            server.check(mission_area(items))
+            server.check_mission(items)
             assert serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded
             deadline = time.monotonic() + DEADLINE_S
             while True:
@@ -374,7 +361,7 @@ def test_a_block_pending_after_the_mission_check_still_refuses_arming(scenario):
         vehicle.link.set_mode("GUIDED")
         server = TerrainServer(dem_heights(scenario), rate_hz=FAST)
         with server.attach(vehicle.link):
-            server.check(mission_area(items))
+            server.check_mission(items)
             assert serve_until(vehicle.link, server, deadline=time.monotonic() + DEADLINE_S).loaded
             deadline = time.monotonic() + DEADLINE_S
             while mock.terrain.prearm_failure() is not None:  # the vehicle's 1 Hz mission check finishing

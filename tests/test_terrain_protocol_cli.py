@@ -1,7 +1,8 @@
 """The terrain server where it runs: `serve-terrain`, `upload` with terrain-frame items, `fly`,
 `monitor --serve-terrain`, against the mocked vehicle asking as ArduPilot's AP_Terrain does.
 
-The ramp scenario, its hand-worked heights and the mission come from test_terrain_protocol.py.
+The ramp scenario comes from terrain_case.py, its hand-worked heights and the mission from
+test_terrain_protocol.py.
 """
 
 from __future__ import annotations
@@ -20,21 +21,14 @@ from gcs_planner.sim.terrain_client import TerrainConfig
 from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.mission.route import ground_amsl
 
-from test_terrain_protocol import (DEADLINE_S, SPACING, fast_terrain, home_of, ramp_at, ramp_dem, terrain_mission)
+from terrain_case import ramp_dem, ramp_edit
+from test_terrain_protocol import (DEADLINE_S, SPACING, fast_terrain, home_of, ramp_at, terrain_mission)
 from test_terrain_protocol import scenario as scenario  # noqa: F401  (the fixture)
 
 
 @pytest.fixture
 def scenario_file(make_scenario):
-    from test_terrain_protocol import CELL, ORIGIN
-
-    def edit(d):
-        d["geo"] = {"origin_lat": ORIGIN[0], "origin_lon": ORIGIN[1]}
-        d["terrain"]["cell_size_m"] = CELL
-        d["route"] = {"start": [3000.0, 3000.0, 100.0], "goal": [4000.0, 3500.0, 100.0], "interior_waypoints": 1}
-        d["threats"] = [{"center": [500.0, 6500.0, 0.0], "radius_m": 10.0}]
-
-    return make_scenario(terrain=ramp_dem(), edit=edit, name="ramp.toml")
+    return make_scenario(terrain=ramp_dem(), edit=ramp_edit, name="ramp.toml")
 
 
 def test_serve_terrain_until_loaded(scenario, scenario_file, capsys):
@@ -59,7 +53,7 @@ def test_serve_terrain_outside_the_dem_names_the_area_and_gives_up(scenario_file
         received = mock.received["TERRAIN_DATA"]
     err = capsys.readouterr().err
     assert code == 3 and received == 0
-    assert "outside the DEM: not sent" in err and ("lat 36.1" in err or "lat 36.2" in err)
+    assert "outside the DEM or on heights it does not know: not sent" in err and ("lat 36.1" in err or "lat 36.2" in err)
     assert "error: the vehicle does not hold its terrain after 2 s" in err and "reach outside the DEM (not sent)" in err
 
 
@@ -110,11 +104,17 @@ def test_monitor_serves_terrain_only_when_asked(scenario, scenario_file, tmp_pat
         code = main(["--quiet", "monitor", "--connect", mock.url, "--scenario", str(scenario_file), "--timeout", "3",
                      "--serve-terrain", "--out", str(tmp_path / "served")])
         assert code == 0 and mock.received["TERRAIN_DATA"] > 0
-    capsys.readouterr()
-    with MockVehicle(config=config) as mock:
-        code = main(["--quiet", "monitor", "--connect", mock.url, "--timeout", "2", "--serve-terrain",
-                     "--out", str(tmp_path / "none")])
-    assert code == 2 and "--serve-terrain: needs a scenario" in capsys.readouterr().err
+
+
+def test_monitor_serve_terrain_without_a_scenario_is_refused_before_connecting(tmp_path, capsys):
+    """Bad input: one line, exit 2, before any link is opened (nothing listens on the URL's port,
+    so a monitor that connected first would fail differently) and nothing written."""
+    code = main(["--quiet", "monitor", "--connect", "tcp:127.0.0.1:9", "--timeout", "2", "--serve-terrain",
+                 "--out", str(tmp_path / "none")])
+    captured = capsys.readouterr()
+    assert code == 2 and captured.out == ""
+    assert len(captured.err.splitlines()) == 1 and "--serve-terrain: needs a scenario" in captured.err
+    assert not (tmp_path / "none").exists()
 
 
 def test_fly_serves_terrain_before_arming_and_throughout(scenario, scenario_file, tmp_path, capsys):

@@ -7,7 +7,7 @@
 While `serving_terrain` is open, every TERRAIN_REQUEST the vehicle sends is answered from the DEM
 the route was planned and checked on, whatever the link is doing (an upload, a flight being
 followed, a wait); `wait_for_terrain` receives until the vehicle reports nothing pending and holds
-terrain at every point of the mission's area (`mavlink.terrain.mission_area`). ArduPilot refuses
+terrain in every grid block under the mission's route (`mavlink.terrain.mission_area`). ArduPilot refuses
 to arm a mission with terrain-frame items until then ("PreArm: waiting for terrain data").
 """
 
@@ -19,24 +19,27 @@ from typing import Callable, Iterator, Sequence
 
 from ..errors import VehicleRejected
 from ..mavlink.terrain import (DEFAULT_RATE_HZ, TerrainReport, TerrainServer, TerrainStatus, Unserved, dem_heights,
-                               has_terrain_frame, mission_area, serve_until)
+                               Refused, has_terrain_frame, serve_until)
 from ..mavlink.terrain import WAITING_FOR_TERRAIN
 from ..mission.items import MissionItem
 from ..world.scenario import Scenario
 from .vehicle import Vehicle
 
 __all__ = ["serving_terrain", "wait_for_terrain", "start_when_terrain_ready", "has_terrain_frame", "TerrainServer", "TerrainStatus",
-           "TerrainReport", "Unserved"]
+           "TerrainReport", "Unserved", "Refused"]
 
 
 @contextmanager
 def serving_terrain(vehicle: Vehicle, scenario: Scenario, *, rate_hz: float = DEFAULT_RATE_HZ,
                     on_unserved: Callable[[Unserved], None] | None = None,
-                    on_report: Callable[[TerrainReport], None] | None = None) -> Iterator[TerrainServer]:
+                    on_report: Callable[[TerrainReport], None] | None = None,
+                    on_refused: Callable[[Refused], None] | None = None) -> Iterator[TerrainServer]:
     """Answer the vehicle's terrain requests from `scenario`'s DEM for the block's duration
     (`scenario` needs a georeference: InputError otherwise). `on_unserved` hears each block asked
-    for outside the DEM (nothing of it is sent), `on_report` each TERRAIN_REPORT."""
-    server = TerrainServer(dem_heights(scenario), rate_hz=rate_hz, on_unserved=on_unserved, on_report=on_report)
+    for outside the DEM (nothing of it is sent), `on_refused` each malformed request (ignored),
+    `on_report` each TERRAIN_REPORT."""
+    server = TerrainServer(dem_heights(scenario), rate_hz=rate_hz, on_unserved=on_unserved, on_report=on_report,
+                           on_refused=on_refused)
     with server.attach(vehicle.link):
         yield server
 
@@ -48,7 +51,7 @@ def wait_for_terrain(vehicle: Vehicle, server: TerrainServer, *, items: Sequence
     terrain under every point of the mission's area, or, without `until_loaded`, for as long as it
     asks; in both cases at most `timeout_s` (None: no limit) and until `stop()` says so. The status
     at the end (`TerrainStatus.loaded` says whether it holds it all)."""
-    server.check(mission_area(items))
+    server.check_mission(items)
     deadline = time.monotonic() + timeout_s if timeout_s is not None else float("inf")
     return serve_until(vehicle.link, server, deadline=deadline, stop=stop, done=None if until_loaded else (lambda: False))
 

@@ -26,7 +26,7 @@ from ..progress import progress
 from . import options
 from .cmd_link import connect_to, gate, load_checked_scenario, send
 from .cmd_mock import SPEEDUP
-from .cmd_terrain import add_terrain_timeout, terrain_for
+from .cmd_terrain import SERVE_TERRAIN_NEEDS, add_terrain_timeout, terrain_for
 
 NO_SCENARIO = "no scenario (give --scenario, or a plan folder with path.json): no threat or terrain clearance in the report"
 DEFAULT_LINK_TIMEOUT_S = 3.0  # silence after which the link counts as lost (QGC says "communication lost" at ~3-5 s)
@@ -238,7 +238,10 @@ def cmd_monitor(args: argparse.Namespace) -> int:
     folder = Path(args.plan) if args.plan else None
     if folder is not None and not folder.is_dir():
         raise InputError(folder, None, "no such plan folder")
-    scenario = _scenario_of(args, _scenario_file(args, folder))
+    scenario_file = _scenario_file(args, folder)
+    if args.serve_terrain and scenario_file is None:  # bad input: refused before any link or flight.tlog
+        raise InputError(None, "--serve-terrain", SERVE_TERRAIN_NEEDS)
+    scenario = _scenario_of(args, scenario_file)
     out = _out_dir(args, None) if folder is None or args.out else _out_dir(args, folder)
     # --timeout bounds the whole watch, the wait for a first HEARTBEAT included (it waited its own 10 s)
     with _open_link(args, out / "flight.tlog", None if args.timeout is None else min(10.0, args.timeout)) as vehicle, \

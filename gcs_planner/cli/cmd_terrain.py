@@ -23,6 +23,7 @@ from . import options
 
 RATE = options.bounded_float(0.0, 10_000.0, low_open=True)
 DEFAULT_TERRAIN_TIMEOUT_S = 120.0  # ArduPilot SITL loads its neighbourhood in ~10 s (docs/mavlink.md)
+SERVE_TERRAIN_NEEDS = "needs a scenario whose DEM is served (--scenario, or --plan with path.json)"
 NOTE_EVERY_S = 5.0  # progress lines at most this often
 
 
@@ -114,7 +115,7 @@ def terrain_for(vehicle: Any, scenario: Any, items: Sequence[Any], *, timeout_s:
 
     serve = has_terrain_frame(items) if serve is None else serve
     if serve and scenario is None and flag is not None:
-        raise InputError(None, flag, "needs a scenario whose DEM is served (--scenario, or --plan with path.json)")
+        raise InputError(None, flag, SERVE_TERRAIN_NEEDS)
     if not serve:
         yield _Terrain(vehicle, None, items, timeout_s)
         return
@@ -124,7 +125,8 @@ def terrain_for(vehicle: Any, scenario: Any, items: Sequence[Any], *, timeout_s:
                  "refuses to arm it until its terrain database holds the mission's area")
         yield _Terrain(vehicle, None, items, timeout_s)
         return
-    with serving_terrain(vehicle, scenario, on_unserved=lambda u: _say(u.text()), on_report=_Notes().report) as server:
+    with serving_terrain(vehicle, scenario, on_unserved=lambda u: _say(u.text()), on_report=_Notes().report,
+                         on_refused=lambda r: _say(r.text())) as server:
         yield _Terrain(vehicle, server, items, timeout_s)
 
 
@@ -142,7 +144,7 @@ def cmd_serve_terrain(args: argparse.Namespace) -> int:
     with connect(args.connect, signing_key=args.signing_key, item_timeout_s=args.item_timeout, retries=args.retries) as vehicle, \
             first_interrupt_stops() as stop:
         with serving_terrain(vehicle, scenario, rate_hz=args.rate, on_unserved=lambda u: _say(u.text()),
-                             on_report=notes.report) as server:
+                             on_report=notes.report, on_refused=lambda r: _say(r.text())) as server:
             _say(f"serving {scenario.terrain.source} to system {vehicle.target_system}"
                  + (" until it reports nothing pending" if args.until_loaded else " until Ctrl-C"))
             status = wait_for_terrain(vehicle, server, items=items, timeout_s=timeout, until_loaded=args.until_loaded,

@@ -13,7 +13,7 @@ SRTM; `TerrainServer` answers from the DEM the route was planned and checked on.
   with its sampling (`RouteFrame.ground`), at the points the vehicle's grid indices stand for
   (`terrain_grid.piece_points`, ArduPilot's offset maths), rounded to whole metres.
 - Nothing is sent outside the DEM: a piece with any of its 16 points outside the DEM's extent
-  (or on nodata) is not sent, and the operator is told once which area the vehicle asked for
+  or on a height not known (nodata, outside `GROUND_RANGE_M`) is not sent, and the operator is told once which area the vehicle asked for
   (`Unserved`); the vehicle then keeps it pending, and refuses to arm a terrain mission.
 - The server is a tap on a `MissionLink` (every message any exchange receives passes through
   it), so it answers during an upload, a flight being followed or a wait of its own, and paces
@@ -22,9 +22,10 @@ SRTM; `TerrainServer` answers from the DEM the route was planned and checked on.
 
 from __future__ import annotations
 
+import math
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
@@ -41,21 +42,46 @@ TERRAIN_FRAMES = (FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT)
 DEFAULT_RATE_HZ = 50.0  # TERRAIN_DATA per second: a 9-block neighbourhood (504 pieces) in ~10 s
 CHECK_EVERY_S = 1.0  # a point's TERRAIN_CHECK is repeated this often until the vehicle has data there
 CHECKS_AT_ONCE = 4  # TERRAIN_CHECKs in flight at once (each may make the vehicle load a block)
+INT16 = (-32768, 32767)  # TERRAIN_DATA.data: whole metres, int16
+# Ground a vehicle can fly over, metres AMSL: the Dead Sea's shore (-430 m) to Everest (8849 m), with
+# room. Narrower than the DEM's `world.terrain.HEIGHT_RANGE_M` (which admits bathymetry): a common
+# undeclared nodata (-9999, -32767) lies inside that, and a vehicle following terrain must never
+# be told the ground is kilometres below the sea's surface.
+GROUND_RANGE_M = (-500.0, 9000.0)
 WAITING_FOR_TERRAIN = "waiting for terrain data"  # ArduPilot's pre-arm refusal (AP_Terrain::pre_arm_checks)
 
 
 def dem_heights(scenario: Scenario) -> HeightsAt:
     """(lat, lon) -> the scenario's DEM height AMSL exactly as the checks sample it (its planning
-    frame, `terrain.height` with the scenario's sampling); NaN outside the DEM's extent, where the
-    checks clamp to the edge and nothing is known."""
+    frame, `terrain.height` with the scenario's sampling); NaN where nothing is known: outside the
+    DEM's extent (where the checks clamp to the edge), at a non-finite position, and wherever the
+    sample reads a cell that is nodata or outside `GROUND_RANGE_M` (the loader vouches only for
+    the cells under the flight area; the vehicle's neighbourhood reaches kilometres beyond, where
+    an undeclared -9999 strip would otherwise be served as ground, or 1e30 not fit on the wire)."""
     frame = RouteFrame.for_scenario(scenario)
-    x_min, x_max, y_min, y_max = scenario.terrain.extent()
+    terrain, sampling = scenario.terrain, scenario.cost.terrain_sampling
+    x_min, x_max, y_min, y_max = terrain.extent()
+    low, high = GROUND_RANGE_M
+    known = np.isfinite(terrain.heights) & (terrain.heights >= low) & (terrain.heights <= high)
+    # the same lookup over a 0/1 grid of unknown cells: > 0 wherever the sample weighs one of them
+    unknown = replace(terrain, heights=(~known).astype(float))
 
     def at(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
-        x, y = frame.xy(lat, lon)
-        h = np.asarray(frame.ground(x, y), dtype=float)
-        inside = (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
-        return np.where(inside, h, np.nan)
+        lat, lon = np.atleast_1d(np.asarray(lat, dtype=float)), np.atleast_1d(np.asarray(lon, dtype=float))
+        out = np.full(lat.shape, np.nan)
+        ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90.0) & (np.abs(lon) <= 180.0)
+        if not ok.any():
+            return out
+        x, y = frame.xy(lat[ok], lon[ok])
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        inside = np.isfinite(x) & np.isfinite(y) & (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
+        h = np.full(x.shape, np.nan)
+        if inside.any():
+            xs, ys = x[inside], y[inside]
+            got = np.asarray(frame.ground(xs, ys), dtype=float)
+            h[inside] = np.where(unknown.height(xs, ys, sampling) > 0.0, np.nan, got)
+        out[ok] = h
+        return out
 
     return at
 
@@ -66,17 +92,54 @@ def has_terrain_frame(items: Sequence[MissionItem]) -> bool:
     return any(it.frame in TERRAIN_FRAMES for it in items)
 
 
-def mission_area(items: Sequence[MissionItem], step_m: float = 1000.0) -> list[tuple[float, float]]:
-    """The points whose terrain a mission needs on the vehicle: every positioned flown item (home
-    included) and points every `step_m` along the straight lines between them, so that every block
-    under the route is loaded before take-off (a vehicle flying with no ground station in reach
-    still has them), not only the ones under the waypoints ArduPilot's own pre-arm check loads."""
-    stops = [(it.lat, it.lon) for it in items if it.command in FLOWN_COMMANDS and (it.x, it.y) != (0, 0)]
-    points: list[tuple[float, float]] = []
-    for (lat0, lon0), (lat1, lon1) in zip(stops, stops[1:]):
-        n = max(1, int(np.ceil(np.hypot(*distance_ne(lat0, lon0, lat1, lon1)) / step_m)))
-        points += [(lat0 + (lat1 - lat0) * k / n, lon0 + (lon1 - lon0) * k / n) for k in range(n)]
-    return points + stops[-1:]
+def _stops(items: Sequence[MissionItem]) -> list[tuple[float, float]]:
+    """(lat, lon) of every positioned flown item, home included, in order."""
+    return [(it.lat, it.lon) for it in items if it.command in FLOWN_COMMANDS and (it.x, it.y) != (0, 0)]
+
+
+def mission_area(items: Sequence[MissionItem], spacing_m: int) -> list[tuple[float, float]]:
+    """The points whose terrain a mission needs on the vehicle at its grid spacing `spacing_m`
+    (TERRAIN_SPACING): every positioned flown item (home included) and one point in each of the
+    vehicle's grid blocks that the straight lines between them cross (`leg_blocks`), so that every
+    block under the route is loaded before take-off (a vehicle flying with no ground station in
+    reach still has them), not only the ones under the waypoints ArduPilot's own pre-arm check loads."""
+    stops = _stops(items)
+    points = list(stops)
+    for a, b in zip(stops, stops[1:]):
+        points += leg_blocks(a, b, spacing_m)
+    return list(dict.fromkeys(points))
+
+
+def leg_blocks(a: tuple[float, float], b: tuple[float, float], spacing_m: int) -> list[tuple[float, float]]:
+    """One (lat, lon) point inside each grid block (`terrain_grid`, at `spacing_m`) the straight
+    line from `a` to `b` crosses, a block whose corner it clips included: the line is cut where it
+    crosses a whole degree (each square has its own grid) and, within a square, where it crosses a
+    block's edge (every 24 grid spacings north, 28 east of the square's corner, by ArduPilot's
+    distances); the middle of each piece lies in one block."""
+    (lat0, lon0), (lat1, lon1) = a, b
+
+    def at(t: float) -> tuple[float, float]:
+        return lat0 + (lat1 - lat0) * t, lon0 + (lon1 - lon0) * t
+
+    def crossings(v0: float, v1: float, lines: Callable[[float, float], range], scale: float = 1.0) -> list[float]:
+        if v0 == v1:
+            return []
+        return [(k * scale - v0) / (v1 - v0) for k in lines(min(v0, v1) / scale, max(v0, v1) / scale)]
+
+    def whole(lo: float, hi: float) -> range:
+        return range(math.ceil(lo), math.floor(hi) + 1)
+
+    cuts = {0.0, 1.0, *crossings(lat0, lat1, whole), *crossings(lon0, lon1, whole)}
+    ts = sorted(t for t in cuts if 0.0 <= t <= 1.0)
+    fine: set[float] = set(ts)
+    for ta, tb in zip(ts, ts[1:]):
+        mid = at(0.5 * (ta + tb))
+        ref = (grid.degree_corner(round(mid[0] * 1e7)) * grid.E7, grid.degree_corner(round(mid[1] * 1e7)) * grid.E7)
+        (na, ea), (nb, eb) = (grid.distance_ne(*ref, round(p[0] * 1e7), round(p[1] * 1e7)) for p in (at(ta), at(tb)))
+        for v0, v1, stride in ((na, nb, grid.STRIDE_NORTH), (ea, eb, grid.STRIDE_EAST)):
+            fine.update(ta + (tb - ta) * u for u in crossings(v0, v1, whole, stride * float(spacing_m)) if 0.0 < u < 1.0)
+    edges = sorted(fine)
+    return [at(0.5 * (ta + tb)) for ta, tb in zip(edges, edges[1:]) if tb > ta]
 
 
 @dataclass(frozen=True)
@@ -123,7 +186,21 @@ class Unserved:
     def text(self) -> str:
         return (f"the vehicle asked for terrain at lat {self.south:.5f}..{self.north:.5f}, lon {self.west:.5f}.."
                 f"{self.east:.5f} ({self.pieces} of {self.asked} pieces of the {self.spacing_m} m block at "
-                f"{self.block_lat:.7f}, {self.block_lon:.7f}), outside the DEM: not sent")
+                f"{self.block_lat:.7f}, {self.block_lon:.7f}), outside the DEM or on heights it does not know: not sent")
+
+
+@dataclass(frozen=True)
+class Refused:
+    """A message from the vehicle the server did not act on, and why: a TERRAIN_REQUEST no block of
+    ArduPilot's grid can be (grid spacing 0, a latitude beyond the pole: it would divide by zero or
+    index outside the DEM), or one the server failed on (a fault inside the link's tap, which must
+    never end an upload or the monitoring of a flight)."""
+
+    asked: str  # what the vehicle sent, e.g. "TERRAIN_REQUEST lat 91.0000000, lon 0.0000000, spacing 100 m"
+    reason: str
+
+    def text(self) -> str:
+        return f"the vehicle sent {self.asked}: {self.reason}; ignored"
 
 
 @dataclass(frozen=True)
@@ -135,6 +212,7 @@ class TerrainStatus:
     unserved: tuple[Unserved, ...]  # blocks asked for outside the DEM, once each
     report: TerrainReport | None  # the vehicle's last TERRAIN_REPORT (its position's, or a checked point's)
     points_missing: int = 0  # checked points (`TerrainServer.check`) the vehicle has no terrain at yet
+    refused: tuple[Refused, ...] = ()  # vehicle messages not acted on, once each
 
     @property
     def loaded(self) -> bool:
@@ -146,7 +224,8 @@ class TerrainStatus:
         said = self.report.text() if self.report is not None else "no TERRAIN_REPORT from the vehicle yet"
         missing = f"; {self.points_missing} mission points still without terrain" if self.points_missing else ""
         outside = (f"; {len(self.unserved)} blocks asked for reach outside the DEM (not sent)" if self.unserved else "")
-        return f"{said}{missing}{outside} ({self.requests} requests heard, {self.pieces_sent} pieces sent)"
+        refused = f"; {len(self.refused)} malformed requests ignored" if self.refused else ""
+        return f"{said}{missing}{outside}{refused} ({self.requests} requests heard, {self.pieces_sent} pieces sent)"
 
 
 @dataclass
@@ -162,19 +241,24 @@ class TerrainServer:
     """Answers a vehicle's TERRAIN_REQUESTs from `heights` (`dem_heights(scenario)`).
 
     `attach(link)` (a context manager) taps the link; `on_unserved` hears each `Unserved` block
-    once, `on_report` every TERRAIN_REPORT."""
+    once, `on_refused` each `Refused` message once, `on_report` every TERRAIN_REPORT."""
 
     heights: HeightsAt
     rate_hz: float = DEFAULT_RATE_HZ
     on_unserved: Callable[[Unserved], None] | None = None
     on_report: Callable[[TerrainReport], None] | None = None
+    on_refused: Callable[[Refused], None] | None = None
     requests: int = field(default=0, init=False)  # TERRAIN_REQUESTs heard
     pieces_sent: int = field(default=0, init=False)
     report: TerrainReport | None = field(default=None, init=False)  # the last TERRAIN_REPORT
     unserved: dict[tuple[int, int, int], Unserved] = field(default_factory=dict, init=False)
+    refused: dict[str, Refused] = field(default_factory=dict, init=False)  # by what the vehicle asked
+    spacing_m: int | None = field(default=None, init=False)  # the vehicle's TERRAIN_SPACING, once it says it
     _queue: dict[tuple[int, int, int], list[int]] = field(default_factory=dict, init=False)  # block -> bits to send
     _pieces: dict[tuple[int, int, int, int], tuple[int, ...] | None] = field(default_factory=dict, init=False)  # None: outside
     _checks: dict[tuple[int, int], _Check] = field(default_factory=dict, init=False)
+    _mission: tuple[MissionItem, ...] = field(default=(), init=False)  # checked once the spacing is known
+    _mission_spacing: int | None = field(default=None, init=False)  # the spacing its points were laid at
     _tokens: float = field(default=0.0, init=False)
     _last_pump: float | None = field(default=None, init=False)
     _mav: Any = field(default=None, init=False)
@@ -200,20 +284,37 @@ class TerrainServer:
 
     def on_message(self, msg: Any) -> None:
         """Every message the link receives: requests and reports from our vehicle are taken in,
-        then whatever is due is sent."""
+        then whatever is due is sent. This is the tap's boundary: it runs inside whatever the link
+        is doing (an upload, a flight being followed), so whatever goes wrong in serving is told
+        (`Refused`) and the message dropped, never raised into that exchange."""
         if self._target_system is not None and msg.get_srcSystem() != self._target_system:
             return
         kind = msg.get_type()
-        if kind == "TERRAIN_REQUEST":
-            self._on_request(msg)
-        elif kind == "TERRAIN_REPORT":
-            self._on_report(TerrainReport.of(msg))
-        self.pump()
+        try:
+            if kind == "TERRAIN_REQUEST":
+                self._on_request(msg)
+            elif kind == "TERRAIN_REPORT":
+                self._on_report(TerrainReport.of(msg))
+            self.pump()
+        except Exception as exc:  # noqa: BLE001 - a serving fault must not end the link's exchange
+            self._refuse(_describe(msg), f"the terrain server failed on it ({type(exc).__name__}: {exc})")
+
+    def _refuse(self, asked: str, reason: str) -> None:
+        if asked in self.refused:
+            return
+        self.refused[asked] = note = Refused(asked, reason)
+        if self.on_refused is not None:
+            self.on_refused(note)
 
     # ------------------------------------------------------------------ requests -> data
 
     def _on_request(self, msg: Any) -> None:
         self.requests += 1
+        why = _malformed(msg)
+        if why is not None:
+            self._refuse(_describe(msg), why)
+            return
+        self._learn_spacing(msg.grid_spacing)
         key = (msg.lat, msg.lon, msg.grid_spacing)
         asked = [bit for bit in range(grid.BITS) if msg.mask >> bit & 1]
         self._compute(key, asked)
@@ -226,14 +327,16 @@ class TerrainServer:
 
     def _compute(self, key: tuple[int, int, int], bits: list[int]) -> None:
         """The 16 heights of each piece not computed yet, sampled in one call; None for a piece
-        with a point outside the DEM."""
+        with a point where no height is known (NaN) or one TERRAIN_DATA's int16 cannot carry."""
         todo = [bit for bit in bits if key + (bit,) not in self._pieces]
         if not todo:
             return
         lat, lon = (np.concatenate(a) for a in zip(*(grid.piece_points(*key, bit) for bit in todo)))
         heights = np.asarray(self.heights(lat, lon), dtype=float).reshape(len(todo), grid.PIECE * grid.PIECE)
         for bit, h in zip(todo, heights):
-            self._pieces[key + (bit,)] = tuple(int(v) for v in np.rint(h)) if np.isfinite(h).all() else None
+            whole = np.rint(h)
+            known = np.isfinite(whole).all() and bool(((whole >= INT16[0]) & (whole <= INT16[1])).all())
+            self._pieces[key + (bit,)] = tuple(int(v) for v in whole) if known else None
 
     def _tell_unserved(self, key: tuple[int, int, int], bits: list[int], asked: int) -> None:
         lat, lon = (np.concatenate(a) for a in zip(*(grid.piece_points(*key, bit) for bit in bits)))
@@ -249,7 +352,8 @@ class TerrainServer:
             return
         now = time.monotonic() if now is None else now
         if self._last_pump is not None:
-            self._tokens = min(self.rate_hz, self._tokens + max(0.0, now - self._last_pump) * self.rate_hz)
+            # the bucket holds at least one message: below 1 Hz it would never reach a whole token again
+            self._tokens = min(max(self.rate_hz, 1.0), self._tokens + max(0.0, now - self._last_pump) * self.rate_hz)
         else:
             self._tokens = max(self._tokens, 1.0)
         self._last_pump = now
@@ -264,7 +368,8 @@ class TerrainServer:
             self.pieces_sent += 1
             self._tokens -= 1.0
         waiting = [c for c in self._checks.values() if c.report is None or not c.report.has_data]
-        for check in [c for c in waiting if now - c.sent_at >= CHECK_EVERY_S][:CHECKS_AT_ONCE]:
+        due = sorted((c for c in waiting if now - c.sent_at >= CHECK_EVERY_S), key=lambda c: c.sent_at)  # longest unasked first
+        for check in due[:CHECKS_AT_ONCE]:
             if self._tokens < 1.0:
                 break
             mav.terrain_check_send(check.lat_e7, check.lon_e7)
@@ -280,6 +385,8 @@ class TerrainServer:
         if check is not None:
             check.report = report
         self.report = report
+        if report.has_data:
+            self._learn_spacing(report.spacing_m)
         if self.on_report is not None:
             self.on_report(report)
 
@@ -296,9 +403,44 @@ class TerrainServer:
             key = (round(a * 1e7), round(o * 1e7))
             self._checks.setdefault(key, _Check(*key))
 
+    def check_mission(self, items: Sequence[MissionItem]) -> None:
+        """`check` the mission's area (`mission_area`) at the vehicle's grid spacing, once it says
+        it (in a TERRAIN_REQUEST or a TERRAIN_REPORT with data); until then the mission counts as
+        one point missing."""
+        self._mission = tuple(items) if _stops(items) else ()
+        self._mission_spacing = None
+        if self.spacing_m is not None:
+            self._learn_spacing(self.spacing_m)
+
+    def _learn_spacing(self, spacing_m: int) -> None:
+        self.spacing_m = spacing_m
+        if self._mission and self._mission_spacing != spacing_m:
+            self._mission_spacing = spacing_m
+            self.check(mission_area(self._mission, spacing_m))
+
     def status(self) -> TerrainStatus:
         missing = sum(1 for c in self._checks.values() if c.report is None or not c.report.has_data)
-        return TerrainStatus(self.requests, self.pieces_sent, tuple(self.unserved.values()), self.report, missing)
+        missing += bool(self._mission) and self._mission_spacing is None
+        return TerrainStatus(self.requests, self.pieces_sent, tuple(self.unserved.values()), self.report, missing,
+                             tuple(self.refused.values()))
+
+
+def _describe(msg: Any) -> str:
+    """A vehicle message as the operator is told it: its type, and a TERRAIN_REQUEST's block."""
+    if msg.get_type() != "TERRAIN_REQUEST":
+        return msg.get_type()
+    return f"TERRAIN_REQUEST lat {msg.lat / 1e7:.7f}, lon {msg.lon / 1e7:.7f}, spacing {msg.grid_spacing} m"
+
+
+def _malformed(msg: Any) -> str | None:
+    """Why a TERRAIN_REQUEST names no block ArduPilot's grid can hold, or None."""
+    if msg.grid_spacing <= 0:
+        return "a grid spacing of 0 m lays no grid"
+    if not -90 * grid.E7 <= msg.lat <= 90 * grid.E7:
+        return "its latitude is beyond the pole"
+    if not -180 * grid.E7 <= msg.lon <= 180 * grid.E7:
+        return "its longitude is beyond ±180°"
+    return None
 
 
 def serve_until(link: Any, server: TerrainServer, *, deadline: float, done: Callable[[], bool] | None = None,
