@@ -1,6 +1,7 @@
 """The terrain server against what a vehicle or a DEM may hand it: malformed requests, a fault in
 the tap, heights the DEM does not know outside the flight area, a slow pace, a route's blocks at
-any grid spacing, and ArduPilot's grid re-derived in single precision.
+any grid spacing, the ground round a clipped [area], and ArduPilot's grid re-derived in single
+precision.
 
 Expected values are worked out here (by hand, from the ramp or flat DEM, and ArduPilot's formulas
 as test_terrain_protocol.py re-derives them), never by the code under test.
@@ -22,8 +23,8 @@ from gcs_planner.mission.items import CMD_NAV_WAYPOINT, MissionItem, home_item
 from gcs_planner.sim.vehicle import MockVehicle, VehicleConfig
 from gcs_planner.world.loader import load_scenario
 from terrain_case import CELL, N, ramp_dem, ramp_edit
-from test_terrain_protocol import (AEQD, DEADLINE_S, LSF, FakeLink, block_corner, fast_terrain, home_block, home_of,
-                                   lon_scale, piece_points, serve_all)
+from test_terrain_protocol import (AEQD, DEADLINE_S, LSF, FakeLink, ap_offset, block_corner, fast_terrain, home_block,
+                                   home_of, lon_scale, piece_points, serve_all)
 from test_terrain_protocol import scenario as scenario  # noqa: F401  (the fixture)
 
 FULL = (1 << 56) - 1
@@ -255,3 +256,71 @@ def test_the_grid_agrees_with_a_single_precision_rederivation(spacing):
             differ += (ours.block_north, ours.block_east, ours.row, ours.col) != (gx, gy, row, col)
             assert abs(ours.block_lat - corner_lat) <= 2 and abs(ours.block_lon - corner_lon) <= 2, (lat, lon)
     assert differ <= total // 100, (differ, total)
+
+
+# ---------------------------------------------------------------------------- B3: the DEM round a clipped area
+
+
+RIDGE_START, RIDGE_GOAL = (36.5000, -84.3600), (36.6300, -84.2100)  # ridge_nofly.toml's [route], 3 km inside its [area]
+
+
+def nine_blocks(lat_deg: float, lon_deg: float, spacing: int) -> tuple[tuple[int, int], set[tuple[int, int]]]:
+    """The degree corner and the blocks (north, east index) of AP_Terrain's nine points round a
+    position: offsets of 0.7 x 28 and 0.7 x 32 grid spacings (update_surrounding_tiles), by hand."""
+    lat, lon = round(lat_deg * 1e7), round(lon_deg * 1e7)
+    ref = (math.floor(lat_deg) * 10_000_000, math.floor(lon_deg) * 10_000_000)
+    blocks = set()
+    for x in (-1, 0, 1):
+        for y in (-1, 0, 1):
+            p = ap_offset(lat, lon, x * 28 * 0.7 * spacing, y * 32 * 0.7 * spacing)
+            blocks.add(block_of(ref, p[0] * 1e-7, p[1] * 1e-7, spacing))
+    return ref, blocks
+
+
+@pytest.fixture(scope="module")
+def ridge():
+    from gcs_planner.data import scenario_path
+
+    return load_scenario(scenario_path("ridge_nofly"))
+
+
+@pytest.mark.parametrize("where", [RIDGE_START, RIDGE_GOAL], ids=["start", "goal"])
+def test_ridge_nofly_serves_the_whole_neighbourhood_at_start_and_goal(ridge, where):
+    """The [area] clips the DEM; the vehicle's nine blocks round start and goal (100 m spacing)
+    reach ~5 km beyond the position, 2 km past the area's edge: every piece of each is served
+    (with the area's own clip 27 pieces round the start were not, and ArduPilot never armed)."""
+    ref, blocks = nine_blocks(*where, 100)
+    assert len(blocks) == 9
+    link, told = FakeLink(), []
+    server = TerrainServer(dem_heights(ridge), rate_hz=1e6, on_unserved=told.append)
+    with server.attach(link):
+        for gx, gy in sorted(blocks):
+            corner = block_corner(ref, gx, gy, 100)
+            link.vehicle_says("terrain_request", corner[0], corner[1], 100, FULL)
+        serve_all(server, link)
+    assert told == [] and server.pieces_sent == 56 * 9
+
+
+def test_a_terrain_mission_at_ridge_nofly_uploads_to_pending_zero(ridge, tmp_path, capsys):
+    """`upload --scenario ridge_nofly` of a terrain-frame mission from its start, to a vehicle asking
+    as AP_Terrain does at 100 m: served until it reports nothing pending (exit 0), and the mock's
+    own cache then holds no pending piece."""
+    from gcs_planner import mission as m
+    from gcs_planner.cli import main
+    from gcs_planner.sim.terrain_client import TerrainConfig
+
+    lat, lon = RIDGE_START
+    ground = float(dem_heights(ridge)(np.array([lat]), np.array([lon]))[0])
+    wp = (lat + 0.004, lon + 0.005)
+    items = (home_item(lat, lon, ground), MissionItem.at(1, 22, lat, lon, 30.0, frame=10),
+             MissionItem.at(2, CMD_NAV_WAYPOINT, *wp, 60.0, frame=10), MissionItem.at(3, 21, *wp, 0.0, frame=10))
+    path = tmp_path / "ridge.waypoints"
+    m.write_mission(path, m.Mission(items, (), ()))
+    terrain = TerrainConfig(spacing_m=100, request_gap_s=0.1, report_every_s=0.05, update_every_s=0.05)
+    with MockVehicle(config=VehicleConfig(autopilot="ardupilot", home=(lat, lon, ground), terrain=terrain)) as mock:
+        code = main(["--quiet", "upload", str(path), "--connect", mock.url, "--scenario", "ridge_nofly", "--force",
+                     "--terrain-timeout", str(DEADLINE_S)])
+        pending, loaded = mock.terrain.statistics()
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "not sent" not in err and pending == 0 and loaded >= 56 * 9

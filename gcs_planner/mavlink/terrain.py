@@ -32,7 +32,9 @@ import numpy as np
 
 from ..mission.items import FRAME_GLOBAL_TERRAIN_ALT, FRAME_GLOBAL_TERRAIN_ALT_INT, MissionItem
 from ..mission.route import FLOWN_COMMANDS, RouteFrame
+from ..world.loader import terrain_around
 from ..world.scenario import Scenario
+from ..world.terrain import Terrain
 from . import terrain_grid as grid
 from .protocol import distance_ne
 from .wire import mavlink
@@ -53,37 +55,57 @@ WAITING_FOR_TERRAIN = "waiting for terrain data"  # ArduPilot's pre-arm refusal 
 
 def dem_heights(scenario: Scenario) -> HeightsAt:
     """(lat, lon) -> the scenario's DEM height AMSL exactly as the checks sample it (its planning
-    frame, `terrain.height` with the scenario's sampling); NaN where nothing is known: outside the
-    DEM's extent (where the checks clamp to the edge), at a non-finite position, and wherever the
+    frame, `terrain.height` with the scenario's sampling) and, beyond a planning grid clipped to a
+    lat/lon [area], the same DEM read wider (`world.loader.terrain_around`: AP_Terrain's blocks
+    round home reach ~5 km out); NaN where nothing is known: outside the DEM's extent (where the
+    checks clamp to the edge), at a non-finite position, and wherever the
     sample reads a cell that is nodata or outside `GROUND_RANGE_M` (the loader vouches only for
     the cells under the flight area; the vehicle's neighbourhood reaches kilometres beyond, where
     an undeclared -9999 strip would otherwise be served as ground, or 1e30 not fit on the wire)."""
+    sampling = scenario.cost.terrain_sampling
     frame = RouteFrame.for_scenario(scenario)
-    terrain, sampling = scenario.terrain, scenario.cost.terrain_sampling
-    x_min, x_max, y_min, y_max = terrain.extent()
-    low, high = GROUND_RANGE_M
-    known = np.isfinite(terrain.heights) & (terrain.heights >= low) & (terrain.heights <= high)
-    # the same lookup over a 0/1 grid of unknown cells: > 0 wherever the sample weighs one of them
-    unknown = replace(terrain, heights=(~known).astype(float))
+    grids = [_Grid(scenario.terrain, frame.xy, sampling)]
+    around = terrain_around(scenario)  # a DEM clipped to the [area]: the ground beyond it, read once, here
+    if around is not None:
+        wide, georef = around
+        grids.append(_Grid(wide, lambda la, lo: georef.from_wgs84(np.asarray(la), np.asarray(lo)), sampling))
 
     def at(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
         lat, lon = np.atleast_1d(np.asarray(lat, dtype=float)), np.atleast_1d(np.asarray(lon, dtype=float))
         out = np.full(lat.shape, np.nan)
-        ok = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90.0) & (np.abs(lon) <= 180.0)
-        if not ok.any():
-            return out
-        x, y = frame.xy(lat[ok], lon[ok])
-        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        inside = np.isfinite(x) & np.isfinite(y) & (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
-        h = np.full(x.shape, np.nan)
-        if inside.any():
-            xs, ys = x[inside], y[inside]
-            got = np.asarray(frame.ground(xs, ys), dtype=float)
-            h[inside] = np.where(unknown.height(xs, ys, sampling) > 0.0, np.nan, got)
-        out[ok] = h
+        todo = np.isfinite(lat) & np.isfinite(lon) & (np.abs(lat) <= 90.0) & (np.abs(lon) <= 180.0)
+        for g in grids:  # the planning grid first (the checks' own heights), the wider one beyond it
+            if not todo.any():
+                break
+            inside, h = g.heights(lat[todo], lon[todo])
+            idx = np.flatnonzero(todo)[inside]
+            out[idx] = h
+            todo[idx] = False
         return out
 
     return at
+
+
+class _Grid:
+    """One DEM grid as `dem_heights` reads it: (lat, lon) -> its planning frame -> `Terrain.height`
+    with the scenario's sampling, where it covers the point; NaN where the lookup weighs a cell
+    that is nodata or outside `GROUND_RANGE_M` (a 0/1 grid of such cells, looked up the same way)."""
+
+    def __init__(self, terrain: Terrain, xy: Callable[[np.ndarray, np.ndarray], tuple[Any, Any]], sampling: str) -> None:
+        self.terrain, self.xy, self.sampling = terrain, xy, sampling
+        self.extent = terrain.extent()
+        low, high = GROUND_RANGE_M
+        known = np.isfinite(terrain.heights) & (terrain.heights >= low) & (terrain.heights <= high)
+        self.unknown = replace(terrain, heights=(~known).astype(float))
+
+    def heights(self, lat: np.ndarray, lon: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(which points it covers, their heights)."""
+        x, y = (np.atleast_1d(np.asarray(v, dtype=float)) for v in self.xy(lat, lon))
+        x_min, x_max, y_min, y_max = self.extent
+        inside = np.isfinite(x) & np.isfinite(y) & (x >= x_min) & (x <= x_max) & (y >= y_min) & (y <= y_max)
+        xs, ys = x[inside], y[inside]
+        h = np.asarray(self.terrain.height(xs, ys, self.sampling), dtype=float)
+        return inside, np.where(self.unknown.height(xs, ys, self.sampling) > 0.0, np.nan, h)
 
 
 def has_terrain_frame(items: Sequence[MissionItem]) -> bool:

@@ -8,6 +8,7 @@ in docs/scenario.md.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from pathlib import Path
 from enum import StrEnum
@@ -21,7 +22,7 @@ from ..values import MAX_COORDINATE_M, is_finite_number
 from .georef import GeoReference
 from .scenario import (AUTO_MAX_WAYPOINTS, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings, Weather)
-from .raster import CELL_RANGE_M, LOCAL_FRAMES
+from .raster import CELL_RANGE_M, LOCAL_FRAMES, TERRAIN_REACH_M
 from .choices import Encoding, Objective, Smoothness, TerrainFrame, TerrainSampling
 from .terrain import FORMATS, Terrain, load_terrain
 
@@ -333,6 +334,41 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
         _check_crs(path, crs)
     return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
                         nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local)
+
+
+def terrain_around(scenario: Scenario, margin_m: float = TERRAIN_REACH_M) -> tuple[Terrain, GeoReference] | None:
+    """The scenario's DEM read again at least `margin_m` beyond its WGS84 [area] each way, with its
+    own georeference: the ground a vehicle's terrain database asks for round the area (the
+    planning grid is clipped to the area plus a few cells; planning never reads this one). Same
+    file, frame and resampling about the same centre (its cells need not line up with the planning
+    grid's: where both cover a point, the planning grid's height is the one served). None when nothing was clipped (no lat/lon [area], a [geo] origin, the pixel
+    frame), or when the wider window cannot be read (more cells than a grid may hold)."""
+    path = Path(scenario.source)
+    try:
+        root = _Table(path, "", _read_toml(path, "scenario file"))
+        clip = _wgs84_box(root.table("area", required=False))
+        terrain_t = root.table("terrain")
+        if clip is None or root.has("geo") or scenario.terrain.frame != TerrainFrame.METRIC:
+            return None
+        names = _string_list(terrain_t, "file")
+        own = str(path.parent / names[0]) if len(names) == 1 else None
+        dem = scenario.terrain.source if len(names) == 1 and scenario.terrain.source != own else None  # --dem
+        wide = _load_terrain(path, terrain_t, dem, _widened(clip, margin_m))
+    except InputError:
+        return None
+    georef = GeoReference.from_terrain(wide)
+    return None if georef is None else (wide, georef)
+
+
+def _widened(box: tuple[float, float, float, float], margin_m: float) -> tuple[float, float, float, float]:
+    """A WGS84 (lon_min, lat_min, lon_max, lat_max) box grown by at least `margin_m` each way,
+    symmetrically (its centre, the local frame's, stays the area's), within the globe."""
+    lon0, lat0, lon1, lat1 = box
+    dlat = margin_m / 110_000.0  # a degree of latitude is 110.6 km at least
+    widest = min(89.0, max(abs(lat0), abs(lat1)) + dlat)
+    dlon = margin_m / (110_000.0 * math.cos(math.radians(widest)))
+    dlat, dlon = min(dlat, lat0 + 90.0, 90.0 - lat1), min(dlon, lon0 + 180.0, 180.0 - lon1)
+    return (lon0 - dlon, lat0 - dlat, lon1 + dlon, lat1 + dlat)
 
 
 def _check_crs(path: Path, crs: str) -> None:

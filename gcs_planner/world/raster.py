@@ -33,6 +33,14 @@ from .georef import _transformer as _cached_transformer
 NATIVE_SCALE_TOL = 1e-3  # UTM's worst case inside its zone; Web Mercator at 36 deg is 0.24
 RASTER_SUFFIXES = (".tif", ".tiff", ".hgt", ".asc", ".grd", ".vrt", ".img", ".dem", ".bil", ".dt0", ".dt1", ".dt2")
 CLIP_MARGIN_CELLS = 4  # around a clipped area: a bilinear lookup at its edge reads inside the grid
+# Ground read around a clipped area for the vehicle's terrain database (`mavlink.terrain` serves it):
+# ArduPilot's AP_Terrain loads, around home and wherever it is, the blocks of nine points 0.7 of a
+# block (28 x 32 grid points, north x east) away, and a block reaches from its corner up to 24
+# (north) and 28 (east) points below a point in it to 27 and 31 above (blocks start every 24 x 28
+# points: TerrainUtil.cpp calculate_grid_info); the widest reach, east, is 0.7 x 32 + 31 = 53.4
+# grid spacings, 5.34 km at TERRAIN_SPACING's default 100 m. (A waypoint's own check reaches less:
+# 10 spacings at 45 deg, 7.1 + 31.) Read only when serving (`loader.terrain_around`), never for planning.
+TERRAIN_REACH_M = (0.7 * 32 + 31) * 100.0
 
 Affine6 = tuple[float, float, float, float, float, float]
 
