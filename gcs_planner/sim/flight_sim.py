@@ -10,7 +10,7 @@ metre over tens of kilometres.
 What a rehearsal needs from ArduPilot, and where it came from (ArduCopter 4.x sources):
 
 - modes by Copter's custom-mode numbers (STABILIZE 0, AUTO 3, GUIDED 4, LOITER 5, RTL 6,
-  LAND 9); AUTO is refused without a mission (`ModeAuto::init`: more than one command) and,
+  LAND 9, BRAKE 17); AUTO is refused without a mission (`ModeAuto::init`: more than one command) and,
   when armed on the ground, without a takeoff first ("Auto: Missing Takeoff Cmd");
 - arming refused with COMMAND_ACK `MAV_RESULT_FAILED` and a STATUSTEXT: in AUTO, RTL or
   LAND ("Arm: Mode not armable"), and with no mission, as ArduPilot does with
@@ -26,6 +26,9 @@ What a rehearsal needs from ArduPilot, and where it came from (ArduCopter 4.x so
   NAV_LAND flies to its position, descends and disarms on touchdown; NAV_RETURN_TO_LAUNCH (and
   RTL mode) climbs to RTL_ALT 15 m if lower, returns, lands and disarms; a mission that ends in
   the air loiters in AUTO at its last waypoint (`ModeAuto::exit_mission`);
+- a mission uploaded in flight changes ArduPilot's storage item by item while the vehicle flies
+  on to the target it had; the completed upload keeps the current item, MISSION_SET_CURRENT /
+  DO_SET_MISSION_CURRENT restarts navigation there (`sim.inflight`, from AP_Mission);
 - telemetry in simulated time, so `speedup` scales it as SITL's SIM_SPEEDUP does:
   GLOBAL_POSITION_INT, MISSION_CURRENT, SYS_STATUS, HOME_POSITION at `rates_hz`, and
   MISSION_ITEM_REACHED, STATUSTEXT and a HEARTBEAT when something happens. SIM_SPEEDUP is a
@@ -50,9 +53,10 @@ from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_T
 from ..mission.route import DEFAULT_RTL_ALT_M, Circle, Route, RouteFrame, build_route, flown_items, rtl_altitude
 from ..mavlink.protocol import COPTER_MODES, EARTH_RADIUS_M, distance_ne
 from ..mavlink.wire import mavlink
+from . import inflight
 
 MODE_NAMES = {number: name for name, number in COPTER_MODES.items()}
-FLOWN_MODES = ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND")  # the modes this model flies
+FLOWN_MODES = ("STABILIZE", "AUTO", "GUIDED", "LOITER", "BRAKE", "RTL", "LAND")  # the modes this model flies
 NOT_ARMABLE = ("AUTO", "RTL", "LAND")  # Copter's allows_arming() is false here by default
 FORCE_MAGIC = (2989.0, 21196.0)  # param2 values that skip arming checks / force a disarm
 # what AP_Mission's Mission_Command::type() calls each command in "Mission: 4 WP"
@@ -144,16 +148,37 @@ class FlightModel:
         """(base_mode, custom_mode, system_status) as ArduCopter fills HEARTBEAT."""
         base = (mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
                 | mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
-        if self.mode in ("AUTO", "GUIDED", "LOITER", "RTL"):
+        if self.mode in ("AUTO", "GUIDED", "LOITER", "BRAKE", "RTL"):
             base |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED
         if self.armed:
             base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
         status = mavlink.MAV_STATE_STANDBY if self.landed else mavlink.MAV_STATE_ACTIVE
         return base, COPTER_MODES[self.mode], status
 
+    @property
+    def flying(self) -> bool:
+        """Armed and off the ground: an upload now is an in-flight one (`sim.inflight`)."""
+        return self.armed and not self.landed
+
+    def mission_count(self, count: int) -> None:
+        """MISSION_COUNT of a mission upload: in flight, ArduPilot's storage is truncated at once."""
+        if self.flying:
+            self.items = inflight.truncated(self.items, count)
+
+    def mission_item(self, item: MissionItem) -> None:
+        """One uploaded mission item: in flight, written into storage as it arrives; the command
+        being flown keeps its target (the RAM copy) until it completes or is restarted."""
+        if self.flying:
+            self.items = inflight.written(self.items, item)
+
     def mission_changed(self, items: Sequence[MissionItem]) -> None:
-        """A mission upload completed: fly this list from now on."""
+        """A mission upload completed: fly this list from now on. On the ground the mission starts
+        again at its beginning; in flight nothing that runs changes (ArduPilot's upload
+        `complete` only says so): the current item stays until MISSION_SET_CURRENT."""
         self.items = tuple(items)
+        if self.flying:
+            self.text(mavlink.MAV_SEVERITY_INFO, inflight.UPLOAD_DONE_TEXT)
+            return
         self.seq = 0
         self.mission_complete = False
         if not self.positioned and self.items and self.items[0].frame in (0, FRAME_GLOBAL_INT):
@@ -249,7 +274,7 @@ class FlightModel:
             self._start_rtl()
         elif name == "LAND":
             self._start_land(self.lat, self.lon)
-        else:  # GUIDED, LOITER, STABILIZE: hold where we are
+        else:  # GUIDED, LOITER, BRAKE, STABILIZE: hold where we are (BRAKE stops at WPNAV_ACCEL here)
             self._hold()
         self._send_heartbeat()
         return True

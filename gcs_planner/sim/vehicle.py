@@ -402,6 +402,8 @@ class MockVehicle:
             self._commit(_Upload(msg.mission_type, 0, peer))
             return
         self._upload = _Upload(msg.mission_type, msg.count, peer)
+        if self.sim is not None and msg.mission_type == MISSION_TYPE_MISSION:
+            self.sim.mission_count(msg.count)  # in flight: ArduPilot truncates its storage now
         self._request(self._upload)
 
     def _on_mission_item(self, msg: Any, peer: tuple[int, int]) -> None:
@@ -427,6 +429,8 @@ class MockVehicle:
             return self._ack(peer, self.faults.nack_result, msg.mission_type)
         up.items.append(stored)
         up.retries = 0
+        if self.sim is not None and up.mission_type == MISSION_TYPE_MISSION:
+            self.sim.mission_item(self.firmware.readback(stored, msg.seq))  # in flight: written as it arrives
         if self.faults.silent_after is not None and msg.seq >= self.faults.silent_after:
             self.silent = True
         if len(up.items) == up.count:
@@ -448,8 +452,9 @@ class MockVehicle:
                                  tuple(self.firmware.readback(c, seq) for seq, c in enumerate(up.items))))
             if up.mission_type == MISSION_TYPE_MISSION:
                 self.current_seq = 0
-                if self.sim is not None:
+                if self.sim is not None:  # in flight the current item stays (sim.inflight)
                     self.sim.mission_changed(tuple(self.firmware.readback(c, seq) for seq, c in enumerate(up.items)))
+                    self.current_seq = self.sim.seq
         self._upload = None
         self._last_ack = (up.peer, up.mission_type, up.count)
         self._ack(up.peer, mavlink.MAV_MISSION_ACCEPTED, up.mission_type)
