@@ -18,7 +18,7 @@ from ..checks.mission import DEFAULT_RTL_ALT_M, MissionCheck, check_mission
 from ..errors import LinkError
 from ..mavlink.autopilots import Autopilot
 from ..mavlink.download import ALL_LISTS, Download, download_mission
-from ..mavlink.flight import Event, FlightLink, FlightRecord
+from ..mavlink.flight import Event, FailSafe, FlightLink, FlightRecord
 from ..mavlink.link import DEFAULT_ITEM_TIMEOUT_S, DEFAULT_RETRIES, GCS_COMPONENT_ID, GCS_SYSTEM_ID
 from ..mavlink.signing import load_signing_key
 from ..mavlink.upload import MissionType, UploadOptions, UploadResult, mission_lists, upload_lists
@@ -103,15 +103,18 @@ class Vehicle:
     def upload(self, mission: Mission | Upload | str | os.PathLike, *, verify: bool = False,
                skip_home: bool | None = None, scenario: Scenario | None = None,
                fence: Sequence[MissionItem] | None = None, rtl_alt_m: float = DEFAULT_RTL_ALT_M,
-               force: bool = False, quiet: bool = True) -> UploadResult:
+               force: bool = False, quiet: bool = True, set_current: int | Callable[[], int] | None = None) -> UploadResult:
         """Gate `mission` (see `gate_upload`; an `Upload` is already gated) and send its lists as a
         pair; with `verify`, read each back and compare (`VerificationFailed`). On a failure after
         one list was replaced, the previous lists are restored and the error says so in a note.
+        `set_current` (with `verify`): the item to make current once the mission was read back, an
+        in-flight switch (`UploadOptions.set_current`).
         """
         if not isinstance(mission, Upload):
             mission = gate_upload(mission, scenario=scenario, fence=fence, skip_home=skip_home, rtl_alt_m=rtl_alt_m,
                                   force=force)
-        options = UploadOptions(verify=verify, skip_home=mission.skip_home, timeout_s=self.timeout_s, quiet=quiet)
+        options = UploadOptions(verify=verify, skip_home=mission.skip_home, timeout_s=self.timeout_s, quiet=quiet,
+                                set_current=set_current)
         return upload_lists(self.link, mission.lists, options)
 
     def verify(self, mission: Mission, mission_type: MissionType = MissionType.MISSION) -> list[str]:
@@ -156,9 +159,14 @@ class Vehicle:
         """Set a simulator's SIM_SPEEDUP; False when the vehicle has none (not a simulator)."""
         return self.link.set_sim_speedup(speedup)
 
+    def fail_safe(self, action: FailSafe) -> str:
+        """Command a fail-safe (hold, RTL, land) as this vehicle's mode (`FlightLink.fail_safe`); the
+        mode's name. For a flight in the air that must not fly on along its mission."""
+        return self.link.fail_safe(FailSafe(action))
+
     def start_mission(self) -> None:
         """ArduPilot's ground start: GUIDED, arm, AUTO, MISSION_START, each confirmed. Nothing else
-        in this class commands the vehicle."""
+        in this class commands the vehicle, but `fail_safe` and an upload with `set_current`."""
         self.link.start_mission()
 
     def follow(self, record: FlightRecord, *, link_timeout_s: float = 3.0, deadline: float | None = None,

@@ -48,6 +48,24 @@ class Outcome(StrEnum):
     INTERRUPTED = "interrupted"  # the caller stopped watching (Ctrl-C)
 
 
+class FailSafe(StrEnum):
+    """What a vehicle is told to do when it must not fly on along its mission (`fly --on-no-route`):
+    stop and hold where it is, return to launch, or land where it is."""
+
+    HOLD = "hold"
+    RTL = "rtl"
+    LAND = "land"
+
+
+# The mode each fail-safe is on ArduPilot, by the modes its HEARTBEAT's MAV_TYPE has (pymavlink's
+# tables): Copter's BRAKE stops at once and holds (LOITER would drift on with the sticks' input);
+# Plane has neither and circles in LOITER; Rover and Boat stop in HOLD. PX4's are its AUTO sub-modes
+# (pymavlink's px4_map: "LOITER" is QGroundControl's Hold).
+ARDUPILOT_FAIL_SAFE_MODES = {FailSafe.HOLD: ("BRAKE", "LOITER", "HOLD"), FailSafe.RTL: ("RTL",),
+                             FailSafe.LAND: ("LAND",)}
+PX4_FAIL_SAFE_MODES = {FailSafe.HOLD: "LOITER", FailSafe.RTL: "RTL", FailSafe.LAND: "LAND"}
+
+
 class EventKind(StrEnum):
     """What `follow` saw happen."""
 
@@ -117,6 +135,61 @@ class Event:
     sample: Sample | None = None
 
 
+@dataclass(frozen=True)
+class PlanVersion:
+    """One mission of the flight: the one it took off with (number 1) and each one replanned and
+    made current in the air (`api.inflight`). `first_seq` is its first item flown (the junction
+    with the version before: items before it are the previous version's, unchanged), `t_s` the
+    vehicle time it became current (None before take-off), `reason` why it was made."""
+
+    number: int
+    items: tuple[MissionItem, ...]
+    first_seq: int
+    reason: str
+    t_s: float | None = None
+    planning_s: float | None = None  # wall time the planner took
+    cost: float | None = None  # the planner's cost of the new route
+
+
+@dataclass(frozen=True)
+class ZoneAppeared:
+    """A zone announced during the flight (a watched file, `add_zones`), in WGS84, at vehicle time `t_s`."""
+
+    t_s: float | None
+    source: str  # the file it came from, and the feature
+    circle: bool
+    lat: tuple[float, ...]  # a circle's centre, or a polygon's vertices
+    lon: tuple[float, ...]
+    radius_m: float = 0.0
+
+
+@dataclass(frozen=True)
+class FailSafeTaken:
+    """A fail-safe commanded during the flight: at vehicle time `t_s`, the mode it became, and why."""
+
+    t_s: float | None
+    action: str
+    mode: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class ReplanDecided:
+    """One decision on announced zones (`api.inflight`): at vehicle time `t_s`, on what (`trigger`,
+    the zone files), `outcome` ("unchanged", "new route", "fail-safe"), why, and the wall seconds
+    of its parts: planning (the decision included), the gate, the upload with read-back and switch
+    (`phases_s`: "upload", "verify", "set current")."""
+
+    t_s: float | None
+    trigger: str
+    outcome: str
+    reason: str
+    planning_s: float | None = None
+    gate_s: float | None = None
+    upload_s: float | None = None
+    phases_s: dict[str, float] = field(default_factory=dict)
+
+
 @dataclass
 class FlightRecord:
     """Everything the flight report needs, and nothing it must not have lost."""
@@ -138,10 +211,22 @@ class FlightRecord:
     seq: int = 0
     mission_state: int = 0
     _route: tuple | None = field(default=None, repr=False, compare=False)  # (frame, home, Route), the last built
+    # replanning in flight (`fly --watch`): every mission version, the zones that appeared, the fail-safes taken
+    versions: list[PlanVersion] = field(default_factory=list)
+    decisions: list[ReplanDecided] = field(default_factory=list)
+    zones: list[ZoneAppeared] = field(default_factory=list)
+    fail_safes: list[FailSafeTaken] = field(default_factory=list)
 
     @property
     def first_seq(self) -> int:
         return 1 if self.home_at_seq0 else 0
+
+    def switch_to(self, version: PlanVersion) -> None:
+        """The vehicle now flies `version` (its items verified on board and made current): the
+        route, the reached items and the report follow it from here."""
+        self.items = version.items
+        self.versions.append(version)
+        self._route = None
     last_heard_s: float | None = None  # monotonic time of the vehicle's last message (follow)
 
     def state(self, now: float) -> str:
@@ -253,6 +338,8 @@ class FlightLink(MissionLink):
     def __init__(self, url: str, *, tlog: Path | None = None, signing_key: bytes | None = None,
                  **kwargs: Any) -> None:
         self.tlog = tlog
+        self._record: FlightRecord | None = None  # the flight being followed (`follow`), fed by every receive
+        self._pending: list[Event] = []  # what the vehicle's messages did to it, not yet yielded
         self._tlog = open(tlog, "ab") if tlog is not None else None  # before connecting: log the first HEARTBEAT too
         try:
             super().__init__(url, signing_key=signing_key, **kwargs)
@@ -278,6 +365,10 @@ class FlightLink(MissionLink):
         msg = super()._recv(until)
         if msg is not None and self._tlog is not None:
             self._tlog.write(struct.pack(">Q", int(time.time() * 1.0e6) & ~3) + msg.get_msgbuf())
+        if msg is not None and self._record is not None and self._from_target(msg):
+            # the record goes on while an in-flight upload or a command holds the link: every
+            # position the vehicle sends is one, whichever exchange read it
+            self._pending.extend(self._absorb(self._record, msg))
         return msg
 
     def heartbeat(self) -> Any | None:
@@ -336,6 +427,23 @@ class FlightLink(MissionLink):
         self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, self.modes()[name],
                      what=f"mode {name}", timeout=timeout)
 
+    def fail_safe(self, action: FailSafe, *, timeout: float | None = None) -> str:
+        """Command `action` (hold, RTL, land) as this vehicle's mode, confirmed by its COMMAND_ACK;
+        the mode's name. Only a flight the operator started (`--arm`) or is following calls this."""
+        hb = self.heartbeat()
+        if hb is not None and hb.autopilot == mavlink.MAV_AUTOPILOT_PX4:
+            name = PX4_FAIL_SAFE_MODES[action]
+            base, main, sub = mavutil.px4_map[name]
+            self.command(mavlink.MAV_CMD_DO_SET_MODE, base, main, sub, what=f"mode {name}", timeout=timeout)
+            return name
+        modes = self.modes()
+        name = next((m for m in ARDUPILOT_FAIL_SAFE_MODES[action] if m in modes), None)
+        if name is None:
+            raise VehicleRejected(f"this vehicle has no mode for {action}: use another --on-no-route",
+                                  mavlink.MAV_RESULT_UNSUPPORTED, "MAV_RESULT_UNSUPPORTED")
+        self.set_mode(name, timeout=timeout)
+        return name
+
     def arm(self, *, timeout: float | None = None) -> None:
         self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, what="arming", timeout=timeout)
 
@@ -390,11 +498,17 @@ class FlightLink(MissionLink):
         last_heard = time.monotonic()
         next_beat = next_reopen = 0.0
         gap: LinkGap | None = None
-        if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
-            record.last_heard_s = last_heard
-            yield from self._absorb(record, hb)
+        if self._record is not record:
+            self._record, self._pending = record, []
+            if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
+                record.last_heard_s = last_heard
+                yield from self._absorb(record, hb)
         self.request_telemetry()  # ArduPilot streams nothing until asked
         while True:
+            yield from self._take_pending()  # what arrived during another exchange (an in-flight upload)
+            if record.outcome in (Outcome.LANDED, Outcome.COMPLETE):
+                yield Event(EventKind.DONE, record.outcome)
+                return
             now = time.monotonic()
             if stop is not None and stop():
                 record.outcome = Outcome.INTERRUPTED
@@ -429,7 +543,7 @@ class FlightLink(MissionLink):
                     next_reopen = now + link_timeout
                 continue
             last_heard = record.last_heard_s = now
-            events = list(self._absorb(record, msg))
+            events = self._take_pending()
             if gap is not None and record.samples and msg.get_type() == "GLOBAL_POSITION_INT":
                 gap.restored_wall, gap.first_t_s = time.time(), record.t_s
                 yield Event(EventKind.LINK_RESTORED, f"link restored after {gap.seconds:.1f} s; vehicle time "
@@ -439,6 +553,10 @@ class FlightLink(MissionLink):
             if record.outcome in (Outcome.LANDED, Outcome.COMPLETE):
                 yield Event(EventKind.DONE, record.outcome)
                 return
+
+    def _take_pending(self) -> list[Event]:
+        events, self._pending = self._pending, []
+        return events
 
     def _absorb(self, record: FlightRecord, msg: Any) -> Iterator[Event]:
         """Update the record with one message from the vehicle; the events it makes."""

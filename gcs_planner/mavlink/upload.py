@@ -14,9 +14,10 @@ the link knows mission items, not hard limits.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from ..errors import InputError, LinkError, VerificationFailed
 from ..mission.items import (MISSION_TYPE_ALL, MISSION_TYPE_FENCE, MISSION_TYPE_MISSION, MISSION_TYPE_NAMES,
@@ -56,12 +57,24 @@ class UploadOptions:
     (default) asks the HEARTBEAT (sent to ArduPilot, which overwrites it; not to PX4). `verify`
     reads every list back right after its ACK and compares it with what that autopilot stores
     (`VerificationFailed` otherwise). `timeout_s`: each operation's deadline (None: scales with
-    the list). `quiet`: no progress bars (they show only on a terminal anyway)."""
+    the list). `quiet`: no progress bars (they show only on a terminal anyway).
+
+    `set_current`: after the lists went up and were read back, the mission item (numbered with
+    home at seq 0, as planned) to make the one the vehicle flies to, confirmed by MISSION_CURRENT:
+    an in-flight upload's switch onto its new route (docs/flight.md, "Replanning in flight"). A
+    callable is asked only then, when what the vehicle is flying is known (it may have moved on
+    during the upload); it raises a `LinkError` when no item may be made current. It needs
+    `verify`: a vehicle is never pointed into a mission nobody read back."""
 
     verify: bool = False
     skip_home: bool | None = None
     timeout_s: float | None = None
     quiet: bool = True
+    set_current: int | Callable[[], int] | None = None
+
+    def __post_init__(self) -> None:
+        if self.set_current is not None and not self.verify:
+            raise InputError(None, "set_current", "needs verify: the mission is read back before the vehicle is switched to it")
 
 
 @dataclass(frozen=True)
@@ -74,6 +87,8 @@ class UploadResult:
     verified: bool
     target_system: int
     target_component: int
+    current: int | None = None  # the mission item made current afterwards (vehicle numbering), if any
+    phases_s: dict[str, float] = field(default_factory=dict)  # wall seconds: "upload", "verify", "set current"
 
     @property
     def counts(self) -> dict[str, int]:
@@ -132,7 +147,9 @@ def upload_lists(link: Any, lists: Lists, options: UploadOptions = UploadOptions
     differences = {}
     previous = {t: tuple(link.download(t, timeout=timeout)) for t in lists} if len(lists) > 1 else {}
     done: list[int] = []
+    phases = {"upload": 0.0, "verify": 0.0}
     for mission_type, items in lists.items():
+        t0 = time.perf_counter()
         try:
             _upload_with_progress(link, items, mission_type, timeout, options.quiet)
         except (LinkError, KeyboardInterrupt) as exc:  # Ctrl-C between the lists leaves a mixed pair too
@@ -147,12 +164,23 @@ def upload_lists(link: Any, lists: Lists, options: UploadOptions = UploadOptions
                              f"{_restore(link, previous, [*done, mission_type] if mixed else done, mission_type, timeout)}")
             raise
         done.append(mission_type)
+        t1 = time.perf_counter()
+        phases["upload"] += t1 - t0
         if options.verify:  # read back right after our own ACK: see docs/mavlink.md, "Verification"
             diffs = link.verify(items, mission_type, timeout=timeout, skip_home=home_sent)
             if diffs:
                 differences[MISSION_TYPE_NAMES[mission_type]] = diffs
+        phases["verify"] += time.perf_counter() - t1
     if differences:
         first_type, diffs = next(iter(differences.items()))
         total = sum(len(d) for d in differences.values())
         raise VerificationFailed(f"verification failed: the vehicle's {first_type} differs in {total} places, first: {diffs[0]}")
-    return UploadResult(dict(lists), home_sent, options.verify, link.target_system, link.target_component)
+    current = None
+    if options.set_current is not None:
+        t2 = time.perf_counter()
+        wanted = options.set_current() if callable(options.set_current) else options.set_current
+        current = wanted - (0 if home_sent else 1)  # PX4 was sent no home: its seq 0 is our item 1
+        link.set_current(current, timeout=timeout)
+        phases["set current"] = time.perf_counter() - t2
+    return UploadResult(dict(lists), home_sent, options.verify, link.target_system, link.target_component, current,
+                        phases)
