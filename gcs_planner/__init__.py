@@ -22,6 +22,7 @@ if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
     from .api.checking import PathCheck, check_mission, check_path
     from .api.flight import FlightFiles, scenario_of_plan, write_flight
     from .api.gate import HardLimitsBroken
+    from .api.inflight import InflightEvent, InflightFlight, ReplanOptions
     from .api.planner import PlanOptions, PlanResult, plan, write_plan
     from .api.scenarios import load_scenario
     from .api.vehicle import Upload, Vehicle, connect, fence_of, flight_record, gate_upload
@@ -30,7 +31,7 @@ if TYPE_CHECKING:  # what type checkers and editors see: the names, eagerly
     from .errors import CheckFailed, InputError, LinkError, PlannerError, VerificationFailed
     from .mavlink.autopilots import Autopilot
     from .mavlink.download import Download
-    from .mavlink.flight import FlightRecord
+    from .mavlink.flight import FailSafe, FlightRecord
     from .mavlink.upload import MissionType, UploadResult
     from .mission.files import read_mission, write_mission
     from .mission.build import Finish
@@ -56,6 +57,8 @@ _HOME = {
     "flight_record": "api.vehicle", "write_flight": "api.flight", "FlightFiles": "api.flight",
     "scenario_of_plan": "api.flight", "UploadResult": "mavlink.upload", "MissionType": "mavlink.upload",
     "Download": "mavlink.download", "Autopilot": "mavlink.autopilots", "FlightRecord": "mavlink.flight",
+    "InflightFlight": "api.inflight", "InflightEvent": "api.inflight", "ReplanOptions": "api.inflight",
+    "FailSafe": "mavlink.flight",
     # errors
     "PlannerError": "errors", "InputError": "errors", "CheckFailed": "errors", "LinkError": "errors",
     "VerificationFailed": "errors", "HardLimitsBroken": "api.gate",

@@ -22,6 +22,8 @@ from .. import mission as m
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..data import scenario_path
 from ..errors import InputError
+from ..mavlink.flight import FailSafe
+from ..planning.replan import DEFAULT_BUDGET_S
 from ..progress import progress
 from . import options
 from .cmd_link import connect_to, gate, load_checked_scenario, send
@@ -47,6 +49,13 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
                    help=f"the vehicle's RTL altitude above home, for the mission check (default {DEFAULT_RTL_ALT_M:g})")
     p.add_argument("--force", action="store_true", help="upload and fly even if the mission breaks a hard limit")
+    p.add_argument("--watch", action="append", default=[], metavar="ZONES",
+                   help="replan in flight when this zone file (as --no-fly reads) appears or changes (repeatable)")
+    p.add_argument("--replan-budget", type=options.timeout_s, default=DEFAULT_BUDGET_S, metavar="S",
+                   help=f"with --watch: the planner's wall time for a new route (default {DEFAULT_BUDGET_S:g})")
+    p.add_argument("--on-no-route", choices=[f.value for f in FailSafe], default=FailSafe.HOLD.value,
+                   help="with --watch: what the vehicle is told when no route avoids a new zone or the switch "
+                        "fails (default hold: BRAKE, LOITER or PX4 Hold)")
     _watch_options(p)
     p.set_defaults(func=cmd_fly)
 
@@ -121,8 +130,11 @@ def _open_link(args: argparse.Namespace, tlog: Path, heartbeat_timeout: float | 
     return connect_to(args, tlog=tlog, heartbeat_timeout=heartbeat_timeout)
 
 
-def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None) -> None:
-    """Follow to the end with a progress bar of waypoints reached and distance to the next."""
+def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None,
+            flight: Any = None) -> None:
+    """Follow to the end with a progress bar of waypoints reached and distance to the next; with
+    `flight` (`fly --watch`) its replanning events too."""
+    from ..api.inflight import InflightEvent
     from ..mavlink.flight import first_interrupt_stops, next_target
 
     alerts = None
@@ -133,8 +145,12 @@ def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, 
     nav = record.nav_seqs
     # Ctrl-C ends the watch (outcome "interrupted") wherever it lands; a second one interrupts at once
     with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar, first_interrupt_stops() as stop:
-        for event in vehicle.follow(record, link_timeout_s=args.link_timeout, deadline=deadline, stop=stop):
-            if event.kind == "sample":
+        follow = dict(link_timeout_s=args.link_timeout, deadline=deadline, stop=stop)
+        for event in vehicle.follow(record, **follow) if flight is None else flight.follow(**follow):
+            if isinstance(event, InflightEvent):
+                bar.total = len(record.nav_seqs)  # a new plan version has its own items
+                _say(f"{'t=%.1f s' % record.t_s if record.t_s is not None else 'at start'}: {event.text}")
+            elif event.kind == "sample":
                 if alerts is not None:
                     for line in alerts.check(event.sample):
                         _say(line)
@@ -193,8 +209,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
     upload = gate(args, mission, scenario if path is not None else load_checked_scenario(args, args.fence))
     if scenario is None:
         _say(NO_SCENARIO)
+    if args.watch and scenario is None:
+        raise InputError(None, "--watch", "needs a scenario to replan on (give --scenario, or a plan folder with path.json)")
     out = _out_dir(args, mission_path)
     interrupted = False
+    flight = None
     with _open_link(args, out / "flight.tlog") as vehicle:
         vehicle.require_disarmed()
         if args.sim_speedup:
@@ -212,17 +231,33 @@ def cmd_fly(args: argparse.Namespace) -> int:
         else:
             _say("waiting for the operator to arm and start the mission from their ground station "
                  "(fly commands nothing without --arm)")
+        if args.watch:
+            from ..api.inflight import InflightFlight, ReplanOptions
+
+            flight = InflightFlight(vehicle, record, scenario, watch=args.watch, options=ReplanOptions(
+                budget_s=args.replan_budget, on_no_route=FailSafe(args.on_no_route), speedup=args.sim_speedup or 1.0,
+                rtl_alt_m=args.rtl_alt))
+            _say(f"watching {', '.join(args.watch)}: a new zone on the remaining route is avoided in flight "
+                 f"(replan budget {args.replan_budget:g} s, no route: {args.on_no_route})")
         try:
-            _follow(vehicle, record, scenario, args, deadline)
+            _follow(vehicle, record, scenario, args, deadline, flight)
         except KeyboardInterrupt:  # a second Ctrl-C, or one before following began
             record.outcome = "interrupted"
         interrupted = record.outcome == "interrupted"
         state = record.state(time.monotonic())  # as last heard, with its age after a link loss
     report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
+    failure = flight.failure if flight is not None else None
     if interrupted or record.outcome == "timeout":
         why = "interrupted" if interrupted else f"--timeout {args.timeout:g} s passed"
-        _say(f"{why}: the vehicle was left as it is ({state}); no command was sent to it")
-        return 130 if interrupted else 3
+        told = (f"the {args.on_no_route} fail-safe was its last command" if failure
+                else f"its last command was the switch to plan version {len(record.versions)}" if len(record.versions) > 1
+                else "no command was sent to it")
+        _say(f"{why}: the vehicle was left as it is ({state}); {told}")
+        if interrupted or not failure:
+            return 130 if interrupted else 3
+    if failure:
+        _say(f"FAIL-SAFE: {failure}")
+        return 1
     return 1 if report["violations"] else 0
 
 

@@ -178,12 +178,15 @@ class ReplanDecided:
     """One decision on announced zones (`api.inflight`): at vehicle time `t_s`, on what (`trigger`,
     the zone files), `outcome` ("unchanged", "new route", "fail-safe"), why, and the wall seconds
     of its parts: planning (the decision included), the gate, the upload with read-back and switch
-    (`phases_s`: "upload", "verify", "set current")."""
+    (`phases_s`: "upload", "verify", "set current"); `detect_s` from the file change seen to its
+    zones read; `latency_s` from the change seen to the new mission verified on board."""
 
     t_s: float | None
     trigger: str
     outcome: str
     reason: str
+    detect_s: float | None = None
+    latency_s: float | None = None
     planning_s: float | None = None
     gate_s: float | None = None
     upload_s: float | None = None

@@ -37,7 +37,7 @@ from ..mavlink.flight import FlightRecord
 from ..mission.energy import FlightEstimate, Performance, estimate_flight, estimate_of
 from ..mission.items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD_NAV_LOITER_UNLIM,
                              CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT)
-from ..mission.route import FLY_TO_COMMANDS, LegKind, RouteFrame, ground_amsl  # noqa: F401  (ground_amsl: for `fly`'s simulator)
+from ..mission.route import FLY_TO_COMMANDS, LegKind, RouteFrame, build_route, ground_amsl  # noqa: F401  (ground_amsl: for `fly`'s simulator)
 from ..world.scenario import Scenario
 
 NAMES = {CMD_NAV_TAKEOFF: "takeoff", CMD_NAV_WAYPOINT: "waypoint", CMD_NAV_LAND: "land", CMD_NAV_RETURN_TO_LAUNCH: "RTL",
@@ -340,7 +340,46 @@ def flight_report(record: FlightRecord, scenario: Scenario | None = None, *,
     }
     if energy is not None:
         report["energy"] = energy
+    if record.versions:  # `fly --watch`: what was replanned in flight (a flight without it reports as before)
+        report["replanning"] = _replanning(record, track, frame)
     return report
+
+
+def _replanning(record: FlightRecord, track: _Track, frame: RouteFrame) -> dict[str, Any]:
+    """Every plan version (when it became current, why, the planner's time and cost, the legs flown
+    on it), every decision on announced zones, the zones with the least distance flown from each
+    (a circle's from its edge, horizontal), and the fail-safes commanded."""
+    nav, reached = record.nav_seqs, set(record.reached)
+    ends = [v.first_seq for v in record.versions[1:]] + [max(nav, default=0) + 1]
+    versions = []
+    for v, end in zip(record.versions, ends):
+        flown = [seq for seq in nav if v.first_seq <= seq < end and seq in reached]
+        route = build_route(v.items, frame, home=record.home, first_seq=record.first_seq)
+        points = [[round(q.lat, 7), round(q.lon, 7), round(q.z, 2)] for q in route.cruise
+                  if q.seq is not None and q.seq >= v.first_seq]  # what this version flies from its junction on
+        versions.append({"version": v.number, "t_s": _num(v.t_s, 1), "reason": v.reason, "first_seq": v.first_seq,
+                         "items": len(v.items), "planning_s": _num(v.planning_s, 3), "cost": _num(v.cost, 1),
+                         "legs_flown": len(flown), "reached": flown, "route": points})
+    zones = []
+    for z in record.zones:
+        x, y = frame.xy(np.array(z.lat), np.array(z.lon))
+        entry = {"t_s": _num(z.t_s, 1), "source": z.source, "kind": "circle" if z.circle else "polygon",
+                 "lat": list(z.lat), "lon": list(z.lon)}
+        if z.circle:
+            entry["radius_m"] = z.radius_m
+            if len(track):
+                entry["least_distance_from_edge_m"] = _num(float(np.hypot(track.P[:, 0] - x[0], track.P[:, 1] - y[0]).min())
+                                                           - z.radius_m, 1)
+        zones.append(entry)
+    return {
+        "plan_versions": versions,
+        "decisions": [{"t_s": _num(d.t_s, 1), "trigger": d.trigger, "outcome": d.outcome, "reason": d.reason,
+                       "detect_s": _num(d.detect_s, 3), "latency_s": _num(d.latency_s, 3), "planning_s": _num(d.planning_s, 3), "gate_s": _num(d.gate_s, 3), "upload_s": _num(d.upload_s, 3),
+                       "phases_s": {k: _num(v, 3) for k, v in d.phases_s.items()}} for d in record.decisions],
+        "zones": zones,
+        "fail_safes": [{"t_s": _num(f.t_s, 1), "action": f.action, "mode": f.mode, "reason": f.reason}
+                       for f in record.fail_safes],
+    }
 
 
 def flight_markdown(r: dict[str, Any]) -> str:
@@ -397,8 +436,32 @@ def flight_markdown(r: dict[str, Any]) -> str:
         lines.append(f"| {g['from_seq']}→{g['to_seq']} {g['command']} | {xt} | {th} | {te} | {'yes' if g.get('link_gap') else ''} |")
     if "energy" in r:
         lines += ["", *_energy_markdown(r)]
+    if "replanning" in r:
+        lines += ["", *_replanning_markdown(r["replanning"])]
     lines += ["", "![flown over planned](flight.png)", ""]
     return "\n".join(lines)
+
+
+def _replanning_markdown(p: dict[str, Any]) -> list[str]:
+    """Plan versions, zones, decisions and fail-safes of a `fly --watch` flight."""
+    fmt = lambda v, unit="": "-" if v is None else f"{v:g}{unit}"  # noqa: E731
+    lines = ["## Plan versions (replanned in flight)", "",
+             "| version | current from (vehicle s) | from item | reason | planning (s) | cost | legs flown |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| {v['version']} | {fmt(v['t_s'])} | {v['first_seq']} | {v['reason']} | {fmt(v['planning_s'])} | "
+              f"{fmt(v['cost'])} | {v['legs_flown']} |" for v in p["plan_versions"]]
+    if p["zones"]:
+        lines += ["", "| zone appeared (vehicle s) | source | kind | least distance flown from its edge (m) |", "|---|---|---|---|"]
+        lines += [f"| {fmt(z['t_s'])} | {z['source']} | {z['kind']} | {fmt(z.get('least_distance_from_edge_m'))} |"
+                  for z in p["zones"]]
+    if p["decisions"]:
+        lines += ["", "| decided (vehicle s) | on | outcome | why | planning (s) | gate (s) | upload + verify + switch (s) |",
+                  "|---|---|---|---|---|---|---|"]
+        lines += [f"| {fmt(d['t_s'])} | {d['trigger']} | {d['outcome']} | {d['reason']} | {fmt(d['planning_s'])} | "
+                  f"{fmt(d['gate_s'])} | {fmt(d['upload_s'])} |" for d in p["decisions"]]
+    for f in p["fail_safes"]:
+        lines += ["", f"**Fail-safe at t={fmt(f['t_s'])} s:** {f['action']} (mode {f['mode'] or 'not confirmed'}): {f['reason']}"]
+    return lines
 
 
 def _energy_markdown(r: dict[str, Any]) -> list[str]:

@@ -4,7 +4,9 @@ After a rehearsal an operator wants flown over planned where they checked the pl
 second tool. A flight record folder (`fly`/`monitor` write it: track.csv, flight.json) is read
 here as plain files: view sits below outputs, which writes the record, so it parses the record
 rather than importing its writer. The track is placed in the scenario's planning frame with the
-scenario's own georeference (as the flight report places it), at its true altitude AMSL.
+scenario's own georeference (as the flight report places it), at its true altitude AMSL. A flight
+replanned in flight (`fly --watch`) also brings its plan versions and the zones that appeared,
+each with the time it appeared (flight.json's "replanning").
 
 On the profile, the flown altitude is drawn against distance along the *planned* route: each
 sample is projected onto the leg the vehicle was flying (from the mission item it was flying to,
@@ -33,6 +35,28 @@ PLAN_FIRST_WAYPOINT_SEQ = 2  # a plan's mission: home 0, takeoff 1, waypoint j a
 
 
 @dataclass(frozen=True)
+class PlanVersionLine:
+    """A mission replanned in flight (`fly --watch`): its route from the junction on, planning frame, AMSL."""
+
+    number: int
+    t_s: float | None  # vehicle time it became current
+    x: np.ndarray
+    y: np.ndarray
+    amsl_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class AppearedZone:
+    """A zone announced during the flight, at vehicle time `t_s`: a circle (centre, radius) or a polygon's ring."""
+
+    source: str
+    t_s: float | None
+    x: np.ndarray  # the circle's centre, or the polygon's vertices
+    y: np.ndarray
+    radius_m: float  # 0 for a polygon
+
+
+@dataclass(frozen=True)
 class FlownTrack:
     """One flight's samples in the scenario's planning frame."""
 
@@ -45,6 +69,8 @@ class FlownTrack:
     seq: np.ndarray  # mission item being flown to (MISSION_CURRENT)
     first_waypoint_seq: int  # mission seq of the plan's waypoint 0 as the vehicle numbered it
     gap_after: np.ndarray  # (n - 1,) True where a link gap lies between sample i and i + 1
+    versions: tuple[PlanVersionLine, ...] = ()  # the plan versions after the first (flight.json "replanning")
+    zones: tuple[AppearedZone, ...] = ()  # the zones that appeared in flight
 
     def __len__(self) -> int:
         return len(self.t_s)
@@ -87,8 +113,31 @@ def read_flight(folder: str | Path, scenario: Scenario, name: str | None = None)
             gap_after |= (t[:-1] < mid) & (t[1:] >= mid)
     first_wp = min((w["seq"] for w in report.get("waypoints") or () if w.get("command") == "waypoint"),
                    default=PLAN_FIRST_WAYPOINT_SEQ)
+    versions, zones = _replanned(report.get("replanning"), scenario)
     return FlownTrack(name or "flown track", t, np.asarray(x), np.asarray(y), amsl, agl,
-                      seq.astype(int), int(first_wp), gap_after)
+                      seq.astype(int), int(first_wp), gap_after, versions, zones)
+
+
+def _replanned(section, scenario: Scenario) -> tuple[tuple[PlanVersionLine, ...], tuple[AppearedZone, ...]]:
+    """flight.json's "replanning" section in the planning frame: optional (a flight without
+    `--watch` has none, an unreadable one draws nothing), so never an error."""
+    if not isinstance(section, dict):
+        return (), ()
+    georef = scenario.georef
+    versions, zones = [], []
+    try:
+        for v in section.get("plan_versions") or ():
+            route = np.array(v.get("route") or (), dtype=float).reshape(-1, 3)
+            if v.get("version", 1) > 1 and len(route):
+                x, y = georef.from_wgs84(route[:, 0], route[:, 1])
+                versions.append(PlanVersionLine(int(v["version"]), v.get("t_s"), np.asarray(x), np.asarray(y), route[:, 2]))
+        for z in section.get("zones") or ():
+            x, y = georef.from_wgs84(np.array(z["lat"], dtype=float), np.array(z["lon"], dtype=float))
+            zones.append(AppearedZone(str(z.get("source", "zone")), z.get("t_s"), np.asarray(x), np.asarray(y),
+                                      float(z.get("radius_m") or 0.0)))
+    except (KeyError, TypeError, ValueError):
+        return (), ()
+    return tuple(versions), tuple(zones)
 
 
 def _flight_json(path: Path) -> dict:
@@ -124,6 +173,33 @@ def scene_traces(tracks: list[FlownTrack]) -> list[dict]:
             "hovertemplate": (f"{tr.name}<br>t %{{customdata[0]:.1f}} s, flying to item %{{customdata[2]}}"
                               "<br>%{z:.1f} m AMSL, %{customdata[1]:.1f} m above the DEM<extra></extra>"),
         })
+    return out
+
+
+def replanned_traces(tracks: list[FlownTrack]) -> list[dict]:
+    """Each plan version replanned in flight, dashed from its junction on, and each zone that
+    appeared, as a ring at the altitude flown (a cylinder's edge, a polygon's outline), labelled
+    with the vehicle time it appeared."""
+    out = []
+    for k, tr in enumerate(tracks):
+        for v in tr.versions:
+            when = f" (t={v.t_s:g} s)" if v.t_s is not None else ""
+            out.append({"type": "scatter3d", "mode": "lines+markers", "name": f"{tr.name}: plan version {v.number}{when}",
+                        "meta": {"role": "plan-version", "index": k, "version": v.number},
+                        "x": rounded(v.x, 3), "y": rounded(v.y, 3), "z": rounded(v.amsl_m, 3),
+                        "line": {"color": "#1565c0", "width": 5, "dash": "dash"}, "marker": {"size": 2}})
+        z_ring = float(np.nanmax(tr.amsl_m)) if len(tr) else 0.0
+        for zone in tr.zones:
+            if zone.radius_m > 0:
+                a = np.linspace(0.0, 2 * np.pi, 73)
+                x, y = zone.x[0] + zone.radius_m * np.cos(a), zone.y[0] + zone.radius_m * np.sin(a)
+            else:
+                x, y = np.append(zone.x, zone.x[0]), np.append(zone.y, zone.y[0])
+            when = f" (appeared t={zone.t_s:g} s)" if zone.t_s is not None else ""
+            out.append({"type": "scatter3d", "mode": "lines", "name": f"zone {zone.source}{when}",
+                        "meta": {"role": "zone-appeared", "index": k},
+                        "x": rounded(x, 3), "y": rounded(y, 3), "z": [round(z_ring, 1)] * len(x),
+                        "line": {"color": "#d50000", "width": 6}})
     return out
 
 

@@ -121,6 +121,7 @@ def scene_figure(view: PlanView) -> tuple[Figure, dict]:
         data.append(scene3d.segments_trace([legs[-1]], name="RTL return breaks a limit (mission gate)",
                                            color=scene3d.VIOLATION_RED, role="gate-violations", dash="dash"))
     data += flight_trace.scene_traces(view.flights)
+    data += flight_trace.replanned_traces(view.flights)
     ve = scene3d.default_exaggeration(box, z_range)
     scene = scene3d.scene_layout(s, box, z_range, ve)
     scene["annotations"] = scene3d.labels(P, [str(j) for j in range(len(W))], colors) + scene3d.labels(
