@@ -98,3 +98,17 @@ def count_in_tlog(tlog: Path, kind: str) -> int:
     while log.recv_match(type=kind) is not None:
         n += 1
     return n
+
+
+TOLERANCE_M = 5.0  # the flight model (and SITL) cut corners by ~3 m and accept a waypoint within 2 m
+
+
+def assert_exit_matches_the_flight(returncode: int, report: dict, scenario) -> None:
+    """Exit 0, or 1 exactly when a limit was broken in flight: as for the default plan flown without
+    a zone (sitl_tests/test_flight.py), the one a flight can break is the terrain clearance, on a leg
+    the plan (here the new route) put within the tracking tolerance of it."""
+    assert returncode == (1 if report["violations"] else 0), report["violations"]
+    assert all(v.startswith("came within") and "of the terrain" in v for v in report["violations"]), report["violations"]
+    if report["violations"]:
+        clearance = scenario.limits.terrain_clearance_m
+        assert min(g["planned_terrain_min_m"] for g in report["legs"] if "planned_terrain_min_m" in g) < clearance + TOLERANCE_M

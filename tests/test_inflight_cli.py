@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 import pytest
-from inflight_case import (FAST, FLOWN_FRACTION, ROOT, SPEEDUP, ZONE_FRACTION, ZONE_RADIUS_M, along, count_in_tlog,  # noqa: F401
-                           flown_fraction, plan, tlog_track, write_zone)
+from inflight_case import (FAST, FLOWN_FRACTION, ROOT, SPEEDUP, ZONE_FRACTION, ZONE_RADIUS_M, along,  # noqa: F401
+                           assert_exit_matches_the_flight, count_in_tlog, flown_fraction, plan, tlog_track, write_zone)
 
 from gcs_planner.outputs.flight_report import ground_amsl
 from gcs_planner.sim.flight_sim import FlightModel
@@ -51,8 +51,9 @@ def test_fly_watch_avoids_the_zone_exit_0_two_plan_versions_drawn(plan, tmp_path
     scenario, mission, folder, route = plan
     centre, _ = along(route, ZONE_FRACTION)
     proc, sim = fly_and_write_zone(plan, tmp_path, centre)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout, proc.stderr
     report = json.loads(proc.stdout)
+    assert_exit_matches_the_flight(proc.returncode, report, scenario)
     versions = report["replanning"]["plan_versions"]
     assert report["outcome"] == "landed" and [v["version"] for v in versions] == [1, 2]
     assert versions[1]["reason"].startswith("zones.geojson: remaining route") and versions[1]["legs_flown"] >= 2
@@ -70,7 +71,7 @@ def test_fly_watch_no_route_lands_outside_the_zone_and_exits_1_with_the_reason(p
     scenario, mission, folder, route = plan
     goal = np.array([route.cruise[-1].x, route.cruise[-1].y])
     proc, sim = fly_and_write_zone(plan, tmp_path, goal, "--on-no-route", "land")
-    assert proc.returncode == 1, proc.stderr
+    assert proc.returncode == 1 and proc.stdout, proc.stderr
     assert "FAIL-SAFE: zones.geojson: no route: goal inside" in proc.stderr
     report = json.loads(proc.stdout)
     assert report["replanning"]["fail_safes"][0]["mode"] == "LAND" and len(report["replanning"]["plan_versions"]) == 1

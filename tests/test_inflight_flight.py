@@ -41,9 +41,9 @@ def fly_with_zone(plan, tmp_path, zone_xy: np.ndarray | None, *, on_no_route: Fa
     events, written_at = [], None
     with MockVehicle(sim=sim) as mock, gp.connect(mock.url, tlog=tlog, item_timeout_s=0.2, retries=10) as vehicle:
         record = flight_record(vehicle.upload(gate_upload(mission, scenario=scenario), verify=True))
-        vehicle.start_mission()
         flight = InflightFlight(vehicle, record, scenario, watch=[zone_file],
                                 options=ReplanOptions(speedup=SPEEDUP, on_no_route=on_no_route))
+        vehicle.start_mission()
         for event in flight.follow(deadline=time.monotonic() + deadline_s):
             events.append(event)
             if (event.kind == EventKind.SAMPLE and written_at is None

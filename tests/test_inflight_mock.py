@@ -2,9 +2,10 @@
 
 The flight model is driven step by step here (no socket, no wall clock): its `update` is called
 with a made-up monotonic time, so every assertion is about what happened in simulated time.
-Expected behaviour is ArduPilot's, read from its source (AP_Mission::replace_cmd: the command
-being flown keeps its target until restarted; truncate on MISSION_COUNT; advance reads storage;
-the completed upload keeps the current item), not from the model under test.
+Expected behaviour is ArduPilot's, read from its source and measured on Copter SITL (truncate on
+MISSION_COUNT; each item written restarts the waypoint being flown from storage, Copter's
+ModeAuto; advance reads storage; the completed upload keeps the current item), not from the model
+under test.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import pytest
 from gcs_planner import mission as m
 from gcs_planner.mavlink.wire import mavlink
 from gcs_planner.sim.flight_sim import FlightModel
-from gcs_planner.sim.inflight import UPLOAD_DONE_TEXT, truncated, written
+from gcs_planner.sim.inflight import RESTART_FAILED_TEXT, RESTARTED_TEXT, UPLOAD_DONE_TEXT, truncated, written
 
 LAT0, LON0 = 47.3977419, 8.5455938
 GCS = (255, 190)
@@ -85,39 +86,48 @@ def test_storage_truncates_on_count_and_writes_each_item_as_it_arrives():
     assert written(old[:3], new[3]) == (*old[:3], new[3])  # the next seq is appended
 
 
-def test_the_command_being_flown_keeps_its_target_through_an_upload_until_set_current(flying):
+def test_each_item_written_restarts_the_command_being_flown_from_storage(flying):
+    """Copter's ModeAuto restarts the waypoint it flies at every write (its change detector; measured
+    on SITL: one "Auto mission changed, restarted command" per item): the old item until that
+    item is rewritten, the new one after; the next item is read from storage as it is then; the
+    completed upload keeps the current item."""
     sim, clock, out = flying
     old, new = line(5), line(5, east=200.0)  # items 4-6 (waypoints 3-5) and the landing move east
-    flying_to = target(sim)
-    assert flying_to == (round(old[4].lat, 7), round(old[4].lon, 7))
+    assert target(sim) == (round(old[4].lat, 7), round(old[4].lon, 7))
     sim.mission_count(len(new))
-    for item in new[:4]:  # the upload is under way: items 0-3 written, 4 on are still the old ones
+    for item in new[:4]:  # items 0-3 written: the current item, 4, is still the old one
         sim.mission_item(item)
+    assert target(sim) == (round(old[4].lat, 7), round(old[4].lon, 7)) and sim.seq == 4
+    assert out.getvalue().count(RESTARTED_TEXT.encode()) == 4
+    sim.mission_item(new[4])  # its own item rewritten: restarted onto the new one
+    assert target(sim) == (round(new[4].lat, 7), round(new[4].lon, 7))
     clock.run_until(lambda: sim.seq == 5)  # item 4 completed: the next is read from storage as it is now
     assert target(sim) == (round(old[5].lat, 7), round(old[5].lon, 7))  # the old item 5: not yet overwritten
-    for item in new[4:]:
+    for item in new[5:]:
         sim.mission_item(item)
-    assert target(sim) == (round(old[5].lat, 7), round(old[5].lon, 7))  # replace_cmd: no effect until restarted
+    assert target(sim) == (round(new[5].lat, 7), round(new[5].lon, 7))
     said = len(out.getvalue())
     sim.mission_changed(new)  # the upload completes
     assert sim.seq == 5 and sim.mode == "AUTO" and sim.mission_running  # nothing that runs changed
     assert UPLOAD_DONE_TEXT.encode() in out.getvalue()[said:]
-    sim.set_current(5)  # MISSION_SET_CURRENT: navigation restarts at item 5, now the new one
+    sim.set_current(5)  # MISSION_SET_CURRENT: navigation restarts at item 5 (the new one), from here
     assert target(sim) == (round(new[5].lat, 7), round(new[5].lon, 7))
     clock.run_until(lambda: not sim.armed)
     assert sim.landed and (round(sim.lat, 5), round(sim.lon, 5)) == (round(new[-1].lat, 5), round(new[-1].lon, 5))
 
 
 def test_a_shorter_mission_ends_the_flight_where_the_old_command_ends(flying):
-    """MISSION_COUNT truncates at once; the item being flown completes from its RAM copy, then
-    there is nothing after it: the mission completes and Copter holds there in AUTO."""
-    sim, clock, _ = flying
+    """MISSION_COUNT truncates at once; the item being flown cannot be restarted (it is past the new
+    end) and completes from its RAM copy, then there is nothing after it: the mission completes and
+    Copter holds there in AUTO."""
+    sim, clock, out = flying
     old = line(5)
     sim.mission_count(4)  # home, takeoff, two waypoints: item 4 (being flown) is gone from storage
     for item in old[:4]:
         sim.mission_item(item)
     sim.mission_changed(old[:4])
-    assert target(sim) == (round(old[4].lat, 7), round(old[4].lon, 7))
+    assert target(sim) == (round(old[4].lat, 7), round(old[4].lon, 7))  # not restartable: the RAM copy
+    assert out.getvalue().count(RESTART_FAILED_TEXT.encode()) == 4
     clock.run_until(lambda: sim.mission_complete)
     assert sim.armed and not sim.landed and sim.mode == "AUTO"
     np.testing.assert_allclose((sim.lat, sim.lon), (old[4].lat, old[4].lon), atol=3.0 / 111_320.0)

@@ -24,7 +24,9 @@ while the vehicle flies a mission leg in AUTO the replanner then
    the vehicle's mission is unknown, and only the operator can judge a new one.
 
 Nothing here is sent before the vehicle is armed and flying a mission leg in AUTO: zones announced
-on the ground or while the operator flies another mode are decided once it is.
+on the ground or while the operator flies another mode are decided once it is. The constructor
+plans once (a few iterations, ~2 s): build the flight object on the ground, before the start, so
+that the first replan in the air does not pay the process's cold start out of its budget.
 """
 
 from __future__ import annotations
@@ -136,6 +138,15 @@ class InflightFlight:
         self._frame = RouteFrame.for_scenario(scenario)
         if not record.versions:
             record.versions.append(PlanVersion(1, record.items, record.first_seq, "planned before take-off"))
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Plan once now, on the ground, a few iterations from the scenario's start: a process's first
+        plan loads the compiled cost kernels and caches (measured here: 1.9 s for a 1 s budget, and no
+        flyable route in it), which the first replan in the air must not pay out of its budget."""
+        s = self.scenario
+        replan_from(s, VehicleState(float(s.start[0]), float(s.start[1]), 0.0, 0.0, 0.0, self.record.first_seq),
+                    remaining=None, budget_s=self.options.budget_s, iterations=2, seed=self.options.seed)
 
     # ------------------------------------------------------------------ zones
 

@@ -15,6 +15,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,6 @@ from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..data import scenario_path
 from ..errors import InputError
 from ..mavlink.flight import FailSafe
-from ..planning.replan import DEFAULT_BUDGET_S
 from ..progress import progress
 from . import options
 from .cmd_link import connect_to, gate, load_checked_scenario, send
@@ -51,8 +51,8 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--force", action="store_true", help="upload and fly even if the mission breaks a hard limit")
     p.add_argument("--watch", action="append", default=[], metavar="ZONES",
                    help="replan in flight when this zone file (as --no-fly reads) appears or changes (repeatable)")
-    p.add_argument("--replan-budget", type=options.timeout_s, default=DEFAULT_BUDGET_S, metavar="S",
-                   help=f"with --watch: the planner's wall time for a new route (default {DEFAULT_BUDGET_S:g})")
+    p.add_argument("--replan-budget", type=options.timeout_s, metavar="S",  # default: planning.replan's, loaded when used
+                   help="with --watch: the planner's wall time for a new route (default 1)")
     p.add_argument("--on-no-route", choices=[f.value for f in FailSafe], default=FailSafe.HOLD.value,
                    help="with --watch: what the vehicle is told when no route avoids a new zone or the switch "
                         "fails (default hold: BRAKE, LOITER or PX4 Hold)")
@@ -225,20 +225,22 @@ def cmd_fly(args: argparse.Namespace) -> int:
         route = record.items
         _say(f"uploaded and verified {len(route)} mission items to system {vehicle.target_system}")
         deadline = time.monotonic() + args.timeout if args.timeout else None
+        if args.watch:  # before the start: its planner warms up on the ground
+            from ..api.inflight import InflightFlight, ReplanOptions
+
+            replan = ReplanOptions(on_no_route=FailSafe(args.on_no_route), speedup=args.sim_speedup or 1.0,
+                                   rtl_alt_m=args.rtl_alt)
+            if args.replan_budget is not None:
+                replan = replace(replan, budget_s=args.replan_budget)
+            flight = InflightFlight(vehicle, record, scenario, watch=args.watch, options=replan)
+            _say(f"watching {', '.join(args.watch)}: a new zone on the remaining route is avoided in flight "
+                 f"(replan budget {replan.budget_s:g} s, no route: {args.on_no_route})")
         if args.arm:
             vehicle.start_mission()
             _say("GUIDED, armed, AUTO, mission started")
         else:
             _say("waiting for the operator to arm and start the mission from their ground station "
                  "(fly commands nothing without --arm)")
-        if args.watch:
-            from ..api.inflight import InflightFlight, ReplanOptions
-
-            flight = InflightFlight(vehicle, record, scenario, watch=args.watch, options=ReplanOptions(
-                budget_s=args.replan_budget, on_no_route=FailSafe(args.on_no_route), speedup=args.sim_speedup or 1.0,
-                rtl_alt_m=args.rtl_alt))
-            _say(f"watching {', '.join(args.watch)}: a new zone on the remaining route is avoided in flight "
-                 f"(replan budget {args.replan_budget:g} s, no route: {args.on_no_route})")
         try:
             _follow(vehicle, record, scenario, args, deadline, flight)
         except KeyboardInterrupt:  # a second Ctrl-C, or one before following began

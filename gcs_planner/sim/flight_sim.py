@@ -26,9 +26,11 @@ What a rehearsal needs from ArduPilot, and where it came from (ArduCopter 4.x so
   NAV_LAND flies to its position, descends and disarms on touchdown; NAV_RETURN_TO_LAUNCH (and
   RTL mode) climbs to RTL_ALT 15 m if lower, returns, lands and disarms; a mission that ends in
   the air loiters in AUTO at its last waypoint (`ModeAuto::exit_mission`);
-- a mission uploaded in flight changes ArduPilot's storage item by item while the vehicle flies
-  on to the target it had; the completed upload keeps the current item, MISSION_SET_CURRENT /
-  DO_SET_MISSION_CURRENT restarts navigation there (`sim.inflight`, from AP_Mission);
+- a mission uploaded in flight changes ArduPilot's storage item by item; every item written
+  while AUTO flies a waypoint restarts that command from storage (Copter's mission change
+  detector); the completed upload keeps the current item, MISSION_SET_CURRENT /
+  DO_SET_MISSION_CURRENT restarts navigation there (`sim.inflight`, from AP_Mission and Copter's
+  ModeAuto);
 - telemetry in simulated time, so `speedup` scales it as SITL's SIM_SPEEDUP does:
   GLOBAL_POSITION_INT, MISSION_CURRENT, SYS_STATUS, HOME_POSITION at `rates_hz`, and
   MISSION_ITEM_REACHED, STATUSTEXT and a HEARTBEAT when something happens. SIM_SPEEDUP is a
@@ -166,10 +168,18 @@ class FlightModel:
             self.items = inflight.truncated(self.items, count)
 
     def mission_item(self, item: MissionItem) -> None:
-        """One uploaded mission item: in flight, written into storage as it arrives; the command
-        being flown keeps its target (the RAM copy) until it completes or is restarted."""
-        if self.flying:
-            self.items = inflight.written(self.items, item)
+        """One uploaded mission item: in flight, written into storage as it arrives; flying a
+        waypoint in AUTO, Copter then restarts the command being flown from storage
+        (`inflight.RESTARTED_TEXT`), or keeps its RAM copy when its item is past the new end."""
+        if not self.flying:
+            return
+        self.items = inflight.written(self.items, item)
+        if self.mode == "AUTO" and self.mission_running and self._phase is _Phase.WAYPOINT:
+            if self.seq < len(self.items):
+                self._start_item(self.seq)
+                self.text(mavlink.MAV_SEVERITY_CRITICAL, inflight.RESTARTED_TEXT)
+            else:
+                self.text(mavlink.MAV_SEVERITY_CRITICAL, inflight.RESTART_FAILED_TEXT)
 
     def mission_changed(self, items: Sequence[MissionItem]) -> None:
         """A mission upload completed: fly this list from now on. On the ground the mission starts
