@@ -1,6 +1,7 @@
 """Replanning in flight (issue 22): how long from "a new zone is known" to "a new route passed the checks".
 
     python -m benchmarks.bench_replan            # from the repo root; --runs, --seed, --budget (repeatable)
+    python -m benchmarks.bench_replan --flight   # and the flight half: fly --watch on the mocked vehicle
 
 The default scenario's route (planned once, evaluation budget), flown at 10 m/s (ArduPilot's
 WPNAV_SPEED default); at a third of its length a 300 m cylinder appears on the remaining route,
@@ -111,16 +112,95 @@ def report_planning(case: ReplanCase, runs: int, seed: int, budget_s: float = DE
     return routes
 
 
+# ---------------------------------------------------------------------------- the flight half (replan-fly)
+
+FLIGHT_SPEEDUP = 40.0  # the mocked vehicle's simulated time, as tests/test_inflight_flight.py flies it
+
+
+def fly_once(scenario: Scenario, mission: Mission, workdir: Path, zone_xy: np.ndarray) -> dict | None:
+    """One `fly --watch` on the mocked vehicle, through the API: the default mission flown in AUTO,
+    a zone file written once the vehicle has flown `FLOWN_FRACTION` of the route; the decision's
+    timings (flight.json's `replanning.decisions[0]`), or None when no new route was made current."""
+    import time
+
+    import gcs_planner as gp
+    from gcs_planner.api.inflight import InflightFlight, InflightKind, ReplanOptions
+    from gcs_planner.mavlink.flight import EventKind
+    from gcs_planner.outputs.flight_report import ground_amsl
+    from gcs_planner.sim.flight_sim import FlightModel
+    from gcs_planner.sim.vehicle import MockVehicle
+
+    frame = RouteFrame.for_scenario(scenario)
+    cruise = np.array([[p.x, p.y] for p in build_route(mission.items, frame).cruise])
+    seg = np.hypot(*np.diff(cruise, axis=0).T)
+    zone_file = workdir / "zones.geojson"
+    lat, lon = scenario.georef.to_wgs84(np.array([zone_xy[0]]), np.array([zone_xy[1]]))
+    zone = ('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"radius_m": %g}, '
+            '"geometry": {"type": "Point", "coordinates": [%.8f, %.8f]}}]}' % (ZONE_RADIUS_M, lon[0], lat[0]))
+    sim = FlightModel(speedup=FLIGHT_SPEEDUP, ground=ground_amsl(scenario))
+    with MockVehicle(sim=sim) as mock, gp.connect(mock.url, item_timeout_s=0.2, retries=10) as vehicle:
+        record = gp.flight_record(vehicle.upload(gp.gate_upload(mission, scenario=scenario), verify=True))
+        flight = InflightFlight(vehicle, record, scenario, watch=[zone_file], options=ReplanOptions(speedup=FLIGHT_SPEEDUP))
+        vehicle.start_mission()
+        written = False
+        for event in flight.follow(deadline=time.monotonic() + 300):
+            if event.kind == EventKind.SAMPLE and not written:
+                x, y = scenario.georef.from_wgs84(np.array([event.sample.lat]), np.array([event.sample.lon]))
+                k = int(np.argmin(np.hypot(cruise[:, 0] - x[0], cruise[:, 1] - y[0])))
+                if seg[:k].sum() >= FLOWN_FRACTION * seg.sum():
+                    aside = zone_file.with_suffix(".tmp")
+                    aside.write_text(zone)
+                    os.replace(aside, zone_file)  # atomically, as the tools that save zone files do
+                    written = True
+            if event.kind in (InflightKind.SWITCHED, InflightKind.FAIL_SAFE):
+                break
+    done = [d for d in record.decisions if d.outcome == "new route"]
+    return None if not done else {"detect": done[0].detect_s, "plan": done[0].planning_s, "gate": done[0].gate_s,
+                                  "upload": done[0].phases_s["upload"], "verify": done[0].phases_s["verify"],
+                                  "latency": done[0].latency_s, "set current": done[0].phases_s.get("set current")}
+
+
+def report_flight(runs: int) -> list[dict]:
+    """The issue's latency, file change seen -> new mission verified, on the mocked vehicle flying the
+    default plan: `runs` flights, each with its parts (detect, plan, gate, upload, verify), and the load."""
+    import tempfile
+
+    case = default_case()
+    centre, _, _ = _along(np.array([[p.x, p.y, p.z] for p in build_route(case.mission.items,
+                                   RouteFrame.for_scenario(case.scenario)).cruise]), ZONE_FRACTION)
+    results, loads = [], []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as work:
+            results.append(fly_once(case.scenario, case.mission, Path(work), centre[:2]))
+        loads.append(os.getloadavg()[0])
+    done = [r for r in results if r is not None]
+    print(f"\nflight half: {runs} flights of the default plan on the mocked vehicle at {FLIGHT_SPEEDUP:g}x, a "
+          f"{ZONE_RADIUS_M:g} m cylinder written at {ZONE_FRACTION:.2f} of the route when the vehicle has flown "
+          f"{FLOWN_FRACTION:.2f}; file change seen -> new mission verified on board")
+    print(f"  new missions verified and current: {len(done)}/{runs}")
+    if done:
+        print("  seconds, median [min-max]:")
+        for name in ("detect", "plan", "gate", "upload", "verify", "latency", "set current"):
+            print(f"    {name:11s} {_spread([r[name] for r in done])}")
+    print(f"  1-minute load average during the runs: {_spread(loads)}")
+    return done
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=12, help="replans behind each median (at least 10)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--budget", type=float, action="append", help=f"planning budget, s (repeatable; default {DEFAULT_BUDGET_S:g})")
+    parser.add_argument("--flight", action="store_true", help="also the flight half: fly --watch on the mocked vehicle")
+    parser.add_argument("--flight-only", action="store_true", help="only the flight half")
     args = parser.parse_args(argv)
     print(describe())
-    case = default_case()
-    for budget in args.budget or [DEFAULT_BUDGET_S]:
-        report_planning(case, args.runs, args.seed, budget)
+    if not args.flight_only:
+        case = default_case()
+        for budget in args.budget or [DEFAULT_BUDGET_S]:
+            report_planning(case, args.runs, args.seed, budget)
+    if args.flight or args.flight_only:
+        report_flight(args.runs)
 
 
 if __name__ == "__main__":

@@ -54,6 +54,7 @@ def test_fly_watch_avoids_the_zone_exit_0_two_plan_versions_drawn(plan, tmp_path
     assert proc.stdout, proc.stderr
     report = json.loads(proc.stdout)
     assert_exit_matches_the_flight(proc.returncode, report, scenario)
+    assert report["clearance"]["threat"]["least_margin_m"] > 0  # reported against the new zone too
     versions = report["replanning"]["plan_versions"]
     assert report["outcome"] == "landed" and [v["version"] for v in versions] == [1, 2]
     assert versions[1]["reason"].startswith("zones.geojson: remaining route") and versions[1]["legs_flown"] >= 2

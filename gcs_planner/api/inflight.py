@@ -53,6 +53,7 @@ from ..planning.replan import DEFAULT_BUDGET_S, DEFAULT_LEAD_S, NewRoute, NoRout
 from ..world.loader import load_zone_files
 from ..world.nofly import read_zones
 from ..world.scenario import Scenario, Threats
+from ..world.zones import with_zones
 from .vehicle import Vehicle, gate_upload
 from .zone_watch import ZoneUpdate, ZoneWatch, signature_of
 
@@ -181,6 +182,11 @@ class InflightFlight:
         self._undecided.append((name, update.seen_s, time.perf_counter()))
         yield InflightEvent(InflightKind.ZONES, f"{name}: {added[0]} new cylinder(s), {added[1]} new polygon(s) "
                             f"at t={self.record.t_s or 0:.1f} s")
+
+    def zoned_scenario(self) -> Scenario:
+        """The scenario with every zone announced so far: what the flight is reported against (a
+        vehicle that came within a new zone's keep-out broke a limit, as with the plan's own)."""
+        return with_zones(self.scenario, self._zones.threats(), tuple(self._zones.rings))
 
     # ------------------------------------------------------------------ following
 

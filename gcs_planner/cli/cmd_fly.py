@@ -247,7 +247,8 @@ def cmd_fly(args: argparse.Namespace) -> int:
             record.outcome = "interrupted"
         interrupted = record.outcome == "interrupted"
         state = record.state(time.monotonic())  # as last heard, with its age after a link loss
-    report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
+    flown_against = flight.zoned_scenario() if flight is not None else scenario  # the zones that appeared count too
+    report = _finish(record, flown_against, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
     failure = flight.failure if flight is not None else None
     if interrupted or record.outcome == "timeout":
         why = "interrupted" if interrupted else f"--timeout {args.timeout:g} s passed"

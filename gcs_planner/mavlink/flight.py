@@ -3,7 +3,8 @@
 `FlightLink` is a `MissionLink` (upload, verify, ...) that can also command ArduPilot's
 ground start — GUIDED, arm, AUTO, MAV_CMD_MISSION_START (DESIGN.md §4) — each confirmed by
 its COMMAND_ACK, a refusal raised as `VehicleRejected` with the vehicle's own STATUSTEXT
-("PreArm: ..."). Nothing here is sent unless a caller asks: `follow` and `watch_only` send only
+("PreArm: ..."), and a fail-safe (`FailSafe`: hold, RTL, land, as the vehicle's mode) for a
+flight that must not fly on along its mission. Nothing here is sent unless a caller asks: `follow` and `watch_only` send only
 a GCS HEARTBEAT, which commands nothing and lets a `udpout:`/`tcpin:` vehicle find us.
 
 `follow` turns the vehicle's stream into a `FlightRecord` — GLOBAL_POSITION_INT samples on the
@@ -12,7 +13,8 @@ MISSION_ITEM_REACHED (or, when those were lost, reached items inferred from MISS
 advancing), mode and arming changes, STATUSTEXT, HOME_POSITION, the battery's SYS_STATUS and
 BATTERY_STATUS (for the energy flown) — and yields events as they happen. Silence longer than `link_timeout` is a link loss: it is recorded as a gap, the
 connection is reopened every `link_timeout` until the vehicle is heard again, and the record
-carries on. Everything received goes to a `.tlog` in pymavlink's format (what `mavfile.recv_msg` writes:
+carries on. Once following, every message received updates the record, whichever exchange read
+it (an in-flight upload's too), and `follow` yields its events next. Everything received goes to a `.tlog` in pymavlink's format (what `mavfile.recv_msg` writes:
 an 8-byte big-endian microsecond timestamp, then the packet), which MAVExplorer, MAVProxy
 and Mission Planner replay.
 """
