@@ -92,3 +92,29 @@ def test_the_fail_safe_is_the_copters_mode(action, mode):
         vehicle.upload(m.Mission(line(2)), verify=True)
         assert vehicle.fail_safe(action) == mode
         assert sim.mode == mode  # the vehicle flies it (its ACK confirmed the change)
+
+
+def test_zones_are_announced_once_each_and_a_rewritten_file_adds_only_its_new_ones(tmp_path):
+    """What a watched file announces, file by file: its zones the first time, only the zones it did
+    not hold before when it is rewritten with more, nothing when rewritten the same."""
+    from gcs_planner.api.inflight import InflightFlight, InflightKind
+    from gcs_planner.api.zone_watch import ZoneUpdate, signature_of
+    from gcs_planner.world.loader import load_scenario
+    from gcs_planner.world.nofly import read_zones
+
+    scenario = load_scenario(gp.__file__.replace("__init__.py", "data/scenarios/default.toml"))
+    flight = InflightFlight(None, gp.FlightRecord(line(2)), scenario)  # no vehicle: nothing is followed here
+    path = tmp_path / "z.geojson"
+
+    def announce(*lats: float) -> list:
+        path.write_text(json.dumps({"type": "FeatureCollection", "features": [
+            {"type": "Feature", "properties": {"radius_m": 200.0}, "geometry": {"type": "Point", "coordinates": [-84.25, a]}}
+            for a in lats]}))
+        return list(flight._announce(ZoneUpdate(path, tuple(read_zones(path)), signature=signature_of(path))))
+
+    (first,) = announce(36.55)
+    assert first.kind == InflightKind.ZONES and "1 new cylinder(s)" in first.text
+    (more,) = announce(36.55, 36.56)
+    assert "1 new cylinder(s)" in more.text
+    assert announce(36.55, 36.56) == []  # the same zones again: nothing new
+    assert [z.lat for z in flight.record.zones] == [(36.55,), (36.56,)] and len(flight.zoned_scenario().threats) >= 2

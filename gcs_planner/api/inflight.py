@@ -176,9 +176,12 @@ class InflightFlight:
         if added == (0, 0):
             return
         name = update.path.name
+        known = {(z.circle, z.lat, z.lon, z.radius_m) for z in self.record.zones}
         for z in update.zones:
-            self.record.zones.append(ZoneAppeared(self.record.t_s, f"{name} {z.where}", z.kind == "circle",
-                                                  tuple(map(float, z.lat)), tuple(map(float, z.lon)), float(z.radius_m)))
+            appeared = ZoneAppeared(self.record.t_s, f"{name} {z.where}", z.kind == "circle", tuple(map(float, z.lat)),
+                                    tuple(map(float, z.lon)), float(z.radius_m))
+            if not z.inclusion and (appeared.circle, appeared.lat, appeared.lon, appeared.radius_m) not in known:
+                self.record.zones.append(appeared)  # a file rewritten with more zones: only the new ones appear
         self._undecided.append((name, update.seen_s, time.perf_counter()))
         yield InflightEvent(InflightKind.ZONES, f"{name}: {added[0]} new cylinder(s), {added[1]} new polygon(s) "
                             f"at t={self.record.t_s or 0:.1f} s")
