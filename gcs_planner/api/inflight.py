@@ -25,8 +25,8 @@ while the vehicle flies a mission leg in AUTO the replanner then
 
 Nothing here is sent before the vehicle is armed and flying a mission leg in AUTO: zones announced
 on the ground or while the operator flies another mode are decided once it is. The constructor
-plans once (a few iterations, ~2 s): build the flight object on the ground, before the start, so
-that the first replan in the air does not pay the process's cold start out of its budget.
+plans once, briefly (`planning.replan.warm_up`): build the flight object on the ground, before
+the start, so that the first replan in the air does not pay the process's cold start out of its budget.
 """
 
 from __future__ import annotations
@@ -49,7 +49,8 @@ from ..mission.build import path_to_mission
 from ..mission.items import CMD_NAV_WAYPOINT, MISSION_TYPE_MISSION, AltFrame, Mission, home_item, renumber
 from ..mission.route import Route, RouteFrame, build_route
 from ..mission.splice import splice_mission
-from ..planning.replan import DEFAULT_BUDGET_S, DEFAULT_LEAD_S, NewRoute, NoRoute, VehicleState, lead_point, replan_from
+from ..planning.replan import (DEFAULT_BUDGET_S, DEFAULT_LEAD_S, NewRoute, NoRoute, VehicleState, lead_point,
+                               replan_from, warm_up)
 from ..world.loader import load_zone_files
 from ..world.nofly import read_zones
 from ..world.scenario import Scenario, Threats
@@ -139,15 +140,7 @@ class InflightFlight:
         self._frame = RouteFrame.for_scenario(scenario)
         if not record.versions:
             record.versions.append(PlanVersion(1, record.items, record.first_seq, "planned before take-off"))
-        self._warm_up()
-
-    def _warm_up(self) -> None:
-        """Plan once now, on the ground, a few iterations from the scenario's start: a process's first
-        plan loads the compiled cost kernels and caches (measured here: 1.9 s for a 1 s budget, and no
-        flyable route in it), which the first replan in the air must not pay out of its budget."""
-        s = self.scenario
-        replan_from(s, VehicleState(float(s.start[0]), float(s.start[1]), 0.0, 0.0, 0.0, self.record.first_seq),
-                    remaining=None, budget_s=self.options.budget_s, iterations=2, seed=self.options.seed)
+        warm_up(scenario)  # the first replan in the air must not pay the process's cold start out of its budget
 
     # ------------------------------------------------------------------ zones
 

@@ -370,11 +370,13 @@ class FlightLink(MissionLink):
         msg = super()._recv(until)
         if msg is not None and self._tlog is not None:
             self._tlog.write(struct.pack(">Q", int(time.time() * 1.0e6) & ~3) + msg.get_msgbuf())
-        if msg is not None and self._record is not None and self._from_target(msg):
-            # the record goes on while an in-flight upload or a command holds the link: every
-            # position the vehicle sends is one, whichever exchange read it
-            self._pending.extend(self._absorb(self._record, msg))
         return msg
+
+    def _record_tap(self, msg: Any) -> None:
+        """A tap (`MissionLink.taps`) while following: the record goes on while an in-flight upload
+        or a command holds the link; every position the vehicle sends is one, whichever exchange read it."""
+        if self._record is not None and self._from_target(msg):
+            self._pending.extend(self._absorb(self._record, msg))
 
     def heartbeat(self) -> Any | None:
         """The vehicle's last HEARTBEAT (pymavlink keeps the last message of each type per system)."""
@@ -505,6 +507,8 @@ class FlightLink(MissionLink):
         gap: LinkGap | None = None
         if self._record is not record:
             self._record, self._pending = record, []
+            if self._record_tap not in self.taps:
+                self.taps.append(self._record_tap)
             if (hb := self.heartbeat()) is not None:  # the state commands just changed (their ACKs came first)
                 record.last_heard_s = last_heard
                 yield from self._absorb(record, hb)
