@@ -15,6 +15,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ from .. import mission as m
 from ..checks.mission import DEFAULT_RTL_ALT_M
 from ..data import scenario_path
 from ..errors import InputError
+from ..mavlink.flight import FailSafe
 from ..progress import progress
 from . import options
 from .cmd_link import connect_to, gate, load_checked_scenario, send
@@ -48,6 +50,13 @@ def register(sub: Any, bench_sub: Any) -> None:
     p.add_argument("--rtl-alt", type=options.rtl_alt_m, default=DEFAULT_RTL_ALT_M, metavar="M",
                    help=f"the vehicle's RTL altitude above home, for the mission check (default {DEFAULT_RTL_ALT_M:g})")
     p.add_argument("--force", action="store_true", help="upload and fly even if the mission breaks a hard limit")
+    p.add_argument("--watch", action="append", default=[], metavar="ZONES",
+                   help="replan in flight when this zone file (as --no-fly reads) appears or changes (repeatable)")
+    p.add_argument("--replan-budget", type=options.timeout_s, metavar="S",  # default: planning.replan's, loaded when used
+                   help="with --watch: the planner's wall time for a new route (default 1)")
+    p.add_argument("--on-no-route", choices=[f.value for f in FailSafe], default=FailSafe.HOLD.value,
+                   help="with --watch: what the vehicle is told when no route avoids a new zone or the switch "
+                        "fails (default hold: BRAKE, LOITER or PX4 Hold)")
     add_terrain_timeout(p)
     _watch_options(p)
     p.set_defaults(func=cmd_fly)
@@ -125,8 +134,11 @@ def _open_link(args: argparse.Namespace, tlog: Path, heartbeat_timeout: float | 
     return connect_to(args, tlog=tlog, heartbeat_timeout=heartbeat_timeout)
 
 
-def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None) -> None:
-    """Follow to the end with a progress bar of waypoints reached and distance to the next."""
+def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, deadline: float | None,
+            flight: Any = None) -> None:
+    """Follow to the end with a progress bar of waypoints reached and distance to the next; with
+    `flight` (`fly --watch`) its replanning events too."""
+    from ..api.inflight import InflightEvent
     from ..mavlink.flight import first_interrupt_stops, next_target
 
     alerts = None
@@ -137,8 +149,12 @@ def _follow(vehicle: Any, record: Any, scenario: Any, args: argparse.Namespace, 
     nav = record.nav_seqs
     # Ctrl-C ends the watch (outcome "interrupted") wherever it lands; a second one interrupts at once
     with progress(total=len(nav), desc="waypoints", quiet=args.quiet) as bar, first_interrupt_stops() as stop:
-        for event in vehicle.follow(record, link_timeout_s=args.link_timeout, deadline=deadline, stop=stop):
-            if event.kind == "sample":
+        follow = dict(link_timeout_s=args.link_timeout, deadline=deadline, stop=stop)
+        for event in vehicle.follow(record, **follow) if flight is None else flight.follow(**follow):
+            if isinstance(event, InflightEvent):
+                bar.total = len(record.nav_seqs)  # a new plan version has its own items
+                _say(f"{'t=%.1f s' % record.t_s if record.t_s is not None else 'at start'}: {event.text}")
+            elif event.kind == "sample":
                 if alerts is not None:
                     for line in alerts.check(event.sample):
                         _say(line)
@@ -197,8 +213,11 @@ def cmd_fly(args: argparse.Namespace) -> int:
     upload = gate(args, mission, scenario if path is not None else load_checked_scenario(args, args.fence))
     if scenario is None:
         _say(NO_SCENARIO)
+    if args.watch and scenario is None:
+        raise InputError(None, "--watch", "needs a scenario to replan on (give --scenario, or a plan folder with path.json)")
     out = _out_dir(args, mission_path)
     interrupted = False
+    flight = None
     with _open_link(args, out / "flight.tlog") as vehicle, \
             terrain_for(vehicle, scenario, mission.items, timeout_s=args.terrain_timeout, serve=True) as terrain:
         vehicle.require_disarmed()
@@ -212,6 +231,16 @@ def cmd_fly(args: argparse.Namespace) -> int:
         _say(f"uploaded and verified {len(route)} mission items to system {vehicle.target_system}")
         terrain.wait()  # terrain-frame items: until the vehicle holds the mission's terrain (it refuses to arm before)
         deadline = time.monotonic() + args.timeout if args.timeout else None
+        if args.watch:  # before the start: its planner warms up on the ground
+            from ..api.inflight import InflightFlight, ReplanOptions
+
+            replan = ReplanOptions(on_no_route=FailSafe(args.on_no_route), speedup=args.sim_speedup or 1.0,
+                                   rtl_alt_m=args.rtl_alt)
+            if args.replan_budget is not None:
+                replan = replace(replan, budget_s=args.replan_budget)
+            flight = InflightFlight(vehicle, record, scenario, watch=args.watch, options=replan)
+            _say(f"watching {', '.join(args.watch)}: a new zone on the remaining route is avoided in flight "
+                 f"(replan budget {replan.budget_s:g} s, no route: {args.on_no_route})")
         if args.arm:
             terrain.start_mission()  # vehicle.start_mission(), retried while it waits for terrain data
             _say("GUIDED, armed, AUTO, mission started")
@@ -219,16 +248,25 @@ def cmd_fly(args: argparse.Namespace) -> int:
             _say("waiting for the operator to arm and start the mission from their ground station "
                  "(fly commands nothing without --arm)")
         try:
-            _follow(vehicle, record, scenario, args, deadline)
+            _follow(vehicle, record, scenario, args, deadline, flight)
         except KeyboardInterrupt:  # a second Ctrl-C, or one before following began
             record.outcome = "interrupted"
         interrupted = record.outcome == "interrupted"
         state = record.state(time.monotonic())  # as last heard, with its age after a link loss
-    report = _finish(record, scenario, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
+    flown_against = flight.zoned_scenario() if flight is not None else scenario  # the zones that appeared count too
+    report = _finish(record, flown_against, out, args, mission_path if mission_path.is_dir() else mission_path.parent)
+    failure = flight.failure if flight is not None else None
     if interrupted or record.outcome == "timeout":
         why = "interrupted" if interrupted else f"--timeout {args.timeout:g} s passed"
-        _say(f"{why}: the vehicle was left as it is ({state}); no command was sent to it")
-        return 130 if interrupted else 3
+        told = (f"the {args.on_no_route} fail-safe was its last command" if failure
+                else f"its last command was the switch to plan version {len(record.versions)}" if len(record.versions) > 1
+                else "no command was sent to it")
+        _say(f"{why}: the vehicle was left as it is ({state}); {told}")
+        if interrupted or not failure:
+            return 130 if interrupted else 3
+    if failure:
+        _say(f"FAIL-SAFE: {failure}")
+        return 1
     return 1 if report["violations"] else 0
 
 
