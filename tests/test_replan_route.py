@@ -76,15 +76,17 @@ def test_the_same_seed_gives_the_same_route(flat):
 
 
 def test_a_vehicle_below_the_band_starts_its_new_route_inside_it(flat):
-    """At 90 m (band 100-200, a gated leg over a dip) the lead point's waypoint is put at the
-    band's floor plus the gate's 0.01 m margin, and the approach at that height too: the band
-    bounds the points a plan chooses, and the vehicle's own height is not one (planned at 90 m
-    the start would break the band and no route would ever be found)."""
+    """At 90 m (band 100-200, a gated leg over a dip) the lead point's waypoint (at x = 620 the leg
+    is at 90 + 20/220 x 60 = 95.45 m) is put at the band's floor plus the 2 m acceptance radius
+    (tests/test_replan_lead_height.py), and the approach, which the planner only flies from, at
+    the floor plus the gate's 0.01 m margin: the band bounds the points a plan chooses, and the
+    vehicle's own height is not one (planned at 90 m the start would break the band and no route
+    would ever be found)."""
     low = (600.0, 500.0, 90.0)
     decision = replan_from(flat, east(low), remaining=remaining_from(flat, low), new_threats=cylinder(1200.0, 500.0, 100.0),
                            seed=5, iterations=ITERATIONS)
     assert isinstance(decision, NewRoute)
-    assert decision.waypoints[0][2] == pytest.approx(100.01)
+    assert decision.waypoints[0][2] == pytest.approx(102.0)
     assert decision.approach[2] == pytest.approx(100.01)
 
 

@@ -35,8 +35,9 @@ from enum import StrEnum
 import numpy as np
 
 from ..checks.mission import route_violations
-from ..checks.path import Violation, clearance_violations
+from ..checks.path import Violation, angle_violations, clearance_violations
 from ..checks.violation import Kind
+from ..cost.geometry import path_geometry
 from ..cost.margin import GATE_MARGIN
 from ..cost.model import CostBreakdown, CostModel
 from ..errors import GoalUnreachable
@@ -53,6 +54,13 @@ __all__ = ["DEFAULT_BUDGET_S", "DEFAULT_LEAD_S", "HOVER_SPEED_M_S", "VehicleStat
 DEFAULT_BUDGET_S = 1.0  # `fly --replan-budget`'s default: the planning wall time
 DEFAULT_LEAD_S = 1.0  # upload + verify + set current on a local link (replan-fly measures it: bench_replan)
 HOVER_SPEED_M_S = 0.5  # below this ground speed the vehicle has no course to keep: no junction turn
+# How far inside the band the lead point's height is held when the vehicle is outside it or near
+# its edge: ArduPilot's waypoint acceptance radius (WPNAV_RADIUS, default 2 m; the mission's items
+# leave their own acceptance radius 0, which means that). The vehicle counts the lead point reached
+# anywhere within that radius of it, and the flight is judged by its height there: a lead point
+# 0.01 m inside the band (the gate's margin, cut for the float32 altitude only) was "reached" at
+# 99.5 m of a 100 m floor and reported as breaking the band at the junction.
+LEAD_BAND_MARGIN_M = 2.0
 UNCHANGED_REASON = "remaining route clear of the new zones"
 
 
@@ -92,6 +100,7 @@ class NoRouteCause(StrEnum):
     LEAD_IN_ZONE = "lead in zone"  # the vehicle meets a keep-out before a new route can be in place
     LEAD_PAST_ROUTE = "lead past route"  # the vehicle reaches the end of its route before then
     LEAD_OUTSIDE_AREA = "lead outside area"  # the vehicle will be outside the search area by then
+    LEAD_CLIMB = "lead climb"  # the climb or descent from the vehicle's height into the band at the lead point is too steep
     UNREACHABLE = "unreachable"  # the keep-outs ring the goal off from the lead point
     NO_FLYABLE_ROUTE = "no flyable route"  # the planner's best route in the budget breaks a limit
 
@@ -205,11 +214,36 @@ def remaining_violations(remaining: Route, scenario: Scenario) -> list[Violation
     return [v for v in found if not (v.kind is Kind.ALTITUDE and v.at.waypoint == 0)]
 
 
-def _height(scenario: Scenario, xy: np.ndarray, alt_amsl_m: float) -> float:
-    """AMSL -> height above the scenario's terrain, held inside the band (by the gate's margin)."""
+def _height(scenario: Scenario, xy: np.ndarray, alt_amsl_m: float, margin_m: float) -> float:
+    """AMSL -> height above the scenario's terrain, held inside the band by `margin_m` (at most
+    half the band)."""
     ground = float(scenario.terrain.height(np.array([xy[0]]), np.array([xy[1]]), scenario.cost.terrain_sampling)[0])
     lim = scenario.limits
-    return float(np.clip(alt_amsl_m - ground, lim.h_min_m + GATE_MARGIN.height_m, lim.h_max_m - GATE_MARGIN.height_m))
+    margin = min(margin_m, 0.5 * (lim.h_max_m - lim.h_min_m))
+    return float(np.clip(alt_amsl_m - ground, lim.h_min_m + margin, lim.h_max_m - margin))
+
+
+def _above_terrain(scenario: Scenario, point: np.ndarray) -> np.ndarray:
+    """(3,) x, y, AMSL -> x, y, height above the scenario's terrain, unclipped."""
+    ground = scenario.terrain.height(np.array([point[0]]), np.array([point[1]]), scenario.cost.terrain_sampling)[0]
+    return np.array([point[0], point[1], float(point[2]) - float(ground)])
+
+
+def _junction_climb(scenario: Scenario, lead: LeadPoint, start: np.ndarray) -> str | None:
+    """Why the leg into the lead point is too steep, or None: the vehicle flies it from the
+    approach at its own height (not held in the band) to the lead point at the height the new
+    route gives it (held in the band), so the climb or descent into the band is flown on that leg
+    and must keep the climb limit like any other (`checks.path.angle_violations`)."""
+    if lead.approach is None:  # hovering: it climbs or descends where it is, no leg to keep an angle on
+        return None
+    leg = np.vstack([_above_terrain(scenario, lead.approach), start])
+    lim = scenario.limits
+    steep = angle_violations(path_geometry(leg, scenario.terrain, scenario.cost.terrain_sampling),
+                             lim.turn_max_deg, lim.climb_max_deg)
+    if not steep:
+        return None
+    return (f"the vehicle at {leg[0, 2]:.1f} m above terrain cannot reach the band at the lead point "
+            f"({start[2]:.1f} m) within the climb limit: {abs(steep[0].value):.1f} deg > {lim.climb_max_deg:g} deg")
 
 
 def _goal_in_zone(scenario: Scenario) -> str | None:
@@ -301,9 +335,12 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     obvious = _obvious_no_route(zoned, lead)
     if obvious is not None:
         return refuse(*obvious)
-    start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)]]))[0]  # as its mission item holds it
+    start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m, LEAD_BAND_MARGIN_M)]]))[0]
+    steep = _junction_climb(zoned, lead, start)  # the start as its mission item holds it
+    if steep is not None:
+        return refuse(NoRouteCause.LEAD_CLIMB, steep)
     a = lead.approach
-    approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]))])
+    approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]), GATE_MARGIN.height_m)])
     fixed = np.zeros((0, 3)) if approach is None else turn_in(zoned, approach, start)
     if fixed is None:  # turning in on either side meets a limit: the planner tries from the lead point
         fixed = np.zeros((0, 3))
