@@ -49,8 +49,8 @@ from ..mission.build import path_to_mission
 from ..mission.items import CMD_NAV_WAYPOINT, MISSION_TYPE_MISSION, AltFrame, Mission, home_item, renumber
 from ..mission.route import Route, RouteFrame, build_route
 from ..mission.splice import splice_mission
-from ..planning.replan import (DEFAULT_BUDGET_S, DEFAULT_LEAD_S, NewRoute, NoRoute, VehicleState, lead_point,
-                               replan_from, warm_up)
+from ..planning.replan import (DEFAULT_BUDGET_S, DEFAULT_LEAD_S, HOVER_SPEED_M_S, WAYPOINT_RADIUS_M, LeadPoint,
+                               NewRoute, NoRoute, VehicleState, replan_from, warm_up)
 from ..world.loader import load_zone_files
 from ..world.nofly import read_zones
 from ..world.scenario import Scenario, Threats
@@ -97,7 +97,45 @@ class ReplanOptions:
 
 
 class JunctionPassed(LinkError):
-    """The vehicle flew past the new route's first point before the new mission was on board."""
+    """The vehicle flew past the new route's first point before the new mission was on board, or
+    is where turning onto it would break the turn limit: the switch fails (fail-safe)."""
+
+
+def junction_refusal(seq: int, lead: LeadPoint, here: VehicleState, turn_max_deg: float) -> str | None:
+    """Why the new mission must not be made current with the vehicle at `here` (its recorded
+    position and course when the mission is on board, MISSION_CURRENT `seq`), or None when it may.
+
+    Making it current sends a vehicle on the leg to the junction (`lead.seq`) to the lead point,
+    the new route's first item. That is safe only while the lead point lies ahead of it: once it
+    has passed the lead point along that leg (the planning and upload took longer than the lead),
+    the lead point is behind it and the vehicle would turn back, up to 180 degrees, over ground
+    it has just left. Nor may the turn from its course to the lead point exceed the turn limit (a
+    vehicle blown off its track, close to the lead point). Within the waypoint acceptance radius
+    short of the lead point it counts as there, and turns onto the new route as planned.
+
+    No later item is made current instead: the leg from the vehicle straight to it was never
+    checked (it may cut through the keep-out the new route bends round); the switch fails and the
+    fail-safe holds the vehicle where it is (docs/flight.md)."""
+    if seq < lead.seq:  # on an unchanged item before the junction: made current again, the same leg
+        return None
+    if seq > lead.seq:
+        return (f"the vehicle passed item {lead.seq}, where the new route joins, before the new mission was on board "
+                "(planning and upload took longer than the lead)")
+    ahead = lead.xy - np.array([here.x_m, here.y_m])
+    if lead.approach is not None:  # a hovering vehicle (no approach) had no leg to pass the lead point on
+        leg = lead.xy - lead.approach[:2]
+        past = -float(ahead @ leg) / max(float(np.hypot(*leg)), 1e-9)
+        if past >= 0.0:
+            return (f"the vehicle passed the new route's first point (on the leg to item {lead.seq}, {past:.1f} m past "
+                    "it) before the new mission was on board (planning and upload took longer than the lead)")
+    if float(np.hypot(*ahead)) <= WAYPOINT_RADIUS_M or here.ground_speed_m_s < HOVER_SPEED_M_S:
+        return None
+    bearing = math.degrees(math.atan2(float(ahead[0]), float(ahead[1])))
+    turn = abs((bearing - here.course_deg + 180.0) % 360.0 - 180.0)
+    if turn > turn_max_deg:
+        return (f"the turn from the vehicle's course to the new route's first point (on the leg to item "
+                f"{lead.seq}) would be {turn:.1f} deg, over the {turn_max_deg:g} deg limit")
+    return None
 
 
 @dataclass
@@ -257,14 +295,14 @@ class InflightFlight:
                                              planning_s=planning_s))
             yield InflightEvent(InflightKind.UNCHANGED, f"{trigger}: {decision.reason}; nothing uploaded")
             return
-        yield from self._switch(trigger, decision, state, remaining)
+        yield from self._switch(trigger, decision)
 
-    def _switch(self, trigger: str, decision: NewRoute, state: VehicleState, remaining: Route) -> Iterator[InflightEvent]:
+    def _switch(self, trigger: str, decision: NewRoute) -> Iterator[InflightEvent]:
         """Splice, gate, upload the mission list, read it back, make the item being flown current."""
         r, opts = self.record, self.options
         offset = 0 if r.home_at_seq0 else 1  # PX4 holds no home item: the mission as planned has one
-        stretch = lead_point(state, remaining, opts.budget_s + opts.lead_s).stretch
-        junction = remaining.cruise[len(stretch) - 1].seq  # the item flown to at the lead point
+        lead = decision.lead
+        junction = lead.seq  # the item flown to at the lead point
         route = [it for it in path_to_mission(decision.scenario, decision.waypoints, alt_frame=AltFrame.AMSL,
                                               with_fence=False).items[1:] if it.command == CMD_NAV_WAYPOINT]
         planned = r.items if offset == 0 else (home_item(*r.home), *r.items)
@@ -278,18 +316,13 @@ class InflightFlight:
             return
         gate_s = time.perf_counter() - t0
 
-        lead_xy, old_target = stretch[-1, :2], remaining.target(junction)
-
         def item_to_fly() -> int:
-            """The item the vehicle flies now, in the new mission: the same one on the unchanged
-            items, the junction's new point if it is flying to the junction and has not passed that
-            point (closer to the old target than it is); never one behind or past the vehicle."""
-            here = self._state(r.samples[-1])
-            to_target = math.hypot(here.x_m - old_target.x, here.y_m - old_target.y)
-            if r.seq > junction or (r.seq == junction and to_target < math.hypot(*(lead_xy - old_target.xy))):
-                raise JunctionPassed(f"the vehicle passed the new route's first point (on the leg to item {junction}) "
-                                     f"before the new mission was on board: planning and upload took longer than the "
-                                     f"{opts.budget_s + opts.lead_s:g} s lead")
+            """The item the vehicle flies now, in the new mission (the same one on the unchanged
+            items, the lead point on the junction's leg), checked at the vehicle's position when the
+            mission is on board (`junction_refusal`); never one behind or past the vehicle."""
+            refusal = junction_refusal(r.seq, lead, self._state(r.samples[-1]), decision.scenario.limits.turn_max_deg)
+            if refusal is not None:
+                raise JunctionPassed(refusal)
             return r.seq + offset
 
         t1 = time.perf_counter()

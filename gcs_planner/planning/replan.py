@@ -48,19 +48,19 @@ from .pipeline import PlanOutcome, plan_path
 from .stored import as_stored
 from .turn_in import turn_in
 
-__all__ = ["DEFAULT_BUDGET_S", "DEFAULT_LEAD_S", "HOVER_SPEED_M_S", "VehicleState", "Timings", "NoRouteCause",
+__all__ = ["DEFAULT_BUDGET_S", "DEFAULT_LEAD_S", "HOVER_SPEED_M_S", "WAYPOINT_RADIUS_M", "VehicleState", "Timings", "NoRouteCause",
            "Unchanged", "NewRoute", "NoRoute", "ReplanDecision", "LeadPoint", "lead_point", "remaining_violations", "replan_from", "warm_up"]
 
 DEFAULT_BUDGET_S = 1.0  # `fly --replan-budget`'s default: the planning wall time
 DEFAULT_LEAD_S = 1.0  # upload + verify + set current on a local link (replan-fly measures it: bench_replan)
 HOVER_SPEED_M_S = 0.5  # below this ground speed the vehicle has no course to keep: no junction turn
-# How far inside the band the lead point's height is held when the vehicle is outside it or near
-# its edge: ArduPilot's waypoint acceptance radius (WPNAV_RADIUS, default 2 m; the mission's items
-# leave their own acceptance radius 0, which means that). The vehicle counts the lead point reached
-# anywhere within that radius of it, and the flight is judged by its height there: a lead point
-# 0.01 m inside the band (the gate's margin, cut for the float32 altitude only) was "reached" at
-# 99.5 m of a 100 m floor and reported as breaking the band at the junction.
-LEAD_BAND_MARGIN_M = 2.0
+# ArduPilot's waypoint acceptance radius (WPNAV_RADIUS, default 2 m; the mission's items leave
+# their own acceptance radius 0, which means that): the vehicle counts a waypoint reached anywhere
+# within it. So the lead point's height is held this far inside the band when the vehicle is
+# outside it or near its edge: the flight is judged by the vehicle's height where it reached the
+# item, and a lead point 0.01 m inside the band (the gate's margin, cut for the float32 altitude
+# only) was "reached" at 99.5 m of a 100 m floor and reported as breaking the band at the junction.
+WAYPOINT_RADIUS_M = 2.0
 UNCHANGED_REASON = "remaining route clear of the new zones"
 
 
@@ -335,7 +335,7 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     obvious = _obvious_no_route(zoned, lead)
     if obvious is not None:
         return refuse(*obvious)
-    start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m, LEAD_BAND_MARGIN_M)]]))[0]
+    start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m, WAYPOINT_RADIUS_M)]]))[0]
     steep = _junction_climb(zoned, lead, start)  # the start as its mission item holds it
     if steep is not None:
         return refuse(NoRouteCause.LEAD_CLIMB, steep)
