@@ -34,7 +34,12 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    With a scenario (`upload --fence/--scenario`, `plan`, `check`), positions go through the
    scenario's georeference and every cruise point is also held to the area, the altitude
    band, threat and terrain clearance (`checks.path`), with the DEM resolving relative and
-   terrain-frame altitudes. Without one, positions are metres in a local frame about home and
+   terrain-frame altitudes. A cruise leg to a terrain-frame item is flown following the
+   terrain (`mission.route.LegProfile`: the DEM along the track plus the height above it
+   interpolated between the ends), so its climb angle is the steepest between two of the
+   profile's samples (every half DEM cell, where the clearance is sampled) and its terrain
+   clearance the profile's least height; its band holds where its ends hold (the height is
+   linear between them). AMSL and relative legs are checked as the straight lines they are. Without one, positions are metres in a local frame about home and
    altitudes are resolved against home alone (terrain-frame altitudes are then taken as heights
    above home, and say so).
 
@@ -61,11 +66,12 @@ from ..mission.items import (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FEN
                              CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FENCE_CIRCLES, GLOBAL_FRAMES, AltFrame, Mission, MissionItem)
 from ..mission.energy import FlightEstimate, estimate_of
-from ..mission.route import DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, Route, RouteFrame, build_route
-from ..world.scenario import Scenario
+from ..mission.route import (DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, LegProfile, Route, RouteFrame,
+                             RoutePoint, build_route)
+from ..world.scenario import Limits, Scenario
 from .energy import energy_violations
 from .path import Violation, angle_violations, check_path, clearance_violations
-from .violation import Kind, Ref, Scope
+from .violation import Kind, Ref, Refs, Scope, terrain_violations
 
 __all__ = ["DEFAULT_RTL_ALT_M", "MissionCheck", "check_mission", "check_well_formed"]
 
@@ -83,15 +89,22 @@ class MissionCheck:
     violations: list[Violation]
     assumptions: list[str] = field(default_factory=list)
     flight: FlightEstimate | None = None
+    terrain_profiles: dict[int, LegProfile] = field(default_factory=dict)  # legs[i] flown following the terrain
 
     @property
     def passed(self) -> bool:
         return not self.violations
 
+    def _leg_dict(self, i: int, leg: Leg) -> dict:
+        out = {"kind": str(leg.kind), "where": leg.where, "horizontal_m": leg.horizontal_m,
+               "climb_m": leg.climb_m, "angle_deg": leg.angle_deg}
+        profile = self.terrain_profiles.get(i)
+        if profile is not None:  # only then: missions without terrain-frame legs keep report.json as it was
+            out.update(follows_terrain=True, steepest_deg=profile.steepest_deg, least_height_m=profile.least_height_m)
+        return out
+
     def to_dict(self) -> dict:
-        out = {"passed": self.passed,
-               "legs": [{"kind": str(leg.kind), "where": leg.where, "horizontal_m": leg.horizontal_m,
-                         "climb_m": leg.climb_m, "angle_deg": leg.angle_deg} for leg in self.legs],
+        out = {"passed": self.passed, "legs": [self._leg_dict(i, leg) for i, leg in enumerate(self.legs)],
                "violations": [v.to_dict() for v in self.violations], "assumptions": self.assumptions}
         if self.flight is not None:  # only then: without a battery or wind, report.json stays as it was
             out["energy"] = self.flight.to_dict()
@@ -168,13 +181,18 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
         assumptions.append(f"the RTL return flies at max(current altitude, {rtl_alt_m:g} m above home) (the vehicle's RTL_ALT)")
     if scenario is None and any(AltFrame.of_mav(it.frame) is AltFrame.TERRAIN for it in items):
         assumptions.append("terrain-frame altitudes are heights above home (no DEM given: pass a scenario to check them over terrain)")
+    profiles = {} if scenario is None else {i: p for i, leg in enumerate(route.legs) if (p := route.profile(leg)) is not None}
+    if profiles:
+        assumptions.append(f"terrain-frame legs are flown following the terrain (ArduPilot's terrain_alt legs: the height "
+                           f"above the DEM interpolated between their ends), checked every {scenario.terrain.sample_step():g} "
+                           "m along the track (docs/mission-files.md)")
     violations = _route_violations(route, scenario)
     flight = estimate_of(route.legs, scenario)
     if flight is not None:
         violations += energy_violations(flight)
         assumptions.append(f"the energy estimate flies at {flight.performance.airspeed_m_s:g} m/s airspeed in a steady "
                            f"{flight.weather.wind_m_s:g} m/s wind from {flight.weather.wind_from_deg:g} deg (docs/energy.md)")
-    return MissionCheck(list(route.legs), violations, assumptions, flight)
+    return MissionCheck(list(route.legs), violations, assumptions, flight, profiles)
 
 
 def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation]:
@@ -185,8 +203,11 @@ def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation
         return angle_violations(geo, DEFAULT_TURN_MAX_DEG, DEFAULT_CLIMB_MAX_DEG, [p.label for p in points],
                                 [p.seq for p in points])
     points = route.checked_points()
-    violations = check_path(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in points]),
-                            [p.label for p in points], [p.seq for p in points])
+    labels, seqs = [p.label for p in points], [p.seq for p in points]
+    violations = check_path(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in points]), labels, seqs)
+    profiles = _terrain_following(route, points)
+    if profiles:
+        violations = _as_flown(violations, profiles, scenario.limits, Refs(labels, seqs))
     if route.rtl_return is not None:
         start, home = route.rtl_return
         violations += clearance_violations(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in (start, home)]),
@@ -194,6 +215,35 @@ def _route_violations(route: Route, scenario: Scenario | None) -> list[Violation
     for c in route.circles:
         violations += _round_circle(clearance_violations(scenario, _above_terrain(scenario, c.ring())), c)
     return violations
+
+
+def _terrain_following(route: Route, points: Sequence[RoutePoint]) -> dict[int, LegProfile]:
+    """The profile of every leg of the checked polyline `points` that the vehicle flies following the terrain."""
+    out = {}
+    for i, (a, b) in enumerate(zip(points, points[1:])):
+        leg = route.cruise_leg(a, b)
+        profile = None if leg is None else route.profile(leg)
+        if profile is not None:
+            out[i] = profile
+    return out
+
+
+# the order check_path lists its verdicts in, kind by kind
+_PATH_ORDER = (Kind.AREA, Kind.TURN, Kind.CLIMB, Kind.ALTITUDE, Kind.THREAT, Kind.NO_FLY, Kind.FENCE, Kind.TERRAIN)
+
+
+def _as_flown(found: list[Violation], profiles: dict[int, LegProfile], lim: Limits, refs: Refs) -> list[Violation]:
+    """`check_path`'s verdicts on the straight polyline, with the climb and the terrain clearance of
+    each terrain-following leg (polyline leg i in `profiles`) judged on its flown profile instead;
+    the area, turns, band and zones are the polyline's own (the track is the same straight line)."""
+    kept = [v for v in found if not (v.kind in (Kind.CLIMB, Kind.TERRAIN) and v.at.leg in profiles)]
+    legs = sorted(profiles)
+    climbs = [Violation(Kind.CLIMB, refs.leg(i), profiles[i].steepest_deg, lim.climb_max_deg)
+              for i in legs if abs(profiles[i].steepest_deg) > lim.climb_max_deg]
+    low = terrain_violations(np.array([profiles[i].least_height_m for i in legs]), lim.terrain_clearance_m,
+                             lambda k: refs.leg(legs[k]))
+    by_leg = (Kind.CLIMB, Kind.TERRAIN)  # listed leg by leg; the sort is stable for the others
+    return sorted(kept + climbs + low, key=lambda v: (_PATH_ORDER.index(v.kind), v.at.leg if v.kind in by_leg else 0))
 
 
 def _round_circle(found: list[Violation], circle: Circle) -> list[Violation]:

@@ -23,6 +23,17 @@ yields typed legs. How each command is flown is ArduCopter's (`ModeAuto`, `AP_Mi
 
 Altitudes become AMSL once, here (`AltFrame.to_amsl`): relative ones above home, terrain-frame
 ones above the frame's ground under the item (above home when no DEM is known).
+
+A leg to a terrain-frame item is not a straight line: ArduCopter's `AC_WPNav::set_wp_destination`
+(terrain_alt true) turns the leg's origin into a height above the terrain under it, moves the
+target along the track from that height to the destination's, and adds the terrain offset under
+the vehicle at every step (`advance_wp_target_along_track`, `get_terrain_offset`); ArduPlane's
+`set_target_altitude_proportion_terrain` interpolates the same two heights by the leg's
+proportion. So the leg's flown altitude is the ground along the track plus the height above it
+interpolated between the ends (`Route.profile`, `LegProfile`); a leg to an AMSL or relative item
+stays straight whatever its origin was. An altitude kept from the current position (a terrain-frame
+item's altitude 0, a terrain-frame NAV_LAND's approach: `ModeAuto::shift_alt_to_current_alt`) keeps
+the current height above terrain.
 """
 
 from __future__ import annotations
@@ -41,7 +52,8 @@ from .items import (CMD_NAV_LAND, CMD_NAV_LOITER_TIME, CMD_NAV_LOITER_TURNS, CMD
                     CMD_NAV_RETURN_TO_LAUNCH, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT, AltFrame, MissionItem)
 
 __all__ = ["FLOWN_COMMANDS", "POSITIONED_COMMANDS", "FLY_TO_COMMANDS", "DEFAULT_RTL_ALT_M", "MAX_RTL_ALT_M",
-           "DEFAULT_CIRCLE_RADIUS_M", "LegKind", "Stop", "RouteFrame", "RoutePoint", "Leg", "Circle", "Route", "build_route", "flown_items",
+           "DEFAULT_CIRCLE_RADIUS_M", "LegKind", "Stop", "RouteFrame", "RoutePoint", "Leg", "LegProfile", "Circle", "Route",
+           "build_route", "flown_items",
            "rtl_altitude", "georeference", "ground_amsl"]
 
 # The navigation commands the model flies; every one of them is flown as the module docstring says.
@@ -55,6 +67,7 @@ DEFAULT_RTL_ALT_M = 15.0  # ArduPilot Copter RTL_ALT default (1500 cm above home
 MAX_RTL_ALT_M = 10_000.0  # the highest RTL altitude the gate accepts (the CLI's --rtl-alt, the API's rtl_alt_m)
 DEFAULT_CIRCLE_RADIUS_M = 10.0  # ArduPilot Copter CIRCLE_RADIUS default, used when param3 is 0
 SAME_POINT_M = 0.5  # a NAV_LAND this close to the current position descends where it is
+LOCAL_SAMPLE_STEP_M = 5.0  # a terrain-following leg's sampling over a ground without a DEM grid (the simulator's)
 
 
 class LegKind(StrEnum):
@@ -136,6 +149,11 @@ class RouteFrame:
         g = self.ground(*self.xy(lat, lon))
         return None if g is None else float(g[0])
 
+    def sample_step(self) -> float:
+        """Step along a terrain-following leg: the DEM's own (`Terrain.sample_step`, where the checks
+        sample it), else `LOCAL_SAMPLE_STEP_M`."""
+        return self.scenario.terrain.sample_step() if self.scenario is not None else LOCAL_SAMPLE_STEP_M
+
 
 def ground_amsl(scenario: Scenario) -> Callable[[float, float], float]:
     """(lat, lon) -> the scenario's DEM height AMSL there: the terrain under a simulated vehicle,
@@ -203,6 +221,7 @@ class Leg:
     end: RoutePoint
     where: str  # "item 1", "item 4 -> item 5", "item 17 -> home (item 18)"
     circle: Circle | None = None
+    follows_terrain: bool = False  # a cruise leg to a terrain-frame item: flown as `Route.profile` says, not straight
 
     @property
     def horizontal_m(self) -> float:
@@ -224,6 +243,52 @@ class Leg:
 
 
 @dataclass(frozen=True)
+class LegProfile:
+    """A terrain-following leg as flown, sampled along its track every `RouteFrame.sample_step`:
+    the ground under each sample plus the height above it, interpolated between the leg's ends."""
+
+    distance_m: np.ndarray  # (S,) horizontal distance from the leg's start, 0 first and the leg's length last
+    xy: np.ndarray  # (S, 2) planar position
+    ground_m: np.ndarray  # (S,) ground AMSL under each sample
+    height_m: np.ndarray  # (S,) height above that ground
+
+    @property
+    def amsl_m(self) -> np.ndarray:
+        return self.ground_m + self.height_m
+
+    @property
+    def slope_deg(self) -> np.ndarray:
+        """(S - 1,) climb angle (negative: descent) from each sample to the next."""
+        return np.degrees(np.arctan2(np.diff(self.amsl_m), np.diff(self.distance_m)))
+
+    @property
+    def steepest_deg(self) -> float:
+        """The climb or descent angle of largest magnitude along the leg (the first, on a tie)."""
+        slopes = self.slope_deg
+        return float(slopes[int(np.argmax(np.abs(slopes)))])
+
+    @property
+    def least_height_m(self) -> float:
+        return float(np.min(self.height_m))
+
+
+def follow_terrain(frame: RouteFrame, start: RoutePoint, end: RoutePoint) -> LegProfile:
+    """The profile of a leg from `start` to a terrain-frame `end`: sampled at both ends and every
+    `frame.sample_step()` between (as `cost.geometry.leg_samples` samples a leg), each sample at the
+    ground there plus the ends' heights above their ground, interpolated linearly along the track."""
+    a, b = start.xy, end.xy
+    length = float(math.hypot(*(b - a)))
+    count = max(math.ceil(length / frame.sample_step()) + 1, 2)
+    t = np.arange(count) / (count - 1)
+    xy = a + t[:, None] * (b - a)
+    ground = frame.ground(np.concatenate([xy[:, 0], [a[0], b[0]]]), np.concatenate([xy[:, 1], [a[1], b[1]]]))
+    if ground is None:  # no ground known: heights above home, a straight line
+        ground = np.full(count + 2, 0.0)
+    h0, h1 = start.z - ground[-2], end.z - ground[-1]
+    return LegProfile(t * length, xy, ground[:count], h0 + t * (h1 - h0))
+
+
+@dataclass(frozen=True)
 class Route:
     """The flown route: every leg in order, the cruise polyline the limits hold on, the RTL return."""
 
@@ -231,6 +296,17 @@ class Route:
     legs: tuple[Leg, ...]
     cruise: tuple[RoutePoint, ...]  # from the top of the takeoff through every positioned item
     rtl_return: tuple[RoutePoint, RoutePoint] | None  # the straight return home at the RTL altitude
+    frame: RouteFrame | None = None  # where the route was built: the ground a terrain-following leg follows
+
+    def profile(self, leg: Leg) -> LegProfile | None:
+        """The flown profile of a terrain-following leg; None for a straight one."""
+        if not leg.follows_terrain or self.frame is None:
+            return None
+        return follow_terrain(self.frame, leg.start, leg.end)
+
+    def cruise_leg(self, start: RoutePoint, end: RoutePoint) -> Leg | None:
+        """The cruise leg flown from `start` to `end` (two consecutive cruise points), if any."""
+        return next((leg for leg in self.legs if leg.kind is LegKind.CRUISE and leg.start is start and leg.end is end), None)
 
     @property
     def circles(self) -> tuple[Circle, ...]:
@@ -301,18 +377,25 @@ class _Builder:
 
     def point(self, it: MissionItem, stop: Stop, label: str, *, keep_altitude: bool = False) -> RoutePoint:
         """The item's position (the current one for lat/lon 0/0) at its altitude (the current
-        one when `keep_altitude`, or when a fly-to item gives 0)."""
+        one when `keep_altitude`, or when a fly-to item gives 0: in the item's frame, so a
+        terrain-frame item keeps the current height above terrain)."""
         here = self.here
         if it.x == 0 and it.y == 0:
             x, y, lat, lon = here.x, here.y, here.lat, here.lon
         else:
             (x, y), lat, lon = self.positions[it.seq], it.lat, it.lon
-        z = here.z if keep_altitude or it.z == 0 else self.amsl(it, x, y)
+        if not (keep_altitude or it.z == 0):
+            z = self.amsl(it, x, y)
+        elif _follows_terrain(it):
+            z = here.z - self.ground(here.x, here.y) + self.ground(x, y)
+        else:
+            z = here.z
         hold = max(it.param1, 0.0) if it.command in _HOLDS_PARAM1 else 0.0
         return RoutePoint(x, y, z, lat, lon, stop, it.seq, hold, label)
 
-    def fly_to(self, p: RoutePoint, seq: int) -> None:
-        self.legs.append(Leg(LegKind.CRUISE, seq, self.here, p, f"{self.here.label} -> {p.label}"))
+    def fly_to(self, p: RoutePoint, it: MissionItem) -> None:
+        self.legs.append(Leg(LegKind.CRUISE, it.seq, self.here, p, f"{self.here.label} -> {p.label}",
+                             follows_terrain=_follows_terrain(it)))
         self.cruise.append(p)
 
     def takeoff(self, it: MissionItem) -> None:
@@ -332,14 +415,14 @@ class _Builder:
         lat, lon = self.frame.ref.to_wgs84(np.array([ex]), np.array([ey]))
         edge = RoutePoint(ex, ey, centre.z, float(lat[0]), float(lon[0]), Stop.CIRCLE_EDGE, it.seq, 0.0,
                           f"item {it.seq} (circle edge)")
-        self.fly_to(edge, it.seq)
+        self.fly_to(edge, it)
         self.legs.append(Leg(LegKind.CIRCLE, it.seq, edge, edge, f"item {it.seq}",
                              Circle(centre, edge, radius, turns, clockwise)))
 
     def land(self, it: MissionItem) -> None:
         p = self.point(it, Stop.LAND_APPROACH, f"item {it.seq} (land approach)", keep_altitude=True)
         if math.hypot(p.x - self.here.x, p.y - self.here.y) > SAME_POINT_M:
-            self.fly_to(p, it.seq)
+            self.fly_to(p, it)
         here = self.here
         down = replace(here, z=self.ground(here.x, here.y), stop=Stop.GROUND, seq=it.seq, hold_s=0.0,
                        label=f"item {it.seq}")
@@ -384,9 +467,14 @@ def build_route(items: Sequence[MissionItem], frame: RouteFrame, *, rtl_alt_m: f
         elif it.command == CMD_NAV_LOITER_TURNS:
             b.circle(it)
         elif it.command in FLY_TO_COMMANDS:
-            b.fly_to(b.point(it, Stop.ITEM, f"item {it.seq}"), it.seq)
+            b.fly_to(b.point(it, Stop.ITEM, f"item {it.seq}"), it)
         elif it.command == CMD_NAV_LAND:
             b.land(it)
         else:
             b.rtl(it, rtl_alt_m)
-    return Route(home_point, tuple(b.legs), tuple(b.cruise), b.rtl_return)
+    return Route(home_point, tuple(b.legs), tuple(b.cruise), b.rtl_return, frame)
+
+
+def _follows_terrain(it: MissionItem) -> bool:
+    """Whether the vehicle flies to `it` at a height above terrain (AC_WPNav's terrain_alt)."""
+    return AltFrame.of_mav(it.frame) is AltFrame.TERRAIN
