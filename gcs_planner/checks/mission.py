@@ -184,7 +184,7 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
     profiles = {} if scenario is None else {i: p for i, leg in enumerate(route.legs) if (p := route.profile(leg)) is not None}
     if profiles:
         assumptions.append(f"terrain-frame legs are flown following the terrain (ArduPilot's terrain_alt legs: the height "
-                           f"above the DEM interpolated between their ends), checked every {scenario.terrain.sample_step():g} "
+                           f"above the DEM interpolated between their ends), checked every {scenario.terrain.sample_step():.1f} "
                            "m along the track (docs/mission-files.md)")
     violations = _route_violations(route, scenario)
     flight = estimate_of(route.legs, scenario)

@@ -27,7 +27,13 @@ class AltitudeProfile:
     waypoint_altitude_m: np.ndarray  # (N,) AMSL
     h_min_m: float  # the band, as height above terrain
     h_max_m: float
-    clearance_limit_m: float
+    clearance_limit_m: float  # the least height above the DEM, its vertical accuracy included
+    dem_accuracy_m: float = 0.0  # how much of clearance_limit_m is the DEM's vertical accuracy
+
+    @property
+    def stated_limit_m(self) -> float:
+        """The clearance asked for above the real ground, without the DEM's accuracy."""
+        return self.clearance_limit_m - self.dem_accuracy_m
 
     @property
     def clearance_m(self) -> np.ndarray:
@@ -49,12 +55,18 @@ def altitude_profile(scenario: Scenario, W: np.ndarray) -> AltitudeProfile:
     at_wp = np.concatenate([[0.0], np.cumsum(hor)])
     lim = scenario.limits
     return AltitudeProfile(at_wp[s.leg] + s.t * hor[s.leg], s.terrain, s.z, s.leg, at_wp, geo.z_abs,
-                           lim.h_min_m, lim.h_max_m, lim.terrain_clearance_m)
+                           lim.h_min_m, lim.h_max_m, lim.terrain_clearance_m, lim.dem_accuracy_m)
 
 
 def tightest_clearance(scenario: Scenario, W: np.ndarray) -> dict:
-    """The least height above terrain along the whole route, where it is, and the limit (JSON-able)."""
+    """The least height above terrain along the whole route, where it is, and the limit (JSON-able);
+    over a DEM with a vertical accuracy, also the limit without it and the least height above the
+    real ground at worst (the DEM reading the accuracy too high)."""
     p = altitude_profile(scenario, W)
     i = p.tightest
-    return {"min_m": round(float(p.clearance_m[i]), 3), "leg": int(p.leg[i]),
-            "distance_m": round(float(p.distance_m[i]), 1), "limit_m": p.clearance_limit_m}
+    out = {"min_m": round(float(p.clearance_m[i]), 3), "leg": int(p.leg[i]),
+           "distance_m": round(float(p.distance_m[i]), 1), "limit_m": p.clearance_limit_m}
+    if p.dem_accuracy_m > 0:  # only then: report.json stays as it was without [terrain] vertical_accuracy_m
+        out.update(dem_accuracy_m=p.dem_accuracy_m, limit_without_accuracy_m=p.stated_limit_m,
+                   min_worst_case_m=round(float(p.clearance_m[i]) - p.dem_accuracy_m, 3))
+    return out

@@ -35,7 +35,8 @@ def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAct
 
 
 def _report(args: argparse.Namespace) -> tuple[dict, list[Violation]]:
-    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly))
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly),
+                             dem_accuracy_m=getattr(args, "dem_accuracy", None))  # check's flag; evaluate has none
     result = check_path(scenario, Path(args.path), kernel=kernel_from_environment())
     return result.to_dict(), result.violations
 
@@ -65,7 +66,8 @@ def _is_mission(path: str) -> bool:
 
 def _check_mission_file(args: argparse.Namespace) -> int:
     """The mission gate on a mission file, as `upload` runs it before sending (exit 1 or 2)."""
-    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind)
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind,
+                             dem_accuracy_m=args.dem_accuracy)
     result = check_mission(args.path, scenario=scenario, rtl_alt_m=args.rtl_alt)
     if args.json:
         print(json.dumps(result.to_dict()))

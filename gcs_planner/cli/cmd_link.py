@@ -103,15 +103,18 @@ def _report(args: argparse.Namespace, text: str, data: dict[str, Any]) -> None:
 
 def load_checked_scenario(args: argparse.Namespace, path: str | Path | None) -> Any:
     """The scenario a mission is checked against (and the fence built from), or None."""
-    airframe = {key: getattr(args, key, None) for key in ("vehicle", "wind")}  # upload's; fly has neither
+    airframe = {key: getattr(args, key, None) for key in ("vehicle", "wind", "dem_accuracy")}  # upload's; fly has none
     if not path:
-        given = [f"--{key}" for key, value in airframe.items() if value is not None]
+        given = [f"--{key.replace('_', '-')}" for key, value in airframe.items() if value is not None]
         if given:
-            raise InputError(None, given[0], "needs --scenario or --fence: the energy check reads the scenario's route")
+            reason = ("the DEM accuracy is a margin over the scenario's terrain" if given[0] == "--dem-accuracy"
+                      else "the energy check reads the scenario's route")
+            raise InputError(None, given[0], f"needs --scenario or --fence: {reason}")
         return None
     from ..api.scenarios import load_scenario
 
-    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly), **airframe)
+    return load_scenario(path, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=airframe["vehicle"], wind=airframe["wind"],
+                         dem_accuracy_m=airframe["dem_accuracy"])
 
 
 def gate(args: argparse.Namespace, mission: m.Mission, scenario: Any) -> Any:

@@ -27,11 +27,14 @@ NO_FLY_HELP = "no-fly zones: a QGroundControl .plan geofence, GeoJSON or KML (re
 
 
 def add_airframe_options(p: argparse.ArgumentParser) -> None:
-    """--vehicle and --wind (plan, check, upload): the scenario's [vehicle] and [weather] replaced."""
+    """--vehicle, --wind, --dem-accuracy (plan, check, upload): the scenario's [vehicle], [weather] and DEM accuracy replaced."""
     p.add_argument("--vehicle", metavar="FILE",
                    help="replace the scenario's [vehicle] with this TOML file's (one airframe across scenarios; docs/energy.md)")
     p.add_argument("--wind", type=options.wind, metavar="SPEED@FROM_DEG",
                    help="replace the scenario's [weather]: m/s, and where it blows from, degrees clockwise from north")
+    p.add_argument("--dem-accuracy", type=options.dem_accuracy_m, metavar="M",
+                   help="replace the scenario's [terrain] vertical_accuracy_m: metres the DEM may read too high, "
+                        "added to the terrain clearance (docs/scenario.md)")
 
 
 def register(sub: argparse._SubParsersAction, bench_sub: argparse._SubParsersAction) -> None:
@@ -76,7 +79,8 @@ def run_plan(args: argparse.Namespace) -> int:
     from ..api.planner import check_plan_options, plan, write_plan
     from ..api.scenarios import load_scenario
 
-    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind)
+    scenario = load_scenario(args.scenario, dem=args.dem, no_fly=tuple(args.no_fly), vehicle=args.vehicle, wind=args.wind,
+                             dem_accuracy_m=args.dem_accuracy)
     options = plan_options(args)
     check_plan_options(scenario, options)  # before any allocation: refused with the figure
     out = check_output_folder(args.out or Path("out") / scenario.source.stem)  # fail before planning, not after

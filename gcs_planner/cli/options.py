@@ -14,7 +14,7 @@ import math
 import sys
 from typing import TYPE_CHECKING, Callable, NoReturn
 
-from ..world.loader import MAX_WIND_M_S
+from ..world.loader import MAX_HEIGHT_M, MAX_WIND_M_S
 
 if TYPE_CHECKING:
     from ..world.scenario import Weather
@@ -89,6 +89,7 @@ seed = bounded_int(0, MAX_SEED)
 rtl_alt_m = bounded_float(0.0, MAX_RTL_ALT_M)
 wind_speed_m_s = bounded_float(0.0, MAX_WIND_M_S)
 wind_from_deg = bounded_float(0.0, 360.0)
+dem_accuracy_m = bounded_float(0.0, MAX_HEIGHT_M)  # --dem-accuracy, as [terrain] vertical_accuracy_m
 
 
 def wind(text: str) -> "Weather":

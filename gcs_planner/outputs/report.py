@@ -66,11 +66,19 @@ def plan_report_markdown(r: dict) -> str:
         lines.append("All pass: turn and climb angles, altitude band, threat and terrain clearance.")
     else:
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in r["checks"]["violations"]]
+    t = r["terrain_clearance"]
+    if "dem_accuracy_m" in t:  # [terrain] vertical_accuracy_m or --dem-accuracy: the clearance with and without it
+        lines += ["", f"Terrain clearance: tightest {t['min_m']:.1f} m above the DEM (leg {t['leg']}); limit "
+                      f"{t['limit_m']:g} m = {t['limit_without_accuracy_m']:g} m clearance + {t['dem_accuracy_m']:g} m "
+                      f"DEM vertical accuracy; {t['min_worst_case_m']:.1f} m above the ground if the DEM reads "
+                      f"{t['dem_accuracy_m']:g} m high."]
+    if "vertical_datum" in r["scenario"]:  # declared by the scenario or the raster: what the heights were converted from
+        lines += ["", f"Vertical datum: {r['scenario']['vertical_datum']}."]
     gate = r["mission"].get("gate")
     if gate is not None:  # the mission gate: every leg the vehicle flies (checks.mission)
         lines += ["", "## Mission legs", "", "| leg | where | horizontal m | climb m | angle deg |", "|---|---|---|---|---|"]
-        lines += [f"| {g['kind']} | {g['where']} | {g['horizontal_m']:.1f} | {g['climb_m']:.1f} | "
-                  f"{'vertical' if g['angle_deg'] is None else format(g['angle_deg'], '.1f')} |" for g in gate["legs"]]
+        lines += [f"| {g['kind']} | {g['where']} | {g['horizontal_m']:.1f} | {g['climb_m']:.1f} | {_leg_angle(g)} |"
+                  for g in gate["legs"]]
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in gate["violations"]]
         lines += [f"- assumption: {a}" for a in gate["assumptions"]]
         if "energy" in gate:  # the scenario declares a battery or a wind (mission.energy)
@@ -81,6 +89,13 @@ def plan_report_markdown(r: dict) -> str:
               "![3-D view](view3d.png)", "", "![Altitude profile](profile.png)", "", "![Top view](topview.png)", "",
               "![Convergence](convergence.png)", ""]
     return "\n".join(lines)
+
+
+def _leg_angle(g: dict) -> str:
+    """A leg's angle as the table shows it: vertical, the straight leg's, or the steepest along a terrain-following one."""
+    if g.get("follows_terrain"):
+        return f"{g['steepest_deg']:.1f} steepest, following the terrain"
+    return "vertical" if g["angle_deg"] is None else format(g["angle_deg"], ".1f")
 
 
 def energy_markdown(e: dict) -> list[str]:

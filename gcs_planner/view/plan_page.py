@@ -153,7 +153,9 @@ def plan_page(view: PlanView) -> Page:
     page.add(f"<h1>{html.escape(s.name)}</h1>")
     facts = {**view.summary, "cost": "inf" if not np.isfinite(float(view.cost.total)) else f"{float(view.cost.total):,.2f}",
              "waypoints": str(len(view.waypoints)), "route": f"{profile.distance_m[-1]:,.0f} m horizontal",
-             "tightest clearance": f"{profile.clearance_m[profile.tightest]:.1f} m (limit {profile.clearance_limit_m:g} m)",
+             "tightest clearance": f"{profile.clearance_m[profile.tightest]:.1f} m (limit {profile.clearance_limit_m:g} m"
+                                   + (f" = {profile.stated_limit_m:g} m + {profile.dem_accuracy_m:g} m DEM accuracy)"
+                                      if profile.dem_accuracy_m > 0 else ")"),
              "mission": f"altitudes {view.alt_frame}, finish {view.finish}"}
     page.add('<p class="meta">' + " · ".join(f"{html.escape(k)}: <b>{html.escape(str(v))}</b>" for k, v in facts.items())
              + f" · gcs-planner {__version__}</p>")

@@ -26,6 +26,12 @@ def _distance_unit(s: "Scenario") -> tuple[float, str]:
         else (1000.0, "distance along the route (km)")
 
 
+def _limit_name(p: AltitudeProfile) -> str:
+    if p.dem_accuracy_m > 0:
+        return f"clearance limit {p.clearance_limit_m:g} m ({p.stated_limit_m:g} m + {p.dem_accuracy_m:g} m DEM accuracy)"
+    return f"clearance limit {p.clearance_limit_m:g} m"
+
+
 def _values(traces: list[dict], role: str) -> np.ndarray:
     """The finite y values of the traces with `role` (nulls and NaN dropped)."""
     y = np.array([v for t in traces if t["meta"]["role"] == role for v in t["y"] if v is not None], dtype=float)
@@ -62,7 +68,7 @@ def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure
         {"type": "scatter", "x": d, "y": rounded(clearance, 3), "name": "terrain clearance", "meta": {"role": "clearance"},
          "xaxis": "x2", "yaxis": "y2", "line": {"color": "#444", "width": 1.5},
          "hovertemplate": "clearance %{y:.1f} m<extra></extra>"},
-        {"type": "scatter", "x": [d[0], d[-1]], "y": [p.clearance_limit_m] * 2, "name": f"clearance limit {p.clearance_limit_m:g} m",
+        {"type": "scatter", "x": [d[0], d[-1]], "y": [p.clearance_limit_m] * 2, "name": _limit_name(p),
          "meta": {"role": "clearance-limit"}, "xaxis": "x2", "yaxis": "y2", "mode": "lines",
          "line": {"color": scene3d.VIOLATION_RED, "width": 1, "dash": "dash"}, "hoverinfo": "name"},
         {"type": "scatter", "mode": "markers+text", "x": [d[i]], "y": [round(float(clearance[i]), 3)],
@@ -73,6 +79,11 @@ def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure
                     "line": {"color": "#000", "width": 1}},
          "hovertemplate": "tightest clearance %{y:.2f} m<extra></extra>"},
     ]
+    if p.dem_accuracy_m > 0:  # the clearance without the DEM's accuracy, the limit the scenario states
+        data.append({"type": "scatter", "x": [d[0], d[-1]], "y": [p.stated_limit_m] * 2,
+                     "name": f"clearance {p.stated_limit_m:g} m without the DEM accuracy",
+                     "meta": {"role": "clearance-stated"}, "xaxis": "x2", "yaxis": "y2", "mode": "lines",
+                     "line": {"color": "#ff9800", "width": 1, "dash": "dot"}, "hoverinfo": "name"})
     if bad_legs:
         mask = np.isin(p.leg, sorted(bad_legs))
         gap = lambda a: [round(float(v), 3) if m else None for v, m in zip(a, mask)]  # noqa: E731

@@ -171,6 +171,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     terrain_t = root.table("terrain")
     terrain = _load_terrain(path, terrain_t, dem, clip)
     sampling = terrain_t.choice("sampling", CostSettings.terrain_sampling, TerrainSampling)
+    accuracy = terrain_t.number("vertical_accuracy_m", 0.0, non_negative=True, maximum=MAX_HEIGHT_M)
     terrain_t.done()
 
     georef = _load_georef(path, root, terrain, terrain_t)
@@ -187,6 +188,8 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         danger_distance_m=limits_t.number("danger_distance_m", Limits.danger_distance_m, non_negative=True, maximum=MAX_DISTANCE_M),
     )
     limits_t.done()
+    if accuracy > 0:  # the DEM may read this much too high: the clearance is kept above the real ground
+        limits = limits.with_dem_accuracy(accuracy)
     if limits.h_min_m >= limits.h_max_m:
         raise InputError(path, "limits.h_max_m", f"must exceed h_min_m ({limits.h_min_m}), got {limits.h_max_m}")
 

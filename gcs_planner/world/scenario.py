@@ -10,7 +10,7 @@ validated scenario from the tables a TOML file would hold, for code and notebook
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -43,13 +43,26 @@ class Limits:
     h_max_m: float
     turn_max_deg: float = 45.0
     climb_max_deg: float = 45.0
-    terrain_clearance_m: float = 0.0  # minimum height above terrain along every leg
+    terrain_clearance_m: float = 0.0  # minimum height above the DEM along every leg, dem_accuracy_m included
     drone_size_m: float = 1.0  # D
     danger_distance_m: float = 10.0  # S
+    dem_accuracy_m: float = 0.0  # the DEM's vertical accuracy, the part of terrain_clearance_m that is not the stated clearance
 
     @property
     def h_mid_m(self) -> float:
         return 0.5 * (self.h_min_m + self.h_max_m)
+
+    @property
+    def stated_clearance_m(self) -> float:
+        """The clearance the scenario asks for above the real ground ([limits] terrain_clearance_m)."""
+        return self.terrain_clearance_m - self.dem_accuracy_m
+
+    def with_dem_accuracy(self, accuracy_m: float) -> Limits:
+        """These limits over a DEM whose heights may be `accuracy_m` too high: the accuracy joins the
+        terrain clearance here, once, so planning and every check (which all read
+        `terrain_clearance_m`) keep the stated clearance above the real ground (docs/scenario.md).
+        Replaces any accuracy these limits already hold."""
+        return replace(self, terrain_clearance_m=self.stated_clearance_m + accuracy_m, dem_accuracy_m=accuracy_m)
 
 
 @dataclass(frozen=True)
