@@ -19,7 +19,8 @@ def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> di
     return {
         "scenario": {"name": s.name, "file": str(s.source), "terrain": s.terrain.source, "frame": s.terrain.frame,
                      "sampling": s.cost.terrain_sampling, "smoothness": s.cost.smoothness,
-                     "georeference": s.georef.description if s.georef else None},
+                     "georeference": s.georef.description if s.georef else None,
+                     **({"vertical_datum": s.terrain.datum_note} if s.terrain.datum_note else {})},
         "algorithm": outcome.algorithm,
         "settings": {k: v for k, v in outcome.settings.items() if isinstance(v, (int, float, str, bool, type(None)))},
         "seed": outcome.seed,

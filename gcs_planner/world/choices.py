@@ -37,3 +37,13 @@ class Encoding(StrEnum):
 
     LINE_OFFSET = "line-offset"  # offsets from the start-goal line
     ABSOLUTE = "absolute"  # waypoint coordinates as they are
+
+
+class VerticalDatum(StrEnum):
+    """What a DEM's heights are measured from (`world.datum`, docs/scenario.md)."""
+
+    MSL = "msl"  # mean sea level, unspecified: taken as MAVLink's AMSL (the assumption without a declaration)
+    EGM96 = "egm96"  # the EGM96 geoid: MAVLink's AMSL itself (SRTM, ArduPilot's terrain data)
+    EGM2008 = "egm2008"  # the EGM2008 geoid (Copernicus GLO-30)
+    NAVD88 = "navd88"  # North American Vertical Datum 1988 (USGS 3DEP)
+    ELLIPSOID = "ellipsoid"  # heights above the WGS 84 ellipsoid (raw GNSS, some lidar and photogrammetry)

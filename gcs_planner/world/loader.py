@@ -21,7 +21,7 @@ from .georef import GeoReference
 from .scenario import (AUTO_MAX_WAYPOINTS, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings, Weather)
 from .raster import CELL_RANGE_M, LOCAL_FRAMES
-from .choices import Encoding, Smoothness, TerrainFrame, TerrainSampling
+from .choices import Encoding, Smoothness, TerrainFrame, TerrainSampling, VerticalDatum
 from .terrain import FORMATS, Terrain, load_terrain
 
 
@@ -326,10 +326,12 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
     local = t.string("local_frame", "auto", choices=LOCAL_FRAMES)
+    datum = t.choice("vertical_datum", None, VerticalDatum) if t.has("vertical_datum") else None
     if crs is not None:
         _check_crs(path, crs)
     return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
-                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local)
+                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local,
+                        vertical_datum=datum)
 
 
 def _check_crs(path: Path, crs: str) -> None:

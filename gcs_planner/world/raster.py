@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .datum import declared_datum
 from .georef import _transformer as _cached_transformer
 
 NATIVE_SCALE_TOL = 1e-3  # UTM's worst case inside its zone; Web Mercator at 36 deg is 0.24
@@ -180,8 +181,9 @@ def check_cell_size(file: object, dx: float, dy: float) -> None:
 
 
 def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float, float, float] | None = None):
-    """(heights float64 with NaN nodata, rasterio Affine of the whole raster's cell corners, CRS or
-    None, (column, row) of the heights' first cell in the whole raster), tiles merged.
+    """(heights float64 with NaN nodata, rasterio Affine of the whole raster's cell corners, horizontal
+    CRS or None, (column, row) of the heights' first cell in the whole raster, the vertical datum
+    the CRS declares or None: `datum.declared_datum`), tiles merged.
 
     Each raster is sized from its header before a cell is read, and only the window under
     `clip_wgs84` (plus a margin) is read when the area is given: a continent-sized mosaic
@@ -212,6 +214,10 @@ def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float
             for f, ds in zip(files, datasets):
                 if not given and (ds.crs or None) != (ref or None):
                     raise InputError(f, "terrain.file", f"tile CRS {ds.crs} differs from {files[0].name}'s {ref}")
+            vertical = None
+            if ref:  # a compound or 3-D CRS: its horizontal part places the grid, its vertical part says what the heights are
+                horizontal, vertical = declared_datum(ref.to_wkt(), files[0])
+                ref = ref if vertical is None else CRS.from_wkt(horizontal)
             clip = _clip_bounds(clip_wgs84, ref) if clip_wgs84 is not None and ref else None
             if len(datasets) == 1:
                 ds = datasets[0]
@@ -232,7 +238,7 @@ def _open_all(files: list[Path], crs: str | None, clip_wgs84: tuple[float, float
     finally:
         for ds in datasets:
             ds.close()
-    return heights, transform, ref or None, offset
+    return heights, transform, ref or None, offset, vertical
 
 
 def _merge(files: list[Path], datasets: list, clip) -> tuple[np.ndarray, object, tuple[int, int]]:
@@ -318,8 +324,9 @@ LOCAL_FRAMES = ("auto", "aeqd")  # auto: a true-to-scale projected raster as sto
 
 def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str | None, cell_size_m: float | None,
               clip_wgs84: tuple[float, float, float, float] | None, local_frame: str = "auto"):
-    """(heights, CRS string or None, cell-centre index -> CRS affine or None, (dx, dy) metres)."""
-    heights, transform, src_crs, offset = _open_all(files, crs, clip_wgs84 if frame == "metric" else None)
+    """(heights, CRS string or None, cell-centre index -> CRS affine or None, (dx, dy) metres, the
+    vertical datum the raster's CRS declares or None)."""
+    heights, transform, src_crs, offset, vertical = _open_all(files, crs, clip_wgs84 if frame == "metric" else None)
     if nodata is not None:
         heights[np.isclose(heights, nodata, rtol=1e-6, atol=0.0)] = np.nan
     a6 = _centres(transform)  # of the whole raster; the heights start at `offset` in it
@@ -327,7 +334,7 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
         if cell_size_m is None:
             raise InputError(files[0], "terrain.file", "the raster has no CRS: give terrain.crs, or cell_size_m and "
                              "a [geo] origin")
-        return heights, None, None, (float(cell_size_m), float(cell_size_m))
+        return heights, None, None, (float(cell_size_m), float(cell_size_m)), None
     if clip_wgs84 is not None:
         lon, lat = 0.5 * (clip_wgs84[0] + clip_wgs84[2]), 0.5 * (clip_wgs84[1] + clip_wgs84[3])
     else:
@@ -337,8 +344,8 @@ def read_grid(files: list[Path], *, frame: str, nodata: float | None, crs: str |
         cell = _cell_metres(heights.shape, a6, src_crs, lon, lat) if cell_size_m is None else (cell_size_m,) * 2
         if frame == "metric":  # the pixel frame counts pixels, whatever their ground size
             check_cell_size(files[0], *cell)
-        return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1]))
-    return _reproject_local(files[0], heights, offset, a6, src_crs, lon, lat, clip_wgs84, cell_size_m)
+        return heights, crs_string(src_crs), a6, (float(cell[0]), float(cell[1])), vertical
+    return (*_reproject_local(files[0], heights, offset, a6, src_crs, lon, lat, clip_wgs84, cell_size_m), vertical)
 
 
 def _cell_metres(shape, a6: Affine6, crs, lon: float, lat: float) -> tuple[float, float]:

@@ -13,7 +13,9 @@ Two planning frames exist, because the paper's numbers and a real flight need di
 * ``metric``: x east and y north in metres from the south-west corner of the grid. Cell
   (r, c) has its centre at x = (c + 0.5) * dx, y = (rows - r - 0.5) * dy.
 
-Heights are metres above mean sea level. Lookups are vectorised over any leading shape.
+Heights are metres above mean sea level: a DEM declared in another vertical datum (its CRS, or
+`vertical_datum`) is converted when it is loaded (`world.datum`), or refused. Lookups are
+vectorised over any leading shape.
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .choices import TerrainFrame, TerrainSampling
+from .choices import TerrainFrame, TerrainSampling, VerticalDatum
+from .datum import SOURCE_CRS, msl_offset
 
 # "raster" is anything GDAL reads (GeoTIFF, SRTM .hgt, ESRI ASCII, VRT, ...); the older names
 # are kept as synonyms so that existing scenario files still load.
@@ -45,6 +48,16 @@ class Terrain:
     # cell-centre index -> CRS, rasterio's order: X = a*col + b*row + c, Y = d*col + e*row + f
     index_to_crs: tuple[float, float, float, float, float, float] | None
     source: str
+    vertical_datum: VerticalDatum | None = None  # what the file's heights were measured from; None: taken as MSL
+
+    @property
+    def datum_note(self) -> str | None:
+        """The datum in words for the report, when one was declared (the raster's CRS or the scenario)."""
+        if self.vertical_datum is None:
+            return None
+        if self.vertical_datum in SOURCE_CRS:
+            return f"{self.vertical_datum}, converted to EGM96 mean sea level (MAVLink's AMSL) with PROJ's geoid grid"
+        return f"{self.vertical_datum} (mean sea level, MAVLink's AMSL: used as is)"
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -161,6 +174,7 @@ def load_terrain(
     crs: str | None = None,
     clip_wgs84: tuple[float, float, float, float] | None = None,
     local_frame: str = "auto",
+    vertical_datum: VerticalDatum | None = None,
 ) -> Terrain:
     """Load a DEM (a file, several tiles, or a folder of tiles) into a `Terrain`.
 
@@ -168,7 +182,10 @@ def load_terrain(
     without georeference (.npy, a raster without CRS); `crs` gives or overrides the file's
     CRS; `nodata` adds a nodata value to the one the file declares; `clip_wgs84` (lon_min,
     lat_min, lon_max, lat_max) keeps only the area of interest of large tiles (metric frame);
-    `local_frame` "aeqd" resamples even a true-to-scale projected raster (`raster.read_grid`).
+    `local_frame` "aeqd" resamples even a true-to-scale projected raster (`raster.read_grid`);
+    `vertical_datum` says what the heights are measured from when the raster's CRS does not (a
+    different declaration is refused), and heights in a datum other than mean sea level are
+    converted to it (`world.datum`).
     """
     from . import raster
 
@@ -186,18 +203,53 @@ def load_terrain(
         grid = _read_npy(first)
         if cell_size_m is None:
             raise InputError(first, "terrain.cell_size_m", "the file has no georeference: give the cell size in metres")
-        cell, grid_crs, transform = (float(cell_size_m), float(cell_size_m)), crs, None
+        cell, grid_crs, transform, declared = (float(cell_size_m), float(cell_size_m)), crs, None, None
     else:
-        grid, grid_crs, transform, cell = raster.read_grid(files, frame=frame, nodata=nodata, crs=crs,
-                                                           cell_size_m=cell_size_m, clip_wgs84=clip_wgs84,
-                                                           local_frame=local_frame)
+        grid, grid_crs, transform, cell, declared = raster.read_grid(files, frame=frame, nodata=nodata, crs=crs,
+                                                                     cell_size_m=cell_size_m, clip_wgs84=clip_wgs84,
+                                                                     local_frame=local_frame)
     heights = np.array(grid, dtype=np.float64)
     if heights.ndim != 2 or min(heights.shape) < 2:
         raise InputError(first, "terrain.file", f"expected a 2-D grid of at least 2x2, got shape {heights.shape}")
     if nodata is not None:
         heights[np.isclose(heights, nodata, rtol=1e-6, atol=0.0)] = np.nan
+    datum = _datum(first, declared, vertical_datum)
+    terrain = Terrain(heights=heights, frame=frame, cell_size_m=cell, crs=grid_crs, index_to_crs=transform, source=source,
+                      vertical_datum=datum)
+    if datum in SOURCE_CRS:
+        heights += _msl_offsets(terrain, first)
     heights.setflags(write=False)
-    return Terrain(heights=heights, frame=frame, cell_size_m=cell, crs=grid_crs, index_to_crs=transform, source=source)
+    return terrain
+
+
+def _datum(file: Path, declared: VerticalDatum | None, given: VerticalDatum | None) -> VerticalDatum | None:
+    """The heights' datum: the raster's own, or the scenario's; both, only when they agree (an
+    unspecified `msl` agrees with EGM96, which is mean sea level)."""
+    if declared is None or given is None or given == declared or {given, declared} == {VerticalDatum.MSL, VerticalDatum.EGM96}:
+        return declared or given
+    raise InputError(file, "terrain.vertical_datum", f"is {given}, but the raster's CRS declares {declared} heights: "
+                     "remove one (the two are never mixed)")
+
+
+CONVERT_ROWS = 256  # grid rows per block of datum offsets: bounds the temporaries for large grids
+
+
+def _msl_offsets(terrain: Terrain, file: Path) -> np.ndarray:
+    """Metres to add to every cell to make its height mean sea level, at the cell centre's WGS84 position."""
+    from .georef import _transformer
+
+    if terrain.crs is None or terrain.index_to_crs is None:
+        raise InputError(file, "terrain.vertical_datum", f"converting {terrain.vertical_datum} heights to mean sea level "
+                         "needs the DEM's CRS (terrain.crs): where each cell lies on the Earth")
+    a, b, c, d, e, f = terrain.index_to_crs
+    to_wgs84 = _transformer(terrain.crs, "EPSG:4326")
+    rows, cols = terrain.shape
+    out = np.empty((rows, cols))
+    for r0 in range(0, rows, CONVERT_ROWS):
+        rr, cc = np.mgrid[r0: min(r0 + CONVERT_ROWS, rows), 0:cols].astype(float)
+        lon, lat = to_wgs84.transform(a * cc + b * rr + c, d * cc + e * rr + f)
+        out[r0: r0 + rr.shape[0]] = msl_offset(terrain.vertical_datum, lat, lon, file, "terrain.vertical_datum")
+    return out
 
 
 def _read_npy(path: Path) -> np.ndarray:
