@@ -149,3 +149,16 @@ def test_a_terrain_frame_landing_approach_keeps_its_height_above_terrain(ramp):
     check = check_mission(hand_mission(ramp, land), scenario=ramp)
     assert [v.value for v in of(check, "climb")] == [pytest.approx(60.0, abs=0.01)]
     assert check.legs[-1].kind == "landing" and check.legs[-1].climb_m == pytest.approx(-100.0, abs=0.01)
+
+
+def test_the_plans_profile_follows_the_terrain_for_a_terrain_frame_mission(ramp):
+    """report.json's tightest clearance and the view's profile: 100 m all along when flown above terrain,
+    the straight line's 21.3 m (at the ramp's top edge, sampled) when flown in AMSL or relative."""
+    from gcs_planner.checks.profile import altitude_profile, tightest_clearance
+
+    W = np.array([[A, 1500.0, 100.0], [B, 1500.0, 100.0]])
+    followed = altitude_profile(ramp, W, follows_terrain=True)
+    assert np.allclose(followed.clearance_m, 100.0)
+    assert tightest_clearance(ramp, W, follows_terrain=True)["min_m"] == pytest.approx(100.0)
+    straight = tightest_clearance(ramp, W)["min_m"]
+    assert 100.0 + TOP * (RAMP_TO - A) / (B - A) - TOP - 1e-3 <= straight < 23.0  # min_m is rounded to mm

@@ -45,8 +45,13 @@ class AltitudeProfile:
         return int(np.argmin(self.clearance_m))
 
 
-def altitude_profile(scenario: Scenario, W: np.ndarray) -> AltitudeProfile:
-    """The profile of path W (N, 3) of (x, y, h above terrain), sampled as the checks sample it."""
+def altitude_profile(scenario: Scenario, W: np.ndarray, *, follows_terrain: bool = False) -> AltitudeProfile:
+    """The profile of path W (N, 3) of (x, y, h above terrain), sampled as the checks sample it.
+
+    Flown as an AMSL or relative mission: straight between the waypoints; `follows_terrain` (a
+    terrain-frame mission, `--alt-frame terrain`): the terrain under each sample plus the height
+    above it interpolated between the waypoints, as the vehicle flies it (`mission.route.LegProfile`).
+    """
     W = np.asarray(W, dtype=float)
     sampling = scenario.cost.terrain_sampling
     geo = path_geometry(W, scenario.terrain, sampling)
@@ -54,15 +59,16 @@ def altitude_profile(scenario: Scenario, W: np.ndarray) -> AltitudeProfile:
     hor = np.hypot(geo.leg_xy[:, 0], geo.leg_xy[:, 1])
     at_wp = np.concatenate([[0.0], np.cumsum(hor)])
     lim = scenario.limits
-    return AltitudeProfile(at_wp[s.leg] + s.t * hor[s.leg], s.terrain, s.z, s.leg, at_wp, geo.z_abs,
+    altitude = s.terrain + W[s.leg, 2] + s.t * (W[s.leg + 1, 2] - W[s.leg, 2]) if follows_terrain else s.z
+    return AltitudeProfile(at_wp[s.leg] + s.t * hor[s.leg], s.terrain, altitude, s.leg, at_wp, geo.z_abs,
                            lim.h_min_m, lim.h_max_m, lim.terrain_clearance_m, lim.dem_accuracy_m)
 
 
-def tightest_clearance(scenario: Scenario, W: np.ndarray) -> dict:
+def tightest_clearance(scenario: Scenario, W: np.ndarray, *, follows_terrain: bool = False) -> dict:
     """The least height above terrain along the whole route, where it is, and the limit (JSON-able);
     over a DEM with a vertical accuracy, also the limit without it and the least height above the
     real ground at worst (the DEM reading the accuracy too high)."""
-    p = altitude_profile(scenario, W)
+    p = altitude_profile(scenario, W, follows_terrain=follows_terrain)
     i = p.tightest
     out = {"min_m": round(float(p.clearance_m[i]), 3), "leg": int(p.leg[i]),
            "distance_m": round(float(p.distance_m[i]), 1), "limit_m": p.clearance_limit_m}

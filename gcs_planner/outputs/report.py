@@ -9,6 +9,7 @@ import numpy as np
 from ..version import __version__
 from ..checks.profile import tightest_clearance
 from ..mission.energy import energy_rows, energy_sentence
+from ..mission.items import AltFrame
 from ..planning.pipeline import PlanOutcome
 from ..values import finite_or_none as _num
 
@@ -30,7 +31,8 @@ def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> di
         "evaluations": outcome.result.evaluations,
         "timings_s": {k: round(v, 4) for k, v in outcome.timings_s.items()},
         "waypoints": np.round(outcome.waypoints, 3).tolist(),
-        "terrain_clearance": tightest_clearance(s, outcome.waypoints),  # least height above terrain along the route
+        # least height above terrain along the route, as flown in the mission's altitude frame
+        "terrain_clearance": tightest_clearance(s, outcome.waypoints, follows_terrain=alt_frame == AltFrame.TERRAIN),
         "convergence": [_num(float(v)) for v in outcome.result.history],  # so `gcs-planner view` can redraw it
         "mission": {"alt_frame": alt_frame, "finish": finish},
         "software": {"gcs_planner": __version__, "python": platform.python_version(), "numpy": np.__version__},

@@ -148,7 +148,7 @@ _VE_SCRIPT = """
 def plan_page(view: PlanView) -> Page:
     s = view.scenario
     scene, control = scene_figure(view)
-    profile = altitude_profile(s, view.waypoints)
+    profile = altitude_profile(s, view.waypoints, follows_terrain=view.alt_frame == "terrain")
     page = Page(f"{s.name}: plan view")
     page.add(f"<h1>{html.escape(s.name)}</h1>")
     facts = {**view.summary, "cost": "inf" if not np.isfinite(float(view.cost.total)) else f"{float(view.cost.total):,.2f}",

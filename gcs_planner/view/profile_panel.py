@@ -41,7 +41,7 @@ def _values(traces: list[dict], role: str) -> np.ndarray:
 def profile_figure(view: "PlanView", p: AltitudeProfile | None = None) -> Figure:
     """Terrain, band and flight altitude along the route (top) and the terrain clearance (bottom)."""
     s = view.scenario
-    p = p or altitude_profile(s, view.waypoints)
+    p = p or altitude_profile(s, view.waypoints, follows_terrain=view.alt_frame == "terrain")
     div, unit = _distance_unit(s)
     d = rounded(p.distance_m / div, 4)
     bad_points, bad_legs = violated_indices(view.violations)
