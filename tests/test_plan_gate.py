@@ -1,6 +1,9 @@
 """The planner and its gate agree (issue 19 item 6): every feasible path `plan_path` returns becomes,
-in every altitude frame, a mission the gate accepts after the mission's encoding (int32 lat/lon
-x 1e7, float32 altitude, the WGS84 round trip)."""
+in every altitude frame flown as the straight legs it planned (AMSL, relative), a mission the gate
+accepts after the mission's encoding (int32 lat/lon x 1e7, float32 altitude, the WGS84 round trip).
+A terrain-frame mission is flown following the terrain (issue 23 item 3, docs/mission-files.md):
+over rugged ground its legs climb the slopes, which the straight path never promised, so there the
+gate may add climbs, and only climbs (the clearance above the ground is the band's)."""
 
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ from gcs_planner.checks.mission import check_mission
 from gcs_planner.cost.geometry import segment_distances
 from gcs_planner.cost.margin import GATE_MARGIN
 from gcs_planner.mission.build import ALT_FRAMES, path_to_mission
-from gcs_planner.mission.items import Mission
+from gcs_planner.mission.items import AltFrame, Mission
 from gcs_planner.planning.pipeline import plan_path
 from gcs_planner.planning.stored import as_stored
 from gcs_planner.world.loader import load_scenario
@@ -29,9 +32,12 @@ def stored(mission: Mission) -> Mission:
                                                      for it in mission.items))
 
 
-def gate_violations(scenario, W) -> list[str]:
+STRAIGHT_FRAMES = tuple(f for f in ALT_FRAMES if f is not AltFrame.TERRAIN)
+
+
+def gate_violations(scenario, W, frames=ALT_FRAMES) -> list[str]:
     out = []
-    for frame in ALT_FRAMES:
+    for frame in frames:
         gate = check_mission(stored(path_to_mission(scenario, W, alt_frame=frame)), scenario=scenario)
         out += [f"{frame}: {v.message}" for v in gate.violations]
     return out
@@ -43,7 +49,7 @@ def test_every_feasible_plan_on_the_paper_maps_passes_the_gate(paper_dem):
     Small enough to stay near a minute on the shared machine: R*WOA with 2 whales (so 2 RRT*
     paths, its costly part), the hybrid with 2 seeds and 1 polish, through the scenario's
     [optimizer.params] as a user would set them."""
-    failures, feasible = [], 0
+    failures, feasible, over_terrain = [], 0, set()
     for k in (1, 2, 3, 4):
         s = load_scenario(REPO / f"missions/paper/map{k}.toml", dem=paper_dem)
         s = dataclasses.replace(s, optimizer=dataclasses.replace(s.optimizer, params={"max_seeds": 2, "polish": 1}))
@@ -53,9 +59,12 @@ def test_every_feasible_plan_on_the_paper_maps_passes_the_gate(paper_dem):
                 if out.violations:
                     continue
                 feasible += 1
-                failures += [f"map{k} {algorithm} seed {seed} {m}" for m in gate_violations(s, out.waypoints)]
+                failures += [f"map{k} {algorithm} seed {seed} {m}" for m in gate_violations(s, out.waypoints, STRAIGHT_FRAMES)]
+                terrain = check_mission(stored(path_to_mission(s, out.waypoints, alt_frame=AltFrame.TERRAIN)), scenario=s)
+                over_terrain |= {str(v.kind) for v in terrain.violations}
     assert failures == []
     assert feasible >= 200
+    assert over_terrain <= {"climb"}
 
 
 @pytest.mark.parametrize("name", ["default", "ridge_nofly"])
