@@ -162,3 +162,14 @@ def test_the_plans_profile_follows_the_terrain_for_a_terrain_frame_mission(ramp)
     assert tightest_clearance(ramp, W, follows_terrain=True)["min_m"] == pytest.approx(100.0)
     straight = tightest_clearance(ramp, W)["min_m"]
     assert 100.0 + TOP * (RAMP_TO - A) / (B - A) - TOP - 1e-3 <= straight < 23.0  # min_m is rounded to mm
+
+
+def test_the_height_above_terrain_is_interpolated_between_the_ends(ramp):
+    """150 m above the ground at A, 50 m at B: the height falls 100 m over the leg's 1,100 m, so on
+    the ramp the vehicle climbs atan(tan 60 - 100 / 1100) = 58.64 deg, and is 50 m up at the end."""
+    W = np.array([[A, 1500.0, 150.0], [B, 1500.0, 50.0]])
+    check = check_mission(path_to_mission(ramp, W, alt_frame="terrain"), scenario=ramp)
+    expected = math.degrees(math.atan(TAN60 - 100.0 / (B - A)))
+    assert [v.value for v in of(check, "climb")] == [pytest.approx(expected, abs=0.01)]
+    flown = next(g for g in check.to_dict()["legs"] if g["where"] == "item 2 -> item 3")
+    assert flown["least_height_m"] == pytest.approx(50.0, abs=0.01)

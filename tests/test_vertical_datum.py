@@ -18,7 +18,7 @@ from rasterio.transform import from_origin
 from gcs_planner.cli import main
 from gcs_planner.errors import InputError
 from gcs_planner.world.choices import VerticalDatum
-from gcs_planner.world.datum import msl_offset
+from gcs_planner.world.datum import MSL_CRS, geoid_transformation, msl_offset
 from gcs_planner.world.georef import GeoReference
 from gcs_planner.world.loader import load_scenario
 from gcs_planner.world.terrain import load_terrain
@@ -116,3 +116,16 @@ def test_the_scenario_key_is_validated(make_scenario):
         d["terrain"]["vertical_datum"] = "wgs84"
     with pytest.raises(InputError, match="terrain.vertical_datum: unknown value 'wgs84'; expected one of msl, egm96"):
         load_scenario(make_scenario(edit=edit))
+
+
+def test_a_ballpark_transformation_is_never_taken_for_a_conversion():
+    """PROJ knows no real transformation from Baltic 1977 heights to EGM96: its only one is a
+    "ballpark" zero shift, which must not count as converting (nor would it for a missing grid)."""
+    import warnings
+
+    from pyproj.transformer import TransformerGroup
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        baltic = TransformerGroup("EPSG:4326+5705", MSL_CRS, always_xy=True)
+    assert baltic.transformers and geoid_transformation(baltic) is None

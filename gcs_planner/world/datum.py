@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import InputError
 from .choices import VerticalDatum
 
-__all__ = ["VerticalDatum", "MSL_CRS", "declared_datum", "msl_offset", "grid_dirs"]
+__all__ = ["VerticalDatum", "MSL_CRS", "declared_datum", "msl_offset", "grid_dirs", "geoid_transformation"]
 
 MSL_CRS = "EPSG:4326+5773"  # WGS 84 + EGM96 height: mean sea level as MAVLink's AMSL frames read it
 # the compound CRS whose heights each datum is; the MSL datums need no conversion
@@ -83,11 +83,20 @@ def _transformer(datum: VerticalDatum):
     with warnings.catch_warnings():  # pyproj warns of a missing grid: it is refused below, in one line
         warnings.simplefilter("ignore", UserWarning)
         group = TransformerGroup(SOURCE_CRS[datum], MSL_CRS, always_xy=True)
-    best = group.transformers[0] if group.transformers else None
-    if group.best_available and best is not None and best.accuracy != -1:  # -1: a ballpark, a zero vertical shift
-        return best, None
-    missing = [g.short_name for op in group.unavailable_operations[:1] for g in op.grids if not g.available]
-    return None, missing
+    found = geoid_transformation(group)
+    if found is not None:
+        return found, None
+    return None, [g.short_name for op in group.unavailable_operations[:1] for g in op.grids if not g.available]
+
+
+def geoid_transformation(group):
+    """The most accurate of a pyproj `TransformerGroup`'s available transformations that really
+    shifts heights, or None: a "ballpark" vertical transformation (PROJ's fallback when the grid is
+    missing, or when it knows no other) is a zero shift that would pass one datum off as another."""
+    for transformer in group.transformers:  # best first
+        if not any(op.has_ballpark_transformation for op in transformer.operations or ()):
+            return transformer
+    return None
 
 
 def msl_offset(datum: VerticalDatum, lat: np.ndarray, lon: np.ndarray, file: object, field: str) -> np.ndarray:
