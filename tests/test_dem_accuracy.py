@@ -103,3 +103,15 @@ def test_the_report_shows_the_clearance_with_and_without_it(files):
                           "smoothness": "spso", "georeference": None}
     text = plan_report_markdown(report)
     assert "limit 46 m = 30 m clearance + 16 m DEM vertical accuracy; 24.0 m above the ground" in text
+
+
+def test_the_view_shows_both_limits(files, tmp_path):
+    from gcs_planner.view.plan_page import view_of_path, write_plan_view
+
+    plain, srtm = (load_scenario(f) for f in files)
+    write_plan_view(tmp_path / "srtm.html", view_of_path(srtm, W))
+    page = (tmp_path / "srtm.html").read_text()
+    assert "limit 46 m = 30 m + 16 m DEM accuracy" in page  # the facts line
+    assert "clearance 30 m without the DEM accuracy" in page and '"clearance-stated"' in page  # the profile's second line
+    write_plan_view(tmp_path / "plain.html", view_of_path(plain, W))
+    assert "DEM accuracy" not in (tmp_path / "plain.html").read_text()
