@@ -222,13 +222,11 @@ def route_violations(route: Route, scenario: Scenario | None) -> list[Violation]
 
 def _terrain_following(route: Route, points: Sequence[RoutePoint]) -> dict[int, LegProfile]:
     """The profile of every leg of the checked polyline `points` that the vehicle flies following the terrain."""
-    out = {}
-    for i, (a, b) in enumerate(zip(points, points[1:])):
-        leg = route.cruise_leg(a, b)
-        profile = None if leg is None else route.profile(leg)
-        if profile is not None:
-            out[i] = profile
-    return out
+    following = {(id(leg.start), id(leg.end)): leg for leg in route.legs if leg.follows_terrain}  # the very points flown
+    if not following:
+        return {}
+    legs = {i: following.get((id(a), id(b))) for i, (a, b) in enumerate(zip(points, points[1:]))}
+    return {i: route.profile(leg) for i, leg in legs.items() if leg is not None}
 
 
 # the order check_path lists its verdicts in, kind by kind

@@ -305,10 +305,6 @@ class Route:
             return None
         return follow_terrain(self.frame, leg.start, leg.end)
 
-    def cruise_leg(self, start: RoutePoint, end: RoutePoint) -> Leg | None:
-        """The cruise leg flown from `start` to `end` (two consecutive cruise points), if any."""
-        return next((leg for leg in self.legs if leg.kind is LegKind.CRUISE and leg.start is start and leg.end is end), None)
-
     @property
     def circles(self) -> tuple[Circle, ...]:
         return tuple(leg.circle for leg in self.legs if leg.circle is not None)
