@@ -273,7 +273,7 @@ class LegProfile:
         return float(np.min(self.height_m))
 
 
-def follow_terrain(frame: RouteFrame, start: RoutePoint, end: RoutePoint) -> LegProfile:
+def _follow_terrain(frame: RouteFrame, start: RoutePoint, end: RoutePoint) -> LegProfile:
     """The profile of a leg from `start` to a terrain-frame `end`: sampled at both ends and every
     `frame.sample_step()` between (as `cost.geometry.leg_samples` samples a leg), each sample at the
     ground there plus the ends' heights above their ground, interpolated linearly along the track."""
@@ -303,7 +303,7 @@ class Route:
         """The flown profile of a terrain-following leg; None for a straight one."""
         if not leg.follows_terrain or self.frame is None:
             return None
-        return follow_terrain(self.frame, leg.start, leg.end)
+        return _follow_terrain(self.frame, leg.start, leg.end)
 
     @property
     def circles(self) -> tuple[Circle, ...]:

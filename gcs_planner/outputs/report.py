@@ -69,7 +69,7 @@ def plan_report_markdown(r: dict) -> str:
         lines.append("All pass: turn and climb angles, altitude band, threat and terrain clearance.")
     else:
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in r["checks"]["violations"]]
-    t = r["terrain_clearance"]
+    t = r.get("terrain_clearance", {})
     if "dem_accuracy_m" in t:  # [terrain] vertical_accuracy_m or --dem-accuracy: the clearance with and without it
         lines += ["", f"Terrain clearance: tightest {t['min_m']:.1f} m above the DEM (leg {t['leg']}); limit "
                       f"{t['limit_m']:g} m = {t['limit_without_accuracy_m']:g} m clearance + {t['dem_accuracy_m']:g} m "
