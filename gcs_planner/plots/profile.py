@@ -60,7 +60,11 @@ def plot_profile(scenario: Scenario, W: np.ndarray, out: str | Path, *, violatio
             _battery_line(top.twinx(), battery, wd)
         bottom.plot(d, p.clearance_m, color="#444", linewidth=1.2, label="terrain clearance")
         bottom.axhline(p.clearance_limit_m, color="#e00000", linestyle="--", linewidth=1,
-                       label=f"limit {p.clearance_limit_m:g} m")
+                       label=f"limit {p.clearance_limit_m:g} m" + (f" ({p.stated_limit_m:g} m + {p.dem_accuracy_m:g} m DEM accuracy)"
+                                                                 if p.dem_accuracy_m > 0 else ""))
+        if p.dem_accuracy_m > 0:  # the clearance the scenario states, without the DEM's accuracy
+            bottom.axhline(p.stated_limit_m, color="#ff9800", linestyle=":", linewidth=1,
+                           label=f"{p.stated_limit_m:g} m without the DEM accuracy")
         i = p.tightest
         c = float(p.clearance_m[i])
         bottom.plot([d[i]], [c], "v", color="#e00000" if c < p.clearance_limit_m else "#ff9800", markersize=9,
