@@ -11,6 +11,7 @@ two points flies that straight line (and comes within 21.3 m of the ramp's top e
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -173,3 +174,20 @@ def test_the_height_above_terrain_is_interpolated_between_the_ends(ramp):
     assert [v.value for v in of(check, "climb")] == [pytest.approx(expected, abs=0.01)]
     flown = next(g for g in check.to_dict()["legs"] if g["where"] == "item 2 -> item 3")
     assert flown["least_height_m"] == pytest.approx(50.0, abs=0.01)
+
+
+@pytest.mark.parametrize("frame, breaks", [(AltFrame.TERRAIN, False), (AltFrame.RELATIVE, True)])
+def test_a_terrain_frame_circle_keeps_its_height_above_the_slope(ramp, frame, breaks):
+    """LOITER_TURNS of radius 50 m centred mid-ramp (x = 1055, ground 86.6 m), 40 m up: held above the
+    ground all round (AC_Circle with a terrain-frame centre) it keeps 40 m; at the centre's altitude,
+    126.6 m, its uphill edge (x = 1105, ground 173.2 m) would be 46.6 m underground."""
+    centre_x, ground_at_centre = 1055.0, (1055.0 - RAMP_FROM) * TAN60
+    h = 40.0 if frame is AltFrame.TERRAIN else ground_at_centre + 40.0  # home is on the ground at 0 m
+    loiter = item(2, centre_x, 1500.0, h, frame, ramp, m.CMD_NAV_LOITER_TURNS)
+    loiter = dataclasses.replace(loiter, param1=1.0, param3=50.0)  # one turn of 50 m
+    check = check_mission(hand_mission(ramp, loiter), scenario=ramp)
+    low = [v for v in of(check, "terrain") if v.where == "circle of item 2"]
+    if breaks:
+        assert len(low) == 1 and low[0].value == pytest.approx(ground_at_centre + 40.0 - TOP, abs=0.5)  # -46.6 m
+    else:
+        assert low == []

@@ -216,7 +216,7 @@ def route_violations(route: Route, scenario: Scenario | None) -> list[Violation]
         violations += clearance_violations(scenario, _above_terrain(scenario, [(p.x, p.y, p.z) for p in (start, home)]),
                                            [start.label, home.label], [start.seq, home.seq])
     for c in route.circles:
-        violations += _round_circle(clearance_violations(scenario, _above_terrain(scenario, c.ring())), c)
+        violations += _round_circle(clearance_violations(scenario, _above_terrain(scenario, route.flown_ring(c))), c)
     return violations
 
 

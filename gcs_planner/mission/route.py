@@ -30,8 +30,9 @@ target along the track from that height to the destination's, and adds the terra
 the vehicle at every step (`advance_wp_target_along_track`, `get_terrain_offset`); ArduPlane's
 `set_target_altitude_proportion_terrain` interpolates the same two heights by the leg's
 proportion. So the leg's flown altitude is the ground along the track plus the height above it
-interpolated between the ends (`Route.profile`, `LegProfile`); a leg to an AMSL or relative item
-stays straight whatever its origin was. An altitude kept from the current position (a terrain-frame
+interpolated between the ends (`Route.profile`, `LegProfile`), and a terrain-frame LOITER_TURNS
+circle keeps its centre's height above the ground all round (`AC_Circle`, `Route.flown_ring`); a
+leg to an AMSL or relative item stays straight whatever its origin was. An altitude kept from the current position (a terrain-frame
 item's altitude 0, a terrain-frame NAV_LAND's approach: `ModeAuto::shift_alt_to_current_alt`) keeps
 the current height above terrain.
 """
@@ -195,6 +196,7 @@ class Circle:
     radius_m: float
     turns: int
     clockwise: bool = True
+    follows_terrain: bool = False  # a terrain-frame centre: flown at its height above the ground all round (`Route.flown_ring`)
 
     @classmethod
     def of_item(cls, it: MissionItem) -> tuple[float, int, bool]:
@@ -304,6 +306,17 @@ class Route:
         if not leg.follows_terrain or self.frame is None:
             return None
         return _follow_terrain(self.frame, leg.start, leg.end)
+
+    def flown_ring(self, circle: Circle) -> np.ndarray:
+        """`circle.ring()` as flown: at the centre's altitude, or for a terrain-frame centre at the
+        centre's height above the ground all round (AC_Circle::set_center with an ABOVE_TERRAIN
+        location holds that height, adding the terrain offset under the vehicle)."""
+        ring = circle.ring()
+        ground = self.frame.ground(np.append(ring[:, 0], circle.centre.x), np.append(ring[:, 1], circle.centre.y)) \
+            if circle.follows_terrain and self.frame is not None else None
+        if ground is not None:
+            ring[:, 2] = ground[:-1] + circle.centre.z - ground[-1]
+        return ring
 
     @property
     def circles(self) -> tuple[Circle, ...]:
@@ -415,7 +428,7 @@ class _Builder:
                           f"item {it.seq} (circle edge)")
         self.fly_to(edge, it)
         self.legs.append(Leg(LegKind.CIRCLE, it.seq, edge, edge, f"item {it.seq}",
-                             Circle(centre, edge, radius, turns, clockwise)))
+                             Circle(centre, edge, radius, turns, clockwise, _follows_terrain(it))))
 
     def land(self, it: MissionItem) -> None:
         p = self.point(it, Stop.LAND_APPROACH, f"item {it.seq} (land approach)", keep_altitude=True)
