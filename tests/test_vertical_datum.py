@@ -129,3 +129,21 @@ def test_a_ballpark_transformation_is_never_taken_for_a_conversion():
         warnings.simplefilter("ignore", UserWarning)
         baltic = TransformerGroup("EPSG:4326+5705", MSL_CRS, always_xy=True)
     assert baltic.transformers and geoid_transformation(baltic) is None
+
+
+def test_the_report_states_the_datum(tmp_path, make_scenario):
+    from gcs_planner.api.planner import PlanOptions, plan
+    from gcs_planner.outputs.report import plan_report_dict, plan_report_markdown
+
+    tif = geotiff(tmp_path / "e.tif", "EPSG:4979")
+
+    def edit(d):
+        d["terrain"] = {"file": str(tif)}
+        d["route"] = {"start": {"lat": LAT - 0.05, "lon": LON - 0.05, "agl": 150.0},
+                      "goal": {"lat": LAT + 0.05, "lon": LON + 0.05, "agl": 150.0}, "interior_waypoints": 1}
+        d["threats"] = []
+    result = plan(load_scenario(make_scenario(edit=edit)), PlanOptions(algorithm="rwoa", population=4, iterations=2,
+                                                                         seed=1, force=True))
+    report = plan_report_dict(result.outcome, alt_frame="relative", finish="land")
+    assert report["scenario"]["vertical_datum"].startswith("ellipsoid, converted to EGM96 mean sea level")
+    assert "Vertical datum: ellipsoid, converted to EGM96" in plan_report_markdown(report)
