@@ -39,9 +39,10 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    interpolated between the ends), so its climb angle is the steepest between two of the
    profile's samples (every half DEM cell, where the clearance is sampled) and its terrain
    clearance the profile's least height; its band holds where its ends hold (the height is
-   linear between them). AMSL and relative legs are checked as the straight lines they are. Without one, positions are metres in a local frame about home and
-   altitudes are resolved against home alone (terrain-frame altitudes are then taken as heights
-   above home, and say so).
+   linear between them). AMSL and relative legs are checked as the straight lines they are; a
+   terrain-frame circle at its centre's height above the ground all round. Without a scenario,
+   positions are metres in a local frame about home and altitudes are resolved against home
+   alone (terrain-frame altitudes are then taken as heights above home, and say so).
 
 3. **Energy** (only when the scenario declares `[vehicle] battery_wh` or a `[weather]` wind):
    `mission.energy` estimates every leg's time, energy and the battery left; a leg the aircraft
