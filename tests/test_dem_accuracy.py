@@ -115,3 +115,13 @@ def test_the_view_shows_both_limits(files, tmp_path):
     assert "clearance 30 m without the DEM accuracy" in page and '"clearance-stated"' in page  # the profile's second line
     write_plan_view(tmp_path / "plain.html", view_of_path(plain, W))
     assert "DEM accuracy" not in (tmp_path / "plain.html").read_text()
+
+
+def test_upload_refuses_the_flag_without_a_scenario(files, tmp_path, capsys):
+    from gcs_planner.mission import write_mission
+
+    plain = load_scenario(files[0])
+    write_mission(tmp_path / "m.waypoints", path_to_mission(plain, W))
+    assert main(["upload", str(tmp_path / "m.waypoints"), "--connect", "udpout:127.0.0.1:9", "--dem-accuracy", "16"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--dem-accuracy: needs --scenario or --fence: the DEM accuracy is a margin" in err[0]
