@@ -94,7 +94,8 @@ def geoid_transformation(group):
     shifts heights, or None: a "ballpark" vertical transformation (PROJ's fallback when the grid is
     missing, or when it knows no other) is a zero shift that would pass one datum off as another."""
     for transformer in group.transformers:  # best first
-        if not any(op.has_ballpark_transformation for op in transformer.operations or ()):
+        steps = transformer.operations or ()
+        if not (any(op.has_ballpark_transformation for op in steps) or "ballpark" in transformer.description.lower()):
             return transformer
     return None
 
