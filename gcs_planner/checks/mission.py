@@ -44,6 +44,14 @@ mission items themselves, from their own lat/lon/alt in their own frames:
    positions are metres in a local frame about home and altitudes are resolved against home
    alone (terrain-frame altitudes are then taken as heights above home, and say so).
 
+   With a scenario the mission must also fly from its start to its goal (`Kind.ENDPOINT`): the
+   first place a navigation item sends the vehicle must be the start and the last the goal,
+   within `checks.violation.ENDPOINT_TOLERANCE_M` horizontally. A takeoff at home is not a
+   place (the vehicle climbs where it stands) and an RTL after the goal is the finish, so the
+   planner's missions (takeoff, start, ..., goal, land or RTL) pass. When the scenario has an
+   approach point (replanned in flight, `Scenario.approach`), the mission may reach the start
+   after other places: the items flown before the new route joins the mission at its start.
+
 3. **Energy** (only when the scenario declares `[vehicle] battery_wh` or a `[weather]` wind):
    `mission.energy` estimates every leg's time, energy and the battery left; a leg the aircraft
    cannot fly against the wind and a mission that would land below the reserve are
@@ -67,11 +75,11 @@ from ..mission.items import (CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION, CMD_NAV_FEN
                              CMD_NAV_LAND, CMD_NAV_LOITER_UNLIM, CMD_NAV_TAKEOFF, CMD_NAV_WAYPOINT,
                              FENCE_CIRCLES, GLOBAL_FRAMES, AltFrame, Mission, MissionItem)
 from ..mission.energy import FlightEstimate, estimate_of
-from ..mission.route import (DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, LegProfile, Route, RouteFrame,
-                             RoutePoint, build_route)
+from ..mission.route import (DEFAULT_RTL_ALT_M, POSITIONED_COMMANDS, Circle, Leg, LegKind, LegProfile, Route,
+                             RouteFrame, RoutePoint, Stop, build_route)
 from ..world.scenario import Limits, Scenario
 from .energy import energy_violations
-from .path import Violation, angle_violations, check_path, clearance_violations
+from .path import Violation, angle_violations, check_path, clearance_violations, start_goal_violations
 from .violation import Kind, Ref, Refs, Scope, terrain_violations
 
 __all__ = ["DEFAULT_RTL_ALT_M", "MissionCheck", "check_mission", "check_well_formed", "route_violations"]
@@ -187,7 +195,8 @@ def check_mission(mission: Mission, *, scenario: Scenario | None = None, rtl_alt
         assumptions.append(f"terrain-frame legs are flown following the terrain (ArduPilot's terrain_alt legs: the height "
                            f"above the DEM interpolated between their ends), checked every {scenario.terrain.sample_step():.1f} "
                            "m along the track (docs/mission-files.md)")
-    violations = route_violations(route, scenario)
+    violations = [] if scenario is None else _start_goal(route, scenario)
+    violations += route_violations(route, scenario)
     flight = estimate_of(route.legs, scenario)
     if flight is not None:
         violations += energy_violations(flight)
@@ -246,6 +255,20 @@ def _as_flown(found: list[Violation], profiles: dict[int, LegProfile], lim: Limi
                              lambda k: refs.leg(legs[k]))
     by_leg = (Kind.CLIMB, Kind.TERRAIN)  # listed leg by leg; the sort is stable for the others
     return sorted(kept + climbs + low, key=lambda v: (_PATH_ORDER.index(v.kind), v.at.leg if v.kind in by_leg else 0))
+
+
+def _start_goal(route: Route, scenario: Scenario) -> list[Violation]:
+    """The whole mission against the scenario's start and goal (`checks.path.start_goal_violations`),
+    at the places its navigation items send the vehicle, in order. A takeoff's top is not one
+    (Copter climbs where it stands, home, whatever the item's lat/lon), nor is the RTL's home; a
+    circle's is its centre; a mission that flies to no place is measured where its climb ends.
+    Not part of `route_violations`: replanning holds a flying vehicle's remaining route to that,
+    which begins wherever the vehicle is."""
+    ends = [leg.circle.centre if leg.kind is LegKind.CIRCLE else leg.end for leg in route.legs
+            if leg.kind is LegKind.CIRCLE or (leg.kind is LegKind.CRUISE and leg.end.stop in (Stop.ITEM, Stop.LAND_APPROACH))]
+    ends = ends or [route.cruise[-1]]
+    return start_goal_violations(scenario, np.array([[p.x, p.y] for p in ends]), [p.label for p in ends],
+                                 [p.seq for p in ends], joined_in_flight=True)
 
 
 def _round_circle(found: list[Violation], circle: Circle) -> list[Violation]:

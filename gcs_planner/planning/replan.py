@@ -17,10 +17,12 @@ typed decision it returns:
    point to the turn limit like any interior turn (the junction with the leg being flown).
 3. **Replan.** The anytime planner (`pipeline.plan_path`, hybrid, wall-time budget) from the
    lead point to the original goal; its route passed `check_path` (with the junction) or it is
-   `NoRoute` with the reason.
+   `NoRoute` with the reason. A vehicle flying away from its goal is first turned round in fixed
+   steps within the turn limit (`turn_in`): the planner's seeds know nothing of the heading.
 
 Obvious impossibilities (the goal inside a new keep-out, the lead stretch through one) are said
-before any planning, in microseconds rather than a budget.
+before any planning, in microseconds rather than a budget. The first plan in a process is slow
+(numba loads): `warm_up` before take-off. docs/algorithms.md, "Replanning from the air".
 """
 
 from __future__ import annotations
@@ -36,15 +38,17 @@ from ..checks.mission import route_violations
 from ..checks.path import Violation, clearance_violations
 from ..checks.violation import Kind
 from ..cost.margin import GATE_MARGIN
-from ..cost.model import CostBreakdown
+from ..cost.model import CostBreakdown, CostModel
 from ..errors import GoalUnreachable
 from ..mission.route import Route, Stop
 from ..world.scenario import Scenario, Threats
 from ..world.zones import with_zones
 from .pipeline import PlanOutcome, plan_path
+from .stored import as_stored
+from .turn_in import turn_in
 
 __all__ = ["DEFAULT_BUDGET_S", "DEFAULT_LEAD_S", "HOVER_SPEED_M_S", "VehicleState", "Timings", "NoRouteCause",
-           "Unchanged", "NewRoute", "NoRoute", "ReplanDecision", "LeadPoint", "lead_point", "remaining_violations", "replan_from"]
+           "Unchanged", "NewRoute", "NoRoute", "ReplanDecision", "LeadPoint", "lead_point", "remaining_violations", "replan_from", "warm_up"]
 
 DEFAULT_BUDGET_S = 1.0  # `fly --replan-budget`'s default: the planning wall time
 DEFAULT_LEAD_S = 1.0  # upload + verify + set current on a local link (replan-fly measures it: bench_replan)
@@ -57,8 +61,9 @@ class VehicleState:
     """Where the vehicle is and how it moves, in the scenario's planning frame.
 
     `course_deg` is the direction of travel over the ground, degrees clockwise from the frame's
-    +y axis (grid north), as MAVLink's `cog`; `seq` is MISSION_CURRENT's item. The altitude is
-    AMSL, as GLOBAL_POSITION_INT reports it; `h_m` turns it into the scenario's height above terrain.
+    +y axis (grid north), as MAVLink's `cog` (the lead point follows it when no remaining route is
+    given, else the route); `seq` is MISSION_CURRENT's item. The altitude is
+    AMSL, as GLOBAL_POSITION_INT reports it (the planner turns it into height above the terrain).
     """
 
     x_m: float
@@ -67,11 +72,6 @@ class VehicleState:
     course_deg: float
     ground_speed_m_s: float
     seq: int
-
-    def h_m(self, scenario: Scenario) -> float:
-        """Height above the scenario's terrain at the vehicle's position."""
-        ground = scenario.terrain.height(np.array([self.x_m]), np.array([self.y_m]), scenario.cost.terrain_sampling)
-        return self.alt_amsl_m - float(ground[0])
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,7 @@ class NoRouteCause(StrEnum):
     GOAL_IN_ZONE = "goal in zone"  # the goal lies inside a keep-out: no route can end there
     LEAD_IN_ZONE = "lead in zone"  # the vehicle meets a keep-out before a new route can be in place
     LEAD_PAST_ROUTE = "lead past route"  # the vehicle reaches the end of its route before then
+    LEAD_OUTSIDE_AREA = "lead outside area"  # the vehicle will be outside the search area by then
     UNREACHABLE = "unreachable"  # the keep-outs ring the goal off from the lead point
     NO_FLYABLE_ROUTE = "no flyable route"  # the planner's best route in the budget breaks a limit
 
@@ -120,6 +121,7 @@ class NewRoute:
     scenario: Scenario
     blocked_by: tuple[Violation, ...]
     timings: Timings
+    lead: LeadPoint | None = None  # where the route starts, what is flown until then, the item it joins at
 
     @property
     def reason(self) -> str:
@@ -152,6 +154,7 @@ class LeadPoint:
     flies from into the lead point; a hovering vehicle (one row) has none: it can turn any way."""
 
     stretch: np.ndarray
+    seq: int  # the mission item the vehicle flies to at the lead point: where the new route joins the mission
     past_route: bool = False  # the route ends before the lead distance is flown
 
     @property
@@ -174,23 +177,21 @@ def lead_point(state: VehicleState, remaining: Route | None, lead_time_s: float)
     straight on along its course at its altitude."""
     here = np.array([state.x_m, state.y_m, state.alt_amsl_m])
     if state.ground_speed_m_s < HOVER_SPEED_M_S:
-        return LeadPoint(here[None])
+        return LeadPoint(here[None], state.seq)
     left = state.ground_speed_m_s * max(lead_time_s, 0.0)
     if remaining is None:
         c = math.radians(state.course_deg)
-        return LeadPoint(np.stack([here, here + left * np.array([math.sin(c), math.cos(c), 0.0])]))
-    points = [here] + [np.array([p.x, p.y, p.z]) for p in remaining.cruise[1:]]
+        return LeadPoint(np.stack([here, here + left * np.array([math.sin(c), math.cos(c), 0.0])]), state.seq)
     stretch = [here]
-    for a, b in zip(points, points[1:]):
+    for target in remaining.cruise[1:]:  # stretch[k] is cruise[k]: the points passed, in order
+        a, b = stretch[-1], np.array([target.x, target.y, target.z])
         length = float(np.hypot(*(b[:2] - a[:2])))
-        if length <= 0.0:
-            continue
-        if left <= length:
+        if left <= length and length > 0.0:
             stretch.append(a + (left / length) * (b - a))
-            return LeadPoint(np.stack(stretch))
+            return LeadPoint(np.stack(stretch), target.seq)
         left -= length
         stretch.append(b)
-    return LeadPoint(np.stack(stretch), past_route=True)
+    return LeadPoint(np.stack(stretch), remaining.cruise[-1].seq, past_route=True)
 
 
 def remaining_violations(remaining: Route, scenario: Scenario) -> list[Violation]:
@@ -230,6 +231,41 @@ def _goal_in_zone(scenario: Scenario) -> str | None:
     return None
 
 
+def _obvious_no_route(zoned: Scenario, lead: LeadPoint) -> tuple[NoRouteCause, str] | None:
+    """Why no new route can exist, seen without planning: the goal in a keep-out, the lead point
+    past the route's end or outside the area, the stretch flown until then through a keep-out or
+    too near the terrain (it is flown as planned, whatever is uploaded); None if none of these."""
+    in_zone = _goal_in_zone(zoned)
+    if in_zone is not None:
+        return NoRouteCause.GOAL_IN_ZONE, in_zone
+    if lead.past_route:
+        return NoRouteCause.LEAD_PAST_ROUTE, "the vehicle reaches the end of its route before a new one can be uploaded"
+    x_min, x_max, y_min, y_max = zoned.area
+    if not (x_min <= lead.xy[0] <= x_max and y_min <= lead.xy[1] <= y_max):
+        return NoRouteCause.LEAD_OUTSIDE_AREA, (f"the vehicle will be at ({lead.xy[0]:.1f}, {lead.xy[1]:.1f}) when a new "
+                                               f"route can be uploaded, outside the search area x {[x_min, x_max]}, "
+                                               f"y {[y_min, y_max]}")
+    if len(lead.stretch) > 1:
+        ground = zoned.terrain.height(lead.stretch[:, 0], lead.stretch[:, 1], zoned.cost.terrain_sampling)
+        hit = clearance_violations(zoned, np.column_stack([lead.stretch[:, :2], lead.stretch[:, 2] - ground]))
+        if hit:
+            return NoRouteCause.LEAD_IN_ZONE, f"the vehicle meets a keep-out before a new route can be uploaded: {hit[0].message}"
+    return None
+
+
+def warm_up(scenario: Scenario, budget_s: float = 0.2) -> float:
+    """Plan once, briefly, before take-off; the seconds it took.
+
+    Why: the first plan in a process imports numba and loads the compiled cost kernel inside its
+    budget (about 1 s here, with six other engineers on two cores): cold, the first replan overran
+    its 1 s budget (1.6-1.8 s) and found no route in 3 of 3 fresh processes; after `warm_up`, 3 of 3
+    within it (benchmarks/bench_replan.py, "cold"). A late plan also misplaces the lead point. The
+    flight side calls it before the first replan can be needed (before arming)."""
+    started = time.perf_counter()
+    plan_path(scenario, algorithm="hybrid", time_budget_s=budget_s)
+    return time.perf_counter() - started
+
+
 def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | None,
                 new_threats: Threats = Threats(), new_keep_outs: tuple[np.ndarray, ...] = (),
                 budget_s: float = DEFAULT_BUDGET_S, lead_s: float = DEFAULT_LEAD_S,
@@ -261,22 +297,18 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
         return NoRoute(cause, reason, blocked, Timings(t_decided - t0, plan_s, gate_s, now - t0))
 
     t_decided = time.perf_counter()
-    in_zone = _goal_in_zone(zoned)
-    if in_zone is not None:
-        return refuse(NoRouteCause.GOAL_IN_ZONE, in_zone)
     lead = lead_point(state, remaining, budget_s + lead_s)
-    if lead.past_route:
-        return refuse(NoRouteCause.LEAD_PAST_ROUTE, "the vehicle reaches the end of its route before a new one can be uploaded")
-    if len(lead.stretch) > 1:
-        ground = zoned.terrain.height(lead.stretch[:, 0], lead.stretch[:, 1], zoned.cost.terrain_sampling)
-        hit = clearance_violations(zoned, np.column_stack([lead.stretch[:, :2], lead.stretch[:, 2] - ground]))
-        if hit:
-            return refuse(NoRouteCause.LEAD_IN_ZONE, "the vehicle meets a keep-out before a new route can be uploaded: "
-                          f"{hit[0].message}")
-    start = np.array([*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)])
+    obvious = _obvious_no_route(zoned, lead)
+    if obvious is not None:
+        return refuse(*obvious)
+    start = as_stored(zoned, np.array([[*lead.xy, _height(zoned, lead.xy, lead.alt_amsl_m)]]))[0]  # as its mission item holds it
     a = lead.approach
     approach = None if a is None else np.array([a[0], a[1], _height(zoned, a[:2], float(a[2]))])
-    planned = replace(zoned, start=start, approach=approach)
+    fixed = np.zeros((0, 3)) if approach is None else turn_in(zoned, approach, start)
+    if fixed is None:  # turning in on either side meets a limit: the planner tries from the lead point
+        fixed = np.zeros((0, 3))
+    joined = np.vstack([start, fixed])  # the fixed points; the plan starts at the last, flown into from the one before
+    planned = replace(zoned, start=joined[-1], approach=joined[-2] if len(joined) > 1 else approach)
     left = budget_s - (time.perf_counter() - t0)
     if left <= 0.0 and iterations is None:
         return refuse(NoRouteCause.NO_FLYABLE_ROUTE, f"no time left to plan in {budget_s:g} s")
@@ -288,6 +320,10 @@ def replan_from(scenario: Scenario, state: VehicleState, *, remaining: Route | N
     plan_s, gate_s = outcome.timings_s["total"], outcome.timings_s["check"]
     if outcome.no_route is not None:
         return refuse(NoRouteCause.NO_FLYABLE_ROUTE, outcome.no_route.message, plan_s, gate_s)
-    W = outcome.waypoints[0 if approach is None else 1:]
+    # the turn-in's legs passed check_path (turn_in), the plan's from the last turn-in point on
+    # passed it in plan_path, every point as its mission stores it: together, the whole route
+    W = np.vstack([joined[:-1], outcome.waypoints[0 if planned.approach is None else 1:]])
+    route = replace(outcome.scenario, start=W[0], approach=approach, n_waypoints=len(W) - 2)
+    cost = CostModel.from_scenario(route).evaluate(W if approach is None else np.vstack([approach, W])) if len(fixed) else outcome.cost
     timings = Timings(t_decided - t0, plan_s, gate_s, time.perf_counter() - t0)
-    return NewRoute(W, approach, outcome.cost, outcome, outcome.scenario, blocked, timings)
+    return NewRoute(W, approach, cost, outcome, route, blocked, timings, lead)
