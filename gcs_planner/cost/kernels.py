@@ -27,6 +27,7 @@ import numpy as np
 
 from ..world.scenario import CostSettings, Limits, Threats
 from .choices import Kernel, Smoothness, TerrainSampling, parse
+from .energy_term import LENGTH_OBJECTIVE
 from .margin import GATE_MARGIN, GateMargin
 from ..world.terrain import Terrain
 
@@ -66,10 +67,12 @@ def resolve(choice: Kernel | str) -> Kernel:
 
 def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: CostSettings,
                  keep_outs: tuple[np.ndarray, np.ndarray] = (np.empty((0, 4)), np.zeros(1, dtype=np.int64)),
-                 area: tuple[float, float, float, float] | None = None, margin: GateMargin = GATE_MARGIN) -> tuple:
+                 area: tuple[float, float, float, float] | None = None, margin: GateMargin = GATE_MARGIN,
+                 energy: np.ndarray = LENGTH_OBJECTIVE) -> tuple:
     """Everything the numba kernel reads besides the paths, in its argument order; `keep_outs` =
     polygon edges (E, 4) and first-edge offsets (P + 1,) (`keepout.polygon_edges`); `area` the
-    box interior waypoints keep inside (None: unbounded) and `margin` the gate margin.
+    box interior waypoints keep inside (None: unbounded), `margin` the gate margin and `energy`
+    the energy objective's numbers (`EnergyTerm.kernel_args`; empty: F1 is the path's length).
 
     Built once per cost model (`CostModel`): rebuilding it per call cost ~15 us of a ~550 us
     500-path evaluation."""
@@ -97,6 +100,7 @@ def numba_inputs(terrain: Terrain, threats: Threats, limits: Limits, settings: C
         bool(settings.leg_terrain_check),
         float(limits.terrain_clearance_m),
         np.array([*bounds, margin.distance, margin.angle_deg, margin.height_m, margin.clearance_m], dtype=float),
+        np.ascontiguousarray(energy, dtype=float),
     )
 
 
@@ -152,6 +156,25 @@ def numba_cost_terms(W: np.ndarray, inputs: tuple) -> np.ndarray:
         if workers > 1:
             return kernels_numba.cost_terms_threaded(*args, workers)
     return kernels_numba.cost_terms(*args)
+
+
+@functools.cache
+def warm_up(choice: Kernel | str = Kernel.AUTO) -> None:
+    """Load numba and its compiled kernel once per process, where `choice` resolves to numba: one
+    path over a flat 4 x 4 grid with one threat. A fresh process spends ~0.5 s here on an idle
+    machine, 1-2 s on a loaded one (numba's runtime, the kernel's machine code from its cache):
+    the process's start-up, like its imports, which `planning.pipeline.plan_path` makes before a
+    wall-time budget's clock starts."""
+    if resolve(choice) is not Kernel.NUMBA:
+        return
+    from .model import CostModel
+
+    heights = np.zeros((4, 4))
+    heights.flags.writeable = False  # as a loaded DEM's are: the same compiled specialisation
+    terrain = Terrain(heights, "metric", (1.0, 1.0), None, None, "warm-up")
+    threats = Threats(np.array([[1.5, 1.5]]), np.zeros(1), np.ones(1))
+    model = CostModel(terrain, threats, Limits(0.0, 10.0), CostSettings(), Kernel.NUMBA, area=(0.0, 3.0, 0.0, 3.0))
+    model.evaluate(np.array([[[0.0, 0.0, 5.0], [1.0, 0.0, 5.0], [3.0, 3.0, 5.0]]]))
 
 
 def _under_tan(limit_deg: float) -> float:

@@ -23,9 +23,10 @@ import numpy as np
 
 from ..optim import CandidateSampling, Seeding, resample_by_arc_length, rrt_star_paths
 from ..cost.margin import GATE_MARGIN
+from .grid_seed import grid_candidates
 from .problem import RRT_ITERATIONS, PathProblem, WorkspaceRRTSampling
 
-RRT_GIVE_UP = 2  # RRT* plans in a row that found no path after which seeding stops (then the grid, if none)
+RRT_GIVE_UP = 2  # RRT* plans in a row that found no path after which seeding stops
 MANY_THREATS = 24  # above this many threats the exact tests run as numpy array operations (`_vector_tests`)
 PointTest = Callable[[float, float, float], bool]
 MotionTest = Callable[[float, float, float, float, float, float], bool]
@@ -106,7 +107,7 @@ def _vector_tests(problem: PathProblem) -> tuple[PointTest, MotionTest]:
 
 def straight_candidates(problem: PathProblem) -> np.ndarray:
     """The straight start->goal line with every interior waypoint at the band's middle, and at
-    its top (the most terrain clearance): what the search starts from when RRT* found no path."""
+    its top (the most terrain clearance): what the search starts from when neither the grid nor RRT* found a way round."""
     s = problem.scenario
     frac = np.linspace(0.0, 1.0, s.n_waypoints + 2)[:, None]
     W = np.repeat((s.start + frac * (s.goal - s.start))[None], 2, axis=0)
@@ -117,14 +118,18 @@ def straight_candidates(problem: PathProblem) -> np.ndarray:
 
 def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generator,
                     deadline: float = math.inf) -> np.ndarray:
-    """RRT* paths, each raw and at mid-band: (2k, d) decision vectors.
+    """The grid route fitted to the limits, then RRT* paths each raw and at mid-band: (k, d).
 
-    Plans one path at a time (RRT* as R*WOA's seeding plans them, with the exact tests) until
+    First the shortest route round the keep-outs on a grid, its waypoints and heights fitted to
+    the terrain clearance and the climb limit (`grid_seed.grid_candidates`): tens of
+    milliseconds, and flyable wherever such a fit exists, so that a route the gate accepts is in
+    hand before RRT* starts, at any budget and any load. Then RRT* paths (as R*WOA's seeding
+    plans them, with the exact tests), other ways round the keep-outs, one at a time until
     `max_paths` exist or `deadline` (time.perf_counter) has passed, every plan capped by the
-    deadline too, so a time budget holds even where RRT* is slow. If RRT* found no path by then,
-    the shortest route round the keep-outs on a grid (`grid_seed.grid_candidates`), or where even
-    that finds none the straight line (`straight_candidates`): the search repairs it as far as the
-    time allows.
+    deadline too, so a time budget holds even where RRT* is slow; with the grid's route in hand,
+    also at the first plan that hits its 2 s cap (the chicane at the default budget: 12 s of
+    six capped plans, four of them without a path). Where neither finds a way
+    round, the straight line (`straight_candidates`): the search repairs it as far as the time allows.
     """
     started = time.perf_counter()
     s = problem.scenario
@@ -132,32 +137,31 @@ def seed_candidates(problem: PathProblem, max_paths: int, rng: np.random.Generat
     lower = np.array([x_min, y_min, s.limits.h_min_m])
     upper = np.array([x_max, y_max, s.limits.h_max_m])
     span = float(np.hypot(x_max - x_min, y_max - y_min))
+    parts = []
+    if started < deadline:
+        X = grid_candidates(problem)
+        if X is not None:
+            parts.append(X)
     tests = exact_tests(problem)
     seeds: list[np.ndarray] = []
     misses = 0  # RRT* plans in a row without a path
     for _ in range(3 * max_paths):
         if len(seeds) == max_paths or time.perf_counter() >= deadline or misses >= RRT_GIVE_UP:
             break  # (RRT* keeps hitting its cap without a path: a narrow passage, the grid's job)
-        failed = problem.rrt_stats.failed
+        failed, capped = problem.rrt_stats.failed, problem.rrt_stats.capped
         found = rrt_star_paths(problem.is_valid, lower, upper, s.start, s.goal, 1, rng, time_per_path_s=2.0,
                                resolution=span / 200.0, iterations=RRT_ITERATIONS, max_attempts=1, exact=tests,
                                deadline=deadline, stats=problem.rrt_stats)
         seeds += [problem.encoding.encode(resample_by_arc_length(p, s.n_waypoints)) for p in found]
+        if parts and problem.rrt_stats.capped > capped:
+            break  # with the grid's route in hand, RRT* slow enough to hit its cap is not worth more tries
         misses = misses + 1 if problem.rrt_stats.failed > failed else 0
-    # RRT* found nothing in time: the shortest way round on a grid (unless seeding has already run
-    # past its share by more than its own length: then the budget is gone), else the straight line
-    if not seeds and time.perf_counter() - deadline <= max(deadline - started, 0.0):
-        from .grid_seed import grid_candidates
-
-        X = grid_candidates(problem)
-        if X is not None:
-            problem.rrt_time_s += time.perf_counter() - started
-            return X
+    if seeds:
+        X = np.stack(seeds)
+        parts += [X, with_mid_band(problem, X)]
     problem.rrt_time_s += time.perf_counter() - started
-    if not seeds:
-        return straight_candidates(problem)
-    X = np.stack(seeds)
-    return np.concatenate([X, with_mid_band(problem, X)])
+    problem.found_way_round = bool(parts)
+    return np.concatenate(parts) if parts else straight_candidates(problem)
 
 
 @dataclass(frozen=True)
