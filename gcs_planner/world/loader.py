@@ -22,7 +22,7 @@ from .georef import GeoReference
 from .scenario import (AUTO_MAX_WAYPOINTS, CostSettings, Limits, OptimizerSettings, Scenario,
                        Threats, VehicleSettings, Weather)
 from .raster import CELL_RANGE_M, LOCAL_FRAMES
-from .choices import Encoding, Objective, Smoothness, TerrainFrame, TerrainSampling
+from .choices import Encoding, Objective, Smoothness, TerrainFrame, TerrainSampling, VerticalDatum
 from .terrain import FORMATS, Terrain, load_terrain
 
 
@@ -172,6 +172,7 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
     terrain_t = root.table("terrain")
     terrain = _load_terrain(path, terrain_t, dem, clip)
     sampling = terrain_t.choice("sampling", CostSettings.terrain_sampling, TerrainSampling)
+    accuracy = terrain_t.number("vertical_accuracy_m", 0.0, non_negative=True, maximum=MAX_HEIGHT_M)
     terrain_t.done()
 
     georef = _load_georef(path, root, terrain, terrain_t)
@@ -188,6 +189,8 @@ def scenario_from_data(data: Any, path: Path, *, dem: str | Path | None = None,
         danger_distance_m=limits_t.number("danger_distance_m", Limits.danger_distance_m, non_negative=True, maximum=MAX_DISTANCE_M),
     )
     limits_t.done()
+    if accuracy > 0:  # the DEM may read this much too high: the clearance is kept above the real ground
+        limits = limits.with_dem_accuracy(accuracy)
     if limits.h_min_m >= limits.h_max_m:
         raise InputError(path, "limits.h_max_m", f"must exceed h_min_m ({limits.h_min_m}), got {limits.h_max_m}")
 
@@ -329,10 +332,12 @@ def _load_terrain(path: Path, t: _Table, dem: str | Path | None, clip) -> Terrai
     nodata = t.number("nodata") if t.has("nodata") else None
     crs = t.string("crs") if t.has("crs") else None
     local = t.string("local_frame", "auto", choices=LOCAL_FRAMES)
+    datum = t.choice("vertical_datum", None, VerticalDatum) if t.has("vertical_datum") else None
     if crs is not None:
         _check_crs(path, crs)
     return load_terrain(files if len(files) > 1 else files[0], frame=frame, fmt=fmt, cell_size_m=cell,
-                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local)
+                        nodata=nodata, crs=crs, clip_wgs84=clip if frame == TerrainFrame.METRIC else None, local_frame=local,
+                        vertical_datum=datum)
 
 
 def _check_crs(path: Path, crs: str) -> None:
