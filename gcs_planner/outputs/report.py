@@ -9,6 +9,7 @@ import numpy as np
 from ..version import __version__
 from ..checks.profile import tightest_clearance
 from ..mission.energy import energy_rows, energy_sentence
+from ..mission.items import AltFrame
 from ..planning.pipeline import PlanOutcome
 from ..world.choices import Objective
 from ..values import finite_or_none as _num
@@ -20,7 +21,8 @@ def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> di
     return {
         "scenario": {"name": s.name, "file": str(s.source), "terrain": s.terrain.source, "frame": s.terrain.frame,
                      "sampling": s.cost.terrain_sampling, "smoothness": s.cost.smoothness,
-                     "georeference": s.georef.description if s.georef else None},
+                     "georeference": s.georef.description if s.georef else None,
+                     **({"vertical_datum": s.terrain.datum_note} if s.terrain.datum_note else {})},
         "algorithm": outcome.algorithm,
         "settings": {k: v for k, v in outcome.settings.items() if isinstance(v, (int, float, str, bool, type(None)))},
         "seed": outcome.seed,
@@ -32,7 +34,8 @@ def plan_report_dict(outcome: PlanOutcome, *, alt_frame: str, finish: str) -> di
         "evaluations": outcome.result.evaluations,
         "timings_s": {k: round(v, 4) for k, v in outcome.timings_s.items()},
         "waypoints": np.round(outcome.waypoints, 3).tolist(),
-        "terrain_clearance": tightest_clearance(s, outcome.waypoints),  # least height above terrain along the route
+        # least height above terrain along the route, as flown in the mission's altitude frame
+        "terrain_clearance": tightest_clearance(s, outcome.waypoints, follows_terrain=alt_frame == AltFrame.TERRAIN),
         "convergence": [_num(float(v)) for v in outcome.result.history],  # so `gcs-planner view` can redraw it
         "mission": {"alt_frame": alt_frame, "finish": finish},
         "software": {"gcs_planner": __version__, "python": platform.python_version(), "numpy": np.__version__},
@@ -69,11 +72,19 @@ def plan_report_markdown(r: dict) -> str:
         lines.append("All pass: turn and climb angles, altitude band, threat and terrain clearance.")
     else:
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in r["checks"]["violations"]]
+    t = r.get("terrain_clearance", {})
+    if "dem_accuracy_m" in t:  # [terrain] vertical_accuracy_m or --dem-accuracy: the clearance with and without it
+        lines += ["", f"Terrain clearance: tightest {t['min_m']:.1f} m above the DEM (leg {t['leg']}); limit "
+                      f"{t['limit_m']:g} m = {t['limit_without_accuracy_m']:g} m clearance + {t['dem_accuracy_m']:g} m "
+                      f"DEM vertical accuracy; {t['min_worst_case_m']:.1f} m above the ground if the DEM reads "
+                      f"{t['dem_accuracy_m']:g} m high."]
+    if "vertical_datum" in r["scenario"]:  # declared by the scenario or the raster: what the heights were converted from
+        lines += ["", f"Vertical datum: {r['scenario']['vertical_datum']}."]
     gate = r["mission"].get("gate")
     if gate is not None:  # the mission gate: every leg the vehicle flies (checks.mission)
         lines += ["", "## Mission legs", "", "| leg | where | horizontal m | climb m | angle deg |", "|---|---|---|---|---|"]
-        lines += [f"| {g['kind']} | {g['where']} | {g['horizontal_m']:.1f} | {g['climb_m']:.1f} | "
-                  f"{'vertical' if g['angle_deg'] is None else format(g['angle_deg'], '.1f')} |" for g in gate["legs"]]
+        lines += [f"| {g['kind']} | {g['where']} | {g['horizontal_m']:.1f} | {g['climb_m']:.1f} | {_leg_angle(g)} |"
+                  for g in gate["legs"]]
         lines += [f"- **{v['kind']}** at {v['where']}: {v['message']}" for v in gate["violations"]]
         lines += [f"- assumption: {a}" for a in gate["assumptions"]]
         if "energy" in gate:  # the scenario declares a battery or a wind (mission.energy)
@@ -84,6 +95,13 @@ def plan_report_markdown(r: dict) -> str:
               "![3-D view](view3d.png)", "", "![Altitude profile](profile.png)", "", "![Top view](topview.png)", "",
               "![Convergence](convergence.png)", ""]
     return "\n".join(lines)
+
+
+def _leg_angle(g: dict) -> str:
+    """A leg's angle as the table shows it: vertical, the straight leg's, or the steepest along a terrain-following one."""
+    if g.get("follows_terrain"):
+        return f"{g['steepest_deg']:.1f} steepest, following the terrain"
+    return "vertical" if g["angle_deg"] is None else format(g["angle_deg"], ".1f")
 
 
 def energy_markdown(e: dict) -> list[str]:
