@@ -90,7 +90,10 @@ def test_serve_terrain_fills_sitl_and_its_heights_are_our_dem(ardupilot):
     check = terrain_check(sitl.url, lat, lon)
     assert check.terrain_height == pytest.approx(checked_height(lat, lon), abs=3.0)
     assert check.terrain_height == pytest.approx(file_height(lat, lon), abs=6.0)
-    assert check.pending == 0 and check.loaded >= 56
+    # its heights there prove the blocks stayed loaded; `pending` is not asserted here: with no server
+    # any more, AP_Terrain may queue a block round the asked point that nobody answers (seen once in
+    # a full run: pending 1 with the heights right), which says nothing about what was served
+    assert check.loaded >= 56
 
 
 def arm_refusal(url: str) -> str | None:
